@@ -1,0 +1,143 @@
+"""``dampopt`` command line: run (optimise) and evaluate studies.
+
+Bad input ends with one line on stderr naming the file and key, exit status 2,
+and nothing written. Results go to ``results/<study>/`` or ``--out DIR``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import report, runner
+from .multistart import StartRecord, default_workers
+from .output import CsvAppender, staged_folder, write_json
+from .plots import write_plots
+from .study import ConfigError, Study, load_study
+
+EXIT_BAD_INPUT = 2
+
+
+class ParamsError(ConfigError):
+    pass
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="dampopt", description="Design optimisation of frequency-dependent "
+                                 "shock absorbers (Urbaniak 2006).")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("config", help="study config (YAML), e.g. configs/modelA.yaml")
+        p.add_argument("--out", metavar="DIR", help="results folder (default: results/<study>)")
+        p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+    run = sub.add_parser("run", help="optimise a study: multistart IPOPT, dense-grid verification, plots")
+    common(run)
+    run.add_argument("--workers", type=int, default=None, help=f"processes (default: all cores, {default_workers()})")
+    run.add_argument("--starts", type=int, default=None, help="override multistart.starts")
+    ev = sub.add_parser("evaluate", help="verify given parameters without optimising")
+    common(ev)
+    ev.add_argument("--params", required=True, metavar="thesis|FILE.json",
+                    help="'thesis' (the config's reference.optimum) or a JSON file of tuned values "
+                         "(a flat mapping, or a result.json)")
+    return ap
+
+
+def load_params(spec: str, study: Study) -> dict[str, float]:
+    """Tuned values for ``evaluate``, validated like the config."""
+    names = [t.name for t in study.tuned]
+    if spec == "thesis":
+        opt = study.reference.get("optimum")
+        if not opt:
+            raise ParamsError(study.path, "reference.optimum", "missing: --params thesis needs the thesis optimum")
+        source, values, where = study.path, opt, "reference.optimum"
+    else:
+        source, where = spec, ""
+        try:
+            data = json.loads(Path(spec).read_text())
+        except FileNotFoundError:
+            raise ParamsError(spec, "", "no such file") from None
+        except (OSError, json.JSONDecodeError) as err:
+            raise ParamsError(spec, "", f"not readable JSON ({err})") from None
+        if isinstance(data, dict) and isinstance(data.get("parameters"), dict):  # a result.json
+            values = {k: v for k, v in data["parameters"].items() if k in names}
+            where = "parameters"
+        elif isinstance(data, dict):
+            values = data
+            for k in values:
+                if k not in names:
+                    raise ParamsError(spec, k, f"not a tuned parameter of {study.name} (tuned: {', '.join(names)})")
+        else:
+            raise ParamsError(spec, "", "expected a JSON object of parameter values")
+    out = {}
+    for name in names:
+        key = f"{where}.{name}" if where else name
+        if name not in values:
+            raise ParamsError(source, key, "missing: every tuned parameter needs a value")
+        v = values[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ParamsError(source, key, f"expected a number, got {v!r}")
+        why = study.parameters[name].check(float(v))
+        if why:
+            raise ParamsError(source, key, why)
+        out[name] = float(v)
+    return out
+
+
+def _progress(quiet: bool, total: int):
+    done = [0]
+
+    def show(r: StartRecord) -> None:
+        done[0] += 1
+        if not quiet:
+            print(f"[{done[0]:>3}/{total}] start {r.index:>3}: {r.status:<28} objective {r.objective:.6g}"
+                  f"  ({r.iterations} it, {r.time_s:.2f} s)", file=sys.stderr, flush=True)
+    return show
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        study = load_study(args.config)
+        params = load_params(args.params, study) if args.command == "evaluate" else None
+        if args.command == "run" and args.workers is not None and args.workers < 1:
+            raise ConfigError("--workers", "", "expected an integer >= 1")
+        if args.command == "run" and args.starts is not None and args.starts < 1:
+            raise ConfigError("--starts", "", "expected an integer >= 1")
+    except ConfigError as err:
+        print(f"dampopt: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = Path(args.out) if args.out else Path("results") / study.name
+    try:
+        with staged_folder(out) as stage:
+            if params is None:
+                tuned = [t.name for t in study.tuned]
+                csv = CsvAppender(stage / "starts.csv", report.starts_header(tuned))
+                show = _progress(args.quiet, args.starts or study.starts)
+                try:
+                    outcome = runner.optimise(study, args.workers,
+                                              on_record=lambda r: (csv.append(report.starts_row(r)), show(r)),
+                                              starts=args.starts)
+                finally:
+                    csv.close()
+            else:
+                outcome = runner.evaluate(study, params)
+            result = report.result_dict(outcome)
+            result["plots"] = write_plots(stage, study.name, outcome.verification, study.objective.band_hz,
+                                          study.travel_limit, study.metrics())
+            write_json(stage / "result.json", result)
+    except KeyboardInterrupt:
+        print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
+        return 130
+    except runner.NoFeasibleStart as err:
+        print(f"dampopt: {study.path}: {err}", file=sys.stderr)
+        return 1
+    print(report.summary(result, str(out)))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

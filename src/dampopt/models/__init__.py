@@ -1,0 +1,9 @@
+"""Absorber models, by the name a study config uses."""
+
+from .base import Model, Ports
+from .baseline import Baseline
+from .model_a import ModelA
+
+MODELS: dict[str, type[Model]] = {m.name: m for m in (Baseline, ModelA)}
+
+__all__ = ["MODELS", "Model", "Ports", "Baseline", "ModelA"]

@@ -1,0 +1,171 @@
+"""The model interface every absorber plugs into.
+
+A model declares its parameters (with units, defaults and validity) and its
+root equations. From those alone dampopt derives, without model-specific code:
+
+* the port responses as CasADi expressions of (parameters, ω): the 2×2 port
+  matrix Z and the decoupler-travel transfers, in one sign convention;
+* the orifice resistance Rh fixed by the quasi-static rule (the model's
+  low-frequency damping equals the baseline's b12), see ``normalise``;
+* the time-domain descriptor form (``root_equations``' coefficient matrices).
+
+A closed form (``closed_form``) is an optional fast path, checked against the
+eliminated root equations in the tests.
+
+Sign convention (one for every model). x1: absolute displacement of the body
+side (piston rod), x2: of the wheel side (cylinder), both positive up, so the
+compression is δ = x2 − x1. F1 is the force the absorber applies on the body
+side (positive up), F2 the force it applies on the wheel side (positive down):
+both resist compression. The port matrix is [F1; F2] = Z·[X1; X2]. For a
+one-port absorber F1 = F2 = D(s)·δ, with D(s) the dynamic stiffness, so
+Z = D·[[−1, 1], [−1, 1]]; the baseline shock is D = b12·s. With the chassis
+grounded (x1 = 0, thesis Fig. 4-12) the absorber acts on the wheel as Z22.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import ClassVar, Mapping
+
+import casadi as ca
+
+from ..cplx import C, horner, jw
+from ..elimination import Poly, RootEquations
+from ..parameters import VEHICLE, Parameter
+
+INPUTS = ("x1", "x2")
+
+
+@dataclass(frozen=True)
+class Ports:
+    """Port responses at one complex frequency.
+
+    ``Z[i][k]`` = F_{i+1}/X_{k+1}; ``T[k]`` = X_L/X_{k+1} (decoupler travel per
+    unit input displacement); ``T`` is empty for models without a decoupler.
+    """
+
+    Z: tuple[tuple[C, C], tuple[C, C]]
+    T: tuple[C, ...]
+
+    @staticmethod
+    def one_port(D: C, travel: C | None = None) -> "Ports":
+        """Ports of an absorber with F1 = F2 = D·δ and X_L = travel·δ."""
+        return Ports(((-D, D), (-D, D)), () if travel is None else (-travel, travel))
+
+
+class Model:
+    """Base class of absorber models (see the module docstring for the contract)."""
+
+    name: ClassVar[str]
+    title: ClassVar[str]
+    #: the thesis section, figure or equations a model implements
+    source: ClassVar[str]
+    parameters: ClassVar[tuple[Parameter, ...]]
+    #: a parameter computed from the others by ``normalise`` (not settable)
+    normalised: ClassVar[Parameter | None] = None
+    #: names of outputs of the root equations: forces, then the travel output if any
+    travel_output: ClassVar[str | None] = None
+
+    # ----- what a model writes ---------------------------------------------------
+    def equations(self, p: Mapping[str, ca.SX], s: ca.SX) -> tuple[
+            list[ca.SX], dict[str, ca.SX], dict[str, ca.SX]]:
+        """Root equations as residuals (each = 0), the unknown symbols and the
+        outputs {"F1", "F2"[, travel_output]} as expressions of unknowns and
+        inputs. Inputs are the SX symbols ``self.x1``, ``self.x2``.
+
+        Unknowns should be displacements, volumes and pressures (not rates), so
+        that the static problem A(0) is regular and the quasi-static limits
+        exist."""
+        raise NotImplementedError
+
+    def closed_form(self, p: Mapping[str, ca.SX], s: C) -> Ports | None:
+        """Optional fast path equal to the eliminated root equations."""
+        return None
+
+    def validity(self, p: Mapping[str, ca.SX]) -> dict[str, ca.SX]:
+        """Expressions that must be ≥ 0 for a physically valid design."""
+        return {}
+
+    # ----- what dampopt derives --------------------------------------------------
+    @property
+    def all_parameters(self) -> tuple[Parameter, ...]:
+        return self.parameters + ((self.normalised,) if self.normalised else ())
+
+    @cached_property
+    def _symbols(self) -> dict[str, ca.SX]:
+        # vehicle parameters too: the baseline's b12 is also the absorber's
+        return {q.name: ca.SX.sym(q.name) for q in VEHICLE + self.all_parameters}
+
+    @cached_property
+    def x1(self) -> ca.SX:
+        return ca.SX.sym("x1")
+
+    @cached_property
+    def x2(self) -> ca.SX:
+        return ca.SX.sym("x2")
+
+    def root_equations(self) -> RootEquations:
+        """Polynomial coefficient form in the symbolic parameters (``self._symbols``)."""
+        return self._eliminated[0]
+
+    @cached_property
+    def _eliminated(self) -> tuple[RootEquations, ca.Function, list[tuple[str, str]], list[int]]:
+        s = ca.SX.sym("s")
+        residuals, unknowns, outputs = self.equations(self._symbols, s)
+        eqs = RootEquations.from_expressions(residuals, unknowns, {"x1": self.x1, "x2": self.x2},
+                                             outputs, s)
+        M, N = eqs.transfers()
+        keys = list(N)
+        polys = [M] + [N[k] for k in keys]
+        lengths = [len(q) for q in polys]
+        flat = [c for q in polys for c in q]
+        pvec = ca.vertcat(*self._symbols.values())
+        coeffs = ca.Function(f"{self.name}_coeffs", [pvec], [ca.vertcat(*flat)])
+        return eqs, coeffs, keys, lengths
+
+    def _transfer_polys(self, p: Mapping[str, ca.SX]) -> tuple[Poly, dict[tuple[str, str], Poly]]:
+        _, coeffs, keys, lengths = self._eliminated
+        flat = coeffs(ca.vertcat(*[p[name] for name in self._symbols]))
+        polys, at = [], 0
+        for n in lengths:
+            polys.append([flat[at + i] for i in range(n)])
+            at += n
+        return polys[0], dict(zip(keys, polys[1:]))
+
+    def eliminated_ports(self, p: Mapping[str, ca.SX], s: C) -> Ports:
+        """Ports from the eliminated root equations (the generic path)."""
+        M, N = self._transfer_polys(p)
+        m = horner(M, s)
+        h = {k: horner(v, s) / m for k, v in N.items()}
+        Z = tuple(tuple(h[(f, x)] for x in INPUTS) for f in ("F1", "F2"))
+        T = tuple(h[(self.travel_output, x)] for x in INPUTS) if self.travel_output else ()
+        return Ports(Z, T)  # type: ignore[arg-type]
+
+    def ports(self, p: Mapping[str, ca.SX], s: C) -> Ports:
+        """Port responses at s; ``p`` must already hold the normalised parameter."""
+        return self.closed_form(p, s) or self.eliminated_ports(p, s)
+
+    def quasi_static_damping(self, p: Mapping[str, ca.SX]) -> ca.SX:
+        """lim_{ω→0} Im Z22(jω)/ω = dZ22/ds at s = 0, from the transfer polynomials."""
+        M, N = self._transfer_polys(p)
+        n = N[("F2", "x2")] + [0.0, 0.0]
+        m = M + [0.0, 0.0]
+        return (n[1] * m[0] - n[0] * m[1]) / (m[0] * m[0])
+
+    def normalise(self, p: Mapping[str, ca.SX]) -> dict[str, ca.SX]:
+        """Add the normalised parameter (Rh) so that the quasi-static damping is b12.
+
+        The quasi-static damping is affine in Rh (an orifice in the flow path
+        adds Rh·area² of damping at low frequency), so two evaluations solve it.
+        """
+        if self.normalised is None:
+            return dict(p)
+        name = self.normalised.name
+        q0 = self.quasi_static_damping({**p, name: 0.0})
+        q1 = self.quasi_static_damping({**p, name: 1.0})
+        return {**p, name: (p["b12"] - q0) / (q1 - q0)}
+
+    def defaults(self) -> dict[str, float]:
+        return {q.name: q.default for q in self.parameters}
+

@@ -1,0 +1,26 @@
+"""The baseline shock absorber: a linear damper, D(s) = b12·s (thesis Eq. 2.1)."""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import casadi as ca
+
+from ..cplx import C
+from .base import Model, Ports
+
+
+class Baseline(Model):
+    """Conventional shock absorber of rate b12 (Table 3-2); no decoupler."""
+
+    name = "baseline"
+    title = "Baseline linear shock absorber"
+    source = "thesis Eq. 2.1, Table 3-2"
+    parameters = ()
+
+    def equations(self, p: Mapping[str, ca.SX], s: ca.SX):
+        force = p["b12"] * s * (self.x2 - self.x1)
+        return [], {}, {"F1": force, "F2": force}
+
+    def closed_form(self, p: Mapping[str, ca.SX], s: C) -> Ports:
+        return Ports.one_port(s * p["b12"])

@@ -1,0 +1,75 @@
+"""PNG plots in the style of the thesis figures (baseline vs modified over the
+grid range, the objective band shaded, the travel against its limit)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; no display on CI or servers
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .quarter_car import METRICS  # noqa: E402
+from .verify import Verification  # noqa: E402
+
+#: file stem → (y label, thesis figures it mirrors)
+FIGURES = {
+    "relative_position": ("|(X2 − Xr)/Xr|", "Fig. 4-15"),
+    "absolute_position": ("|X2/Xr|", "Fig. 4-13"),
+    "absolute_acceleration": ("|s²X2/Xr| (1/s²)", "Fig. 4-14"),
+    "body_acceleration": ("|s²X1/Xr| (1/s²)", "Fig. 3-6"),
+    "dynamic_stiffness": ("|D| = |F/δ| (N/m)", "Fig. 4-7"),
+    "dynamic_damping": ("|D/s| = |F/(sδ)| (N·s/m)", "Fig. 4-8"),
+    "travel": ("|XL/δ| (-)", "Fig. 4-9"),
+}
+
+
+def _figure(title: str, ylabel: str):
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+    ax.set_title(title, fontsize=10)
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    return fig, ax
+
+
+def write_plots(folder: Path, study_name: str, ver: Verification, band_hz: tuple[float, float],
+                travel_limit: float | None, metrics: tuple[str, ...]) -> list[str]:
+    """Write every figure that applies; return the file names."""
+    f = ver.freqs_hz
+    w = 2 * np.pi * f
+    curves = {m: (ver.baseline[m], ver.modified[m]) for m in metrics}
+    D_mod, D_base = ver.modified["Z"][1, 1], ver.baseline["Z"][1, 1]
+    curves["dynamic_stiffness"] = (np.abs(D_base), np.abs(D_mod))
+    curves["dynamic_damping"] = (np.abs(D_base) / w, np.abs(D_mod) / w)
+    written = []
+    for stem, (base, mod) in curves.items():
+        ylabel, fig_ref = FIGURES[stem]
+        what = METRICS.get(stem, stem.replace("_", " "))
+        fig, ax = _figure(f"{study_name}: {what.split(' |')[0]} (cf. thesis {fig_ref})", ylabel)
+        ax.plot(f, base, color="0.35", lw=1.4, label="Baseline")
+        ax.plot(f, mod, color="C0", lw=1.6, label="Modified")
+        if stem in METRICS:
+            ax.axvspan(*band_hz, color="C1", alpha=0.15, label="Objective band")
+        ax.set_xlim(f[0], f[-1])
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(folder / f"{stem}.png")
+        plt.close(fig)
+        written.append(f"{stem}.png")
+    if "travel" in ver.modified:
+        ylabel, fig_ref = FIGURES["travel"]
+        fig, ax = _figure(f"{study_name}: decoupler travel (cf. thesis {fig_ref})", ylabel)
+        ax.plot(f, ver.modified["travel"], color="C0", lw=1.6, label="Decoupler")
+        if travel_limit is not None:
+            ax.axhline(travel_limit, color="C3", ls="--", lw=1.2, label="Max allowed")
+        ax.set_xlim(f[0], f[-1])
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(folder / "travel.png")
+        plt.close(fig)
+        written.append("travel.png")
+    return written

@@ -1,0 +1,214 @@
+"""A study as CasADi functions and as the min–max NLP that IPOPT solves.
+
+The frequency responses are built once per study as CasADi ``Function`` s of
+(tuned parameter values, ω) and mapped over frequency grids; the NLP is the
+epigraph form of the min–max objective
+
+    min t  s.t.  |H(ωᵢ)|²/peak_baseline² ≤ t  (ωᵢ in the objective band),
+                 |X_L/δ(ωⱼ)|² ≤ limit²       (ωⱼ in the travel range),
+                 Ar ≤ k·Ap,  validity (Rh ≥ 0, …) ≥ 0,
+
+in unit-scaled variables (log10 for parameters spanning decades), with exact
+derivatives (IPOPT sees the CasADi Hessian of the Lagrangian).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from .cplx import jw
+from .models import Baseline
+from .quarter_car import responses
+from .study import Study
+
+#: relative step that counts as "the same optimum" across starts
+SAME_OPTIMUM_RTOL = 1e-4
+
+
+def band_grid(lo: float, hi: float, points: int, edges: tuple[tuple[float, float], ...]) -> np.ndarray:
+    """Linear grid over [lo, hi] with the given band edges added exactly."""
+    extra = [e for band in edges for e in band]
+    return np.unique(np.concatenate([np.linspace(lo, hi, points), extra]))
+
+
+class StudyFunctions:
+    """Numeric and symbolic responses of a study's model and of the baseline."""
+
+    def __init__(self, study: Study):
+        self.study = study
+        self.model = study.model
+        self.names = [t.name for t in study.tuned]
+        x = ca.SX.sym("x", len(self.names))
+        w = ca.SX.sym("w")
+        self._x, self._w = x, w
+        p = dict(study.values)
+        p.update({name: x[i] for i, name in enumerate(self.names)})
+        p = self.model.normalise(p)
+        self.p = p
+        self.metrics = study.metrics()
+        self.has_travel = self.model.travel_output is not None
+        ports = self.model.ports(p, jw(w))
+        r = responses(study.vehicle, ports, p, jw(w))
+        metric_abs2 = ca.vertcat(*[r[m].abs2() for m in self.metrics])
+        Z = [z for row in ports.Z for z in row]
+        out = [metric_abs2]
+        if self.has_travel:
+            out.append(r["travel"].abs2())
+        out += [ca.vertcat(*[z.re for z in Z]), ca.vertcat(*[z.im for z in Z])]
+        #: per frequency: |metric|² for each metric, [|travel|²], Re Z (4), Im Z (4)
+        self.pointwise = ca.Function("pointwise", [x, w], [ca.vertcat(*out)])
+        self.metric_abs2 = ca.Function("metric_abs2", [x, w], [metric_abs2])
+        self.travel_abs2 = (ca.Function("travel_abs2", [x, w], [r["travel"].abs2()])
+                            if self.has_travel else None)
+        validity = self.model.validity(p)
+        self.validity_names = list(validity)
+        derived = {self.model.normalised.name: p[self.model.normalised.name]} if self.model.normalised else {}
+        self.derived_names = list(derived)
+        self.derived = ca.Function("derived", [x], [ca.vertcat(*derived.values(), *validity.values(),
+                                                              self.model.quasi_static_damping(p))])
+
+    def physical(self, z: ca.SX | np.ndarray):
+        """Map unit-scaled variables to physical parameter values."""
+        out = []
+        for i, t in enumerate(self.study.tuned):
+            if t.log:
+                out.append(10 ** (math.log10(t.lower) + (math.log10(t.upper) - math.log10(t.lower)) * z[i]))
+            else:
+                out.append(t.lower + (t.upper - t.lower) * z[i])
+        return ca.vertcat(*out) if isinstance(z, (ca.SX, ca.MX)) else np.array(out, dtype=float)
+
+    def evaluate(self, x: np.ndarray, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
+        """All pointwise responses at tuned values x over a frequency grid (Hz)."""
+        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float)
+        vals = np.array(self.pointwise.map(len(omega))(x, omega.reshape(1, -1)))
+        return _unpack(vals, self.metrics, self.has_travel)
+
+    def derived_values(self, x: np.ndarray) -> dict[str, float]:
+        v = np.array(self.derived(x)).ravel()
+        names = self.derived_names + [f"validity: {n}" for n in self.validity_names] + ["quasi_static_damping"]
+        return dict(zip(names, map(float, v)))
+
+
+@dataclass(frozen=True)
+class BaselineResponse:
+    """The baseline absorber (D = b12·s) on the same vehicle, evaluated numerically."""
+
+    study: Study
+
+    def evaluate(self, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
+        w = ca.SX.sym("w")
+        base = Baseline()
+        ports = base.ports(self.study.values, jw(w))
+        r = responses(self.study.vehicle, ports, self.study.values, jw(w))
+        metrics = self.study.metrics()
+        Z = [z for row in ports.Z for z in row]
+        f = ca.Function("baseline", [w], [ca.vertcat(*[r[m].abs2() for m in metrics],
+                                                     *[z.re for z in Z], *[z.im for z in Z])])
+        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float)
+        vals = np.array(f.map(len(omega))(omega.reshape(1, -1)))
+        return _unpack(vals, metrics, False)
+
+
+def _unpack(vals: np.ndarray, metrics: tuple[str, ...] | list[str], has_travel: bool) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    row = 0
+    for m in metrics:
+        out[m] = np.sqrt(vals[row]); row += 1
+    if has_travel:
+        out["travel"] = np.sqrt(vals[row]); row += 1
+    re, im = vals[row:row + 4], vals[row + 4:row + 8]
+    out["Z"] = (re + 1j * im).reshape(2, 2, -1)
+    return out
+
+
+class NLP:
+    """The epigraph NLP of a study over given objective and travel grids.
+
+    Built once; ``solve`` is called for every start (in worker processes too).
+    """
+
+    def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, travel_hz: np.ndarray | None,
+                 baseline_peak: float, screen_iterations: int = 20):
+        study = fns.study
+        self.fns = fns
+        self.band_hz = np.asarray(band_hz)
+        self.travel_hz = None if travel_hz is None else np.asarray(travel_hz)
+        n = len(fns.names)
+        z = ca.SX.sym("z", n)
+        t = ca.SX.sym("t")
+        x = fns.physical(z)
+        obj = study.objective
+        k_metric = fns.metrics.index(obj.metric)
+        wb = 2 * np.pi * self.band_hz.reshape(1, -1)
+        h2 = fns.metric_abs2.map(wb.shape[1])(x, wb)[k_metric, :].T / baseline_peak**2
+        g, lbg, ubg, self.labels = [], [], [], []
+        excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
+
+        def add(expr, lo, hi, label):
+            g.append(expr)
+            lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
+            self.labels.extend([label] * expr.numel())
+            if label != "objective band":
+                excess.append(ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
+
+        if obj.aggregate == "max":
+            self.epigraph = True
+            add(h2 - t, -ca.inf, 0.0, "objective band")
+            f = t
+        else:  # normalised sum: the mean of |H|^power over the band points
+            self.epigraph = False
+            f = ca.sum1(h2 ** (obj.power / 2)) / h2.numel()
+        if self.travel_hz is not None and study.travel_limit is not None:
+            wt = 2 * np.pi * self.travel_hz.reshape(1, -1)
+            tr2 = fns.travel_abs2.map(wt.shape[1])(x, wt).T
+            add(tr2 / study.travel_limit**2, -ca.inf, 1.0, "travel ratio")
+        if study.rod_area_k is not None:
+            p = dict(study.values); p.update({nm: x[i] for i, nm in enumerate(fns.names)})
+            add((p["Ar"] - study.rod_area_k * p["Ap"]) / p["Ap"], -ca.inf, 0.0, "rod area")
+        validity = fns.derived(x)[len(fns.derived_names):len(fns.derived_names) + len(fns.validity_names)]
+        if validity.numel():
+            add(validity, 0.0, ca.inf, "validity")
+        self.baseline_peak = baseline_peak
+        self.n = n
+        self.h2 = ca.Function("h2", [z], [h2])
+        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        variables = ca.vertcat(z, t) if self.epigraph else z
+        nlp = {"x": variables, "f": f, "g": ca.vertcat(*g)}
+        # tol 1e-6: tighter tolerances make IPOPT stall in the degenerate
+        # optimum (several band peaks and bounds active) and report failure
+        options = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
+                   "ipopt.tol": 1e-6, "error_on_fail": False}
+        self.solver = ca.nlpsol("dampopt", "ipopt", nlp, {**options, "ipopt.max_iter": 1000})
+        self.screen_solver = ca.nlpsol("screen", "ipopt", nlp, {**options, "ipopt.max_iter": screen_iterations})
+        peak_or_mean = ca.mmax(h2) if self.epigraph else f
+        #: (objective normalised by the baseline, constraint excess) at z
+        self.merit = ca.Function("merit", [z], [peak_or_mean, ca.mmax(ca.vertcat(*excess))])
+
+    def solve(self, z0: np.ndarray, screen: bool = False) -> dict:
+        """One IPOPT solve from unit-scaled start z0 (a short one when screening)."""
+        solver = self.screen_solver if screen else self.solver
+        z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
+        lbx, ubx = np.zeros(self.n), np.ones(self.n)
+        if self.epigraph:
+            x0 = np.append(z0, float(np.max(np.array(self.h2(z0)))))
+            lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
+        else:
+            x0 = z0
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+        stats = solver.stats()
+        zopt = np.clip(np.array(sol["x"]).ravel()[: self.n], 0.0, 1.0)
+        merit, excess = (float(v) for v in self.merit(zopt))
+        return {"z": zopt, "x": self.fns.physical(zopt), "status": stats["return_status"],
+                "success": bool(stats["success"]), "iterations": int(stats["iter_count"]),
+                "objective": self.denormalise(merit), "violation": max(excess, 0.0)}
+
+    def denormalise(self, merit: float) -> float:
+        """Peak |H| (max) or mean |H|^power (sum) from the normalised merit."""
+        if self.epigraph:
+            return math.sqrt(max(merit, 0.0)) * self.baseline_peak
+        return merit * self.baseline_peak ** self.fns.study.objective.power

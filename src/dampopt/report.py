@@ -1,0 +1,135 @@
+"""``result.json`` (a stable contract: keys are added, never renamed),
+``starts.csv`` rows, and the human summary printed at the end of a run."""
+
+from __future__ import annotations
+
+import platform
+import sys
+from importlib import metadata
+
+import casadi
+import numpy as np
+
+from .multistart import StartRecord
+from .runner import Outcome
+from .verify import TOLERANCE
+
+
+def versions() -> dict[str, str]:
+    def ver(pkg: str) -> str:
+        try:
+            return metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            return "not installed"
+    return {"dampopt": ver("dampopt"), "casadi": casadi.__version__, "numpy": np.__version__,
+            "python": sys.version.split()[0], "platform": platform.platform()}
+
+
+def result_dict(o: Outcome) -> dict:
+    s, v = o.study, o.verification
+    params = s.parameters
+    values = dict(s.values)
+    values.update({name: float(x) for name, x in zip((t.name for t in s.tuned), o.x)})
+    units = {name: q.unit for name, q in params.items()}
+    if s.model.normalised:
+        name = s.model.normalised.name
+        values[name] = v.derived[name]
+        units[name] = s.model.normalised.unit
+    ok = v.feasible
+    constraints = {
+        "travel_ratio_max": v.travel_max,
+        "travel_ratio_at_hz": v.travel_at_hz,
+        "travel_ratio_limit": s.travel_limit,
+        "travel_range_hz": list(s.travel_range_hz) if s.travel_range_hz else None,
+        "rod_area_ratio": v.rod_area_ratio,
+        "rod_area_limit": s.rod_area_k,
+        "tolerance": TOLERANCE,
+        "satisfied": ok,
+        "violations": v.violations,
+    }
+    records = o.records
+    converged = sum(1 for r in records if r.success and r.violation <= 1e-6)
+    multistart = {
+        "starts": len(records), "candidates_screened": o.candidates,
+        "screen_iterations": s.screen_iterations if o.candidates > len(records) else 0,
+        "converged": converged, "at_best": o.at_best, "wall_s": round(o.wall_s, 3),
+        "median_start_s": float(np.median([r.time_s for r in records])) if records else None,
+        "workers": o.workers, "seed": s.seed,
+    }
+    reference = dict(s.reference)
+    if "improvement_pct" in reference:
+        reference["ours_minus_thesis_pct_points"] = {
+            m: round(v.improvement_pct[m] - x, 3) for m, x in reference["improvement_pct"].items()}
+    return {
+        "study": s.name,
+        "model": s.model.name,
+        "model_title": s.model.title,
+        "model_source": s.model.source,
+        "mode": o.mode,
+        "config": s.path,
+        "description": s.description,
+        "vehicle": s.vehicle,
+        "parameters": values,
+        "units": units,
+        "tuned": [t.name for t in s.tuned],
+        "bounds": {t.name: {"lower": t.lower, "upper": t.upper, "scale": "log" if t.log else "linear"}
+                   for t in s.tuned},
+        "objective": {"metric": s.objective.metric, "band_hz": list(s.objective.band_hz),
+                      "aggregate": s.objective.aggregate, "power": s.objective.power,
+                      "value": v.objective_value, "baseline_value": v.baseline_value},
+        "improvement_pct": v.improvement_pct,
+        "constraints": constraints,
+        "harshness": v.harshness,
+        "passive": v.passive,
+        "quasi_static_damping_Ns_per_m": v.derived.get("quasi_static_damping"),
+        "verification": {
+            "grid_points": int(len(v.freqs_hz)),
+            "grid_range_hz": list(s.grid_range_hz),
+            "optimiser_grid": o.optimiser_grid,
+            "refinements_hz": o.refinements,
+            "validity": {k[10:]: x for k, x in v.derived.items() if k.startswith("validity: ")},
+        },
+        "multistart": multistart,
+        "reference": reference,
+        "versions": versions(),
+    }
+
+
+def starts_header(tuned: list[str]) -> list[str]:
+    return (["start", "status", "success", "iterations", "objective", "violation", "time_s"]
+            + [f"start_{n}" for n in tuned] + [f"final_{n}" for n in tuned])
+
+
+def starts_row(r: StartRecord) -> list:
+    return ([r.index, r.status, int(r.success), r.iterations, f"{r.objective:.10g}", f"{r.violation:.3g}",
+             f"{r.time_s:.4f}"] + [f"{x:.10g}" for x in r.x0] + [f"{x:.10g}" for x in r.x])
+
+
+def summary(result: dict, folder: str) -> str:
+    """The lines printed to stdout after a run."""
+    lines = [f"{result['study']} ({result['model_title']}, {result['mode']}): results in {folder}/"]
+    obj = result["objective"]
+    lines.append(f"  objective {obj['aggregate']} {obj['metric']} over {obj['band_hz'][0]:g}-{obj['band_hz'][1]:g} Hz: "
+                 f"{obj['value']:.5g} (baseline {obj['baseline_value']:.5g})")
+    ref = result["reference"].get("improvement_pct", {})
+    for m, x in result["improvement_pct"].items():
+        thesis = f"   thesis {ref[m]:.1f} %" if m in ref else ""
+        lines.append(f"  improvement {m:<22} {x:7.2f} %{thesis}")
+    c = result["constraints"]
+    if c["travel_ratio_max"] is not None:
+        lim = f" (limit {c['travel_ratio_limit']:g})" if c["travel_ratio_limit"] else ""
+        lines.append(f"  travel ratio max |XL/δ| {c['travel_ratio_max']:.4f} at {c['travel_ratio_at_hz']:.2f} Hz{lim}")
+    if c["rod_area_ratio"] is not None:
+        lim = f" (limit {c['rod_area_limit']:g})" if c["rod_area_limit"] else ""
+        lines.append(f"  rod area Ar/Ap {c['rod_area_ratio']:.4f}{lim}")
+    h, p = result["harshness"], result["passive"]
+    lines.append(f"  harshness max |D|/|D_baseline| {h['value']:.4f} over {h['band_hz'][0]:g}-{h['band_hz'][1]:g} Hz; "
+                 f"passive: {'yes' if p['passive'] else 'NO (delivers power at %.3g Hz)' % p['worst_hz']}")
+    lines.append(f"  verified on {result['verification']['grid_points']} frequencies; constraints "
+                 + ("satisfied" if c["satisfied"] else "VIOLATED: " + "; ".join(c["violations"])))
+    ms = result["multistart"]
+    if ms["starts"]:
+        lines.append(f"  multistart: {ms['at_best']}/{ms['starts']} starts at the best optimum "
+                     f"({ms['candidates_screened']} screened), {ms['wall_s']:.1f} s on {ms['workers']} workers")
+    return "\n".join(lines)
+
