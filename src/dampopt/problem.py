@@ -150,6 +150,7 @@ class NLP:
         excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
 
         def add(expr, lo, hi, label):
+            expr = ca.SX(expr)  # a constraint on fixed values only is a constant
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
             self.labels.extend([label] * expr.numel())

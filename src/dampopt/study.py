@@ -295,6 +295,9 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
         if "k" not in ra:
             raise r.fail("constraints.rod_area.k", "missing (required): the limit Ar <= k·Ap")
         rod_k = r.number(ra["k"], "constraints.rod_area.k", lambda v: 0 < v < 1, "in (0, 1)")
+        if not {"Ar", "Ap"} & {t.name for t in tuned} and values["Ar"] > rod_k * values["Ap"]:
+            raise r.fail("constraints.rod_area.k", f"the fixed Ar = {values['Ar']:g} m^2 exceeds "
+                         f"{rod_k:g}·Ap = {rod_k * values['Ap']:g} m^2")
 
     ms = r.mapping(cfg.get("multistart") or {}, "multistart",
                    ("starts", "seed", "screen_factor", "screen_iterations"))

@@ -169,3 +169,21 @@ class Model:
     def defaults(self) -> dict[str, float]:
         return {q.name: q.default for q in self.parameters}
 
+
+    def numeric(self, values: Mapping[str, float], freqs_hz, eliminated: bool = False):
+        """Port responses for numeric parameter values over frequencies (Hz):
+        ``(Z, T)`` with Z of shape 2×2×N and T of shape k×N (k = 0 or 2).
+        ``values`` must hold every parameter, including the normalised one.
+        ``eliminated`` forces the generic path (to check a closed form)."""
+        import numpy as np
+
+        w = ca.SX.sym("w")
+        s = jw(w)
+        ports = self.eliminated_ports(values, s) if eliminated else self.ports(values, s)
+        flat = [z for row in ports.Z for z in row] + list(ports.T)
+        f = ca.Function("numeric", [w], [ca.vertcat(*[z.re for z in flat], *[z.im for z in flat])])
+        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float).reshape(1, -1)
+        out = np.array(f.map(omega.shape[1])(omega))
+        k = len(flat)
+        c = out[:k] + 1j * out[k:]
+        return c[:4].reshape(2, 2, -1), c[4:]

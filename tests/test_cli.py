@@ -1,0 +1,128 @@
+"""The command line: good runs write the result contract atomically; bad input
+gets one line on stderr naming the file and key, exit 2, and no results."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+GOOD = """
+model: modelA
+tuned:
+  AL: [0.001, 0.1]
+  mL: [0, 0.5]
+objective: {metric: relative_position, band_hz: [12, 16]}
+constraints: {travel_ratio: {limit: 2}, rod_area: {k: 0.625}}
+multistart: {starts: 2, seed: 3, screen_factor: 1}
+"""
+
+
+def dampopt(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "dampopt", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def write(tmp_path: Path, text: str, name="study.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+BAD = {
+    "unknown model": (GOOD.replace("model: modelA", "model: modelZ"), "model", "unknown model"),
+    "unknown key": (GOOD + "colour: blue\n", "colour", "unknown key"),
+    "misspelt key": (GOOD.replace("objective:", "objectve:"), "objectve", "did you mean 'objective'"),
+    "misspelt nested key": (GOOD.replace("band_hz", "band"), "objective.band", "unknown key"),
+    "lower >= upper": (GOOD.replace("AL: [0.001, 0.1]", "AL: [0.1, 0.001]"), "tuned.AL.lower", "lower < upper"),
+    "non-positive mass": (GOOD + "fixed: {m2: 0}\n", "fixed.m2", "must be > 0"),
+    "non-positive area": (GOOD + "fixed: {Ap: -0.002}\n", "fixed.Ap", "must be > 0"),
+    "zero area bound": (GOOD.replace("AL: [0.001, 0.1]", "AL: [0, 0.1]"), "tuned.AL.lower", "must be > 0"),
+    "band outside grid": (GOOD.replace("[12, 16]", "[12, 40]"), "objective.band_hz", "outside"),
+    "malformed YAML": (GOOD + "tuned: [unclosed\n", "", "malformed YAML"),
+    "tuning rho": (GOOD.replace("mL: [0, 0.5]", "rho: [900, 1100]"), "tuned.rho", "fixed property"),
+    "tuning Rh": (GOOD.replace("mL: [0, 0.5]", "Rh: [1, 1e9]"), "tuned.Rh", "quasi-static"),
+    "unknown parameter": (GOOD.replace("mL: [0, 0.5]", "mLL: [0, 0.5]"), "tuned.mLL", "did you mean 'mL'"),
+    "not a number": (GOOD.replace("limit: 2", "limit: two"), "constraints.travel_ratio.limit", "expected a number"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_config_one_line_exit_2_nothing_written(tmp_path, case):
+    text, key, message = BAD[case]
+    cfg = write(tmp_path, text)
+    for cmd in (["run"], ["evaluate", "--params", "thesis"]):
+        r = dampopt(*cmd, cfg, cwd=tmp_path)
+        assert r.returncode == 2, r.stderr
+        assert r.stdout == ""
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1, r.stderr
+        assert "Traceback" not in r.stderr
+        assert str(cfg) in lines[0] and message in lines[0]
+        if key:
+            assert f": {key}:" in lines[0]
+        assert not (tmp_path / "results").exists()
+
+
+def test_missing_file(tmp_path):
+    r = dampopt("run", tmp_path / "nope.yaml", cwd=tmp_path)
+    assert r.returncode == 2 and "nope.yaml: no such file" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "results").exists()
+
+
+def test_bad_params_file(tmp_path):
+    cfg = write(tmp_path, GOOD)
+    for content, message in [("{not json", "not readable JSON"), ('{"AL": 0.002}', "missing"),
+                             ('{"AL": 0.002, "mL": 0.1, "kB": 3}', "not a tuned parameter"),
+                             ('{"AL": -1, "mL": 0.1}', "must be > 0")]:
+        pf = write(tmp_path, content, "p.json")
+        r = dampopt("evaluate", cfg, "--params", pf, cwd=tmp_path)
+        assert r.returncode == 2 and message in r.stderr and str(pf) in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1
+    r = dampopt("evaluate", cfg, "--params", "thesis", cwd=tmp_path)  # no reference.optimum
+    assert r.returncode == 2 and "reference.optimum" in r.stderr
+
+
+CONTRACT = {"study", "model", "parameters", "tuned", "objective", "improvement_pct", "constraints",
+            "verification", "multistart", "reference", "versions"}
+
+
+def test_run_and_evaluate_write_the_result_contract(tmp_path):
+    cfg = write(tmp_path, GOOD)
+    r = dampopt("run", cfg, "--quiet", "--workers", "1", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "results" / "study"
+    res = json.loads((out / "result.json").read_text())
+    assert CONTRACT <= set(res)
+    assert {"metric", "band_hz", "value", "baseline_value"} <= set(res["objective"])
+    assert {"travel_ratio_max", "travel_ratio_limit", "rod_area_ratio", "rod_area_limit"} <= set(res["constraints"])
+    assert {"starts", "converged", "at_best", "wall_s"} <= set(res["multistart"])
+    assert res["verification"]["grid_points"] >= 10_000
+    assert set(res["improvement_pct"]) == {"relative_position", "absolute_position", "absolute_acceleration"}
+    assert "Rh" in res["parameters"] and "m2" in res["parameters"]
+    rows = (out / "starts.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 2 and rows[0].startswith("start,status")
+    assert {"relative_position.png", "travel.png", "dynamic_stiffness.png"} <= {p.name for p in out.iterdir()}
+    # evaluate the optimum just found, from its result.json, into --out
+    r = dampopt("evaluate", cfg, "--params", out / "result.json", "--out", tmp_path / "ev", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    ev = json.loads((tmp_path / "ev" / "result.json").read_text())
+    assert ev["mode"] == "evaluate"
+    assert ev["improvement_pct"]["relative_position"] == pytest.approx(res["improvement_pct"]["relative_position"], abs=1e-9)
+    assert not [p for p in tmp_path.rglob(".*partial")]
+
+
+def test_failed_run_leaves_no_folder(tmp_path, monkeypatch):
+    """A run that dies while writing leaves neither the folder nor a staging copy."""
+    from dampopt import cli
+
+    def boom(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "write_plots", boom)
+    cfg = write(tmp_path, GOOD)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", str(cfg), "--quiet", "--workers", "1"]) == 130
+    assert not (tmp_path / "results" / "study").exists()
+    assert not list((tmp_path / "results").glob(".*"))
