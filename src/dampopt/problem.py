@@ -180,6 +180,8 @@ class NLP:
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         variables = ca.vertcat(z, t) if self.epigraph else z
         nlp = {"x": variables, "f": f, "g": ca.vertcat(*g)}
+        #: the NLP's functions, for solvers other than IPOPT (benchmarks)
+        self.functions = ca.Function("nlp", [variables], [f, ca.vertcat(*g)])
         # tol 1e-6: tighter tolerances make IPOPT stall in the degenerate
         # optimum (several band peaks and bounds active) and report failure
         options = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
