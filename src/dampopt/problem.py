@@ -146,14 +146,13 @@ class NLP:
         k_metric = fns.metrics.index(obj.metric)
         wb = 2 * np.pi * self.band_hz.reshape(1, -1)
         h2 = fns.metric_abs2.map(wb.shape[1])(x, wb)[k_metric, :].T / baseline_peak**2
-        g, lbg, ubg, self.labels = [], [], [], []
+        g, lbg, ubg = [], [], []
         excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
 
         def add(expr, lo, hi, label):
             expr = ca.SX(expr)  # a constraint on fixed values only is a constant
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
-            self.labels.extend([label] * expr.numel())
             if label != "objective band":
                 excess.append(ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
 

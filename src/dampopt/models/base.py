@@ -166,9 +166,6 @@ class Model:
         q1 = self.quasi_static_damping({**p, name: 1.0})
         return {**p, name: (p["b12"] - q0) / (q1 - q0)}
 
-    def defaults(self) -> dict[str, float]:
-        return {q.name: q.default for q in self.parameters}
-
 
     def numeric(self, values: Mapping[str, float], freqs_hz, eliminated: bool = False):
         """Port responses for numeric parameter values over frequencies (Hz):
