@@ -67,3 +67,48 @@ def random_model_a(rng: np.random.Generator) -> dict:
             p["Rh"] = rh_quasi_static(p)
             if p["Rh"] > 0:
                 return p
+
+
+def model_b_solve(p: dict, freqs_hz: np.ndarray, published: bool, x1: float = 0.0,
+                  x2: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Model B driven by X1, X2 (default: chassis grounded, X2 = 1): F2, F1 and
+    the travel (absolute xL for the published equations, xL + x2 for the
+    corrected ones), from Eqs. 4.20-4.24 in their flow form (model-facts note).
+
+    Unknowns u = [xT, xL, PT, PB, PL, QL, Qh, vT, vB]."""
+    AL, Ap, Ar, CL, kT, mL, RL, Rh = (p[k] for k in ("AL", "Ap", "Ar", "CL", "kT", "mL", "RL", "Rh"))
+    IL = mL / AL**2
+    s = 2j * np.pi * np.asarray(freqs_hz)
+    n = len(s)
+    xT, xL, PT, PB, PL, QL, Qh, vT, vB = range(9)
+    A = np.zeros((n, 9, 9), complex)
+    b = np.zeros((n, 9), complex)
+    # 4.22: PB − PL = IL·s·QL + RL·(QL + AL·s·x2); CL·s·PL = QL (+ AL·s·x2 corrected); QL = AL·s·xL
+    A[:, 0, PB] = 1; A[:, 0, PL] = -1; A[:, 0, QL] = -(IL * s + RL); b[:, 0] = RL * AL * s * x2
+    A[:, 1, PL] = CL * s; A[:, 1, QL] = -1; b[:, 1] = 0 if published else AL * s * x2
+    A[:, 2, QL] = 1; A[:, 2, xL] = -AL * s
+    # 4.23: vT + vB = 0; vB = Ap(ẋ1 − ẋ2) + AL(ẋL + ẋ2); vT = (Ap − Ar)(ẋT − ẋ1)
+    A[:, 3, vT] = 1; A[:, 3, vB] = 1
+    A[:, 4, vB] = 1; A[:, 4, xL] = -AL * s; b[:, 4] = Ap * s * x1 + (-Ap + AL) * s * x2
+    A[:, 5, vT] = 1; A[:, 5, xT] = -(Ap - Ar) * s; b[:, 5] = -(Ap - Ar) * s * x1
+    # 4.24: PT(Ap − Ar) = kT(xT − x2); PB − PT = Rh·Qh; Qh = −vT (published) or +vT
+    A[:, 6, PT] = Ap - Ar; A[:, 6, xT] = -kT; b[:, 6] = -kT * x2
+    A[:, 7, PB] = 1; A[:, 7, PT] = -1; A[:, 7, Qh] = -Rh
+    A[:, 8, Qh] = 1; A[:, 8, vT] = 1 if published else -1
+    u = np.linalg.solve(A, b[..., None])[..., 0]
+    F1 = u[:, PB] * Ap - u[:, PT] * (Ap - Ar)
+    F2 = ((u[:, PB] - u[:, PL]) * (Ap - AL) + u[:, PL] * Ap + AL * RL * (u[:, QL] + AL * s * x2)
+          - kT * (u[:, xT] - x2))
+    travel = u[:, xL] if published else u[:, xL] + x2
+    return F2, F1, travel
+
+
+def random_model_b(rng: np.random.Generator) -> dict:
+    """Random Model B parameters within the Table 4-6 bounds (AL < Ap, Ar < 5/8·Ap)."""
+    while True:
+        p = dict(VEHICLE)
+        p.update(AL=10 ** rng.uniform(-3, -1), Ap=rng.uniform(7e-4, 4e-3), Ar=10 ** rng.uniform(np.log10(2e-5), -3),
+                 CL=10 ** rng.uniform(np.log10(2e-10), np.log10(0.02)), kT=10 ** rng.uniform(1, 4),
+                 mL=rng.uniform(0, 0.5), RL=10 ** rng.uniform(np.log10(150), np.log10(4e8)), rho=1000.0)
+        if p["Ar"] < 0.625 * p["Ap"] and p["AL"] < p["Ap"]:
+            return p

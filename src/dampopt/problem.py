@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 
 from .cplx import jw
-from .models import Baseline
+from .models import Baseline, Ports
 from .quarter_car import responses
 from .study import Study
 
@@ -53,7 +53,7 @@ class StudyFunctions:
         self.metrics = study.metrics()
         self.has_travel = self.model.travel_output is not None
         ports = self.model.ports(p, jw(w))
-        r = responses(study.vehicle, ports, p, jw(w))
+        r = responses(study.vehicle, ports, p, jw(w), self.model.includes_spring, self.model.travel_reference)
         metric_abs2 = ca.vertcat(*[r[m].abs2() for m in self.metrics])
         Z = [z for row in ports.Z for z in row]
         out = [metric_abs2]
@@ -65,6 +65,8 @@ class StudyFunctions:
         self.metric_abs2 = ca.Function("metric_abs2", [x, w], [metric_abs2])
         self.travel_abs2 = (ca.Function("travel_abs2", [x, w], [r["travel"].abs2()])
                             if self.has_travel else None)
+        #: |D|² of the modified absorber, D = Z22 (with the spring for external designs)
+        self.stiffness_abs2 = ca.Function("stiffness_abs2", [x, w], [ports.Z[1][1].abs2()])
         validity = self.model.validity(p)
         self.validity_names = list(validity)
         derived = {self.model.normalised.name: p[self.model.normalised.name]} if self.model.normalised else {}
@@ -101,10 +103,15 @@ class BaselineResponse:
     study: Study
 
     def evaluate(self, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
+        """Baseline responses; its Z22 includes k12 when the study's model
+        includes the spring, so that harshness compares like with like."""
         w = ca.SX.sym("w")
         base = Baseline()
         ports = base.ports(self.study.values, jw(w))
         r = responses(self.study.vehicle, ports, self.study.values, jw(w))
+        if self.study.model.includes_spring:
+            k = self.study.values["k12"]
+            ports = Ports(tuple(tuple(z + k * sgn for z, sgn in zip(row, (-1.0, 1.0))) for row in ports.Z), ())
         metrics = self.study.metrics()
         Z = [z for row in ports.Z for z in row]
         f = ca.Function("baseline", [w], [ca.vertcat(*[r[m].abs2() for m in metrics],
@@ -133,7 +140,7 @@ class NLP:
     """
 
     def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, travel_hz: np.ndarray | None,
-                 baseline_peak: float, screen_iterations: int = 20):
+                 baseline_peak: float, screen_iterations: int = 20, harshness_hz: np.ndarray | None = None):
         study = fns.study
         self.fns = fns
         self.band_hz = np.asarray(band_hz)
@@ -167,6 +174,11 @@ class NLP:
             wt = 2 * np.pi * self.travel_hz.reshape(1, -1)
             tr2 = fns.travel_abs2.map(wt.shape[1])(x, wt).T
             add(tr2 / study.travel_limit**2, -ca.inf, 1.0, "travel ratio")
+        if harshness_hz is not None and study.harshness_epsilon is not None:
+            wh = 2 * np.pi * np.asarray(harshness_hz).reshape(1, -1)
+            base2 = np.abs(BaselineResponse(study).evaluate(np.asarray(harshness_hz))["Z"][1, 1]) ** 2
+            d2 = fns.stiffness_abs2.map(wh.shape[1])(x, wh).T
+            add(d2 / ((1 + study.harshness_epsilon) ** 2 * base2), -ca.inf, 1.0, "harshness")
         if study.rod_area_k is not None:
             p = dict(study.values); p.update({nm: x[i] for i, nm in enumerate(fns.names)})
             add((p["Ar"] - study.rod_area_k * p["Ap"]) / p["Ap"], -ca.inf, 0.0, "rod area")

@@ -37,11 +37,15 @@ def metrics_available(vehicle: str) -> tuple[str, ...]:
     return names if vehicle == "free" else names[:-1]
 
 
-def responses(vehicle: str, ports: Ports, p: Mapping, s: C) -> dict[str, C]:
-    """Complex metric transfers, plus ``travel`` (X_L per unit compression) when the
-    model has a decoupler."""
+def responses(vehicle: str, ports: Ports, p: Mapping, s: C, spring_in_ports: bool = False,
+              travel_per: str = "stroke") -> dict[str, C]:
+    """Complex metric transfers, plus ``travel`` when the model has a decoupler:
+    X_L per unit compression (``travel_per="stroke"``) or per unit road input
+    (``"road"``). ``spring_in_ports``: the ports already hold the spring k12
+    (the external mount design), so it is not added again."""
     (Z11, Z12), (Z21, Z22) = ports.Z
-    m1, m2, k12, k2r = p["m1"], p["m2"], p["k12"], p["k2r"]
+    m1, m2, k2r = p["m1"], p["m2"], p["k2r"]
+    k12 = 0.0 if spring_in_ports else p["k12"]
     s2 = s * s
     if vehicle == "grounded":
         X1 = C(0.0, 0.0)
@@ -61,7 +65,11 @@ def responses(vehicle: str, ports: Ports, p: Mapping, s: C) -> dict[str, C]:
     }
     if vehicle == "free":
         out["body_acceleration"] = s2 * X1
-    if ports.T:  # grounded: X1 = 0, so the stroke is X2 itself
-        out["travel"] = (ports.T[1] if vehicle == "grounded"
-                         else (ports.T[0] * X1 + ports.T[1] * X2) / (X2 - X1))
+    if ports.T:
+        if vehicle == "grounded":  # X1 = 0: the stroke is X2 itself
+            XL = ports.T[1] * X2
+            out["travel"] = XL if travel_per == "road" else ports.T[1]
+        else:
+            XL = ports.T[0] * X1 + ports.T[1] * X2
+            out["travel"] = XL if travel_per == "road" else XL / (X2 - X1)
     return out

@@ -31,7 +31,7 @@ class Outcome:
     wall_s: float = 0.0
     workers: int = 1
     optimiser_grid: dict = field(default_factory=dict)
-    refinements: list[list[float]] = field(default_factory=list)
+    refinements: list[dict[str, list[float]]] = field(default_factory=list)
     at_best: int = 0
     candidates: int = 0
 
@@ -47,14 +47,17 @@ class Grids:
                        if study.travel_limit is not None else None)
         if self.travel is not None:
             self.travel = self.travel[(self.travel >= rng[0]) & (self.travel <= rng[1])]
+        self.harshness = (np.geomspace(*study.harshness_band_hz, study.harshness_points)
+                          if study.harshness_epsilon is not None else None)
 
     @property
     def points(self) -> int:
-        return len(self.band) + (0 if self.travel is None else len(self.travel))
+        return len(self.band) + sum(len(g) for g in (self.travel, self.harshness) if g is not None)
 
     def describe(self) -> dict:
         return {"band_points": int(len(self.band)),
-                "travel_points": 0 if self.travel is None else int(len(self.travel))}
+                "travel_points": 0 if self.travel is None else int(len(self.travel)),
+                "harshness_points": 0 if self.harshness is None else int(len(self.harshness))}
 
 
 def _baseline_peak(study: Study, freqs: np.ndarray) -> float:
@@ -71,7 +74,7 @@ def optimise(study: Study, workers: int | None = None,
     fns = StudyFunctions(study)
     grids = Grids(study)
     peak = _baseline_peak(study, grids.band)
-    nlp = NLP(fns, grids.band, grids.travel, peak, study.screen_iterations)
+    nlp = NLP(fns, grids.band, grids.travel, peak, study.screen_iterations, grids.harshness)
     records, candidates = solve_starts(nlp, starts or study.starts, study.seed, study.screen_factor,
                                        workers, on_record)
     best = best_record(records)
@@ -82,18 +85,19 @@ def optimise(study: Study, workers: int | None = None,
                   and r.objective <= best.objective * (1 + SAME_OPTIMUM_RTOL))
     x, z = best.x, np.asarray([t.to_unit(v) for t, v in zip(study.tuned, best.x)])
     ver = verify(fns, x, grids.points)
-    refinements: list[list[float]] = []
-    travel = grids.travel
-    while ver.worst_travel_hz and len(refinements) < MAX_REFINEMENTS:
-        refinements.append(ver.worst_travel_hz)
-        travel = np.unique(np.concatenate([travel, ver.worst_travel_hz]))
-        r = NLP(fns, grids.band, travel, peak).solve(z)
+    refinements: list[dict[str, list[float]]] = []
+    extra = {"travel": grids.travel, "harshness": grids.harshness}
+    while ver.worst_hz and len(refinements) < MAX_REFINEMENTS:
+        refinements.append(ver.worst_hz)
+        for kind, freqs in ver.worst_hz.items():
+            extra[kind] = np.unique(np.concatenate([extra[kind], freqs]))
+        r = NLP(fns, grids.band, extra["travel"], peak, study.screen_iterations, extra["harshness"]).solve(z)
         if r["violation"] > 1e-6:
             break
         x, z = r["x"], r["z"]
         ver = verify(fns, x, grids.points)
     desc = grids.describe()
-    desc["travel_points_after_refinement"] = 0 if travel is None else int(len(travel))
+    desc.update({f"{k}_points_after_refinement": int(len(v)) for k, v in extra.items() if v is not None})
     return Outcome(study, "optimise", np.asarray(x), ver, records, time.perf_counter() - t_start,
                    workers, desc, refinements, at_best, candidates)
 

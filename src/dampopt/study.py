@@ -75,6 +75,9 @@ class Study:
     seed: int
     screen_factor: int
     screen_iterations: int
+    harshness_band_hz: tuple[float, float] = (30.0, 150.0)
+    harshness_epsilon: float | None = None  # harshness <= 1 + ε when set
+    harshness_points: int = 40
     reference: dict[str, Any] = field(default_factory=dict)
     description: str = ""
 
@@ -164,7 +167,7 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
-TOP_KEYS = ("study", "description", "model", "vehicle", "fixed", "tuned", "objective",
+TOP_KEYS = ("study", "description", "model", "variant", "vehicle", "fixed", "tuned", "objective",
             "constraints", "grid", "multistart", "reference")
 
 
@@ -201,7 +204,10 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
     if model_name not in MODELS:
         raise r.fail("model", f"unknown model {model_name!r}{_suggest(str(model_name), list(MODELS))}; "
                      f"expected one of: {', '.join(MODELS)}")
-    model = MODELS[model_name]()
+    cls = MODELS[model_name]
+    if "variant" in cfg and not cls.variants:
+        raise r.fail("variant", f"{model_name} has no variants")
+    model = cls(r.choice(cfg["variant"], "variant", cls.variants) if "variant" in cfg else None)
     vehicle = r.choice(cfg.get("vehicle", "grounded"), "vehicle", VEHICLES)
     params = {q.name: q for q in VEHICLE + model.parameters}
     derived = model.normalised.name if model.normalised else None
@@ -276,7 +282,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
         aggregate=r.choice(obj.get("aggregate", "max"), "objective.aggregate", ("max", "sum")),
         power=r.number(obj.get("power", 1.0), "objective.power", lambda v: v > 0, "> 0"))
 
-    cons = r.mapping(cfg.get("constraints") or {}, "constraints", ("travel_ratio", "rod_area"))
+    cons = r.mapping(cfg.get("constraints") or {}, "constraints", ("travel_ratio", "rod_area", "harshness"))
     travel_limit = travel_range = None
     if cons.get("travel_ratio") is not None:
         tr = r.mapping(cons["travel_ratio"], "constraints.travel_ratio", ("limit", "range_hz"))
@@ -299,6 +305,14 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
             raise r.fail("constraints.rod_area.k", f"the fixed Ar = {values['Ar']:g} m^2 exceeds "
                          f"{rod_k:g}·Ap = {rod_k * values['Ap']:g} m^2")
 
+    harsh = cons.get("harshness", {} if model.harshness_by_default else False)
+    harshness_band, harshness_eps, harshness_points = (30.0, 150.0), None, 40
+    if harsh not in (False, None):
+        h = r.mapping(harsh, "constraints.harshness", ("epsilon", "band_hz", "points"))
+        harshness_eps = r.number(h.get("epsilon", 0.01), "constraints.harshness.epsilon", lambda v: v >= 0, ">= 0")
+        harshness_band = r.band(h.get("band_hz", [30.0, 150.0]), "constraints.harshness.band_hz")
+        harshness_points = r.integer(h.get("points", 40), "constraints.harshness.points", 2)
+
     ms = r.mapping(cfg.get("multistart") or {}, "multistart",
                    ("starts", "seed", "screen_factor", "screen_iterations"))
     starts = r.integer(ms.get("starts", 32), "multistart.starts", 1)
@@ -317,7 +331,9 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
                  tuned=tuple(tuned), objective=objective, travel_limit=travel_limit,
                  travel_range_hz=travel_range, rod_area_k=rod_k, grid_range_hz=grid_range,
                  grid_points=grid_points, band_points=band_points, starts=starts, seed=seed,
-                 screen_factor=screen_factor, screen_iterations=screen_iterations, reference=reference,
+                 screen_factor=screen_factor, screen_iterations=screen_iterations,
+                 harshness_band_hz=harshness_band, harshness_epsilon=harshness_eps,
+                 harshness_points=harshness_points, reference=reference,
                  description=description)
 
 

@@ -4,8 +4,10 @@ Every reported number comes from here: a dense grid (≥ 20× the optimiser's
 points and ≥ 10 000 over the grid range), constraints re-checked on it, and
 two physical checks over wider bands:
 
-* ``harshness``: max |D_modified(jω)| / |D_baseline(jω)| over 30–150 Hz, with
-  D = Z22, the dynamic stiffness the wheel sees (thesis Fig. 1-1);
+* ``harshness``: max |D_modified(jω)| / |D_baseline(jω)| over the study's
+  harshness band (30–150 Hz by default), with D = Z22, the dynamic stiffness
+  the wheel sees (thesis Fig. 1-1); for a design whose ports include the
+  spring k12 (the external mount), the baseline is k12 + b12·s;
 * ``passive``: the absorber never delivers power over 0.01–1000 Hz. With
   forces applied *on* the absorber f = G·X, G = [[−Z11, −Z12], [Z21, Z22]],
   the mean power it absorbs is (ω/2)·Xᴴ·[(G − Gᴴ)/2j]·X, so passivity is
@@ -24,7 +26,7 @@ from .problem import BaselineResponse, StudyFunctions, band_grid
 MIN_DENSE_POINTS = 10_000
 DENSE_FACTOR = 20
 TOLERANCE = 0.005  # a constraint may exceed its limit by 0.5 % on the dense grid
-HARSHNESS_BAND_HZ = (30.0, 150.0)
+HARSHNESS_POINTS = 2001
 PASSIVITY_BAND_HZ = (0.01, 1000.0)
 PASSIVITY_POINTS = 4001
 
@@ -44,7 +46,8 @@ class Verification:
     passive: dict
     derived: dict[str, float]
     violations: list[str] = field(default_factory=list)
-    worst_travel_hz: list[float] = field(default_factory=list)
+    #: per grid constraint ("travel", "harshness"): frequencies where it is exceeded, worst first
+    worst_hz: dict[str, list[float]] = field(default_factory=dict)
 
     @property
     def feasible(self) -> bool:
@@ -99,7 +102,7 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int) -> Verific
     value = aggregate(mod[obj.metric][band], obj.aggregate, obj.power)
     base_value = aggregate(bas[obj.metric][band], obj.aggregate, obj.power)
 
-    violations, worst = [], []
+    violations, worst = [], {}
     travel_max = travel_at = None
     if fns.has_travel:
         rng = study.travel_range_hz or study.grid_range_hz
@@ -109,7 +112,7 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int) -> Verific
         travel_max, travel_at = float(tr[k]), float(f[sel][k])
         if study.travel_limit is not None and travel_max > study.travel_limit * (1 + TOLERANCE):
             violations.append(f"travel ratio {travel_max:.4f} > {study.travel_limit:g} at {travel_at:.3f} Hz")
-            worst = _local_maxima(f[sel], tr, study.travel_limit)
+            worst["travel"] = _local_maxima(f[sel], tr, study.travel_limit)
     values = dict(study.values)
     values.update(dict(zip(fns.names, map(float, x))))
     rod = values["Ar"] / values["Ap"] if {"Ar", "Ap"} <= set(values) else None
@@ -120,11 +123,15 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int) -> Verific
         if name.startswith("validity: ") and v < -1e-9:
             violations.append(f"{name[10:]} fails ({v:.3g})")
 
-    fh = np.geomspace(*HARSHNESS_BAND_HZ, 2001)
+    fh = np.geomspace(*study.harshness_band_hz, HARSHNESS_POINTS)
     ratio = np.abs(fns.evaluate(x, fh)["Z"][1, 1]) / np.abs(base.evaluate(fh)["Z"][1, 1])
     j = int(np.argmax(ratio))
-    harshness = {"value": float(ratio[j]), "at_hz": float(fh[j]), "band_hz": list(HARSHNESS_BAND_HZ),
-                 "points": len(fh)}
+    eps = study.harshness_epsilon
+    harshness = {"value": float(ratio[j]), "at_hz": float(fh[j]), "band_hz": list(study.harshness_band_hz),
+                 "points": len(fh), "limit": None if eps is None else 1 + eps}
+    if eps is not None and ratio[j] > (1 + eps) * (1 + TOLERANCE):
+        violations.append(f"harshness {ratio[j]:.4f} > {1 + eps:g} at {fh[j]:.1f} Hz")
+        worst["harshness"] = _local_maxima(fh, ratio, 1 + eps)
     fp = np.geomspace(*PASSIVITY_BAND_HZ, PASSIVITY_POINTS)
     passive = _passivity(fns.evaluate(x, fp)["Z"], fp)
     return Verification(f, mod, bas, improvement, value, base_value, travel_max, travel_at, rod,

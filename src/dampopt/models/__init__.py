@@ -3,7 +3,8 @@
 from .base import Model, Ports
 from .baseline import Baseline
 from .model_a import ModelA
+from .model_b import ModelB
 
-MODELS: dict[str, type[Model]] = {m.name: m for m in (Baseline, ModelA)}
+MODELS: dict[str, type[Model]] = {m.name: m for m in (Baseline, ModelA, ModelB)}
 
-__all__ = ["MODELS", "Model", "Ports", "Baseline", "ModelA"]
+__all__ = ["MODELS", "Model", "Ports", "Baseline", "ModelA", "ModelB"]

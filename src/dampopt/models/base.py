@@ -64,8 +64,22 @@ class Model:
     parameters: ClassVar[tuple[Parameter, ...]]
     #: a parameter computed from the others by ``normalise`` (not settable)
     normalised: ClassVar[Parameter | None] = None
-    #: names of outputs of the root equations: forces, then the travel output if any
+    #: name of the decoupler-travel output of the root equations, if any
     travel_output: ClassVar[str | None] = None
+    #: what the travel ratio is taken against: the stroke δ = x2 − x1, or the road xr
+    travel_reference: ClassVar[str] = "stroke"
+    #: the model's ports include the suspension spring k12 (then the quarter car
+    #: does not add it again, and harshness compares with k12 + b12·s)
+    includes_spring: ClassVar[bool] = False
+    #: studies of this model bound harshness unless their config says otherwise
+    harshness_by_default: ClassVar[bool] = False
+    #: named variants of the equations (the first is the default)
+    variants: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, variant: str | None = None):
+        if variant is not None and variant not in self.variants:
+            raise ValueError(f"{self.name} has no variant {variant!r}")
+        self.variant = variant or (self.variants[0] if self.variants else None)
 
     # ----- what a model writes ---------------------------------------------------
     def equations(self, p: Mapping[str, ca.SX], s: ca.SX) -> tuple[
@@ -91,6 +105,10 @@ class Model:
     @property
     def all_parameters(self) -> tuple[Parameter, ...]:
         return self.parameters + ((self.normalised,) if self.normalised else ())
+
+    @property
+    def label(self) -> str:
+        return f"{self.name} ({self.variant})" if self.variant else self.name
 
     @cached_property
     def _symbols(self) -> dict[str, ca.SX]:
