@@ -112,3 +112,39 @@ def random_model_b(rng: np.random.Generator) -> dict:
                  mL=rng.uniform(0, 0.5), RL=10 ** rng.uniform(np.log10(150), np.log10(4e8)), rho=1000.0)
         if p["Ar"] < 0.625 * p["Ap"] and p["AL"] < p["Ap"]:
             return p
+
+
+EXTERNAL = {"Rd": 1.17e7, "C2": 2.6e-9, "kr": 225_000.0, "br": 100_000.0, "Ap": 0.0025, "Ad": 0.00066}
+
+
+def external_quarter_car(p: dict, freqs_hz: np.ndarray, grounded: bool = False) -> dict[str, np.ndarray]:
+    """The external-mount quarter car as the model-facts note writes it (four
+    equations of motion in x1, x2, xd, xb), solved for Xr = 1 at each ω.
+    Returns the metrics and |Xd/Xr|."""
+    m1, m2, k12, b12, k2r = (p[k] for k in ("m1", "m2", "k12", "b12", "k2r"))
+    r, k1, k2, bd = p["Ad"] / p["Ap"], p["Ap"] ** 2 / p["C1"], p["Ap"] ** 2 / p["C2"], p["Rd"] * p["Ad"] ** 2
+    kr, br, md = p["kr"], p["br"], p["md"]
+    s = 2j * np.pi * np.asarray(freqs_hz)
+    n = len(s)
+    X1, X2, Xd, Xb = range(4)
+    A = np.zeros((n, 4, 4), complex)
+    b = np.zeros((n, 4), complex)
+    ks = k12 + b12 * s            # spring and shock
+    km = kr + k1 + br * s         # mount rubber and upper chamber
+    # m1 ẍ1 = −(k12 + b12 s)(x1 − xb)   (or x1 = 0 when grounded)
+    if grounded:
+        A[:, 0, X1] = 1
+    else:
+        A[:, 0, X1] = m1 * s**2 + ks; A[:, 0, Xb] = -ks
+    # m2 ẍ2 = k2r(xr − x2) − km·y + r k1 u,  y = x2 − xb, u = xd − xb
+    A[:, 1, X2] = m2 * s**2 + k2r + km; A[:, 1, Xb] = -km + r * k1; A[:, 1, Xd] = -r * k1; b[:, 1] = k2r
+    # md ẍd = r k1 y − (r²(k1 + k2) + bd s) u
+    c = r**2 * (k1 + k2) + bd * s
+    A[:, 2, Xd] = md * s**2 + c; A[:, 2, X2] = -r * k1; A[:, 2, Xb] = r * k1 - c
+    # 0 = ks(x1 − xb) + km y − r k1 u − md ẍd
+    A[:, 3, X1] = ks; A[:, 3, Xb] = -ks - km + r * k1; A[:, 3, X2] = km; A[:, 3, Xd] = -r * k1 - md * s**2
+    u = np.linalg.solve(A, b[..., None])[..., 0]
+    x1, x2 = u[:, X1], u[:, X2]
+    return {"relative_position": np.abs(x2 - 1), "absolute_position": np.abs(x2),
+            "absolute_acceleration": np.abs(s**2 * x2), "body_acceleration": np.abs(s**2 * x1),
+            "travel": np.abs(u[:, Xd])}

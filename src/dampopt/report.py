@@ -38,6 +38,9 @@ def result_dict(o: Outcome) -> dict:
     ok = v.feasible
     constraints = {
         "travel_ratio_max": v.travel_max,
+        "travel_ratio_definition": None if v.travel_max is None else (
+            f"|{s.model.travel_output}/Xr|" if s.model.travel_reference == "road"
+            else f"|{s.model.travel_output}/δ|, δ = x2 − x1"),
         "travel_ratio_at_hz": v.travel_at_hz,
         "travel_ratio_limit": s.travel_limit,
         "travel_range_hz": list(s.travel_range_hz) if s.travel_range_hz else None,
@@ -118,7 +121,8 @@ def summary(result: dict, folder: str) -> str:
     c = result["constraints"]
     if c["travel_ratio_max"] is not None:
         lim = f" (limit {c['travel_ratio_limit']:g})" if c["travel_ratio_limit"] else ""
-        lines.append(f"  travel ratio max |XL/δ| {c['travel_ratio_max']:.4f} at {c['travel_ratio_at_hz']:.2f} Hz{lim}")
+        what = c["travel_ratio_definition"].split(",")[0]
+        lines.append(f"  travel ratio max {what} {c['travel_ratio_max']:.4f} at {c['travel_ratio_at_hz']:.2f} Hz{lim}")
     if c["rod_area_ratio"] is not None:
         lim = f" (limit {c['rod_area_limit']:g})" if c["rod_area_limit"] else ""
         lines.append(f"  rod area Ar/Ap {c['rod_area_ratio']:.4f}{lim}")

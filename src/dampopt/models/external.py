@@ -1,0 +1,65 @@
+"""External hydraulic-mount design (thesis Chapter 3, Fig. 3-4, Eqs. 3.1-3.4).
+
+A hydromount (decoupler model) in series with the suspension spring k12 and
+the baseline shock b12: spring and shock act between the body (x1) and the
+massless mount base (xb); the mount acts between the base and the wheel (x2)
+through its rubber (kr, br), its upper chamber (k1 = Ap²/C1) and its
+decoupler (mass md at xd, absolute; area ratio r = Ad/Ap; lower chamber
+k2 = Ap²/C2; damping bd = Rd·Ad²). With y = x2 − xb and u = xd − xb:
+
+    md·s²·xd = r·k1·y − r²(k1 + k2)·u − bd·s·u                      (3.3)
+    0 = (k12 + b12 s)(x1 − xb) + (kr + k1 + br s)·y − r·k1·u − md s² xd   (3.4)
+
+The ports hold the whole assembly, spring included, so the quarter car does
+not add k12 again and harshness compares against k12 + b12·s. The decoupler
+travel is taken against the road input, |Xd/Xr| (Figs. 3-7, 3-10). There is no
+orifice resistance to normalise: the assembly's quasi-static damping is what
+the thesis' mount gives (reported, not forced to b12).
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import casadi as ca
+
+from ..parameters import Parameter
+from .base import Model
+
+
+class External(Model):
+    name = "external"
+    title = "External hydraulic mount (decoupler model)"
+    source = "thesis Chapter 3, Eqs. 3.1-3.4, Tables 3-2 to 3-4"
+    includes_spring = True
+    travel_reference = "road"
+    travel_output = "xd"
+    # Table 3-3 values; C1 and md at the Table 3-4 optimum
+    parameters = (
+        Parameter("Rd", "kg/(s·m^4)", 1.17e7, "resistance of fluid flow through the decoupler"),
+        Parameter("C1", "m^5/N", 5.0098e-10, "compliance of the mount upper chamber"),
+        Parameter("C2", "m^5/N", 2.6e-9, "compliance of the mount lower chamber"),
+        Parameter("kr", "N/m", 225_000.0, "stiffness of the mount rubber"),
+        Parameter("br", "kg/s", 100_000.0, "damping of the mount rubber (as printed in Table 3-3)"),
+        Parameter("Ap", "m^2", 0.0025, "effective pumping area of the mount rubber"),
+        Parameter("Ad", "m^2", 0.00066, "decoupler area"),
+        Parameter("md", "kg", 0.1264, "effective mass of the decoupler"),
+    )
+
+    def equations(self, p: Mapping[str, ca.SX], s: ca.SX):
+        Rd, C1, C2, kr, br, Ap, Ad, md = (p[k] for k in ("Rd", "C1", "C2", "kr", "br", "Ap", "Ad", "md"))
+        k12, b12 = p["k12"], p["b12"]
+        u_ = {k: ca.SX.sym(k) for k in ("xb", "xd")}
+        xb, xd = u_.values()
+        r, k1, k2, bd = Ad / Ap, Ap**2 / C1, Ap**2 / C2, Rd * Ad**2
+        y, u = self.x2 - xb, xd - xb
+        residuals = [
+            md * s**2 * xd - (r * k1 * y - r**2 * (k1 + k2) * u - bd * s * u),                   # (3.3)
+            (k12 + b12 * s) * (self.x1 - xb) + (kr + k1 + br * s) * y - r * k1 * u - md * s**2 * xd,  # (3.4)
+        ]
+        F1 = (k12 + b12 * s) * (xb - self.x1)       # on the body, up (3.1)
+        F2 = (kr + k1 + br * s) * y - r * k1 * u    # on the wheel, down (3.2)
+        return residuals, u_, {"F1": F1, "F2": F2, "xd": xd}
+
+    def validity(self, p: Mapping[str, ca.SX]) -> dict[str, ca.SX]:
+        return {"Ad < Ap": (p["Ap"] - p["Ad"]) / p["Ap"]}

@@ -1,0 +1,53 @@
+"""The external hydromount design (Ch. 3) against the note's four equations of
+motion solved with NumPy, and Tables 3-5, 3-6 and 3-8 reproduced."""
+
+import numpy as np
+import pytest
+from independent import EXTERNAL, VEHICLE, external_quarter_car
+
+from dampopt import evaluate, load_study
+from dampopt.problem import StudyFunctions
+from dampopt.study import parse_study
+
+FREQS = np.linspace(0.1, 30, 600)
+
+
+@pytest.mark.parametrize("vehicle", ["free", "grounded"])
+def test_external_matches_numpy_equations_of_motion(vehicle):
+    rng = np.random.default_rng(3)
+    study = parse_study({"model": "external", "vehicle": vehicle,
+                         "tuned": {"C1": [3e-11, 3e-8], "md": [0.001, 0.5]},
+                         "objective": {"metric": "relative_position", "band_hz": [10, 17]}})
+    fns = StudyFunctions(study)
+    for _ in range(10):
+        C1, md = 10 ** rng.uniform(np.log10(3e-11), np.log10(3e-8)), 10 ** rng.uniform(-3, np.log10(0.5))
+        got = fns.evaluate(np.array([C1, md]), FREQS)
+        want = external_quarter_car({**VEHICLE, **EXTERNAL, "C1": C1, "md": md}, FREQS, vehicle == "grounded")
+        for m in study.metrics() + ("travel",):
+            np.testing.assert_allclose(got[m], want[m], rtol=1e-9, err_msg=m)
+
+
+def test_external_two_port_is_passive():
+    from dampopt.models import External
+    from dampopt.verify import _passivity
+
+    rng = np.random.default_rng(5)
+    f = np.geomspace(0.01, 1000, 800)
+    for _ in range(20):
+        p = {**VEHICLE, **EXTERNAL, "C1": 10 ** rng.uniform(-10.5, -7.5), "md": rng.uniform(0.001, 0.5)}
+        Z, _ = External().numeric(p, f)
+        assert _passivity(Z, f)["passive"]
+
+
+@pytest.mark.parametrize("config,expected,travel", [
+    ("external", {"body_acceleration": 4.3, "relative_position": 3.6}, 10.3),
+    ("external_travel", {"body_acceleration": 21.6, "relative_position": 17.5}, 18.4),
+    ("external_grounded", {"absolute_position": 3.6, "absolute_acceleration": 4.6, "relative_position": 3.8}, None),
+])
+def test_chapter_3_tables_reproduced(root, config, expected, travel):
+    study = load_study(root / f"configs/{config}.yaml")
+    v = evaluate(study, study.reference["optimum"]).verification
+    for m, x in expected.items():
+        assert v.improvement_pct[m] == pytest.approx(x, abs=0.1), m
+    if travel is not None:
+        assert v.travel_max == pytest.approx(travel, abs=0.15)
