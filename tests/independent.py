@@ -148,3 +148,68 @@ def external_quarter_car(p: dict, freqs_hz: np.ndarray, grounded: bool = False) 
     return {"relative_position": np.abs(x2 - 1), "absolute_position": np.abs(x2),
             "absolute_acceleration": np.abs(s**2 * x2), "body_acceleration": np.abs(s**2 * x1),
             "travel": np.abs(u[:, Xd])}
+
+
+def monotube_solve(p: dict, freqs_hz: np.ndarray, lower_gas=True, mB=None, upper_gas=False,
+                   decouplers=(("bottom", "AL", "mL", "RL", "CL", None),), x1=0.0, x2=1.0):
+    """Model A and embodiments C-I written from first principles in flows and
+    absolute positions, solved with NumPy per frequency. Returns F1, F2 and
+    the first decoupler's XL for the given input displacements.
+
+    Top chamber (annulus Ap − Ar) between the piston x1 and the cylinder top
+    (or an upper dividing piston xT on a gas spring kT); bottom chamber (Ap)
+    between the piston and the cylinder bottom (or a dividing piston xB, mass
+    mB, on a gas spring kB); orifice Rh, flow Qh into the top; radial
+    decouplers on either chamber, each a fluid parcel (mL/AL², RL) into a
+    compliant chamber CL, optionally with a leak Rk beside the parcel.
+    """
+    Ap, Ar, Rh = p["Ap"], p["Ar"], p["Rh"]
+    s = 2j * np.pi * np.asarray(freqs_hz)
+    names = ["Qh", "PT", "PB"] + (["xB"] if lower_gas else []) + (["xT"] if upper_gas else [])
+    for i, dec in enumerate(decouplers):
+        names += [f"QL{i}", f"PL{i}", f"XL{i}"] + ([f"Qk{i}"] if dec[5] else [])
+    ix = {n: k for k, n in enumerate(names)}
+    n, m = len(s), len(names)
+    A = np.zeros((n, m, m), complex)
+    b = np.zeros((n, m), complex)
+    rows = iter(range(m))
+
+    def eq(coeffs: dict, rhs=0.0):
+        r = next(rows)
+        for name, c in coeffs.items():
+            A[:, r, ix[name]] += c
+        b[:, r] = rhs
+
+    eq({"PB": 1, "PT": -1, "Qh": -Rh})                                   # orifice
+    top_in, bottom_in = {}, {}
+    for i, (chamber, AL, mL, RL, CL, Rk) in enumerate(decouplers):
+        Pc = "PB" if chamber == "bottom" else "PT"
+        flows = top_in if chamber == "top" else bottom_in
+        flows[f"QL{i}"] = 1
+        eq({Pc: 1, f"PL{i}": -1, f"QL{i}": -(p[mL] / p[AL] ** 2 * s + p[RL])})   # parcel
+        eq({f"QL{i}": 1, f"XL{i}": -p[AL] * s})
+        if Rk:
+            flows[f"Qk{i}"] = 1
+            eq({Pc: 1, f"PL{i}": -1, f"Qk{i}": -p[Rk]})                    # leak
+            eq({f"PL{i}": p[CL] * s, f"QL{i}": -1, f"Qk{i}": -1})
+        else:
+            eq({f"PL{i}": p[CL] * s, f"QL{i}": -1})
+    # top: s·(Ap − Ar)(x_top − x1) = Qh − inflows to top decouplers
+    top = {"Qh": -1, **top_in}
+    if upper_gas:
+        eq({**top, "xT": (Ap - Ar) * s}, (Ap - Ar) * s * x1)
+        eq({"PT": Ap - Ar, "xT": -p["kT"]}, -p["kT"] * x2)
+    else:
+        eq(top, (Ap - Ar) * s * (x1 - x2))
+    # bottom: s·Ap(x1 − x_bottom) = −Qh − inflows to bottom decouplers
+    bottom = {"Qh": 1, **bottom_in}
+    if lower_gas:
+        eq({**bottom, "xB": -Ap * s}, -Ap * s * x1)
+        eq({"xB": (mB or 0.0) * s**2 + p["kB"], "PB": Ap}, p["kB"] * x2)   # mB ẍB = −Ap PB − kB(xB − x2)
+    else:
+        eq(bottom, -Ap * s * (x1 - x2))
+    u = np.linalg.solve(A, b[..., None])[..., 0]
+    F1 = Ap * u[:, ix["PB"]] - (Ap - Ar) * u[:, ix["PT"]]
+    bottom_force = -p["kB"] * (u[:, ix["xB"]] - x2) if lower_gas else Ap * u[:, ix["PB"]]
+    F2 = bottom_force - (Ap - Ar) * u[:, ix["PT"]]
+    return F1, F2, u[:, ix["XL0"]]
