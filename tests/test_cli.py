@@ -115,12 +115,12 @@ def test_run_and_evaluate_write_the_result_contract(tmp_path):
 
 def test_failed_run_leaves_no_folder(tmp_path, monkeypatch):
     """A run that dies while writing leaves neither the folder nor a staging copy."""
-    from dampopt import cli
+    from dampopt import cli, jobs
 
     def boom(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "write_plots", boom)
+    monkeypatch.setattr(jobs, "write_plots", boom)
     cfg = write(tmp_path, GOOD)
     monkeypatch.chdir(tmp_path)
     assert cli.main(["run", str(cfg), "--quiet", "--workers", "1"]) == 130

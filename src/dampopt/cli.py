@@ -12,9 +12,8 @@ import sys
 from pathlib import Path
 
 from . import report, runner
-from .multistart import StartRecord, default_workers
-from .output import CsvAppender, staged_folder, write_json
-from .plots import write_plots
+from .jobs import run_to_folder
+from .multistart import default_workers
 from .study import ConfigError, Study, load_study
 
 EXIT_BAD_INPUT = 2
@@ -87,17 +86,6 @@ def load_params(spec: str, study: Study) -> dict[str, float]:
     return out
 
 
-def _progress(quiet: bool, total: int):
-    done = [0]
-
-    def show(r: StartRecord) -> None:
-        done[0] += 1
-        if not quiet:
-            print(f"[{done[0]:>3}/{total}] start {r.index:>3}: {r.status:<28} objective {r.objective:.6g}"
-                  f"  ({r.iterations} it, {r.time_s:.2f} s)", file=sys.stderr, flush=True)
-    return show
-
-
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -112,23 +100,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     out = Path(args.out) if args.out else Path("results") / study.name
     try:
-        with staged_folder(out) as stage:
-            if params is None:
-                tuned = [t.name for t in study.tuned]
-                csv = CsvAppender(stage / "starts.csv", report.starts_header(tuned))
-                show = _progress(args.quiet, args.starts or study.starts)
-                try:
-                    outcome = runner.optimise(study, args.workers,
-                                              on_record=lambda r: (csv.append(report.starts_row(r)), show(r)),
-                                              starts=args.starts)
-                finally:
-                    csv.close()
-            else:
-                outcome = runner.evaluate(study, params)
-            result = report.result_dict(outcome)
-            result["plots"] = write_plots(stage, study.name, outcome.verification, study.objective.band_hz,
-                                          study.travel_limit, study.metrics())
-            write_json(stage / "result.json", result)
+        result = run_to_folder(study, out, params=params, workers=getattr(args, "workers", None),
+                               starts=getattr(args, "starts", None), quiet=args.quiet)
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
         return 130

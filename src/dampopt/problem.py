@@ -51,20 +51,21 @@ class StudyFunctions:
         p = self.model.normalise(p)
         self.p = p
         self.metrics = study.metrics()
-        self.has_travel = self.model.travel_output is not None
+        self.has_travel = bool(self.model.travel_outputs)
         ports = self.model.ports(p, jw(w))
         r = responses(study.vehicle, ports, p, jw(w), self.model.includes_spring, self.model.travel_reference)
         metric_abs2 = ca.vertcat(*[r[m].abs2() for m in self.metrics])
         Z = [z for row in ports.Z for z in row]
         out = [metric_abs2]
-        if self.has_travel:
-            out.append(r["travel"].abs2())
+        travel2 = ca.vertcat(*[t.abs2() for t in r["travel"]]) if self.has_travel else None
+        if self.has_travel:  # the worst decoupler at each frequency
+            out.append(ca.mmax(travel2))
         out += [ca.vertcat(*[z.re for z in Z]), ca.vertcat(*[z.im for z in Z])]
         #: per frequency: |metric|² for each metric, [|travel|²], Re Z (4), Im Z (4)
         self.pointwise = ca.Function("pointwise", [x, w], [ca.vertcat(*out)])
         self.metric_abs2 = ca.Function("metric_abs2", [x, w], [metric_abs2])
-        self.travel_abs2 = (ca.Function("travel_abs2", [x, w], [r["travel"].abs2()])
-                            if self.has_travel else None)
+        #: |X_L|² of every travel output (a column per frequency when mapped)
+        self.travel_abs2 = ca.Function("travel_abs2", [x, w], [travel2]) if self.has_travel else None
         #: |D|² of the modified absorber, D = Z22 (with the spring for external designs)
         self.stiffness_abs2 = ca.Function("stiffness_abs2", [x, w], [ports.Z[1][1].abs2()])
         validity = self.model.validity(p)
@@ -172,7 +173,7 @@ class NLP:
             f = ca.sum1(h2 ** (obj.power / 2)) / h2.numel()
         if self.travel_hz is not None and study.travel_limit is not None:
             wt = 2 * np.pi * self.travel_hz.reshape(1, -1)
-            tr2 = fns.travel_abs2.map(wt.shape[1])(x, wt).T
+            tr2 = ca.vec(fns.travel_abs2.map(wt.shape[1])(x, wt))
             add(tr2 / study.travel_limit**2, -ca.inf, 1.0, "travel ratio")
         if harshness_hz is not None and study.harshness_epsilon is not None:
             wh = 2 * np.pi * np.asarray(harshness_hz).reshape(1, -1)

@@ -38,10 +38,10 @@ def metrics_available(vehicle: str) -> tuple[str, ...]:
 
 
 def responses(vehicle: str, ports: Ports, p: Mapping, s: C, spring_in_ports: bool = False,
-              travel_per: str = "stroke") -> dict[str, C]:
-    """Complex metric transfers, plus ``travel`` when the model has a decoupler:
-    X_L per unit compression (``travel_per="stroke"``) or per unit road input
-    (``"road"``). ``spring_in_ports``: the ports already hold the spring k12
+              travel_per: str = "stroke") -> dict:
+    """Complex metric transfers, plus ``travel`` (a tuple, one per travel
+    output) when the model has a decoupler: X_L per unit compression
+    (``travel_per="stroke"``) or per unit road input (``"road"``). ``spring_in_ports``: the ports already hold the spring k12
     (the external mount design), so it is not added again."""
     (Z11, Z12), (Z21, Z22) = ports.Z
     m1, m2, k2r = p["m1"], p["m2"], p["k2r"]
@@ -65,11 +65,13 @@ def responses(vehicle: str, ports: Ports, p: Mapping, s: C, spring_in_ports: boo
     }
     if vehicle == "free":
         out["body_acceleration"] = s2 * X1
-    if ports.T:
+    travel = []
+    for T1, T2 in ports.travels():
         if vehicle == "grounded":  # X1 = 0: the stroke is X2 itself
-            XL = ports.T[1] * X2
-            out["travel"] = XL if travel_per == "road" else ports.T[1]
+            travel.append(T2 * X2 if travel_per == "road" else T2)
         else:
-            XL = ports.T[0] * X1 + ports.T[1] * X2
-            out["travel"] = XL if travel_per == "road" else XL / (X2 - X1)
+            XL = T1 * X1 + T2 * X2
+            travel.append(XL if travel_per == "road" else XL / (X2 - X1))
+    if travel:
+        out["travel"] = tuple(travel)
     return out

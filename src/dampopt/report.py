@@ -39,8 +39,9 @@ def result_dict(o: Outcome) -> dict:
     constraints = {
         "travel_ratio_max": v.travel_max,
         "travel_ratio_definition": None if v.travel_max is None else (
-            f"|{s.model.travel_output}/Xr|" if s.model.travel_reference == "road"
-            else f"|{s.model.travel_output}/δ|, δ = x2 − x1"),
+            ", ".join(f"|{y}/Xr|" if s.model.travel_reference == "road" else f"|{y}/δ|"
+                        for y in s.model.travel_outputs)
+            + ("" if s.model.travel_reference == "road" else "; δ = x2 − x1")),
         "travel_ratio_at_hz": v.travel_at_hz,
         "travel_ratio_limit": s.travel_limit,
         "travel_range_hz": list(s.travel_range_hz) if s.travel_range_hz else None,
@@ -121,7 +122,7 @@ def summary(result: dict, folder: str) -> str:
     c = result["constraints"]
     if c["travel_ratio_max"] is not None:
         lim = f" (limit {c['travel_ratio_limit']:g})" if c["travel_ratio_limit"] else ""
-        what = c["travel_ratio_definition"].split(",")[0]
+        what = c["travel_ratio_definition"].split(";")[0]
         lines.append(f"  travel ratio max {what} {c['travel_ratio_max']:.4f} at {c['travel_ratio_at_hz']:.2f} Hz{lim}")
     if c["rod_area_ratio"] is not None:
         lim = f" (limit {c['rod_area_limit']:g})" if c["rod_area_limit"] else ""

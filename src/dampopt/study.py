@@ -286,7 +286,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
     travel_limit = travel_range = None
     if cons.get("travel_ratio") is not None:
         tr = r.mapping(cons["travel_ratio"], "constraints.travel_ratio", ("limit", "range_hz"))
-        if model.travel_output is None:
+        if not model.travel_outputs:
             raise r.fail("constraints.travel_ratio", f"{model_name} has no decoupler travel output")
         if "limit" not in tr:
             raise r.fail("constraints.travel_ratio.limit", "missing (required)")

@@ -41,12 +41,17 @@ INPUTS = ("x1", "x2")
 class Ports:
     """Port responses at one complex frequency.
 
-    ``Z[i][k]`` = F_{i+1}/X_{k+1}; ``T[k]`` = X_L/X_{k+1} (decoupler travel per
-    unit input displacement); ``T`` is empty for models without a decoupler.
+    ``Z[i][k]`` = F_{i+1}/X_{k+1}; ``T`` = (X_L/X1, X_L/X2) for each travel
+    output X_L in turn (decoupler travel per unit input displacement); empty
+    for models without a decoupler.
     """
 
     Z: tuple[tuple[C, C], tuple[C, C]]
     T: tuple[C, ...]
+
+    def travels(self) -> list[tuple[C, C]]:
+        """(X_L/X1, X_L/X2) for each travel output."""
+        return [(self.T[i], self.T[i + 1]) for i in range(0, len(self.T), 2)]
 
     @staticmethod
     def one_port(D: C, travel: C | None = None) -> "Ports":
@@ -64,8 +69,9 @@ class Model:
     parameters: ClassVar[tuple[Parameter, ...]]
     #: a parameter computed from the others by ``normalise`` (not settable)
     normalised: ClassVar[Parameter | None] = None
-    #: name of the decoupler-travel output of the root equations, if any
-    travel_output: ClassVar[str | None] = None
+    #: names of the decoupler-travel outputs of the root equations (each one
+    #: is constrained by a study's travel ratio)
+    travel_outputs: ClassVar[tuple[str, ...]] = ()
     #: what the travel ratio is taken against: the stroke δ = x2 − x1, or the road xr
     travel_reference: ClassVar[str] = "stroke"
     #: the model's ports include the suspension spring k12 (then the quarter car
@@ -85,7 +91,7 @@ class Model:
     def equations(self, p: Mapping[str, ca.SX], s: ca.SX) -> tuple[
             list[ca.SX], dict[str, ca.SX], dict[str, ca.SX]]:
         """Root equations as residuals (each = 0), the unknown symbols and the
-        outputs {"F1", "F2"[, travel_output]} as expressions of unknowns and
+        outputs {"F1", "F2", *travel_outputs} as expressions of unknowns and
         inputs. Inputs are the SX symbols ``self.x1``, ``self.x2``.
 
         Unknowns should be displacements, volumes and pressures (not rates), so
@@ -157,7 +163,7 @@ class Model:
         m = horner(M, s)
         h = {k: horner(v, s) / m for k, v in N.items()}
         Z = tuple(tuple(h[(f, x)] for x in INPUTS) for f in ("F1", "F2"))
-        T = tuple(h[(self.travel_output, x)] for x in INPUTS) if self.travel_output else ()
+        T = tuple(h[(y, x)] for y in self.travel_outputs for x in INPUTS)
         return Ports(Z, T)  # type: ignore[arg-type]
 
     def ports(self, p: Mapping[str, ca.SX], s: C) -> Ports:

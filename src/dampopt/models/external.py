@@ -33,7 +33,7 @@ class External(Model):
     source = "thesis Chapter 3, Eqs. 3.1-3.4, Tables 3-2 to 3-4"
     includes_spring = True
     travel_reference = "road"
-    travel_output = "xd"
+    travel_outputs = ("xd",)
     # Table 3-3 values; C1 and md at the Table 3-4 optimum
     parameters = (
         Parameter("Rd", "kg/(s·m^4)", 1.17e7, "resistance of fluid flow through the decoupler"),

@@ -50,7 +50,7 @@ class ModelB(Model):
     )
     normalised = Parameter("Rh", "N·s/m^5", 0.0, "orifice resistance: quasi-static damping = b12 "
                            "(corrected); b12/(Ap−Ar)^2 (published)", sign="nonnegative")
-    travel_output = "XL"
+    travel_outputs = ("XL",)
 
     def equations(self, p: Mapping[str, ca.SX], s: ca.SX):
         """Eqs. 4.20-4.24 in displacements (v = s·volume, Q_L = AL·s·x_L).

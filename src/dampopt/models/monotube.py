@@ -96,7 +96,8 @@ def monotube_equations(layout: Layout, p: Mapping[str, ca.SX], s: ca.SX, x1: ca.
                   Ap * (d + YB) - Vh - intake["bottom"]]         # bottom chamber
     F1 = Ap * PB - (Ap - Ar) * PT
     F2 = (-p["kB"] * YB if layout.lower_gas else Ap * PB) - (Ap - Ar) * PT
-    return residuals, u, {"F1": F1, "F2": F2, "XL": u["XL"]}
+    travels = {k: u[k] for k in u if k.startswith("XL")}  # every decoupler's travel
+    return residuals, u, {"F1": F1, "F2": F2, **travels}
 
 
 #: Model A's parameters (defaults: the Table 4-1 optimum), shared by C–I
@@ -119,7 +120,7 @@ class Monotube(Model):
 
     layout: ClassVar[Layout]
     normalised = RH
-    travel_output = "XL"
+    travel_outputs = ("XL",)
 
     def equations(self, p: Mapping[str, ca.SX], s: ca.SX):
         return monotube_equations(self.layout, p, s, self.x1, self.x2)
@@ -206,6 +207,7 @@ class ModelH(Monotube):
         Parameter("RL2", "N·s/m^5", 6_284_800.0, "resistance of the second decoupler"),
     )
     layout = Layout(decouplers=(Decoupler("bottom"), Decoupler("bottom", "AL2", "mL2", "RL2", "CL2")))
+    travel_outputs = ("XL", "XL2")
 
 
 class ModelI(Monotube):

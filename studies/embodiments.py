@@ -1,0 +1,111 @@
+"""Campaign: Model A and embodiments C-I on the Table 4-1 study.
+
+    python studies/embodiments.py [--out results/embodiments]
+
+Optimises every config in configs/embodiments/ (and configs/modelA.yaml),
+writes each result folder, a log-log dynamic-stiffness plot over
+0.01-10^4 Hz against the baseline (cf. thesis Figs. 4-43 to 4-46), and
+report.md comparing the shapes with what the thesis says of them.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from dampopt import load_study  # noqa: E402
+from dampopt.jobs import run_to_folder  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = [ROOT / "configs/modelA.yaml"] + sorted((ROOT / "configs/embodiments").glob("*.yaml"))
+FREQS = np.geomspace(0.01, 1e4, 2000)
+#: what the thesis says of each shape (Section 4.6, Figs. 4-43 to 4-46); C, D, G are not plotted there
+THESIS = {
+    "modelE": "a drop in dynamic stiffness over a frequency range, then back to the baseline (Fig. 4-43)",
+    "modelF": "a drop in dynamic stiffness over a frequency range, then back to the baseline (Fig. 4-44)",
+    "modelH": "a drop in dynamic stiffness over a frequency range, then back to the baseline (Fig. 4-45)",
+    "modelI": "a low dynamic stiffness at all higher frequencies (Fig. 4-46)",
+}
+
+
+#: measured caveats, stated in the report next to the numbers they explain
+CAVEATS = {
+    "modelE": lambda res: (f"The decoupler's travel stays at {res['constraints']['travel_ratio_max']:.2f} "
+                           "(its limit 2 is not active), so the gain comes from the dividing-piston mass mB "
+                           "on the gas spring acting as a tuned mass, whose own travel no thesis constraint "
+                           "limits."),
+    "modelF": lambda res: ("Within the Table 4-1 bounds the decoupler on the top chamber always diverts flow "
+                           "past the orifice, so this layout cannot reach the baseline's wheel control."),
+    "modelI": lambda res: ("The upper gas spring (kT <= 10^4 N/m) makes the top chamber compliant enough that "
+                           "flow bypasses the orifice at wheel hop: the damping collapses there, which is the "
+                           "'low dynamic stiffness at all higher frequencies' the thesis notes."),
+}
+
+
+def shape(ratio: np.ndarray) -> str:
+    """Describe |D|/|D_baseline| over FREQS in words, from the numbers."""
+    i = int(np.argmin(ratio))
+    end = ratio[-1]
+    tail = ("returns to the baseline" if abs(end - 1) < 0.05
+            else f"stays at {end:.2f}× the baseline" if end < 1 else f"ends {end:.2f}× above the baseline")
+    return f"lowest {ratio[i]:.2f}× the baseline at {FREQS[i]:.3g} Hz; at 10 kHz it {tail}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", default=str(ROOT / "results/embodiments"))
+    args = ap.parse_args()
+    out = Path(args.out)
+    rows = []
+    for cfg in CONFIGS:
+        study = load_study(cfg)
+        res = run_to_folder(study, out / study.name)
+        values = res["parameters"]
+        Z, _ = study.model.numeric(values, FREQS)
+        D = np.abs(Z[1, 1])
+        D_base = np.abs(2j * np.pi * FREQS * values["b12"])
+        fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+        ax.loglog(FREQS, D_base, color="0.35", lw=1.4, label="Baseline")
+        ax.loglog(FREQS, D, color="C0", lw=1.6, label="Modified (optimum)")
+        ax.set_xlabel("Frequency (Hz)")
+        ax.set_ylabel("|F2/X2| (N/m)")
+        ax.set_title(f"{study.model.title}: dynamic stiffness", fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / study.name / "stiffness_loglog.png")
+        plt.close(fig)
+        words = shape(D / D_base)
+        if study.name in CAVEATS:
+            words += ". " + CAVEATS[study.name](res)
+        rows.append((study, res, words))
+        print(f"{study.name}: {res['improvement_pct']['relative_position']:.2f} %", flush=True)
+    lines = ["# Model A and embodiments C–I on the Table 4-1 study", "",
+             "Regenerate with `python studies/embodiments.py`. Every model: bounds of Table 4-1 (plus its own "
+             "elements, see `configs/embodiments/`), peak wheel-ground relative position over 12–16 Hz, "
+             "|XL/δ| ≤ 2, Ar ≤ 5/8·Ap, Rh by the quasi-static damping rule, verified on the dense grid.", "",
+             "| model | relative position | travel max | harshness (30–150 Hz) | passive | starts at best |",
+             "|---|---|---|---|---|---|"]
+    for study, res, _ in rows:
+        c, ms = res["constraints"], res["multistart"]
+        lines.append(f"| {study.model.title} | {res['improvement_pct']['relative_position']:.2f} % | "
+                     f"{c['travel_ratio_max']:.3f} | {res['harshness']['value']:.3f} | "
+                     f"{'yes' if res['passive']['passive'] else 'no'} | {ms['at_best']}/{ms['starts']} |")
+    lines += ["", "## Dynamic stiffness shapes (log–log, 0.01 Hz – 10 kHz, at each optimum)", ""]
+    for study, _, words in rows:
+        thesis = THESIS.get(study.name)
+        lines.append(f"* **{study.model.title}** ([plot]({study.name}/stiffness_loglog.png)): {words.rstrip('.')}."
+                     + (f" The thesis shows {thesis}; its parameters for those plots are not printed, so "
+                        f"ours are at our optimum, not at the thesis' 'typical' values." if thesis else ""))
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {out / 'report.md'}")
+
+
+if __name__ == "__main__":
+    main()
