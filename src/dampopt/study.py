@@ -10,14 +10,16 @@ from __future__ import annotations
 
 import difflib
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 import yaml
 
+from .yamlio import load_yaml
+
 from .models import MODELS, Model
+from .models.declared import ModelFileError, load_model_file
 from .parameters import VEHICLE, Parameter
 from .quarter_car import METRICS, VEHICLES, metrics_available
 
@@ -155,18 +157,6 @@ def _suggest(word: str, options: tuple[str, ...] | list[str]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads ``4.0e8`` and ``1e-5`` as floats (YAML 1.1 wants ``4.0e+8``)."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)?$
-                |^[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?$
-                |^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$""", re.X),
-    list("-+0123456789."))
-
-
 TOP_KEYS = ("study", "description", "model", "variant", "vehicle", "fixed", "tuned", "objective",
             "constraints", "grid", "multistart", "reference")
 
@@ -182,7 +172,7 @@ def load_study(path: str | Path) -> Study:
     except OSError as err:
         raise ConfigError(path, "", f"cannot read ({err.strerror})") from None
     try:
-        raw = yaml.load(text, Loader=_Loader)
+        raw = load_yaml(text)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -201,10 +191,18 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
             raise r.fail(required, "missing (required)")
 
     model_name = cfg["model"]
-    if model_name not in MODELS:
+    if isinstance(model_name, str) and model_name.endswith((".yaml", ".yml")):
+        model_path = Path(path).parent / model_name
+        try:
+            cls = load_model_file(model_path)
+        except ModelFileError as err:
+            raise ConfigError(model_path, err.key, str(err)) from None
+    elif model_name in MODELS:
+        cls = MODELS[model_name]
+    else:
         raise r.fail("model", f"unknown model {model_name!r}{_suggest(str(model_name), list(MODELS))}; "
-                     f"expected one of: {', '.join(MODELS)}")
-    cls = MODELS[model_name]
+                     f"expected one of: {', '.join(MODELS)}, or a model file (*.yaml)")
+    model_name = cls.name
     if "variant" in cfg and not cls.variants:
         raise r.fail("variant", f"{model_name} has no variants")
     model = cls(r.choice(cfg["variant"], "variant", cls.variants) if "variant" in cfg else None)

@@ -180,15 +180,18 @@ class Model:
     def normalise(self, p: Mapping[str, ca.SX]) -> dict[str, ca.SX]:
         """Add the normalised parameter (Rh) so that the quasi-static damping is b12.
 
-        The quasi-static damping is affine in Rh (an orifice in the flow path
-        adds Rh·area² of damping at low frequency), so two evaluations solve it.
+        The quasi-static damping is affine in Rh (Rh enters A(s) only in its
+        s¹ term, so only the s¹ coefficients of the transfer depend on it):
+        q(Rh) = q(0) + Rh·q'. The slope q' comes from CasADi's derivative, not a
+        difference quotient, which would lose ~8 digits to cancellation.
         """
         if self.normalised is None:
             return dict(p)
         name = self.normalised.name
-        q0 = self.quasi_static_damping({**p, name: 0.0})
-        q1 = self.quasi_static_damping({**p, name: 1.0})
-        return {**p, name: (p["b12"] - q0) / (q1 - q0)}
+        r = ca.SX.sym(name)
+        q = self.quasi_static_damping({**p, name: r})
+        q0, slope = ca.substitute([q, ca.jacobian(q, r)], [r], [ca.SX(0)])
+        return {**p, name: (p["b12"] - q0) / slope}
 
 
     def numeric(self, values: Mapping[str, float], freqs_hz, eliminated: bool = False):

@@ -1,0 +1,82 @@
+"""User-defined models: Model A, corrected Model B and embodiment C declared
+in YAML equal the built-in models; a declared study runs end to end; bad
+model files get one line naming the model file and key."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from independent import random_model_a, random_model_b
+
+from dampopt import load_study, optimise
+from dampopt.models import ModelA, ModelB, ModelC
+from dampopt.models.declared import load_model_file
+
+FREQS = np.geomspace(0.01, 1000.0, 300)
+CASES = [("modelA", ModelA, random_model_a), ("modelB_corrected", lambda: ModelB("corrected"), random_model_b),
+         ("modelC", ModelC, random_model_a)]
+
+
+@pytest.mark.parametrize("file,builtin,sampler", CASES)
+def test_declared_equals_builtin(root, file, builtin, sampler):
+    declared = load_model_file(root / f"configs/models/{file}.yaml")()
+    ref = builtin()
+    names = {q.name for q in declared.all_parameters} | {"m1", "m2", "k12", "b12", "k2r"}
+    rng = np.random.default_rng(11)
+    for _ in range(10):
+        p = {k: v for k, v in sampler(rng).items() if k in names and k != "Rh"}
+        p = {k: float(v) for k, v in ref.normalise(p).items()}
+        assert float(declared.normalise(p)["Rh"]) == pytest.approx(p["Rh"], rel=1e-9)
+        Z, T = declared.numeric(p, FREQS)
+        Zb, Tb = ref.numeric(p, FREQS)
+        np.testing.assert_allclose(Z, Zb, rtol=1e-9, atol=0)
+        np.testing.assert_allclose(T, Tb, rtol=1e-9, atol=0)
+
+
+def test_declared_model_a_study_gives_the_builtin_result(root):
+    declared = optimise(load_study(root / "configs/modelA_declared.yaml"), workers=2)
+    builtin = optimise(load_study(root / "configs/modelA.yaml"), workers=2)
+    for m, x in builtin.verification.improvement_pct.items():
+        assert declared.verification.improvement_pct[m] == pytest.approx(x, abs=1e-4)
+    assert declared.verification.travel_max == pytest.approx(builtin.verification.travel_max, rel=1e-6)
+
+
+GOOD = (
+    "name: tiny\nparameters:\n  c: {unit: N·s/m, default: 100}\nunknowns: [F]\n"
+    "equations:\n  - F = c*s*(x2 - x1)\noutputs: {F1: F, F2: F}\n"
+)
+BAD = {
+    "unknown name": (GOOD.replace("c*s*", "cc*s*"), "equations[0]", "unknown name 'cc'"),
+    "not square": (GOOD.replace("unknowns: [F]", "unknowns: [F, G]"), "equations", "not square"),
+    "nonlinear": (GOOD.replace("F = c*s*(x2 - x1)", "F*F = c*s*(x2 - x1)"), "equations", "not linear"),
+    "not passive": (GOOD.replace("default: 100", "default: 100, sign: any").replace("F = c*s", "F = -c*s"),
+                    "equations", "not passive"),
+    "misspelt key": (GOOD.replace("unknowns:", "unkowns:"), "unkowns", "did you mean 'unknowns'"),
+    "missing output": (GOOD.replace("{F1: F, F2: F}", "{F1: F}"), "outputs.F2", "missing"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_model_file(tmp_path, case):
+    text, key, message = BAD[case]
+    (tmp_path / "m.yaml").write_text(text)
+    (tmp_path / "s.yaml").write_text("model: m.yaml\ntuned: {c: [10, 1000]}\n"
+                                     "objective: {metric: relative_position, band_hz: [12, 16]}\n")
+    r = subprocess.run([sys.executable, "-m", "dampopt", "run", "s.yaml"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert "m.yaml" in lines[0] and f": {key}:" in lines[0] and message in lines[0], lines[0]
+    assert not (tmp_path / "results").exists()
+
+
+def test_good_tiny_model_runs(tmp_path):
+    (tmp_path / "m.yaml").write_text(GOOD)
+    (tmp_path / "s.yaml").write_text("model: m.yaml\ntuned: {c: [10, 1000]}\nmultistart: {starts: 2}\n"
+                                     "objective: {metric: relative_position, band_hz: [12, 16]}\n")
+    r = subprocess.run([sys.executable, "-m", "dampopt", "run", "s.yaml", "--quiet"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "results" / "s" / "result.json").exists()
