@@ -45,6 +45,14 @@ BAD = {
     "tuning Rh": (GOOD.replace("mL: [0, 0.5]", "Rh: [1, 1e9]"), "tuned.Rh", "quasi-static"),
     "unknown parameter": (GOOD.replace("mL: [0, 0.5]", "mLL: [0, 0.5]"), "tuned.mLL", "did you mean 'mL'"),
     "not a number": (GOOD.replace("limit: 2", "limit: two"), "constraints.travel_ratio.limit", "expected a number"),
+    "variant without variants": (GOOD + "variant: published\n", "variant", "has no variants"),
+    "unknown variant": (GOOD.replace("model: modelA", "model: modelB\nvariant: publised").replace("AL:", "kT: [10, 1e4]\n  AL:"),
+                        "variant", "did you mean 'published'"),
+    "negative harshness epsilon": (GOOD.replace("rod_area: {k: 0.625}}", "rod_area: {k: 0.625}, harshness: {epsilon: -1}}"),
+                                   "constraints.harshness.epsilon", ">= 0"),
+    "harshness unknown key": (GOOD.replace("rod_area: {k: 0.625}}", "rod_area: {k: 0.625}, harshness: {eps: 0.1}}"),
+                              "constraints.harshness.eps", "did you mean 'epsilon'"),
+    "missing model file": (GOOD.replace("model: modelA", "model: nowhere.yaml"), "", "no such model file"),
 }
 
 
@@ -59,7 +67,7 @@ def test_bad_config_one_line_exit_2_nothing_written(tmp_path, case):
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1, r.stderr
         assert "Traceback" not in r.stderr
-        assert str(cfg) in lines[0] and message in lines[0]
+        assert (str(cfg) in lines[0] or "nowhere.yaml" in lines[0]) and message in lines[0]
         if key:
             assert f": {key}:" in lines[0]
         assert not (tmp_path / "results").exists()

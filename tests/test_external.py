@@ -51,3 +51,18 @@ def test_chapter_3_tables_reproduced(root, config, expected, travel):
         assert v.improvement_pct[m] == pytest.approx(x, abs=0.1), m
     if travel is not None:
         assert v.travel_max == pytest.approx(travel, abs=0.15)
+
+
+def test_external_quasi_static_damping_is_reported_not_normalised(root):
+    """The one exception to 'quasi-static damping = b12': the external design
+    has no orifice to normalise, and its printed br = 1e5 kg/s gives the
+    assembly ≈ 4× the baseline's low-frequency damping (docs/models.md)."""
+    study = load_study(root / "configs/external.yaml")
+    out = evaluate(study, study.reference["optimum"])
+    q = out.verification.derived["quasi_static_damping"]
+    p = {**VEHICLE, **EXTERNAL, **study.reference["optimum"]}
+    f = np.array([1e-5])
+    from dampopt.models import External
+    Z, _ = External().numeric(p, f)
+    assert q == pytest.approx(Z[1, 1].imag[0] / (2 * np.pi * 1e-5), rel=1e-5)
+    assert q > 4 * p["b12"]

@@ -89,3 +89,17 @@ def test_corrected_rh_equals_published_rule_at_table_4_6(root):
     corrected = with_rh(ModelB("corrected"), p)["Rh"]
     published = with_rh(ModelB("published"), p)["Rh"]
     assert corrected == pytest.approx(published, rel=5e-5)  # the note: equal to 3e-5
+
+
+def test_corrected_study_holds_harshness_and_b12(root):
+    from dampopt import optimise
+
+    study = load_study(root / "configs/modelB.yaml")
+    assert study.harshness_epsilon == 0.01 and study.model.variant == "corrected"
+    out = optimise(study, workers=2, starts=8)
+    v = out.verification
+    assert v.feasible, v.violations
+    assert v.harshness["value"] <= 1.01 * 1.005
+    assert v.passive["passive"]
+    assert v.derived["quasi_static_damping"] == pytest.approx(500, rel=1e-6)
+    assert v.improvement_pct["relative_position"] > 0

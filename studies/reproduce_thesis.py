@@ -1,0 +1,150 @@
+"""Campaign: every thesis table, at the thesis' parameters and optimised.
+
+    python studies/reproduce_thesis.py [--out results/thesis]
+
+For each thesis config it evaluates the thesis optimum (where the thesis
+prints one) and optimises the study, writing both result folders (with their
+plots) under OUT, then OUT/report.md: one table per thesis table (thesis
+value | ours at the thesis' parameters | ours optimised | harshness) and a
+sentence on each disagreement. Regenerate the committed report with this one
+command; it takes a few minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+
+from dampopt import load_study
+from dampopt.jobs import run_to_folder
+
+ROOT = Path(__file__).resolve().parents[1]
+AGREE_PCT_POINTS = 0.1  # "reproduced" means within 0.1 percentage point
+
+
+@dataclass(frozen=True)
+class Table:
+    number: str
+    title: str
+    config: str
+    params_table: str | None  # the thesis table holding the optimum evaluated, if any
+    note: str  # why ours differs, where it does (stated next to the numbers)
+
+
+TABLES = [
+    Table("3-5", "External design (free quarter car), Table 3-4 optimum", "external", "3-4",
+          "The thesis stopped its optimiser by hand at a decoupler-to-road ratio near 10 (its optimum slightly "
+          "exceeds 10); dampopt enforces |Xd/Xr| ≤ 10. The mount assembly's quasi-static damping is far above "
+          "the baseline's b12 (line below) because of br = 100 000 kg/s as printed in Table 3-3, so this "
+          "design is not compared at equal low-frequency damping; the tables reproduce with the printed value, "
+          "so it is kept."),
+    Table("3-6", "External design, more decoupler travel, Table 3-7 optimum", "external_travel", "3-7",
+          "The optimiser minimises relative position only; body acceleration follows from it."),
+    Table("3-8", "External design, chassis grounded, Table 3-4 optimum", "external_grounded", "3-4",
+          "Optimised under the same travel bound as Table 3-5."),
+    Table("4-2", "Model A (Table 4-1 bounds and optimum)", "modelA", "4-1",
+          "At the thesis' optimum dampopt gives slightly less than the thesis because Rh keeps the "
+          "quasi-static damping at b12 exactly (Rh = b12/(Ap−Ar)² ignores the decoupler branch's own "
+          "low-frequency damping and hands the absorber about 1 % extra). The thesis optimum is local "
+          "(fmincon, one start)."),
+    Table("4-3", "Model A, mL ≤ 1 kg", "modelA_mass", None,
+          "The thesis prints no optimum for this case."),
+    Table("4-4", "Model A, travel ratio ≤ 3", "modelA_travel", None,
+          "The thesis prints no optimum for this case."),
+    Table("4-5", "Model A, mL ≤ 1 kg and travel ratio ≤ 3", "modelA_relaxed", None,
+          "The thesis prints no optimum for this case."),
+    Table("4-7", "Model B as published (Table 4-6 optimum)", "modelB_published", "4-6",
+          "Reproduced at the thesis' parameters with the published equations, but they are not passive: the "
+          "orifice flow Q_h = −v_T runs from low to high pressure (a negative resistance), so the absorber "
+          "delivers power at low frequency (its quasi-static damping, below, is negative). Optimised, the same "
+          "equations exploit that negative damping, and their 'optimum' is not a physical absorber."),
+    Table("4-7c", "Model B corrected (Table 4-6 bounds, harshness ≤ 1.01)", "modelB", "4-6",
+          "With the sign error and the compliance corrected the equations are passive; at the thesis' "
+          "parameters the soft decoupler lets fluid bypass the orifice and the absorber is far worse than the "
+          "baseline. Optimised fairly (quasi-static damping b12, harshness ≤ 1.01 over 30-150 Hz), corrected "
+          "Model B gains far less than the thesis reported: the thesis' gain came from the negative damping."),
+    Table("4-8", "Model B corrected, mL ≤ 1 kg (harshness ≤ 1.01)", "modelB_relaxed", None,
+          "The thesis' 24-26 % were computed with the published, non-passive equations (no optimum printed). "
+          "The corrected, fair study gains far less."),
+]
+
+
+def fmt(x: float | None, digits: int = 2) -> str:
+    return "–" if x is None else f"{x:.{digits}f}"
+
+
+def cell(text: str) -> str:
+    return text.replace("|", "\\|")  # a literal bar inside a Markdown table
+
+
+def compare(ref: dict, at: dict | None, opt: dict) -> str:
+    """Sentences on the differences, from the numbers."""
+    out = []
+    if at is not None:
+        diffs = {m: at["improvement_pct"][m] - x for m, x in ref.items()}
+        ok = all(abs(d) <= AGREE_PCT_POINTS for d in diffs.values())
+        out.append(("Reproduced" if ok else "Not reproduced") + " at the thesis' parameters (ours − thesis: "
+                   + ", ".join(f"{m.replace('_', ' ')} {d:+.2f}" for m, d in diffs.items()) + " points).")
+    better = [m for m, x in ref.items() if opt["improvement_pct"][m] > x]
+    worse = [m for m in ref if m not in better]
+    if ref:
+        out.append("Optimised, dampopt " + (f"beats the thesis on {', '.join(b.replace('_', ' ') for b in better)}"
+                                             if better else "beats the thesis on nothing")
+                   + (f" and is below it on {', '.join(w.replace('_', ' ') for w in worse)}." if worse else "."))
+    qs = [f"{label} {r['quasi_static_damping_Ns_per_m']:.0f} N·s/m" for label, r in (("at thesis parameters", at),
+                                                                                    ("optimised", opt)) if r]
+    out.append(f"Quasi-static damping: {'; '.join(qs)} (baseline b12 = {opt['parameters']['b12']:g}).")
+    return " ".join(out)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", default=str(ROOT / "results/thesis"))
+    args = ap.parse_args()
+    out = Path(args.out)
+    lines = ["# dampopt against the thesis, table by table", "",
+             "Regenerate with `python studies/reproduce_thesis.py`. Every number below is dampopt's, on the "
+             "dense grid (10 002 frequencies over 0.1–30 Hz); 'at thesis parameters' evaluates the thesis' printed "
+             "optimum (`dampopt evaluate CONFIG --params thesis`), 'optimised' runs the study (`dampopt run "
+             "CONFIG`). Harshness is max |D|/|D_baseline| over 30–150 Hz; passive means the absorber never "
+             f"delivers power over 0.01–1000 Hz. 'Reproduced' means within {AGREE_PCT_POINTS} percentage point.", ""]
+    for tab in TABLES:
+        study = load_study(ROOT / "configs" / f"{tab.config}.yaml")
+        ref = study.reference.get("improvement_pct", {})
+        at = (run_to_folder(study, out / f"{tab.config}_thesis_parameters", params=study.reference["optimum"])
+              if tab.params_table else None)
+        opt = run_to_folder(study, out / tab.config)
+        print(f"Table {tab.number}: done", flush=True)
+        lines += [f"## Table {tab.number[:3]}{' (corrected equations)' if tab.number.endswith('c') else ''}: "
+                  f"{tab.title}", "", f"Config `configs/{tab.config}.yaml`"
+                  + (f"; thesis parameters from Table {tab.params_table}." if tab.params_table else "."), "",
+                  "| measure | thesis | ours at thesis parameters | ours optimised |", "|---|---|---|---|"]
+        for m in ref or opt["improvement_pct"]:
+            lines.append(f"| {m.replace('_', ' ')} improvement (%) | {fmt(ref.get(m), 1)} | "
+                         f"{fmt(at['improvement_pct'][m]) if at else '–'} | {fmt(opt['improvement_pct'][m])} |")
+        c_at, c_opt = (at or {}).get("constraints", {}), opt["constraints"]
+        if c_opt["travel_ratio_max"] is not None:
+            lim = c_opt["travel_ratio_limit"]
+            lines.append(f"| travel ratio {cell(c_opt['travel_ratio_definition'].split(';')[0])} (limit {lim:g}) | "
+                         f"{fmt(study.reference.get('travel_ratio_max'), 1)} | "
+                         f"{fmt(c_at.get('travel_ratio_max'), 3)} | {fmt(c_opt['travel_ratio_max'], 3)} |")
+        lines.append(f"| harshness | – | {fmt(at['harshness']['value'], 3) if at else '–'} | "
+                     f"{fmt(opt['harshness']['value'], 3)} |")
+        lines.append(f"| passive | – | {('yes' if at['passive']['passive'] else '**no**') if at else '–'} | "
+                     f"{'yes' if opt['passive']['passive'] else '**no**'} |")
+        if tab.params_table:
+            lines += ["", f"Parameters (Table {tab.params_table} optimum against ours):", "",
+                      "| parameter | thesis | ours optimised | unit |", "|---|---|---|---|"]
+            for name in opt["tuned"]:
+                lines.append(f"| {name} | {study.reference['optimum'][name]:.5g} | {opt['parameters'][name]:.5g} | "
+                             f"{opt['units'][name]} |")
+        plots = (f"[at thesis parameters]({tab.config}_thesis_parameters/) · " if at else "") + \
+            f"[optimised]({tab.config}/)"
+        lines += ["", compare(ref, at, opt), "", tab.note, "", f"Result folders with plots: {plots}.", ""]
+    (out / "report.md").write_text("\n".join(lines))
+    print(f"wrote {out / 'report.md'}")
+
+
+if __name__ == "__main__":
+    main()
