@@ -6,11 +6,17 @@ differences, on the same Model A problem, the same starts, in one run.
 Both solve the same epigraph NLP (same objective band points, travel points,
 rod-area and validity constraints, same unit-scaled variables); SLSQP calls
 the same CasADi functions numerically, without their derivatives, as a user
-wrapping the model in SciPy would. Both run single-process so per-start times
-compare. SLSQP gets IPOPT's screened starts for free (screening time is
-charged to IPOPT only). A start "reaches the best optimum" when it is feasible
-(constraint excess ≤ 1e-6) and its peak is within 0.01 % of the best either
-solver found.
+wrapping the model in SciPy would. Rows:
+
+* dampopt's multistart (screened starts, IPOPT), single-process, so that its
+  per-start time compares; screening time is charged to its starts;
+* the same, on all cores, as ``dampopt run`` does (wall time only);
+* SLSQP from dampopt's screened starts (screening not charged to SLSQP);
+* SLSQP from the raw Latin-hypercube starts of the same seed: the loop a user
+  would write.
+
+A start "reaches the best optimum" when it is feasible (constraint excess
+≤ 1e-6) and its peak is within 0.01 % of the best any row found.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from dampopt import load_study
-from dampopt.multistart import solve_starts
+from dampopt.multistart import default_workers, latin_hypercube, solve_starts
 from dampopt.problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions
 from dampopt.runner import Grids, _baseline_peak
 
@@ -56,38 +62,47 @@ def main() -> None:
     fns = StudyFunctions(study)
     grids = Grids(study)
     nlp = NLP(fns, grids.band, grids.travel, _baseline_peak(study, grids.band), study.screen_iterations)
-    rows = {"IPOPT (exact derivatives)": [], "SLSQP (finite differences)": []}
+    ipopt, ipopt_par = "IPOPT, dampopt starts, 1 core", f"IPOPT, dampopt starts, {default_workers()} cores"
+    sl_same, sl_raw = "SLSQP-FD, dampopt starts", "SLSQP-FD, raw LHS starts"
+    rows = {ipopt: [], ipopt_par: [], sl_same: [], sl_raw: []}
     walls = {k: 0.0 for k in rows}
     for rep in range(args.repeat):
+        seed = study.seed + rep
         t0 = time.perf_counter()
-        recs, _ = solve_starts(nlp, study.starts, study.seed + rep, study.screen_factor, workers=1)
-        walls["IPOPT (exact derivatives)"] += time.perf_counter() - t0
-        rows["IPOPT (exact derivatives)"] += [(r.objective, r.violation, r.time_s, r.iterations) for r in recs]
+        recs, _ = solve_starts(nlp, study.starts, seed, study.screen_factor, workers=1)
+        walls[ipopt] += time.perf_counter() - t0
+        rows[ipopt] += [(r.objective, r.violation, r.time_s, r.iterations) for r in recs]
+        t0 = time.perf_counter()
+        par, _ = solve_starts(nlp, study.starts, seed, study.screen_factor, workers=default_workers())
+        walls[ipopt_par] += time.perf_counter() - t0
+        rows[ipopt_par] += [(r.objective, r.violation, r.time_s, r.iterations) for r in par]
         starts = [np.array([t.to_unit(v) for t, v in zip(study.tuned, r.x0)]) for r in recs]
-        t0 = time.perf_counter()
-        rows["SLSQP (finite differences)"] += [slsqp(nlp, z) for z in starts]
-        walls["SLSQP (finite differences)"] += time.perf_counter() - t0
+        for key, zs in ((sl_same, starts), (sl_raw, latin_hypercube(study.starts, nlp.n, seed))):
+            t0 = time.perf_counter()
+            rows[key] += [slsqp(nlp, z) for z in zs]
+            walls[key] += time.perf_counter() - t0
     best = min(o for k in rows for o, v, _, _ in rows[k] if v <= 1e-6)
     print(f"{study.name}: {args.repeat}×{study.starts} starts, best peak {best:.6f} "
           f"({100 * (1 - best / nlp.baseline_peak):.2f} % relative-position improvement on the optimiser grid)")
-    print(f"{'solver':<28}{'median s/start':>15}{'mean s/start':>13}{'iterations':>11}{'at best':>10}"
+    print(f"{'solver':<34}{'median s/start':>15}{'mean s/start':>13}{'iterations':>11}{'at best':>10}"
           f"{'wall s':>9}{'s per best':>12}{'own best':>11}")
     per_best = {}
     for k, rs in rows.items():
         at = sum(1 for o, v, _, _ in rs if v <= 1e-6 and o <= best * (1 + SAME_OPTIMUM_RTOL))
         per_best[k] = walls[k] / at if at else float("inf")
-        print(f"{k:<28}{np.median([r[2] for r in rs]):>15.4f}{np.mean([r[2] for r in rs]):>13.4f}"
+        print(f"{k:<34}{np.median([r[2] for r in rs]):>15.4f}{np.mean([r[2] for r in rs]):>13.4f}"
               f"{np.mean([r[3] for r in rs]):>11.1f}{f'{at}/{len(rs)}':>10}{walls[k]:>9.2f}{per_best[k]:>12.4f}"
               f"{min(o for o, v, _, _ in rs if v <= 1e-6):>11.5f}")
     for k, rs in rows.items():  # the same under a looser notion of "the same optimum"
         at = sum(1 for o, v, _, _ in rs if v <= 1e-6 and o <= best * 1.001)
-        print(f"  within 0.1 % of the best: {k:<28} {at}/{len(rs)}, "
+        print(f"  within 0.1 % of the best: {k:<34} {at}/{len(rs)}, "
               f"{walls[k] / at if at else float('inf'):.4f} s per best")
-    ip, sl = per_best["IPOPT (exact derivatives)"], per_best["SLSQP (finite differences)"]
-    t_ip = np.mean([r[2] for r in rows["IPOPT (exact derivatives)"]])
-    t_sl = np.mean([r[2] for r in rows["SLSQP (finite differences)"]])
-    print(f"per-start time ratio SLSQP/IPOPT: {t_sl / t_ip:.2f}; "
-          f"time-to-best ratio SLSQP/IPOPT: {sl / ip:.2f}")
+    t_ip = np.mean([r[2] for r in rows[ipopt]])
+    for key in (sl_same, sl_raw):
+        t_sl = np.mean([r[2] for r in rows[key]])
+        print(f"{key}: per-start time ratio SLSQP/IPOPT {t_sl / t_ip:.2f}; time-to-best ratio SLSQP/IPOPT "
+              f"{per_best[key] / per_best[ipopt]:.2f} (1 core), {per_best[key] / per_best[ipopt_par]:.2f} "
+              f"(IPOPT on {default_workers()} cores)")
 
 
 if __name__ == "__main__":

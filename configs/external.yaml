@@ -6,6 +6,7 @@
 study: external
 description: External hydromount, C1 and md tuned, |Xd/Xr| <= 10 (thesis Tables 3-4, 3-5)
 model: external
+variant: published          # br as printed in Table 3-3 (see docs/models.md)
 vehicle: free
 tuned:
   C1: [3.0e-11, 3.0e-8]     # m^5/N

@@ -3,6 +3,7 @@
 study: external_grounded
 description: External hydromount on the chassis-grounded quarter car (thesis Table 3-8)
 model: external
+variant: published          # br as printed in Table 3-3 (see docs/models.md)
 vehicle: grounded
 tuned:
   C1: [3.0e-11, 3.0e-8]     # m^5/N

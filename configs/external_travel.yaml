@@ -3,6 +3,7 @@
 study: external_travel
 description: External hydromount with more decoupler travel, |Xd/Xr| <= 18.5 (thesis Tables 3-6, 3-7)
 model: external
+variant: published          # br as printed in Table 3-3 (see docs/models.md)
 vehicle: free
 tuned:
   C1: [3.0e-11, 3.0e-8]     # m^5/N

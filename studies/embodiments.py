@@ -25,13 +25,21 @@ from dampopt.jobs import run_to_folder  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = [ROOT / "configs/modelA.yaml"] + sorted((ROOT / "configs/embodiments").glob("*.yaml"))
 FREQS = np.geomspace(0.01, 1e4, 2000)
-#: what the thesis says of each shape (Section 4.6, Figs. 4-43 to 4-46); C, D, G are not plotted there
+#: what the thesis says of each shape (Section 4.6, Figs. 4-43 to 4-46), and a test
+#: of |D|/|D_baseline| over FREQS for it; C, D, G are not plotted in the thesis
+DIP = "a drop in dynamic stiffness over a frequency range, then back to the baseline"
 THESIS = {
-    "modelE": "a drop in dynamic stiffness over a frequency range, then back to the baseline (Fig. 4-43)",
-    "modelF": "a drop in dynamic stiffness over a frequency range, then back to the baseline (Fig. 4-44)",
-    "modelH": "a drop in dynamic stiffness over a frequency range, then back to the baseline (Fig. 4-45)",
-    "modelI": "a low dynamic stiffness at all higher frequencies (Fig. 4-46)",
+    "modelE": (DIP + " (Fig. 4-43)", "dip"),
+    "modelF": (DIP + " (Fig. 4-44)", "dip"),
+    "modelH": (DIP + " (Fig. 4-45)", "dip"),
+    "modelI": ("a low dynamic stiffness at all higher frequencies (Fig. 4-46)", "low"),
 }
+
+
+def has_shape(ratio: np.ndarray, kind: str) -> bool:
+    if kind == "dip":  # at least 10 % below the baseline somewhere, within 5 % of it at 10 kHz
+        return bool(ratio.min() < 0.9 and abs(ratio[-1] - 1) < 0.05)
+    return bool(ratio[FREQS >= 100].max() < 0.5)  # "low at all higher frequencies": below half from 100 Hz
 
 
 #: measured caveats, stated in the report next to the numbers they explain
@@ -67,12 +75,15 @@ def main() -> None:
         study = load_study(cfg)
         res = run_to_folder(study, out / study.name)
         values = res["parameters"]
-        Z, _ = study.model.numeric(values, FREQS)
-        D = np.abs(Z[1, 1])
+        defaults = {**study.values, **{q.name: q.default for q in study.model.parameters}}
+        defaults = {k: float(v) for k, v in study.model.normalise(defaults).items()}
+        D = np.abs(study.model.numeric(values, FREQS)[0][1, 1])
+        D_def = np.abs(study.model.numeric(defaults, FREQS)[0][1, 1])
         D_base = np.abs(2j * np.pi * FREQS * values["b12"])
         fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
         ax.loglog(FREQS, D_base, color="0.35", lw=1.4, label="Baseline")
         ax.loglog(FREQS, D, color="C0", lw=1.6, label="Modified (optimum)")
+        ax.loglog(FREQS, D_def, color="C2", lw=1.2, ls="--", label="Modified (model defaults)")
         ax.set_xlabel("Frequency (Hz)")
         ax.set_ylabel("|F2/X2| (N/m)")
         ax.set_title(f"{study.model.title}: dynamic stiffness", fontsize=10)
@@ -81,7 +92,14 @@ def main() -> None:
         fig.tight_layout()
         fig.savefig(out / study.name / "stiffness_loglog.png")
         plt.close(fig)
-        words = shape(D / D_base)
+        words = f"at the optimum, {shape(D / D_base)}; at the model defaults, {shape(D_def / D_base)}"
+        if study.name in THESIS:
+            text, kind = THESIS[study.name]
+            seen = [label for label, r in (("the optimum", D / D_base), ("the defaults", D_def / D_base))
+                    if has_shape(r, kind)]
+            words += (f". The thesis shows {text}; ours shows it at {' and '.join(seen)}" if seen else
+                      f". The thesis shows {text}; ours does not, at the optimum or the defaults (its "
+                      f"parameters for those plots are not printed, and ours are tuned for wheel hop)")
         if study.name in CAVEATS:
             words += ". " + CAVEATS[study.name](res)
         rows.append((study, res, words))
@@ -97,12 +115,12 @@ def main() -> None:
         lines.append(f"| {study.model.title} | {res['improvement_pct']['relative_position']:.2f} % | "
                      f"{c['travel_ratio_max']:.3f} | {res['harshness']['value']:.3f} | "
                      f"{'yes' if res['passive']['passive'] else 'no'} | {ms['at_best']}/{ms['starts']} |")
-    lines += ["", "## Dynamic stiffness shapes (log–log, 0.01 Hz – 10 kHz, at each optimum)", ""]
+    lines += ["", "## Dynamic stiffness shapes (log–log, 0.01 Hz – 10 kHz)", "",
+              "Each plot shows |F2/X2| at the study's optimum and at the model's default parameters (Table 4-1 "
+              "optimum plus the embodiment's own elements) against the baseline b12·s. Ratios below are "
+              "|D|/|D_baseline|.", ""]
     for study, _, words in rows:
-        thesis = THESIS.get(study.name)
-        lines.append(f"* **{study.model.title}** ([plot]({study.name}/stiffness_loglog.png)): {words.rstrip('.')}."
-                     + (f" The thesis shows {thesis}; its parameters for those plots are not printed, so "
-                        f"ours are at our optimum, not at the thesis' 'typical' values." if thesis else ""))
+        lines.append(f"* **{study.model.title}** ([plot]({study.name}/stiffness_loglog.png)): {words.rstrip('.')}.")
     (out / "report.md").write_text("\n".join(lines) + "\n")
     print(f"wrote {out / 'report.md'}")
 

@@ -39,6 +39,11 @@ TABLES = [
           "the baseline's b12 (line below) because of br = 100 000 kg/s as printed in Table 3-3, so this "
           "design is not compared at equal low-frequency damping; the tables reproduce with the printed value, "
           "so it is kept."),
+    Table("3-5f", "External design with br fixed by the quasi-static damping rule (not in the thesis)",
+          "external_fair", "3-4",
+          "With the mount rubber damping br fixed so that the assembly keeps the baseline's quasi-static "
+          "damping, the external design's wheel-control gain disappears: the thesis' improvement came from "
+          "the extra low-frequency damping of the printed br."),
     Table("3-6", "External design, more decoupler travel, Table 3-7 optimum", "external_travel", "3-7",
           "The optimiser minimises relative position only; body acceleration follows from it."),
     Table("3-8", "External design, chassis grounded, Table 3-4 optimum", "external_grounded", "3-4",
@@ -116,7 +121,8 @@ def main() -> None:
               if tab.params_table else None)
         opt = run_to_folder(study, out / tab.config)
         print(f"Table {tab.number}: done", flush=True)
-        lines += [f"## Table {tab.number[:3]}{' (corrected equations)' if tab.number.endswith('c') else ''}: "
+        suffix = {"c": " (corrected equations)", "f": " (fair damping)"}.get(tab.number[3:], "")
+        lines += [f"## Table {tab.number[:3]}{suffix}: "
                   f"{tab.title}", "", f"Config `configs/{tab.config}.yaml`"
                   + (f"; thesis parameters from Table {tab.params_table}." if tab.params_table else "."), "",
                   "| measure | thesis | ours at thesis parameters | ours optimised |", "|---|---|---|---|"]

@@ -15,7 +15,7 @@ FREQS = np.linspace(0.1, 30, 600)
 @pytest.mark.parametrize("vehicle", ["free", "grounded"])
 def test_external_matches_numpy_equations_of_motion(vehicle):
     rng = np.random.default_rng(3)
-    study = parse_study({"model": "external", "vehicle": vehicle,
+    study = parse_study({"model": "external", "variant": "published", "vehicle": vehicle,
                          "tuned": {"C1": [3e-11, 3e-8], "md": [0.001, 0.5]},
                          "objective": {"metric": "relative_position", "band_hz": [10, 17]}})
     fns = StudyFunctions(study)
@@ -66,3 +66,21 @@ def test_external_quasi_static_damping_is_reported_not_normalised(root):
     Z, _ = External().numeric(p, f)
     assert q == pytest.approx(Z[1, 1].imag[0] / (2 * np.pi * 1e-5), rel=1e-5)
     assert q > 4 * p["b12"]
+
+
+def test_normalised_external_keeps_b12_and_matches_equations_of_motion(root):
+    """The default variant fixes br by the quasi-static rule; with that br the
+    note's equations of motion give the same responses."""
+    study = load_study(root / "configs/external_fair.yaml")
+    assert study.model.variant == "normalised"
+    out = evaluate(study, {"C1": 5.0098e-10, "md": 0.1264})
+    v = out.verification
+    assert v.derived["quasi_static_damping"] == pytest.approx(VEHICLE["b12"], rel=1e-6)
+    br = v.derived["br"]
+    assert 0 < br < EXTERNAL["br"]
+    f = np.linspace(0.1, 30, 400)
+    got = StudyFunctions(study).evaluate(np.array([5.0098e-10, 0.1264]), f)
+    want = external_quarter_car({**VEHICLE, **EXTERNAL, "br": br, "C1": 5.0098e-10, "md": 0.1264}, f)
+    for m in study.metrics():
+        np.testing.assert_allclose(got[m], want[m], rtol=1e-9)
+    assert v.passive["passive"]

@@ -12,9 +12,16 @@ k2 = Ap²/C2; damping bd = Rd·Ad²). With y = x2 − xb and u = xd − xb:
 
 The ports hold the whole assembly, spring included, so the quarter car does
 not add k12 again and harshness compares against k12 + b12·s. The decoupler
-travel is taken against the road input, |Xd/Xr| (Figs. 3-7, 3-10). There is no
-orifice resistance to normalise: the assembly's quasi-static damping is what
-the thesis' mount gives (reported, not forced to b12).
+travel is taken against the road input, |Xd/Xr| (Figs. 3-7, 3-10).
+
+Two variants:
+
+* ``normalised`` (default): the rubber damping br is not set but fixed so that
+  the assembly's quasi-static damping equals b12, like every internal model's
+  Rh, so that no improvement is bought with extra low-frequency damping;
+* ``published``: br = 100 000 kg/s as printed in Table 3-3, which reproduces
+  Tables 3-5, 3-6 and 3-8 but gives the assembly about 4× the baseline's
+  quasi-static damping.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ class External(Model):
     source = "thesis Chapter 3, Eqs. 3.1-3.4, Tables 3-2 to 3-4"
     includes_spring = True
     travel_reference = "road"
+    variants = ("normalised", "published")
     travel_outputs = ("xd",)
     # Table 3-3 values; C1 and md at the Table 3-4 optimum
     parameters = (
@@ -45,6 +53,13 @@ class External(Model):
         Parameter("Ad", "m^2", 0.00066, "decoupler area"),
         Parameter("md", "kg", 0.1264, "effective mass of the decoupler"),
     )
+
+    def __init__(self, variant: str | None = None):
+        super().__init__(variant)
+        if self.variant == "normalised":  # br becomes the normalised parameter
+            self.parameters = tuple(q for q in External.parameters if q.name != "br")
+            self.normalised = Parameter("br", "kg/s", 0.0, "damping of the mount rubber, fixed so that "
+                                        "the quasi-static damping equals b12", sign="nonnegative")
 
     def equations(self, p: Mapping[str, ca.SX], s: ca.SX):
         Rd, C1, C2, kr, br, Ap, Ad, md = (p[k] for k in ("Rd", "C1", "C2", "kr", "br", "Ap", "Ad", "md"))
@@ -62,4 +77,4 @@ class External(Model):
         return residuals, u_, {"F1": F1, "F2": F2, "xd": xd}
 
     def validity(self, p: Mapping[str, ca.SX]) -> dict[str, ca.SX]:
-        return {"Ad < Ap": (p["Ap"] - p["Ad"]) / p["Ap"]}
+        return {"Ad < Ap": (p["Ap"] - p["Ad"]) / p["Ap"], "br >= 0": p["br"] / p["b12"]}
