@@ -56,13 +56,21 @@ def grounded_metrics(D: np.ndarray, freqs_hz: np.ndarray, v: dict = VEHICLE) -> 
             "relative_position": np.abs(H - 1)}
 
 
+def _table_bounds_sample(rng: np.random.Generator, gas: str) -> dict:
+    """Parameters drawn within the Table 4-1 / 4-6 bounds (log-uniform where they
+    span decades); ``gas`` names the gas-spring stiffness (kB or kT)."""
+    p = dict(VEHICLE)
+    p.update(AL=10 ** rng.uniform(-3, -1), Ap=rng.uniform(7e-4, 4e-3), Ar=10 ** rng.uniform(np.log10(2e-5), -3),
+             CL=10 ** rng.uniform(np.log10(2e-10), np.log10(0.02)), mL=rng.uniform(0, 0.5),
+             RL=10 ** rng.uniform(np.log10(150), np.log10(4e8)), rho=1000.0)
+    p[gas] = 10 ** rng.uniform(1, 4)
+    return p
+
+
 def random_model_a(rng: np.random.Generator) -> dict:
     """Random valid Model A parameters within the Table 4-1 bounds (Rh > 0)."""
     while True:
-        p = dict(VEHICLE)
-        p.update(AL=10 ** rng.uniform(-3, -1), Ap=rng.uniform(7e-4, 4e-3), Ar=10 ** rng.uniform(np.log10(2e-5), -3),
-                 CL=10 ** rng.uniform(np.log10(2e-10), np.log10(0.02)), kB=10 ** rng.uniform(1, 4),
-                 mL=rng.uniform(0, 0.5), RL=10 ** rng.uniform(np.log10(150), np.log10(4e8)), rho=1000.0)
+        p = _table_bounds_sample(rng, "kB")
         if p["Ar"] < 0.625 * p["Ap"]:
             p["Rh"] = rh_quasi_static(p)
             if p["Rh"] > 0:
@@ -106,10 +114,7 @@ def model_b_solve(p: dict, freqs_hz: np.ndarray, published: bool, x1: float = 0.
 def random_model_b(rng: np.random.Generator) -> dict:
     """Random Model B parameters within the Table 4-6 bounds (AL < Ap, Ar < 5/8·Ap)."""
     while True:
-        p = dict(VEHICLE)
-        p.update(AL=10 ** rng.uniform(-3, -1), Ap=rng.uniform(7e-4, 4e-3), Ar=10 ** rng.uniform(np.log10(2e-5), -3),
-                 CL=10 ** rng.uniform(np.log10(2e-10), np.log10(0.02)), kT=10 ** rng.uniform(1, 4),
-                 mL=rng.uniform(0, 0.5), RL=10 ** rng.uniform(np.log10(150), np.log10(4e8)), rho=1000.0)
+        p = _table_bounds_sample(rng, "kT")
         if p["Ar"] < 0.625 * p["Ap"] and p["AL"] < p["Ap"]:
             return p
 
