@@ -12,6 +12,7 @@ import numpy as np
 
 from .multistart import StartRecord
 from .runner import Outcome
+from .sizing import sizing
 from .verify import TOLERANCE
 
 
@@ -86,6 +87,7 @@ def result_dict(o: Outcome) -> dict:
         "harshness": v.harshness,
         "passive": v.passive,
         "quasi_static_damping_Ns_per_m": v.derived.get("quasi_static_damping"),
+        "sizing": sizing(values, s.model.decoupler_layout),
         "verification": {
             "grid_points": int(len(v.freqs_hz)),
             "grid_range_hz": list(s.grid_range_hz),
@@ -132,6 +134,16 @@ def summary(result: dict, folder: str) -> str:
                  f"passive: {'yes' if p['passive'] else 'NO (delivers power at %.3g Hz)' % p['worst_hz']}")
     lines.append(f"  verified on {result['verification']['grid_points']} frequencies; constraints "
                  + ("satisfied" if c["satisfied"] else "VIOLATED: " + "; ".join(c["violations"])))
+    sz = result.get("sizing")
+    if sz:
+        parts = [f"bore {1000 * sz['bore_diameter_m']:.1f} mm", f"rod {1000 * sz['rod_diameter_m']:.1f} mm"]
+        for band in sz.get("decoupler_band", []):
+            parts.append(f"band {1000 * band['circumference_m']:.0f} × {1000 * band['height_m']:.2f} mm "
+                         f"at a {1000 * band['gap_m']:g} mm gap")
+        if "decoupler_plate" in sz:
+            plate = sz["decoupler_plate"]
+            parts.append(f"plate Ø{1000 * plate['diameter_m']:.1f} mm, ≤ {1000 * plate['steel_thickness_m']:.1f} mm steel")
+        lines.append("  sizing: " + "; ".join(parts))
     ms = result["multistart"]
     if ms["starts"]:
         lines.append(f"  multistart: {ms['at_best']}/{ms['starts']} starts at the best optimum "

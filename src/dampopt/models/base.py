@@ -79,6 +79,8 @@ class Model:
     includes_spring: ClassVar[bool] = False
     #: studies of this model bound harshness unless their config says otherwise
     harshness_by_default: ClassVar[bool] = False
+    #: how the decoupler is built, for sizing: "radial" band, "vertical" plate, or None
+    decoupler_layout: ClassVar[str | None] = None
     #: named variants of the equations (the first is the default)
     variants: ClassVar[tuple[str, ...]] = ()
 

@@ -41,7 +41,7 @@ from ..yamlio import load_yaml
 from .base import Model
 
 MODEL_KEYS = ("name", "title", "source", "parameters", "normalised", "unknowns", "equations", "outputs",
-              "travel", "travel_reference", "includes_spring", "validity", "expect_passive")
+              "travel", "travel_reference", "includes_spring", "validity", "expect_passive", "decoupler_layout")
 PARAM_KEYS = ("unit", "default", "description", "sign")
 
 
@@ -191,6 +191,7 @@ def declared_model(raw: Any, path: str | Path) -> type[Model]:
         "source": str(spec.get("source", f"declared in {path}")), "parameters": params,
         "normalised": normalised, "travel_outputs": tuple(travel), "travel_reference": reference,
         "includes_spring": bool(spec.get("includes_spring", False)),
+        "decoupler_layout": spec.get("decoupler_layout"),
         "equations": equations_, "validity": validity_, "declared_in": str(path),
         "expect_passive": bool(spec.get("expect_passive", True)),
     })

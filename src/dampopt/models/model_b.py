@@ -36,6 +36,7 @@ class ModelB(Model):
     source = "thesis Section 4.5, Eqs. 4.20-4.24, Table 4-6"
     variants = ("corrected", "published")
     harshness_by_default = True
+    decoupler_layout = "vertical"
     # defaults: the thesis optimum of Table 4-6
     parameters = (
         Parameter("AL", "m^2", 0.0018211, "effective area of the decoupler plate"),

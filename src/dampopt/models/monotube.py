@@ -119,6 +119,7 @@ class Monotube(Model):
     """A model given by a monotube layout; subclasses set ``layout`` and parameters."""
 
     layout: ClassVar[Layout]
+    decoupler_layout = "radial"
     normalised = RH
     travel_outputs = ("XL",)
 
