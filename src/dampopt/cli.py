@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from . import report, runner
-from .jobs import run_to_folder
+from .jobs import run_to_folder, sensitivity_to_folder
 from .multistart import default_workers
 from .study import ConfigError, Study, load_study
 
@@ -42,6 +42,10 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--params", required=True, metavar="thesis|FILE.json",
                     help="'thesis' (the config's reference.optimum) or a JSON file of tuned values "
                          "(a flat mapping, or a result.json)")
+    se = sub.add_parser("sensitivity", help="% change of F, F/s and XL per 1 %% change of each tuned parameter")
+    common(se)
+    se.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
+                    help="where to evaluate (default: thesis, the config's reference.optimum)")
     return ap
 
 
@@ -90,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         study = load_study(args.config)
-        params = load_params(args.params, study) if args.command == "evaluate" else None
+        params = load_params(args.params, study) if args.command in ("evaluate", "sensitivity") else None
         if args.command == "run" and args.workers is not None and args.workers < 1:
             raise ConfigError("--workers", "", "expected an integer >= 1")
         if args.command == "run" and args.starts is not None and args.starts < 1:
@@ -98,8 +102,12 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as err:
         print(f"dampopt: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    out = Path(args.out) if args.out else Path("results") / study.name
+    sens = args.command == "sensitivity"
+    out = Path(args.out) if args.out else Path("results") / (f"{study.name}_sensitivity" if sens else study.name)
     try:
+        if sens:
+            print(sensitivity_summary(sensitivity_to_folder(study, out, params), str(out)))
+            return 0
         result = run_to_folder(study, out, params=params, workers=getattr(args, "workers", None),
                                starts=getattr(args, "starts", None), quiet=args.quiet)
     except KeyboardInterrupt:
@@ -110,6 +118,14 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     print(report.summary(result, str(out)))
     return 0
+
+
+def sensitivity_summary(summary: dict, folder: str) -> str:
+    lines = [f"{summary['study']}: sensitivities in {folder}/ (% change per 1 % change, min … max over "
+             f"{summary['frequency_range_hz'][0]:g}-{summary['frequency_range_hz'][1]:g} Hz)"]
+    for q, per in summary["summary"].items():
+        lines.append(f"  {q:<4} " + "  ".join(f"{n} {v['min']:+.2f}…{v['max']:+.2f}" for n, v in per.items()))
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -44,3 +44,32 @@ def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = Non
                                       study.travel_limit, study.metrics())
         write_json(stage / "result.json", result)
     return result
+
+
+def sensitivity_to_folder(study: Study, out: Path, params: dict[str, float]) -> dict:
+    """Sensitivities at ``params`` over the study's grid range: sensitivity.csv,
+    summary.json and the plots, written atomically."""
+    import numpy as np
+
+    from .plots import write_sensitivity_plots
+    from .sensitivity import SensitivityFunctions
+
+    fns = SensitivityFunctions(study)
+    freqs = np.linspace(*study.grid_range_hz, 1000)
+    x = np.array([params[n] for n in fns.names])
+    sens = fns.evaluate(x, freqs)
+    summary = {"study": study.name, "model": study.model.name, "parameters": dict(zip(fns.names, x.tolist())),
+               "frequency_range_hz": list(study.grid_range_hz), "points": len(freqs),
+               "definition": "% change of |D| (F), |D|/ω (F/s) and |XL/δ| (XL) per 1 % change of each "
+                             "parameter, exact derivatives, Rh re-derived (thesis Eq. 2.5)",
+               "summary": sens.summary(), "versions": report.versions()}
+    with staged_folder(out) as stage:
+        csv = CsvAppender(stage / "sensitivity.csv",
+                          ["frequency_hz"] + [f"{q}:{n}" for q in sens.values for n in sens.names])
+        for j, f in enumerate(freqs):
+            csv.append([f"{f:.6g}"] + [f"{sens.values[q][i, j]:.8g}" for q in sens.values
+                                       for i in range(len(sens.names))])
+        csv.close()
+        summary["plots"] = write_sensitivity_plots(stage, study.name, sens)
+        write_json(stage / "summary.json", summary)
+    return summary

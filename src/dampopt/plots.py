@@ -73,3 +73,39 @@ def write_plots(folder: Path, study_name: str, ver: Verification, band_hz: tuple
         plt.close(fig)
         written.append("travel.png")
     return written
+
+
+SENSITIVITY_FIGURES = {"F": ("dynamic stiffness", "Fig. 5-5"), "F/s": ("dynamic damping", "Fig. 5-6"),
+                       "XL": ("decoupler movement", "Fig. 5-7")}
+
+
+def write_sensitivity_plots(folder: Path, study_name: str, sens) -> list[str]:
+    """Per quantity: % change per 1 % of each parameter over frequency, and the
+    min/max summary per parameter in the style of Figs. 5-5 to 5-7."""
+    written = []
+    for q, values in sens.values.items():
+        what, fig_ref = SENSITIVITY_FIGURES[q]
+        stem = q.replace("/", "_per_")
+        fig, ax = _figure(f"{study_name}: sensitivity of the {what}", f"% change in {what} per 1 %")
+        for i, name in enumerate(sens.names):
+            ax.plot(sens.freqs_hz, values[i], lw=1.3, label=name)
+        ax.set_xlim(sens.freqs_hz[0], sens.freqs_hz[-1])
+        ax.legend(fontsize=8, ncol=4)
+        fig.tight_layout()
+        fig.savefig(folder / f"sensitivity_{stem}.png")
+        plt.close(fig)
+        fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+        idx = np.arange(len(sens.names))
+        ax.plot(idx, values.max(axis=1), "^", color="C0", label="Max sensitivity")
+        ax.plot(idx, values.min(axis=1), "v", color="C3", label="Min sensitivity")
+        ax.set_xticks(idx, sens.names)
+        ax.axhline(0, color="0.5", lw=0.8)
+        ax.set_ylabel(f"% change in {what}")
+        ax.set_title(f"{study_name}: sensitivity summary, {what} (cf. thesis {fig_ref})", fontsize=10)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(folder / f"summary_{stem}.png")
+        plt.close(fig)
+        written += [f"sensitivity_{stem}.png", f"summary_{stem}.png"]
+    return written
