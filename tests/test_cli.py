@@ -60,7 +60,7 @@ BAD = {
 def test_bad_config_one_line_exit_2_nothing_written(tmp_path, case):
     text, key, message = BAD[case]
     cfg = write(tmp_path, text)
-    for cmd in (["run"], ["evaluate", "--params", "thesis"], ["sensitivity"]):
+    for cmd in (["run"], ["evaluate", "--params", "thesis"], ["sensitivity"], ["characterise"]):
         r = dampopt(*cmd, cfg, cwd=tmp_path)
         assert r.returncode == 2, r.stderr
         assert r.stdout == ""

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from . import report, runner
-from .jobs import run_to_folder, sensitivity_to_folder
+from .jobs import characterise_to_folder, run_to_folder, sensitivity_to_folder
 from .multistart import default_workers
 from .study import ConfigError, Study, load_study
 
@@ -42,6 +42,11 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--params", required=True, metavar="thesis|FILE.json",
                     help="'thesis' (the config's reference.optimum) or a JSON file of tuned values "
                          "(a flat mapping, or a result.json)")
+    ch = sub.add_parser("characterise", help="dynamic stiffness, damping, travel and dynamometer F-v curves "
+                        "(frequency and time domain) at given parameters")
+    common(ch)
+    ch.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
+                    help="where to evaluate (default: thesis, the config's reference.optimum)")
     se = sub.add_parser("sensitivity", help="% change of F, F/s and XL per 1 %% change of each tuned parameter")
     common(se)
     se.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
@@ -94,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         study = load_study(args.config)
-        params = load_params(args.params, study) if args.command in ("evaluate", "sensitivity") else None
+        params = load_params(args.params, study) if args.command != "run" else None
         if args.command == "run" and args.workers is not None and args.workers < 1:
             raise ConfigError("--workers", "", "expected an integer >= 1")
         if args.command == "run" and args.starts is not None and args.starts < 1:
@@ -102,11 +107,20 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as err:
         print(f"dampopt: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    sens = args.command == "sensitivity"
-    out = Path(args.out) if args.out else Path("results") / (f"{study.name}_sensitivity" if sens else study.name)
+    suffix = {"sensitivity": "_sensitivity", "characterise": "_characterise"}.get(args.command, "")
+    out = Path(args.out) if args.out else Path("results") / f"{study.name}{suffix}"
     try:
-        if sens:
+        if args.command == "sensitivity":
             print(sensitivity_summary(sensitivity_to_folder(study, out, params), str(out)))
+            return 0
+        if args.command == "characterise":
+            result = characterise_to_folder(study, out, params)
+            print(report.summary(result, str(out)))
+            dyn = result["dynamometer"]
+            print("  dynamometer: " + (f"time domain has no steady state: {dyn['time_domain_unstable']}"
+                                       if dyn["time_domain_unstable"] else
+                                       f"time vs frequency domain F-v agree to "
+                                       f"{dyn['max_relative_difference_time_vs_frequency']:.1e} (relative)"))
             return 0
         result = run_to_folder(study, out, params=params, workers=getattr(args, "workers", None),
                                starts=getattr(args, "starts", None), quiet=args.quiet)

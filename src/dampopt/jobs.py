@@ -73,3 +73,50 @@ def sensitivity_to_folder(study: Study, out: Path, params: dict[str, float]) -> 
         summary["plots"] = write_sensitivity_plots(stage, study.name, sens)
         write_json(stage / "summary.json", summary)
     return summary
+
+
+def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
+                           amplitudes_m: tuple[float, ...] = (0.005, 0.010),
+                           freq_range_hz: tuple[float, float] = (1.0, 32.0), points: int = 32) -> dict:
+    """The damper characterisation of Section 4.4.5 at ``params``: everything
+    ``evaluate`` writes (dynamic stiffness, damping, travel, result.json) plus
+    the dynamometer F–v curves from the frequency response and from a
+    time-domain simulation of the same rig (fv.csv, force_velocity.png)."""
+    import numpy as np
+
+    from .plots import write_fv_plot
+    from .timedomain import Dyno, NoSteadyState, frequency_domain_fv
+
+    freqs = np.linspace(*freq_range_hz, points)
+    values = {**study.values, **params}
+    values = {k: float(v) for k, v in study.model.normalise(values).items()}
+    dyno = Dyno(study.model, values)
+    rows, unstable = [], None
+    for a in amplitudes_m:
+        v, F_freq = frequency_domain_fv(study.model, values, a, freqs)
+        try:
+            _, F_time = dyno.force_at_peak_velocity(a, freqs)
+        except NoSteadyState as err:  # e.g. the published Model B: it delivers power
+            unstable, F_time = str(err), np.full_like(F_freq, np.nan)
+        rows += [{"amplitude_m": a, "frequency_hz": float(f), "velocity_m_s": float(vi),
+                  "force_frequency_domain_N": float(ff), "force_time_domain_N": float(ft),
+                  "baseline_force_N": float(values["b12"] * vi),
+                  "relative_difference": float(abs(ft - ff) / max(abs(ff), 1e-300))}
+                 for f, vi, ff, ft in zip(freqs, v, F_freq, F_time)]
+    with staged_folder(out) as stage:
+        outcome = runner.evaluate(study, params)
+        result = report.result_dict(outcome)
+        result["plots"] = write_plots(stage, study.name, outcome.verification, study.objective.band_hz,
+                                      study.travel_limit, study.metrics())
+        csv = CsvAppender(stage / "fv.csv", list(rows[0]))
+        for r in rows:
+            csv.append([f"{x:.10g}" for x in r.values()])
+        csv.close()
+        result["plots"].append(write_fv_plot(stage, study.name, rows, values["b12"]))
+        result["dynamometer"] = {
+            "amplitudes_m": list(amplitudes_m), "frequency_range_hz": list(freq_range_hz), "points": points,
+            "method": "time domain: BDF2 on the root equations, 400 steps a period, to periodic steady state",
+            "max_relative_difference_time_vs_frequency": None if unstable else max(r["relative_difference"] for r in rows),
+            "time_domain_unstable": unstable}
+        write_json(stage / "result.json", result)
+    return result

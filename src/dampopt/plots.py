@@ -109,3 +109,27 @@ def write_sensitivity_plots(folder: Path, study_name: str, sens) -> list[str]:
         plt.close(fig)
         written += [f"sensitivity_{stem}.png", f"summary_{stem}.png"]
     return written
+
+
+def write_fv_plot(folder: Path, study_name: str, rows: list[dict], b12: float) -> str:
+    """Force at peak velocity against peak velocity, both directions (cf. Figs.
+    4-10, 4-11, 4-33): frequency-domain lines, time-domain markers, baseline."""
+    fig, ax = _figure(f"{study_name}: dynamometer F–v (force at peak velocity)", "Force (N)")
+    ax.set_xlabel("Velocity (m/s)")
+    amplitudes = sorted({r["amplitude_m"] for r in rows})
+    vmax = max(r["velocity_m_s"] for r in rows)
+    ax.plot([-vmax, vmax], [-b12 * vmax, b12 * vmax], color="0.35", lw=1.4, label="Baseline")
+    for k, a in enumerate(amplitudes):
+        sel = [r for r in rows if r["amplitude_m"] == a]
+        v = np.array([r["velocity_m_s"] for r in sel])
+        Ff = np.array([r["force_frequency_domain_N"] for r in sel])
+        Ft = np.array([r["force_time_domain_N"] for r in sel])
+        ax.plot(np.concatenate([-v[::-1], v]), np.concatenate([-Ff[::-1], Ff]), color=f"C{k}", lw=1.5,
+                label=f"Modified, a = {1000 * a:g} mm")
+        ax.plot(np.concatenate([-v, v]), np.concatenate([-Ft, Ft]), "o", ms=3, mfc="none", color=f"C{k}",
+                label=f"time domain, a = {1000 * a:g} mm")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(folder / "force_velocity.png")
+    plt.close(fig)
+    return "force_velocity.png"

@@ -68,6 +68,7 @@ def result_dict(o: Outcome) -> dict:
     return {
         "study": s.name,
         "model": s.model.name,
+        "variant": s.model.variant,
         "model_title": s.model.title,
         "model_source": s.model.source,
         "mode": o.mode,

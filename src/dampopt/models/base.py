@@ -114,10 +114,6 @@ class Model:
     def all_parameters(self) -> tuple[Parameter, ...]:
         return self.parameters + ((self.normalised,) if self.normalised else ())
 
-    @property
-    def label(self) -> str:
-        return f"{self.name} ({self.variant})" if self.variant else self.name
-
     @cached_property
     def _symbols(self) -> dict[str, ca.SX]:
         # vehicle parameters too: the baseline's b12 is also the absorber's

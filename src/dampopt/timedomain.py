@@ -1,0 +1,133 @@
+"""Time-domain simulation of a model's root equations (the damper dynamometer).
+
+The root equations Σ_k A_k s^k u = Σ_k B_k s^k x (``RootEquations``) are
+integrated directly as the descriptor system they are: every s acting on an
+unknown becomes the BDF2 derivative (3y_{n+1} − 4y_n + y_{n−1})/2h, applied
+once for s and twice for s², so each step solves one linear system
+(A0 + αA1 + α²A2)u_{n+1} = …, α = 3/2h. BDF2 is L-stable and convergent for
+the index-1 and index-2 algebraic constraints these lumped models contain
+(volumes tied to the stroke, massless pistons), which explicit integrators
+cannot take; its error is O((ωh)²). Inputs x(t) are prescribed analytically,
+with exact derivatives.
+
+The rig (thesis Sections 2.1.5, 4.4.5): x1 = 0, x2 = a·sin(2πft); the force
+F2 on the cylinder is recorded over a periodic steady state (successive
+periods agreeing to a relative 1e-9), and the force at peak velocity (t = kT,
+where the stroke crosses zero) is the F–v point, for each frequency.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import casadi as ca
+import numpy as np
+
+from .models.base import Model
+
+
+class NoSteadyState(RuntimeError):
+    """The rig never settles: the model's internal dynamics are unstable (an
+    active, non-passive model) or too slow for ``max_periods``."""
+
+
+def _matrices(model: Model, values: Mapping[str, float]):
+    """Numeric coefficient matrices A[k] (n×n), B[k] (n×2), C[k] (m×n), D[k] (m×2)."""
+    eqs = model.root_equations()
+    sym = model._symbols
+    pvec = ca.vertcat(*sym.values())
+    pnum = [float(values[name]) for name in sym]
+    polys = {"A": eqs.A, "B": eqs.B, "C": eqs.Cy, "D": eqs.Dy}
+    degree = max(len(p) for rows in polys.values() for row in rows for p in row) or 1
+    out = {}
+    for key, rows in polys.items():
+        n_rows, n_cols = len(rows), (len(rows[0]) if rows else 0)
+        M = np.zeros((degree, n_rows, n_cols))
+        for i, row in enumerate(rows):
+            for j, p in enumerate(row):
+                for k, c in enumerate(p):
+                    M[k, i, j] = float(ca.Function("c", [pvec], [c])(pnum))
+        out[key] = M
+    return out, list(eqs.outputs)
+
+
+@dataclass
+class Dyno:
+    """The dynamometer rig on one model at fixed parameter values."""
+
+    model: Model
+    values: Mapping[str, float]
+
+    def __post_init__(self):
+        self.m, self.outputs = _matrices(self.model, self.values)
+        self.degree = self.m["A"].shape[0]
+        if self.degree > 3:
+            raise ValueError("root equations above second order in s are not supported in the time domain")
+
+    def force_at_peak_velocity(self, amplitude: float, freqs_hz: np.ndarray, steps_per_period: int = 400,
+                               max_periods: int = 400, output: str = "F2") -> tuple[np.ndarray, np.ndarray]:
+        """(peak velocity, force at peak velocity) per frequency, from the time domain."""
+        v, F = [], []
+        for f in np.asarray(freqs_hz, dtype=float):
+            t, force = self.steady_period(amplitude, f, steps_per_period, max_periods, output)
+            v.append(amplitude * 2 * np.pi * f)
+            F.append(force[0])  # t = kT: stroke zero, velocity +aω (compression rate)
+        return np.array(v), np.array(F)
+
+    def steady_period(self, amplitude: float, freq_hz: float, steps_per_period: int = 400,
+                      max_periods: int = 400, output: str = "F2") -> tuple[np.ndarray, np.ndarray]:
+        """One period of the output at periodic steady state, from rest at t = 0."""
+        A, B, C, D = (self.m[k] for k in "ABCD")
+        n = A.shape[1]
+        w = 2 * np.pi * freq_hz
+        h = 1.0 / (freq_hz * steps_per_period)
+        alpha = 3.0 / (2.0 * h)
+        pad = [np.zeros_like(A[0])] * (3 - self.degree)
+        A0, A1, A2 = (list(A) + pad)[:3]
+        lu = np.linalg.inv(A0 + alpha * A1 + alpha**2 * A2)  # constant step: factor once (n ≤ ~12)
+        iy = self.outputs.index(output)
+        Cs = (list(C) + [np.zeros_like(C[0])] * 3)[:3]
+        Ds = list(D)
+
+        def x_derivs(t: float) -> list[np.ndarray]:
+            # x1 = 0, x2 = a sin(ωt): the k-th derivative is a ω^k sin(ωt + kπ/2)
+            return [np.array([0.0, amplitude * w**k * np.sin(w * t + k * np.pi / 2)]) for k in range(len(Ds))]
+
+        u = [np.zeros(n), np.zeros(n)]     # u_{n−1}, u_n (rest)
+        d1 = [np.zeros(n), np.zeros(n)]
+        previous = None
+        for period in range(max_periods):
+            y = np.empty(steps_per_period)
+            for j in range(steps_per_period):
+                t = (period * steps_per_period + j + 1) * h
+                xs = x_derivs(t)
+                rhs = sum(Bk @ xk for Bk, xk in zip(B, xs))
+                beta1 = (-4 * u[1] + u[0]) / (2 * h)            # d1 = α u + β1
+                beta2 = (-4 * d1[1] + d1[0]) / (2 * h)          # d2 = α d1 + β2
+                rhs = rhs - A1 @ beta1 - A2 @ (alpha * beta1 + beta2)
+                un = lu @ rhs
+                d1n = alpha * un + beta1
+                d2n = alpha * d1n + beta2
+                y[j] = (Cs[0][iy] @ un + Cs[1][iy] @ d1n + Cs[2][iy] @ d2n
+                        + sum(Dk[iy] @ xk for Dk, xk in zip(Ds, xs)))
+                u, d1 = [u[1], un], [d1[1], d1n]
+            if not np.all(np.isfinite(y)) or (previous is not None and np.max(np.abs(y)) > 1e6 * np.max(np.abs(previous))):
+                raise NoSteadyState(f"the response grows without bound at {freq_hz:g} Hz: the model's internal "
+                                    f"dynamics are unstable on the rig")
+            if previous is not None and np.max(np.abs(y - previous)) <= 1e-9 * max(np.max(np.abs(y)), 1e-300):
+                break
+            previous = y
+        else:
+            raise NoSteadyState(f"no periodic steady state after {max_periods} periods at {freq_hz:g} Hz")
+        # y[j] is at t = (j + 1)h; rotate so that entry 0 is t = kT (stroke 0, velocity +aω)
+        y = np.roll(y, 1)
+        return np.arange(steps_per_period) * h, y
+
+
+def frequency_domain_fv(model: Model, values: Mapping[str, float], amplitude: float,
+                        freqs_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The same F–v points from the frequency response: at t = kT the stroke
+    a·sin(ωt) is zero with velocity aω, and F2 = a·Im Z22(jω)."""
+    Z, _ = model.numeric(values, freqs_hz)
+    return amplitude * 2 * np.pi * np.asarray(freqs_hz), amplitude * Z[1, 1].imag

@@ -1,0 +1,57 @@
+"""The dynamometer rig simulated in the time domain (BDF2 on the root
+equations) agrees with the frequency response for linear models, within 1 %
+(the issue's bound; measured ~1e-4)."""
+
+import numpy as np
+import pytest
+
+from dampopt import load_study
+from dampopt.jobs import characterise_to_folder
+from dampopt.timedomain import Dyno, NoSteadyState, frequency_domain_fv
+
+FREQS = np.array([1.0, 6.0, 12.7, 20.0, 32.0])
+
+
+@pytest.mark.parametrize("config", ["modelA", "modelB", "embodiments/modelE", "external"])
+def test_time_domain_fv_matches_frequency_domain(root, config):
+    study = load_study(root / f"configs/{config}.yaml")
+    values = {**study.values, **{q.name: q.default for q in study.model.parameters},
+              **study.reference.get("optimum", {})}
+    values = {k: float(v) for k, v in study.model.normalise(values).items()}
+    for a in (0.005, 0.010):
+        v, F_time = Dyno(study.model, values).force_at_peak_velocity(a, FREQS)
+        v_f, F_freq = frequency_domain_fv(study.model, values, a, FREQS)
+        np.testing.assert_allclose(v, v_f, rtol=1e-12)
+        np.testing.assert_allclose(F_time, F_freq, rtol=0.01)
+
+
+def test_characterise_writes_table_and_plots(root, tmp_path):
+    study = load_study(root / "configs/modelA.yaml")
+    res = characterise_to_folder(study, tmp_path / "c", study.reference["optimum"], points=4)
+    assert res["dynamometer"]["max_relative_difference_time_vs_frequency"] < 0.01
+    rows = (tmp_path / "c" / "fv.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 2 * 4
+    for name in ("force_velocity.png", "dynamic_stiffness.png", "dynamic_damping.png", "travel.png", "result.json"):
+        assert (tmp_path / "c" / name).exists()
+
+
+def test_published_model_b_has_no_steady_state_on_the_rig(root):
+    """The published equations deliver power: on the rig their internal
+    dynamics grow without bound, which the frequency response cannot show."""
+    study = load_study(root / "configs/modelB_published.yaml")
+    values = {**study.values, **study.reference["optimum"]}
+    values = {k: float(v) for k, v in study.model.normalise(values).items()}
+    with pytest.raises(NoSteadyState, match="unstable"):
+        Dyno(study.model, values).force_at_peak_velocity(0.005, np.array([1.0]))
+
+
+def test_published_model_b_poles_are_unstable_corrected_stable(root):
+    """Why: the rig's characteristic polynomial det A(s) has right-half-plane
+    roots for the published equations, none for the corrected ones."""
+    for config, unstable in (("modelB_published", True), ("modelB", False)):
+        study = load_study(root / f"configs/{config}.yaml")
+        values = {**study.values, **study.reference["optimum"]}
+        values = {k: float(v) for k, v in study.model.normalise(values).items()}
+        M, _ = study.model._transfer_polys(values)
+        roots = np.roots([float(c) for c in M][::-1])
+        assert (roots.real.max() > 0) == unstable
