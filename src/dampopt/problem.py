@@ -45,11 +45,9 @@ class StudyFunctions:
         self.names = [t.name for t in study.tuned]
         x = ca.SX.sym("x", len(self.names))
         w = ca.SX.sym("w")
-        self._x, self._w = x, w
         p = dict(study.values)
         p.update({name: x[i] for i, name in enumerate(self.names)})
         p = self.model.normalise(p)
-        self.p = p
         self.metrics = study.metrics()
         self.has_travel = bool(self.model.travel_outputs)
         ports = self.model.ports(p, jw(w))
