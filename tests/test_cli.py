@@ -52,6 +52,7 @@ BAD = {
                                    "constraints.harshness.epsilon", ">= 0"),
     "harshness unknown key": (GOOD.replace("rod_area: {k: 0.625}}", "rod_area: {k: 0.625}, harshness: {eps: 0.1}}"),
                               "constraints.harshness.eps", "did you mean 'epsilon'"),
+    "orifice unknown key": (GOOD + "orifice: {rebound: 2}\n", "orifice.rebound", "did you mean 'rebound_ratio'"),
     "missing model file": (GOOD.replace("model: modelA", "model: nowhere.yaml"), "", "no such model file"),
 }
 

@@ -27,11 +27,13 @@ def test_time_domain_fv_matches_frequency_domain(root, config):
 
 def test_characterise_writes_table_and_plots(root, tmp_path):
     study = load_study(root / "configs/modelA.yaml")
-    res = characterise_to_folder(study, tmp_path / "c", study.reference["optimum"], points=4)
+    res = characterise_to_folder(study, tmp_path / "c", study.reference["optimum"], points=4, nonlinear_points=3)
     assert res["dynamometer"]["max_relative_difference_time_vs_frequency"] < 0.01
     rows = (tmp_path / "c" / "fv.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 2 * 4
-    for name in ("force_velocity.png", "dynamic_stiffness.png", "dynamic_damping.png", "travel.png", "result.json"):
+    assert len((tmp_path / "c" / "fv_nonlinear.csv").read_text().strip().splitlines()) == 1 + 3
+    for name in ("force_velocity.png", "dynamic_stiffness.png", "dynamic_damping.png", "travel.png", "result.json",
+                 "force_velocity_nonlinear.png", "force_velocity_semi_active.png", "control_signal.png"):
         assert (tmp_path / "c" / name).exists()
 
 

@@ -77,14 +77,17 @@ def sensitivity_to_folder(study: Study, out: Path, params: dict[str, float]) -> 
 
 def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
                            amplitudes_m: tuple[float, ...] = (0.005, 0.010),
-                           freq_range_hz: tuple[float, float] = (1.0, 32.0), points: int = 32) -> dict:
+                           freq_range_hz: tuple[float, float] = (1.0, 32.0), points: int = 32,
+                           nonlinear_points: int = 24) -> dict:
     """The damper characterisation of Section 4.4.5 at ``params``: everything
     ``evaluate`` writes (dynamic stiffness, damping, travel, result.json) plus
     the dynamometer F–v curves from the frequency response and from a
     time-domain simulation of the same rig (fv.csv, force_velocity.png)."""
     import numpy as np
 
-    from .plots import write_fv_plot
+    from dataclasses import replace
+
+    from .plots import write_fv_plot, write_nonlinear_plots
     from .timedomain import Dyno, NoSteadyState, frequency_domain_fv
 
     freqs = np.linspace(*freq_range_hz, points)
@@ -103,6 +106,22 @@ def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
                   "baseline_force_N": float(values["b12"] * vi),
                   "relative_difference": float(abs(ft - ff) / max(abs(ff), 1e-300))}
                  for f, vi, ff, ft in zip(freqs, v, F_freq, F_time)]
+    nonlinear = []
+    if getattr(study.model, "orifice_term", None) is not None and unstable is None:
+        # Chapter 5: the four-zone orifice, passive and with a speed-opened valve
+        passive = study.orifice
+        semi = replace(passive, opening_velocity=passive.opening_velocity or 0.6)
+        a = amplitudes_m[0]
+        f_nl = np.linspace(1.0, 48.0, nonlinear_points)  # up to ≈1.5 m/s at 5 mm, as Fig. 5-2
+        v, Fc, Fr = Dyno(study.model, values, passive).force_at_peak_velocity(a, f_nl, rebound=True)
+        _, Sc, Sr = Dyno(study.model, values, semi).force_at_peak_velocity(a, f_nl, rebound=True)
+        nonlinear = [{"amplitude_m": a, "frequency_hz": float(f), "velocity_m_s": float(vi),
+                      "baseline_compression_N": float(passive.passive_force(vi)),
+                      "baseline_rebound_N": float(passive.passive_force(-vi)),
+                      "modified_compression_N": float(c), "modified_rebound_N": float(r_),
+                      "semi_active_compression_N": float(sc), "semi_active_rebound_N": float(sr),
+                      "control_compression": float(semi.control(vi)), "control_rebound": float(semi.control(-vi))}
+                     for f, vi, c, r_, sc, sr in zip(f_nl, v, Fc, Fr, Sc, Sr)]
     with staged_folder(out) as stage:
         outcome = runner.evaluate(study, params)
         result = report.result_dict(outcome)
@@ -113,6 +132,17 @@ def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
             csv.append([f"{x:.10g}" for x in r.values()])
         csv.close()
         result["plots"].append(write_fv_plot(stage, study.name, rows, values["b12"]))
+        if nonlinear:
+            csv = CsvAppender(stage / "fv_nonlinear.csv", list(nonlinear[0]))
+            for r in nonlinear:
+                csv.append([f"{x:.10g}" for x in r.values()])
+            csv.close()
+            result["plots"] += write_nonlinear_plots(stage, study.name, nonlinear)
+            o = study.orifice
+            result["orifice"] = {"low_speed_rate": o.low_speed_rate, "high_speed_rate": o.high_speed_rate,
+                                 "changeover_velocity": o.changeover_velocity, "rebound_ratio": o.rebound_ratio,
+                                 "smoothing": o.eps, "opening_velocity": o.opening_velocity or 0.6,
+                                 "opening_gain": o.opening_gain}
         result["dynamometer"] = {
             "amplitudes_m": list(amplitudes_m), "frequency_range_hz": list(freq_range_hz), "points": points,
             "method": "time domain: BDF2 on the root equations, 400 steps a period, to periodic steady state",

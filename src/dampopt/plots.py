@@ -133,3 +133,38 @@ def write_fv_plot(folder: Path, study_name: str, rows: list[dict], b12: float) -
     fig.savefig(folder / "force_velocity.png")
     plt.close(fig)
     return "force_velocity.png"
+
+
+def write_nonlinear_plots(folder: Path, study_name: str, rows: list[dict]) -> list[str]:
+    """Nonlinear orifice F–v (cf. Figs. 5-2, 5-3), semi-active F–v (5-8, 5-9)
+    and the valve's control signal (5-10); both stroke directions."""
+    v = np.array([r["velocity_m_s"] for r in rows])
+    vv = np.concatenate([-v[::-1], v])
+
+    def both(key_c: str, key_r: str) -> np.ndarray:
+        return np.concatenate([[r[key_r] for r in rows][::-1], [r[key_c] for r in rows]])
+
+    written = []
+    for stem, title, curves in (
+            ("force_velocity_nonlinear", "four-zone orifice F–v (cf. thesis Figs. 5-2, 5-3)",
+             [("Baseline", "baseline", "0.35"), ("Modified", "modified", "C0")]),
+            ("force_velocity_semi_active", "semi-active valve F–v (cf. thesis Figs. 5-8, 5-9)",
+             [("Baseline", "baseline", "0.35"), ("Modified, passive orifice", "modified", "C0"),
+              ("Modified, semi-active", "semi_active", "C3")])):
+        fig, ax = _figure(f"{study_name}: {title}", "Force (N)")
+        ax.set_xlabel("Velocity (m/s)")
+        for label, key, color in curves:
+            ax.plot(vv, both(f"{key}_compression_N", f"{key}_rebound_N"), color=color, lw=1.5, label=label)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(folder / f"{stem}.png")
+        plt.close(fig)
+        written.append(f"{stem}.png")
+    fig, ax = _figure(f"{study_name}: orifice control signal (cf. thesis Fig. 5-10)",
+                      "Control signal (larger = more open)")
+    ax.set_xlabel("Velocity (m/s)")
+    ax.plot(vv, both("control_compression", "control_rebound"), color="C3", lw=1.5)
+    fig.tight_layout()
+    fig.savefig(folder / "control_signal.png")
+    plt.close(fig)
+    return written + ["control_signal.png"]

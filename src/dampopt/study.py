@@ -19,6 +19,7 @@ import yaml
 from .yamlio import load_yaml
 
 from .models import MODELS, Model
+from .orifice import Orifice
 from .models.declared import ModelFileError, load_model_file
 from .parameters import VEHICLE, Parameter
 from .quarter_car import METRICS, VEHICLES, metrics_available
@@ -80,6 +81,7 @@ class Study:
     harshness_band_hz: tuple[float, float] = (30.0, 150.0)
     harshness_epsilon: float | None = None  # harshness <= 1 + ε when set
     harshness_points: int = 40
+    orifice: Orifice = field(default_factory=Orifice)
     reference: dict[str, Any] = field(default_factory=dict)
     description: str = ""
 
@@ -158,7 +160,9 @@ def _suggest(word: str, options: tuple[str, ...] | list[str]) -> str:
 
 
 TOP_KEYS = ("study", "description", "model", "variant", "vehicle", "fixed", "tuned", "objective",
-            "constraints", "grid", "multistart", "reference")
+            "constraints", "grid", "multistart", "orifice", "reference")
+ORIFICE_KEYS = ("low_speed_rate", "high_speed_rate", "changeover_velocity", "rebound_ratio", "smoothing",
+                "opening_velocity", "opening_gain")
 
 
 # ----------------------------------------------------------------------------- loading
@@ -318,6 +322,10 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
     screen_factor = r.integer(ms.get("screen_factor", 3), "multistart.screen_factor", 1)
     screen_iterations = r.integer(ms.get("screen_iterations", 20), "multistart.screen_iterations", 1)
 
+    orf = r.mapping(cfg.get("orifice") or {}, "orifice", ORIFICE_KEYS)
+    orifice = Orifice(**{k: r.number(v, f"orifice.{k}", lambda x: x > 0, "> 0") for k, v in orf.items()},
+                      **({} if "low_speed_rate" in orf else {"low_speed_rate": values["b12"]}),
+                      **({} if "high_speed_rate" in orf else {"high_speed_rate": values["b12"] / 2}))
     reference = _reference(r, cfg.get("reference"), params, vehicle)
     name = cfg.get("study", Path(path).stem)
     if not isinstance(name, str) or not name or "/" in name:
@@ -331,7 +339,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
                  grid_points=grid_points, band_points=band_points, starts=starts, seed=seed,
                  screen_factor=screen_factor, screen_iterations=screen_iterations,
                  harshness_band_hz=harshness_band, harshness_epsilon=harshness_eps,
-                 harshness_points=harshness_points, reference=reference,
+                 harshness_points=harshness_points, orifice=orifice, reference=reference,
                  description=description)
 
 

@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from .models.base import Model
+from .orifice import Orifice
 
 
 class NoSteadyState(RuntimeError):
@@ -54,26 +55,44 @@ def _matrices(model: Model, values: Mapping[str, float]):
 
 @dataclass
 class Dyno:
-    """The dynamometer rig on one model at fixed parameter values."""
+    """The dynamometer rig on one model at fixed parameter values; with an
+    ``orifice``, the model's orifice term Rh·s·Vh is replaced by the nonlinear
+    (and possibly semi-active) law of ``orifice.py``, solved by Newton's method
+    at every step."""
 
     model: Model
     values: Mapping[str, float]
+    orifice: Orifice | None = None
 
     def __post_init__(self):
         self.m, self.outputs = _matrices(self.model, self.values)
         self.degree = self.m["A"].shape[0]
         if self.degree > 3:
             raise ValueError("root equations above second order in s are not supported in the time domain")
+        self.nonlinear = None
+        if self.orifice is not None:
+            term = getattr(self.model, "orifice_term", None)
+            if term is None:
+                raise ValueError(f"{self.model.name} does not declare its orifice term; a nonlinear orifice "
+                                 f"needs one (Model A and embodiments C-I have it)")
+            row, unknown = term
+            col = list(self.model.root_equations().unknowns).index(unknown)
+            area = self.values["Ap"] - self.values["Ar"]
+            self.m["A"][1, row, col] = 0.0  # the linear orifice leaves; Φ takes its place
+            self.nonlinear = (row, col, area, self.values["Rh"])
 
     def force_at_peak_velocity(self, amplitude: float, freqs_hz: np.ndarray, steps_per_period: int = 400,
-                               max_periods: int = 400, output: str = "F2") -> tuple[np.ndarray, np.ndarray]:
-        """(peak velocity, force at peak velocity) per frequency, from the time domain."""
-        v, F = [], []
+                               max_periods: int = 400, output: str = "F2",
+                               rebound: bool = False) -> tuple[np.ndarray, ...]:
+        """(peak velocity, force at peak compression velocity[, force at peak
+        rebound velocity]) per frequency, from the time domain."""
+        v, F, R = [], [], []
         for f in np.asarray(freqs_hz, dtype=float):
             t, force = self.steady_period(amplitude, f, steps_per_period, max_periods, output)
             v.append(amplitude * 2 * np.pi * f)
-            F.append(force[0])  # t = kT: stroke zero, velocity +aω (compression rate)
-        return np.array(v), np.array(F)
+            F.append(force[0])  # t = kT: stroke zero, velocity +aω (compression)
+            R.append(force[steps_per_period // 2])  # t = kT + T/2: velocity −aω (rebound)
+        return (np.array(v), np.array(F), np.array(R)) if rebound else (np.array(v), np.array(F))
 
     def steady_period(self, amplitude: float, freq_hz: float, steps_per_period: int = 400,
                       max_periods: int = 400, output: str = "F2") -> tuple[np.ndarray, np.ndarray]:
@@ -85,7 +104,8 @@ class Dyno:
         alpha = 3.0 / (2.0 * h)
         pad = [np.zeros_like(A[0])] * (3 - self.degree)
         A0, A1, A2 = (list(A) + pad)[:3]
-        lu = np.linalg.inv(A0 + alpha * A1 + alpha**2 * A2)  # constant step: factor once (n ≤ ~12)
+        K = A0 + alpha * A1 + alpha**2 * A2
+        lu = np.linalg.inv(K)  # constant step: factor once (n ≤ ~12)
         iy = self.outputs.index(output)
         Cs = (list(C) + [np.zeros_like(C[0])] * 3)[:3]
         Ds = list(D)
@@ -106,7 +126,8 @@ class Dyno:
                 beta1 = (-4 * u[1] + u[0]) / (2 * h)            # d1 = α u + β1
                 beta2 = (-4 * d1[1] + d1[0]) / (2 * h)          # d2 = α d1 + β2
                 rhs = rhs - A1 @ beta1 - A2 @ (alpha * beta1 + beta2)
-                un = lu @ rhs
+                un = lu @ rhs if self.nonlinear is None else self._newton(K, lu, rhs, u[1], beta1, alpha,
+                                                                          amplitude * w * np.cos(w * t))
                 d1n = alpha * un + beta1
                 d2n = alpha * d1n + beta2
                 y[j] = (Cs[0][iy] @ un + Cs[1][iy] @ d1n + Cs[2][iy] @ d2n
@@ -123,6 +144,28 @@ class Dyno:
         # y[j] is at t = (j + 1)h; rotate so that entry 0 is t = kT (stroke 0, velocity +aω)
         y = np.roll(y, 1)
         return np.arange(steps_per_period) * h, y
+
+
+    def _newton(self, K, lu, rhs, guess, beta1, alpha, stroke_rate):
+        """Solve K·u − e_row·Φ(q(u)) = rhs, q = α·u[col] + β1[col] (the orifice flow)."""
+        row, col, area, Rh = self.nonlinear
+        o = self.orifice
+        b1 = o.low_speed_rate
+        gain = Rh * area / (b1 * float(o.control(stroke_rate)))
+        u = guess.copy()
+        for _ in range(50):
+            q = alpha * u[col] + beta1[col]
+            phi = gain * o.passive_force(q / area)
+            dphi = gain * o.passive_slope(q / area) / area
+            G = K @ u - rhs
+            G[row] -= phi
+            J = K.copy()
+            J[row, col] -= alpha * dphi
+            du = np.linalg.solve(J, -G)
+            u += du
+            if np.max(np.abs(du)) <= 1e-12 * max(np.max(np.abs(u)), 1e-300):
+                return u
+        raise NoSteadyState("Newton's method did not converge on the orifice law; increase its smoothing")
 
 
 def frequency_domain_fv(model: Model, values: Mapping[str, float], amplitude: float,

@@ -120,6 +120,8 @@ class Monotube(Model):
 
     layout: ClassVar[Layout]
     decoupler_layout = "radial"
+    #: residual row and unknown of the orifice term Rh·s·Vh, for nonlinear orifices
+    orifice_term = (0, "Vh")
     normalised = RH
     travel_outputs = ("XL",)
 
