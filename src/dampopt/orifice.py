@@ -11,7 +11,8 @@ ratio:
 where h(x) = max(x, 0). The corners are rounded just enough for Newton's
 method inside the implicit integrator: h(x) = (x + √(x² + ε²))/2, with ε the
 ``smoothing`` velocity (default 1 % of v'), which changes the force by at most
-ε·b1/2 at a corner and the slopes by less than 1 % a corner-width ε away.
+(slope change)·ε/2 at a corner, and the slopes by under 2 % once |v − corner|
+exceeds about 4ε.
 
 Model A's orifice gets "the same four damper rates as the baseline"
 (Section 5.1): its pressure drop is the linear Rh·Q scaled by the same shape,
