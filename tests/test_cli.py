@@ -53,6 +53,7 @@ BAD = {
     "harshness unknown key": (GOOD.replace("rod_area: {k: 0.625}}", "rod_area: {k: 0.625}, harshness: {eps: 0.1}}"),
                               "constraints.harshness.eps", "did you mean 'epsilon'"),
     "orifice unknown key": (GOOD + "orifice: {rebound: 2}\n", "orifice.rebound", "did you mean 'rebound_ratio'"),
+    "bad road class": (GOOD + "road: {class: Z}\n", "road.class", "expected one of"),
     "missing model file": (GOOD.replace("model: modelA", "model: nowhere.yaml"), "", "no such model file"),
 }
 

@@ -12,6 +12,8 @@ import numpy as np
 
 from .multistart import StartRecord
 from .runner import Outcome
+from .models import Baseline
+from .road import frequency_rms
 from .sizing import sizing
 from .verify import TOLERANCE
 
@@ -89,6 +91,7 @@ def result_dict(o: Outcome) -> dict:
         "passive": v.passive,
         "quasi_static_damping_Ns_per_m": v.derived.get("quasi_static_damping"),
         "sizing": sizing(values, s.model.decoupler_layout),
+        "road": _road(s, values, v.passive["passive"]),
         "verification": {
             "grid_points": int(len(v.freqs_hz)),
             "grid_range_hz": list(s.grid_range_hz),
@@ -100,6 +103,17 @@ def result_dict(o: Outcome) -> dict:
         "reference": reference,
         "versions": versions(),
     }
+
+
+def _road(s, values: dict, passive: bool) -> dict:
+    """ISO 8608 RMS metrics on the free 2-DOF quarter car, modified and baseline.
+    They assume a stable vehicle, which a passive absorber guarantees; for a
+    non-passive one they are flagged as not valid."""
+    mod = frequency_rms(s.model, values, s.road)
+    base = frequency_rms(Baseline(), s.values, s.road)
+    return {"class": s.road.road_class, "speed_m_s": s.road.speed_m_s, "band_hz": list(s.road.band_hz),
+            "vehicle": "free 2-DOF quarter car", "valid": passive, "modified": mod, "baseline": base,
+            "improvement_pct": {k: 100 * (1 - mod[k] / base[k]) for k in mod}}
 
 
 def starts_header(tuned: list[str]) -> list[str]:
@@ -145,6 +159,11 @@ def summary(result: dict, folder: str) -> str:
             plate = sz["decoupler_plate"]
             parts.append(f"plate Ø{1000 * plate['diameter_m']:.1f} mm, ≤ {1000 * plate['steel_thickness_m']:.1f} mm steel")
         lines.append("  sizing: " + "; ".join(parts))
+    rd = result["road"]
+    lines.append(f"  ISO 8608 class {rd['class']} at {rd['speed_m_s']:g} m/s (free quarter car): "
+                 + (", ".join(f"{k.rsplit('_rms', 1)[0].replace('_', ' ')} {v:+.2f} %"
+                              for k, v in rd["improvement_pct"].items()) if rd["valid"]
+                    else "not valid (the absorber is not passive, so the vehicle need not be stable)"))
     ms = result["multistart"]
     if ms["starts"]:
         lines.append(f"  multistart: {ms['at_best']}/{ms['starts']} starts at the best optimum "

@@ -20,6 +20,7 @@ from .yamlio import load_yaml
 
 from .models import MODELS, Model
 from .orifice import Orifice
+from .road import CLASSES, Road
 from .models.declared import ModelFileError, load_model_file
 from .parameters import VEHICLE, Parameter
 from .quarter_car import METRICS, VEHICLES, metrics_available
@@ -82,6 +83,7 @@ class Study:
     harshness_epsilon: float | None = None  # harshness <= 1 + ε when set
     harshness_points: int = 40
     orifice: Orifice = field(default_factory=Orifice)
+    road: Road = field(default_factory=Road)
     reference: dict[str, Any] = field(default_factory=dict)
     description: str = ""
 
@@ -160,7 +162,7 @@ def _suggest(word: str, options: tuple[str, ...] | list[str]) -> str:
 
 
 TOP_KEYS = ("study", "description", "model", "variant", "vehicle", "fixed", "tuned", "objective",
-            "constraints", "grid", "multistart", "orifice", "reference")
+            "constraints", "grid", "multistart", "orifice", "road", "reference")
 ORIFICE_KEYS = ("low_speed_rate", "high_speed_rate", "changeover_velocity", "rebound_ratio", "smoothing",
                 "opening_velocity", "opening_gain")
 
@@ -326,6 +328,10 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
     orifice = Orifice(**{k: r.number(v, f"orifice.{k}", lambda x: x > 0, "> 0") for k, v in orf.items()},
                       **({} if "low_speed_rate" in orf else {"low_speed_rate": values["b12"]}),
                       **({} if "high_speed_rate" in orf else {"high_speed_rate": values["b12"] / 2}))
+    rd = r.mapping(cfg.get("road") or {}, "road", ("class", "speed_m_s", "band_hz"))
+    road = Road(road_class=r.choice(rd.get("class", "C"), "road.class", tuple(CLASSES)),
+                speed_m_s=r.number(rd.get("speed_m_s", 20.0), "road.speed_m_s", lambda v: v > 0, "> 0 m/s"),
+                band_hz=r.band(rd.get("band_hz", [0.5, 30.0]), "road.band_hz"))
     reference = _reference(r, cfg.get("reference"), params, vehicle)
     name = cfg.get("study", Path(path).stem)
     if not isinstance(name, str) or not name or "/" in name:
@@ -339,7 +345,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
                  grid_points=grid_points, band_points=band_points, starts=starts, seed=seed,
                  screen_factor=screen_factor, screen_iterations=screen_iterations,
                  harshness_band_hz=harshness_band, harshness_epsilon=harshness_eps,
-                 harshness_points=harshness_points, orifice=orifice, reference=reference,
+                 harshness_points=harshness_points, orifice=orifice, road=road, reference=reference,
                  description=description)
 
 

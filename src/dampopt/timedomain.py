@@ -40,11 +40,12 @@ def _matrices(model: Model, values: Mapping[str, float]):
     pvec = ca.vertcat(*sym.values())
     pnum = [float(values[name]) for name in sym]
     polys = {"A": eqs.A, "B": eqs.B, "C": eqs.Cy, "D": eqs.Dy}
-    degree = max(len(p) for rows in polys.values() for row in rows for p in row) or 1
+    degree = max((len(p) for rows in polys.values() for row in rows for p in row), default=1) or 1
+    n, m, k_in = len(eqs.unknowns), len(eqs.outputs), len(eqs.inputs)
+    shapes = {"A": (n, n), "B": (n, k_in), "C": (m, n), "D": (m, k_in)}
     out = {}
     for key, rows in polys.items():
-        n_rows, n_cols = len(rows), (len(rows[0]) if rows else 0)
-        M = np.zeros((degree, n_rows, n_cols))
+        M = np.zeros((degree,) + shapes[key])
         for i, row in enumerate(rows):
             for j, p in enumerate(row):
                 for k, c in enumerate(p):
@@ -174,3 +175,54 @@ def frequency_domain_fv(model: Model, values: Mapping[str, float], amplitude: fl
     a·sin(ωt) is zero with velocity aω, and F2 = a·Im Z22(jω)."""
     Z, _ = model.numeric(values, freqs_hz)
     return amplitude * 2 * np.pi * np.asarray(freqs_hz), amplitude * Z[1, 1].imag
+
+
+def quarter_car_matrices(model: Model, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The free 2-DOF quarter car around the absorber's root equations, as one
+    descriptor system in unknowns [u, x1, x2] driven by the road xr:
+    A(s)u = B(s)[x1; x2];  m1 s² x1 = k12(x2 − x1) + F1;
+    m2 s² x2 = −k12(x2 − x1) − F2 + k2r(xr − x2). Returns coefficient stacks
+    AA (3 × N × N) and BB (3 × N × 1), k12 left out if the ports hold it."""
+    m, outputs = _matrices(model, values)
+    A, B, C, D = (np.concatenate([m[k], np.zeros((3 - m[k].shape[0],) + m[k].shape[1:])])[:3] for k in "ABCD")
+    n = A.shape[1]
+    N = n + 2
+    i1, i2 = outputs.index("F1"), outputs.index("F2")
+    m1, m2, k2r = values["m1"], values["m2"], values["k2r"]
+    k12 = 0.0 if model.includes_spring else values["k12"]
+    AA = np.zeros((3, N, N))
+    BB = np.zeros((3, N, 1))
+    AA[:, :n, :n], AA[:, :n, n:] = A, -B
+    AA[2, n, n] += m1
+    AA[0, n, n] += k12
+    AA[0, n, n + 1] -= k12
+    AA[:, n, :n] -= C[:, i1]
+    AA[:, n, n:] -= D[:, i1]
+    AA[2, n + 1, n + 1] += m2
+    AA[0, n + 1, n + 1] += k12 + k2r
+    AA[0, n + 1, n] -= k12
+    AA[:, n + 1, :n] += C[:, i2]
+    AA[:, n + 1, n:] += D[:, i2]
+    BB[0, n + 1, 0] = k2r
+    return AA, BB
+
+
+def simulate_linear(AA: np.ndarray, BB: np.ndarray, xr: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """BDF2 (as in ``Dyno``) on Σ AA_k s^k u = BB_0·xr for a sampled input xr
+    (step h, from rest); returns u and its BDF2 second derivative per step."""
+    if np.any(BB[1:]):
+        raise ValueError("input derivatives are not supported here")
+    alpha = 3.0 / (2.0 * h)
+    K_inv = np.linalg.inv(AA[0] + alpha * AA[1] + alpha**2 * AA[2])
+    N = AA.shape[1]
+    u0 = u1 = d0 = d1 = np.zeros(N)
+    U, A2 = np.empty((len(xr), N)), np.empty((len(xr), N))
+    b = BB[0][:, 0]
+    for j, x in enumerate(xr):
+        beta1 = (-4 * u1 + u0) / (2 * h)
+        beta2 = (-4 * d1 + d0) / (2 * h)
+        un = K_inv @ (b * x - AA[1] @ beta1 - AA[2] @ (alpha * beta1 + beta2))
+        dn = alpha * un + beta1
+        U[j], A2[j] = un, alpha * dn + beta2
+        u0, u1, d0, d1 = u1, un, d1, dn
+    return U, A2

@@ -1,0 +1,100 @@
+"""Ride and road holding on an ISO 8608 random road (free 2-DOF quarter car).
+
+ISO 8608 gives the road's displacement PSD in spatial frequency n (cycles/m)
+as Gd(n) = Gd(n0)·(n/n0)^−2, n0 = 0.1 cycles/m, with the class geometric
+means Gd(n0) = 16·4^k × 10⁻⁶ m³ for classes A (k = 0) to H (k = 7). At speed
+V the temporal PSD is G(f) = Gd(n0)·n0²·V/f² (m²/Hz, one-sided). For a
+response with transfer H(jω) per unit road displacement, its variance over a
+band is σ² = ∫ |H(j2πf)|²·G(f) df (trapezoidal rule on a dense grid).
+
+Metrics (RMS): body acceleration |s²X1/Xr| (m/s²), dynamic tyre load
+k2r·|X2/Xr − 1| (N), suspension travel |X2/Xr − X1/Xr| (m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CLASSES = "ABCDEFGH"
+N0 = 0.1  # cycles/m
+
+
+@dataclass(frozen=True)
+class Road:
+    road_class: str = "C"
+    speed_m_s: float = 20.0
+    band_hz: tuple[float, float] = (0.5, 30.0)
+
+    @property
+    def Gd_n0(self) -> float:
+        return 16e-6 * 4 ** CLASSES.index(self.road_class)
+
+    def psd(self, f_hz: np.ndarray) -> np.ndarray:
+        """Temporal displacement PSD G(f), m²/Hz (one-sided)."""
+        return self.Gd_n0 * N0**2 * self.speed_m_s / np.asarray(f_hz, dtype=float) ** 2
+
+    def profile(self, duration_s: float, fs_hz: float, seed: int, components: int = 4000):
+        """A road of this class as a random-phase multisine over the band:
+        components at uniform frequencies, amplitudes √(2·G(f)·Δf); returns
+        (frequencies, amplitudes, phases) so that x_r(t) = Σ A sin(2πft + φ)."""
+        rng = np.random.default_rng(seed)
+        f = np.linspace(*self.band_hz, components)
+        df = f[1] - f[0]
+        A = np.sqrt(2 * self.psd(f) * df)
+        return f, A, rng.uniform(0, 2 * np.pi, components)
+
+
+def rms_metrics(freqs_hz: np.ndarray, X1: np.ndarray, X2: np.ndarray, road: Road, k2r: float) -> dict[str, float]:
+    """RMS responses from complex transfers X1/Xr, X2/Xr on a frequency grid
+    spanning the road band."""
+    f = np.asarray(freqs_hz)
+    sel = (f >= road.band_hz[0]) & (f <= road.band_hz[1])
+    f, X1, X2 = f[sel], X1[sel], X2[sel]
+    G = road.psd(f)
+    w = 2 * np.pi * f
+
+    def rms(H):
+        return float(np.sqrt(np.trapezoid(np.abs(H) ** 2 * G, f)))
+
+    return {"body_acceleration_rms_m_s2": rms(w**2 * X1), "tyre_load_rms_N": rms(k2r * (X2 - 1)),
+            "suspension_travel_rms_m": rms(X2 - X1)}
+
+
+def frequency_rms(model, values, road: Road, points: int = 20_000) -> dict[str, float]:
+    """RMS metrics from the frequency responses (free quarter car)."""
+    from .timedomain import quarter_car_matrices
+
+    AA, BB = quarter_car_matrices(model, values)
+    f = np.linspace(*road.band_hz, points)
+    s = 2j * np.pi * f
+    K = AA[0][None] + s[:, None, None] * AA[1][None] + (s**2)[:, None, None] * AA[2][None]
+    X = np.linalg.solve(K, np.broadcast_to(BB[0][:, 0], (len(f), AA.shape[1]))[..., None])[..., 0]
+    return rms_metrics(f, X[:, -2], X[:, -1], road, values["k2r"])
+
+
+def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s: float = 10.0,
+                    fs_hz: float = 1200.0, seed: int = 0) -> dict[str, float]:
+    """The same RMS metrics from a time-domain simulation on a generated road of
+    the class: a random-phase multisine with components every 1/record_s Hz
+    over the band, amplitudes √(2·G(f)·Δf), simulated from rest for
+    settle_s + record_s seconds (BDF2, fs_hz samples a second); statistics over
+    the last record_s."""
+    from .timedomain import quarter_car_matrices, simulate_linear
+
+    AA, BB = quarter_car_matrices(model, values)
+    df = 1.0 / record_s
+    f = np.arange(np.ceil(road.band_hz[0] / df), np.floor(road.band_hz[1] / df) + 1) * df
+    A = np.sqrt(2 * road.psd(f) * df)
+    phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, len(f))
+    t = np.arange(int((settle_s + record_s) * fs_hz)) / fs_hz
+    xr = np.zeros_like(t)
+    for k in range(0, len(f), 200):  # in chunks: len(t) × 200 at a time
+        xr += (A[k:k + 200, None] * np.sin(2 * np.pi * f[k:k + 200, None] * t[None] + phase[k:k + 200, None])).sum(0)
+    U, acc = simulate_linear(AA, BB, xr, 1.0 / fs_hz)
+    keep = t >= settle_s
+    x1, x2, a1 = U[keep, -2], U[keep, -1], acc[keep, -2]
+    rms = lambda y: float(np.sqrt(np.mean((y - y.mean()) ** 2)))  # noqa: E731
+    return {"body_acceleration_rms_m_s2": rms(a1), "tyre_load_rms_N": rms(values["k2r"] * (x2 - xr[keep])),
+            "suspension_travel_rms_m": rms(x2 - x1)}

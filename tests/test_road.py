@@ -1,0 +1,32 @@
+"""ISO 8608 road metrics: the frequency-domain RMS values agree with a
+time-domain simulation of the free quarter car on a generated road of the same
+class within 3 % (record: 40 s after 10 s of settling, 1200 samples a second,
+a random-phase multisine every 0.025 Hz over 0.5-30 Hz, seed 0)."""
+
+import numpy as np
+import pytest
+
+from dampopt import load_study
+from dampopt.models import Baseline
+from dampopt.road import Road, frequency_rms, time_domain_rms
+
+
+def test_psd_class_means():
+    # ISO 8608 geometric means Gd(n0) (1e-6 m^3): A 16, B 64, C 256, ..., H 262144
+    assert [Road(c).Gd_n0 / 1e-6 for c in "ABCDEFGH"] == pytest.approx([16 * 4**k for k in range(8)])
+    r = Road("C", 20.0)
+    # G(f) = Gd(n0)·n0²·V/f²: at f = n0·V = 2 Hz it is Gd(n0)/V
+    assert r.psd(np.array([2.0]))[0] == pytest.approx(256e-6 / 20.0)
+
+
+@pytest.mark.parametrize("config", ["modelA", "modelB", "external_fair"])
+def test_rms_time_domain_matches_frequency_domain(root, config):
+    study = load_study(root / f"configs/{config}.yaml")
+    values = {**study.values, **{q.name: q.default for q in study.model.parameters},
+              **study.reference.get("optimum", {})}
+    values = {k: float(v) for k, v in study.model.normalise(values).items()}
+    road = Road("C", 20.0)
+    for model, vals in ((Baseline(), study.values), (study.model, values)):
+        fr, td = frequency_rms(model, vals, road), time_domain_rms(model, vals, road)
+        for k in fr:
+            assert td[k] == pytest.approx(fr[k], rel=0.03), (model.name, k)
