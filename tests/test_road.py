@@ -30,3 +30,18 @@ def test_rms_time_domain_matches_frequency_domain(root, config):
         fr, td = frequency_rms(model, vals, road), time_domain_rms(model, vals, road)
         for k in fr:
             assert td[k] == pytest.approx(fr[k], rel=0.03), (model.name, k)
+
+
+def test_road_objective_optimises_the_rms_it_reports(root):
+    """objective.aggregate: road_rms minimises the RMS on the study's road; the
+    verified value equals road.frequency_rms and is no worse than the baseline."""
+    from dampopt import optimise
+
+    study = load_study(root / "configs/modelA_road.yaml")
+    out = optimise(study, workers=2, starts=4)
+    v = out.verification
+    assert v.feasible, v.violations
+    values = {**study.values, **dict(zip([t.name for t in study.tuned], out.x)), "Rh": v.derived["Rh"]}
+    rms = frequency_rms(study.model, values, study.road)["body_acceleration_rms_m_s2"]
+    assert v.objective_value == pytest.approx(rms, rel=2e-3)
+    assert v.objective_value <= v.baseline_value

@@ -30,6 +30,15 @@ from .study import Study
 SAME_OPTIMUM_RTOL = 1e-4
 
 
+def road_weights(freqs_hz: np.ndarray, study: Study) -> np.ndarray:
+    """Trapezoidal weights × the road PSD G(f): Σ w·|H|² ≈ ∫|H|²·G df."""
+    f = np.asarray(freqs_hz, dtype=float)
+    dw = np.zeros_like(f)
+    dw[1:] += np.diff(f) / 2
+    dw[:-1] += np.diff(f) / 2
+    return dw * study.road.psd(f)
+
+
 def band_grid(lo: float, hi: float, points: int, edges: tuple[tuple[float, float], ...]) -> np.ndarray:
     """Linear grid over [lo, hi] with the given band edges added exactly."""
     extra = [e for band in edges for e in band]
@@ -162,10 +171,17 @@ class NLP:
             if label != "objective band":
                 excess.append(ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
 
+        self.road_scale = None
         if obj.aggregate == "max":
             self.epigraph = True
             add(h2 - t, -ca.inf, 0.0, "objective band")
             f = t
+        elif obj.aggregate == "road_rms":  # ∫|H|²·G df on the study's ISO 8608 road, / the baseline's
+            self.epigraph = False
+            wts = road_weights(self.band_hz, study)
+            hb = BaselineResponse(study).evaluate(self.band_hz)[obj.metric]
+            self.road_scale = float(np.sum(wts * hb**2))
+            f = baseline_peak**2 * ca.dot(ca.DM(wts), h2) / self.road_scale
         else:  # normalised sum: the mean of |H|^power over the band points
             self.epigraph = False
             f = ca.sum1(h2 ** (obj.power / 2)) / h2.numel()
@@ -224,4 +240,6 @@ class NLP:
         """Peak |H| (max) or mean |H|^power (sum) from the normalised merit."""
         if self.epigraph:
             return math.sqrt(max(merit, 0.0)) * self.baseline_peak
+        if self.road_scale is not None:  # back to the RMS response on the road
+            return math.sqrt(max(merit, 0.0) * self.road_scale)
         return merit * self.baseline_peak ** self.fns.study.objective.power

@@ -41,7 +41,9 @@ class Grids:
     and the grid (``grid_points`` over its range) within the travel range."""
 
     def __init__(self, study: Study):
-        self.band = np.linspace(*study.objective.band_hz, study.band_points)
+        # a road integral weights low frequencies (G ∝ 1/f²) and the body mode: log spacing
+        space = np.geomspace if study.objective.aggregate == "road_rms" else np.linspace
+        self.band = space(*study.objective.band_hz, study.band_points)
         rng = study.travel_range_hz
         self.travel = (band_grid(*study.grid_range_hz, study.grid_points, (rng,))
                        if study.travel_limit is not None else None)

@@ -283,7 +283,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
     r.within(band, grid_range, "objective.band_hz", "frequency grid grid.range_hz")
     objective = Objective(
         metric=metric, band_hz=band,
-        aggregate=r.choice(obj.get("aggregate", "max"), "objective.aggregate", ("max", "sum")),
+        aggregate=r.choice(obj.get("aggregate", "max"), "objective.aggregate", ("max", "sum", "road_rms")),
         power=r.number(obj.get("power", 1.0), "objective.power", lambda v: v > 0, "> 0"))
 
     cons = r.mapping(cfg.get("constraints") or {}, "constraints", ("travel_ratio", "rod_area", "harshness"))

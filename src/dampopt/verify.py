@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import BaselineResponse, StudyFunctions, band_grid
+from .problem import BaselineResponse, StudyFunctions, band_grid, road_weights
 
 MIN_DENSE_POINTS = 10_000
 DENSE_FACTOR = 20
@@ -61,9 +61,15 @@ def dense_grid(fns: StudyFunctions, optimiser_points: int) -> np.ndarray:
     return band_grid(*s.grid_range_hz, n, edges)
 
 
-def aggregate(values: np.ndarray, aggregate: str, power: float) -> float:
-    """The objective over band samples: peak |H| for max, mean |H|^power for sum."""
-    return float(np.max(values)) if aggregate == "max" else float(np.mean(values ** power))
+def aggregate(values: np.ndarray, freqs_hz: np.ndarray, study) -> float:
+    """The objective over band samples: peak |H| for max, mean |H|^power for
+    sum, the RMS √∫|H|²G df on the study's ISO 8608 road for road_rms."""
+    obj = study.objective
+    if obj.aggregate == "max":
+        return float(np.max(values))
+    if obj.aggregate == "road_rms":
+        return float(np.sqrt(np.sum(road_weights(freqs_hz, study) * values**2)))
+    return float(np.mean(values ** obj.power))
 
 
 def _local_maxima(f: np.ndarray, y: np.ndarray, above: float, most: int = 20) -> list[float]:
@@ -99,8 +105,8 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int) -> Verific
     band = (f >= lo) & (f <= hi)
     improvement = {m: 100.0 * (1.0 - mod[m][band].max() / bas[m][band].max()) for m in fns.metrics}
     obj = study.objective
-    value = aggregate(mod[obj.metric][band], obj.aggregate, obj.power)
-    base_value = aggregate(bas[obj.metric][band], obj.aggregate, obj.power)
+    value = aggregate(mod[obj.metric][band], f[band], study)
+    base_value = aggregate(bas[obj.metric][band], f[band], study)
 
     violations, worst = [], {}
     travel_max = travel_at = None
