@@ -47,6 +47,13 @@ def _parser() -> argparse.ArgumentParser:
     common(ch)
     ch.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
                     help="where to evaluate (default: thesis, the config's reference.optimum)")
+    sw = sub.add_parser("sweep", help="run a sweep of cases (resumable): a base study and axes of overrides")
+    sw.add_argument("config", help="sweep file (YAML), e.g. configs/sweeps/modelA_mass_travel.yaml")
+    sw.add_argument("--out", metavar="DIR", help="results folder (default: results/sweeps/<sweep>)")
+    sw.add_argument("--workers", type=int, default=None, help="processes, one case each (default: all cores)")
+    sw.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    rp = sub.add_parser("report", help="render a sweep folder to report.md with tables and plots")
+    rp.add_argument("folder", help="a sweep results folder (with sweep.db)")
     se = sub.add_parser("sensitivity", help="% change of F, F/s and XL per 1 %% change of each tuned parameter")
     common(se)
     se.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
@@ -95,8 +102,40 @@ def load_params(spec: str, study: Study) -> dict[str, float]:
     return out
 
 
+def _sweep_commands(args) -> int:
+    from .sweep import load_sweep, run_sweep, write_report
+
+    if args.command == "report":
+        folder = Path(args.folder)
+        if not (folder / "sweep.db").exists() or not (folder / "sweep.json").exists():
+            print(f"dampopt: {folder}: not a sweep folder (no sweep.db and sweep.json)", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        print(f"wrote {write_report(folder)}")
+        return 0
+    try:
+        sweep = load_sweep(args.config)
+        if args.workers is not None and args.workers < 1:
+            raise ConfigError("--workers", "", "expected an integer >= 1")
+    except ConfigError as err:
+        print(f"dampopt: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = Path(args.out) if args.out else Path("results") / "sweeps" / sweep["name"]
+    try:
+        rows = run_sweep(sweep, out, args.workers or default_workers(), args.quiet)
+    except KeyboardInterrupt:
+        print(f"dampopt: interrupted; finished cases are kept in {out}/sweep.db, rerun to resume",
+              file=sys.stderr)
+        return 130
+    write_report(out)
+    failed = sum(1 for r in rows if r["error"])
+    print(f"{sweep['name']}: {len(rows)} cases in {out}/ ({failed} failed); report {out}/report.md")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command in ("sweep", "report"):
+        return _sweep_commands(args)
     try:
         study = load_study(args.config)
         params = load_params(args.params, study) if args.command != "run" else None

@@ -1,0 +1,284 @@
+"""Batch sweeps: a base study and axes of overrides, run case by case into a
+resumable SQLite store.
+
+A sweep file:
+
+    sweep: modelA_mass_travel
+    base: ../modelA.yaml                 # a study config, relative to this file
+    mode: optimise                       # optimise | evaluate
+    params: thesis                       # evaluate mode: thesis | FILE.json
+    set: {multistart: {starts: 8}}       # overrides for every case (optional)
+    axes:                                # the cases are the product of the axes
+      - {key: tuned.mL.upper, values: [0.25, 0.5, 1.0]}
+      - {key: constraints.travel_ratio.limit, grid: {from: 1, to: 3, points: 3}}
+
+Each axis sets one dotted key of the base config (``fixed.m2``,
+``tuned.mL.upper``, ``constraints.travel_ratio.limit``, ``model``, …), by a
+``values`` list or a ``grid`` (linear or ``scale: log``). Every case config is
+validated before anything runs. Cases run in a process pool (one case per
+worker, each case single-process, so parallelism never exceeds the cores);
+each finished case is committed to ``sweep.db`` at once, and rerunning the
+sweep on the same folder skips finished cases. SQLite: one file, atomic
+transactions, readable by anything; a case's result is its result.json.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import json
+import multiprocessing as mp
+import sqlite3
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .output import write_json
+from .study import ConfigError, _Reader, parse_study
+from .yamlio import load_yaml
+
+SWEEP_KEYS = ("sweep", "base", "mode", "params", "set", "axes")
+
+
+def _set(cfg: dict, dotted: str, value: Any) -> None:
+    keys = dotted.split(".")
+    node = cfg
+    for k in keys[:-1]:
+        child = node.get(k)
+        if isinstance(child, list) and len(child) == 2 and keys[-1] in ("lower", "upper"):
+            child = {"lower": child[0], "upper": child[1]}  # [lo, hi] shorthand of a tuned bound
+        node[k] = child = dict(child) if isinstance(child, dict) else ({} if child is None else child)
+        node = child
+    node[keys[-1]] = value
+
+
+def _merge(cfg: dict, overrides: dict) -> None:
+    for k, v in overrides.items():
+        if isinstance(v, dict) and isinstance(cfg.get(k), dict):
+            _merge(cfg[k], v)
+        else:
+            cfg[k] = v
+
+
+def load_sweep(path: str | Path) -> dict:
+    """Read and validate a sweep file; returns name, mode, params spec, case configs."""
+    path = Path(path)
+    r = _Reader(path)
+    try:
+        raw = load_yaml(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(path, "", "no such file") from None
+    except Exception as err:  # yaml errors
+        raise ConfigError(path, "", f"malformed YAML ({getattr(err, 'problem', err)})") from None
+    spec = r.mapping(raw, "", SWEEP_KEYS)
+    for k in ("base", "axes"):
+        if k not in spec:
+            raise r.fail(k, "missing (required)")
+    base_path = path.parent / str(spec["base"])
+    try:
+        base = load_yaml(base_path.read_text())
+    except FileNotFoundError:
+        raise r.fail("base", f"no such study config {base_path}") from None
+    mode = r.choice(spec.get("mode", "optimise"), "mode", ("optimise", "evaluate"))
+    if not isinstance(spec["axes"], list) or not spec["axes"]:
+        raise r.fail("axes", "expected a list of {key, values | grid}")
+    axes = []
+    for i, ax in enumerate(spec["axes"]):
+        key = f"axes[{i}]"
+        ax = r.mapping(ax, key, ("key", "values", "grid"))
+        if "key" not in ax or ("values" in ax) == ("grid" in ax):
+            raise r.fail(key, "expected a key and exactly one of values or grid")
+        if "values" in ax:
+            if not isinstance(ax["values"], list) or not ax["values"]:
+                raise r.fail(f"{key}.values", "expected a non-empty list")
+            vals = ax["values"]
+        else:
+            g = r.mapping(ax["grid"], f"{key}.grid", ("from", "to", "points", "scale"))
+            lo, hi = r.number(g.get("from"), f"{key}.grid.from"), r.number(g.get("to"), f"{key}.grid.to")
+            n = r.integer(g.get("points", 5), f"{key}.grid.points", 2)
+            scale = r.choice(g.get("scale", "linear"), f"{key}.grid.scale", ("linear", "log"))
+            vals = list(np.geomspace(lo, hi, n) if scale == "log" else np.linspace(lo, hi, n))
+            vals = [float(v) for v in vals]
+        axes.append((str(ax["key"]), vals))
+    common = r.mapping(spec.get("set") or {}, "set")
+    cases = []
+    for combo in itertools.product(*[vals for _, vals in axes]):
+        cfg = copy.deepcopy(base)
+        _merge(cfg, copy.deepcopy(common))
+        for (k, _), v in zip(axes, combo):
+            _set(cfg, k, v)
+        label = {k: v for (k, _), v in zip(axes, combo)}
+        cfg["study"] = f"{spec.get('sweep', path.stem)}_{len(cases)}"
+        try:
+            study = parse_study(cfg, base_path)
+        except ConfigError as err:
+            raise ConfigError(path, f"case {len(cases)} {label}", str(err).split(": ", 1)[-1]) from None
+        cases.append({"id": len(cases), "label": label, "config": cfg, "study": study})
+    return {"name": str(spec.get("sweep", path.stem)), "mode": mode, "params": spec.get("params", "thesis"),
+            "axes": [k for k, _ in axes], "cases": cases, "path": str(path), "base": str(base_path)}
+
+
+class Store:
+    """sweep.db: one row per case, committed as each case finishes."""
+
+    def __init__(self, path: Path):
+        self.db = sqlite3.connect(path)
+        self.db.execute("CREATE TABLE IF NOT EXISTS cases (id INTEGER PRIMARY KEY, label TEXT, result TEXT, "
+                        "error TEXT, seconds REAL)")
+        self.db.commit()
+
+    def done(self) -> set[int]:
+        return {row[0] for row in self.db.execute("SELECT id FROM cases")}
+
+    def put(self, case_id: int, label: dict, result: dict | None, error: str | None, seconds: float) -> None:
+        self.db.execute("INSERT OR REPLACE INTO cases VALUES (?, ?, ?, ?, ?)",
+                        (case_id, json.dumps(label), json.dumps(result, default=_plain) if result else None,
+                         error, seconds))
+        self.db.commit()
+
+    def rows(self) -> list[dict]:
+        return [{"id": i, "label": json.loads(lab), "result": json.loads(res) if res else None, "error": err,
+                 "seconds": sec} for i, lab, res, err, sec in self.db.execute("SELECT * FROM cases ORDER BY id")]
+
+
+def _plain(v):
+    return v.tolist() if hasattr(v, "tolist") else float(v)
+
+
+_SWEEP: dict | None = None
+
+
+def _run_case(case_id: int) -> tuple[int, dict | None, str | None, float]:
+    from . import report, runner
+    from .cli import load_params
+
+    assert _SWEEP is not None
+    case = _SWEEP["cases"][case_id]
+    t0 = time.perf_counter()
+    try:
+        study = case["study"]
+        if _SWEEP["mode"] == "evaluate":
+            outcome = runner.evaluate(study, load_params(_SWEEP["params"], study))
+        else:
+            outcome = runner.optimise(study, workers=1)
+        return case_id, report.result_dict(outcome), None, time.perf_counter() - t0
+    except Exception as err:  # a failed case is recorded, the sweep goes on
+        return case_id, None, f"{type(err).__name__}: {err}", time.perf_counter() - t0
+
+
+def run_sweep(sweep: dict, out: Path, workers: int, quiet: bool = False) -> list[dict]:
+    """Run the cases not yet in out/sweep.db; returns every row."""
+    global _SWEEP
+    out.mkdir(parents=True, exist_ok=True)
+    store = Store(out / "sweep.db")
+    todo = [c["id"] for c in sweep["cases"] if c["id"] not in store.done()]
+    write_json(out / "sweep.json", {k: sweep[k] for k in ("name", "mode", "axes", "path", "base")}
+               | {"cases": [{"id": c["id"], "label": c["label"]} for c in sweep["cases"]]})
+    _SWEEP = sweep
+    t0, done, failed = time.perf_counter(), len(sweep["cases"]) - len(todo), 0
+    total = len(sweep["cases"])
+
+    def progress():
+        if quiet:
+            return
+        rate = (done - (total - len(todo))) / max(time.perf_counter() - t0, 1e-9)
+        left = total - done
+        eta = f"{left / rate:.0f} s" if rate > 0 else "?"
+        print(f"\r[{done}/{total}] cases, {failed} failed, ETA {eta}   ", end="", file=sys.stderr, flush=True)
+
+    try:
+        progress()
+        pool = mp.get_context("fork").Pool(min(workers, max(len(todo), 1))) if workers > 1 and todo else None
+        results = pool.imap_unordered(_run_case, todo) if pool else map(_run_case, todo)
+        for case_id, result, error, seconds in results:
+            store.put(case_id, sweep["cases"][case_id]["label"], result, error, seconds)
+            done += 1
+            failed += error is not None
+            progress()
+        if pool:
+            pool.close()
+            pool.join()
+    finally:
+        _SWEEP = None
+        if not quiet:
+            print(file=sys.stderr)
+    return store.rows()
+
+
+def write_report(folder: Path) -> Path:
+    """report.md with the case table, an improvement surface (two axes) and a
+    Pareto front of improvement against harshness, from sweep.db."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    meta = json.loads((folder / "sweep.json").read_text())
+    rows = Store(folder / "sweep.db").rows()
+    axes = meta["axes"]
+    ok = [r for r in rows if r["result"]]
+    metric = ok[0]["result"]["objective"]["metric"] if ok else "relative_position"
+    lines = [f"# Sweep {meta['name']} ({meta['mode']})", "",
+             f"Base study `{meta['base']}`, sweep file `{meta['path']}`; {len(rows)} of {len(meta['cases'])} cases "
+             f"finished, {sum(1 for r in rows if r['error'])} failed. Regenerate with `dampopt report {folder}`.", "",
+             "| case | " + " | ".join(axes) + f" | {metric.replace('_', ' ')} improvement (%) | harshness | "
+             "travel max | passive | s |", "|---" * (len(axes) + 6) + "|"]
+    for r in rows:
+        res = r["result"]
+        cells = [str(r["id"])] + [f"{r['label'][a]:g}" if isinstance(r["label"][a], float) else str(r["label"][a])
+                                  for a in axes]
+        if res:
+            tr = res["constraints"]["travel_ratio_max"]
+            cells += [f"{res['improvement_pct'][metric]:.2f}", f"{res['harshness']['value']:.3f}",
+                      "–" if tr is None else f"{tr:.3f}", "yes" if res["passive"]["passive"] else "no",
+                      f"{r['seconds']:.1f}"]
+        else:
+            cells += [f"failed: {r['error']}", "", "", "", f"{r['seconds']:.1f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    figures = []
+    numeric = [a for a in axes if all(isinstance(r["label"][a], (int, float)) for r in ok)]
+    if len(numeric) >= 2 and ok:
+        a, b = numeric[:2]
+        xs, ys = sorted({r["label"][a] for r in ok}), sorted({r["label"][b] for r in ok})
+        Z = np.full((len(ys), len(xs)), np.nan)
+        for r in ok:
+            Z[ys.index(r["label"][b]), xs.index(r["label"][a])] = r["result"]["improvement_pct"][metric]
+        fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=110)
+        im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis")
+        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
+        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+        ax.set_xlabel(a)
+        ax.set_ylabel(b)
+        for (i, j), z in np.ndenumerate(Z):
+            if np.isfinite(z):
+                ax.text(j, i, f"{z:.1f}", ha="center", va="center", color="w", fontsize=8)
+        fig.colorbar(im, label=f"{metric.replace('_', ' ')} improvement (%)")
+        ax.set_title(f"{meta['name']}: improvement surface", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(folder / "surface.png")
+        plt.close(fig)
+        figures.append(("Improvement surface", "surface.png"))
+    if ok:
+        imp = np.array([r["result"]["improvement_pct"][metric] for r in ok])
+        harsh = np.array([r["result"]["harshness"]["value"] for r in ok])
+        front = [i for i in range(len(ok)) if not any(imp[j] >= imp[i] and harsh[j] <= harsh[i] and
+                                                        (imp[j] > imp[i] or harsh[j] < harsh[i]) for j in range(len(ok)))]
+        front.sort(key=lambda i: harsh[i])
+        fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+        ax.plot(harsh, imp, "o", color="0.6", label="cases")
+        ax.plot(harsh[front], imp[front], "-o", color="C3", label="Pareto front")
+        ax.set_xlabel("harshness max |D|/|D_baseline| (30-150 Hz)")
+        ax.set_ylabel(f"{metric.replace('_', ' ')} improvement (%)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(f"{meta['name']}: improvement against harshness", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(folder / "pareto_harshness.png")
+        plt.close(fig)
+        figures.append(("Pareto front: improvement against harshness", "pareto_harshness.png"))
+    lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures]
+    (folder / "report.md").write_text("\n".join(lines) + "\n")
+    return folder / "report.md"
