@@ -80,3 +80,24 @@ def test_bad_sweep_file(root, tmp_path, change, key, message):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0] and message in lines[0] and "Traceback" not in r.stderr, r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_dask_executor_matches_local(root, tmp_path):
+    """The same sweep on a Dask LocalCluster (loopback) and on the local pool:
+    same cases, objectives equal to 1e-8 relative."""
+    from distributed import LocalCluster
+
+    f = tmp_path / "tiny.yaml"
+    f.write_text(SWEEP.format(base=root / "configs/modelA.yaml"))
+    local = dampopt("sweep", f, "--out", tmp_path / "local", "--workers", "2", "--quiet", cwd=tmp_path)
+    assert local.wait(timeout=300) == 0, local.stderr.read()
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
+                      processes=True) as cluster:
+        r = dampopt("sweep", f, "--out", tmp_path / "dask", "--executor", "dask", "--scheduler",
+                    cluster.scheduler_address, "--quiet", cwd=tmp_path)
+        assert r.wait(timeout=300) == 0, r.stderr.read()
+    a, b = table(tmp_path / "local"), table(tmp_path / "dask")
+    assert [row[:2] for row in a] == [row[:2] for row in b]
+    for (_, _, ia, _), (_, _, ib, _) in zip(a, b):
+        for m in ia:
+            assert ib[m] == pytest.approx(ia[m], rel=1e-8, abs=1e-10)

@@ -52,6 +52,9 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", metavar="DIR", help="results folder (default: results/sweeps/<sweep>)")
     sw.add_argument("--workers", type=int, default=None, help="processes, one case each (default: all cores)")
     sw.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    sw.add_argument("--executor", choices=("local", "dask"), default="local",
+                    help="local process pool (default) or a Dask distributed cluster")
+    sw.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
     rp = sub.add_parser("report", help="render a sweep folder to report.md with tables and plots")
     rp.add_argument("folder", help="a sweep results folder (with sweep.db)")
     se = sub.add_parser("sensitivity", help="% change of F, F/s and XL per 1 %% change of each tuned parameter")
@@ -116,12 +119,15 @@ def _sweep_commands(args) -> int:
         sweep = load_sweep(args.config)
         if args.workers is not None and args.workers < 1:
             raise ConfigError("--workers", "", "expected an integer >= 1")
+        if args.executor == "dask" and not args.scheduler:
+            raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
     except ConfigError as err:
         print(f"dampopt: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     out = Path(args.out) if args.out else Path("results") / "sweeps" / sweep["name"]
     try:
-        rows = run_sweep(sweep, out, args.workers or default_workers(), args.quiet)
+        rows = run_sweep(sweep, out, args.workers or default_workers(), args.quiet,
+                         args.scheduler if args.executor == "dask" else None)
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; finished cases are kept in {out}/sweep.db, rerun to resume",
               file=sys.stderr)

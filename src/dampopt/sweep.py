@@ -113,10 +113,10 @@ def load_sweep(path: str | Path) -> dict:
         label = {k: v for (k, _), v in zip(axes, combo)}
         cfg["study"] = f"{spec.get('sweep', path.stem)}_{len(cases)}"
         try:
-            study = parse_study(cfg, base_path)
+            parse_study(cfg, base_path)  # every case is valid before anything runs
         except ConfigError as err:
             raise ConfigError(path, f"case {len(cases)} {label}", str(err).split(": ", 1)[-1]) from None
-        cases.append({"id": len(cases), "label": label, "config": cfg, "study": study})
+        cases.append({"id": len(cases), "label": label, "config": cfg})
     return {"name": str(spec.get("sweep", path.stem)), "mode": mode, "params": spec.get("params", "thesis"),
             "axes": [k for k, _ in axes], "cases": cases, "path": str(path), "base": str(base_path)}
 
@@ -148,20 +148,18 @@ def _plain(v):
     return v.tolist() if hasattr(v, "tolist") else float(v)
 
 
-_SWEEP: dict | None = None
-
-
-def _run_case(case_id: int) -> tuple[int, dict | None, str | None, float]:
+def run_case(job: tuple[int, dict, str, str, Any]) -> tuple[int, dict | None, str | None, float]:
+    """One case, from plain data (so any executor can ship it): the worker
+    parses the study and builds its CasADi graph once, for all its starts."""
     from . import report, runner
     from .cli import load_params
 
-    assert _SWEEP is not None
-    case = _SWEEP["cases"][case_id]
+    case_id, config, base_path, mode, params = job
     t0 = time.perf_counter()
     try:
-        study = case["study"]
-        if _SWEEP["mode"] == "evaluate":
-            outcome = runner.evaluate(study, load_params(_SWEEP["params"], study))
+        study = parse_study(config, base_path)
+        if mode == "evaluate":
+            outcome = runner.evaluate(study, load_params(params, study))
         else:
             outcome = runner.optimise(study, workers=1)
         return case_id, report.result_dict(outcome), None, time.perf_counter() - t0
@@ -169,15 +167,32 @@ def _run_case(case_id: int) -> tuple[int, dict | None, str | None, float]:
         return case_id, None, f"{type(err).__name__}: {err}", time.perf_counter() - t0
 
 
-def run_sweep(sweep: dict, out: Path, workers: int, quiet: bool = False) -> list[dict]:
-    """Run the cases not yet in out/sweep.db; returns every row."""
-    global _SWEEP
+def _local(jobs: list, workers: int):
+    if workers <= 1 or len(jobs) <= 1:
+        yield from map(run_case, jobs)
+        return
+    with mp.get_context("fork").Pool(min(workers, len(jobs))) as pool:
+        yield from pool.imap_unordered(run_case, jobs)
+
+
+def _dask(jobs: list, scheduler: str):
+    from distributed import Client, as_completed  # only needed for this executor
+
+    with Client(scheduler) as client:
+        futures = client.map(run_case, jobs, pure=False)
+        for fut in as_completed(futures):
+            yield fut.result()
+
+
+def run_sweep(sweep: dict, out: Path, workers: int, quiet: bool = False,
+              scheduler: str | None = None) -> list[dict]:
+    """Run the cases not yet in out/sweep.db on the local pool (or on the Dask
+    cluster at ``scheduler``); returns every row."""
     out.mkdir(parents=True, exist_ok=True)
     store = Store(out / "sweep.db")
     todo = [c["id"] for c in sweep["cases"] if c["id"] not in store.done()]
     write_json(out / "sweep.json", {k: sweep[k] for k in ("name", "mode", "axes", "path", "base")}
                | {"cases": [{"id": c["id"], "label": c["label"]} for c in sweep["cases"]]})
-    _SWEEP = sweep
     t0, done, failed = time.perf_counter(), len(sweep["cases"]) - len(todo), 0
     total = len(sweep["cases"])
 
@@ -189,20 +204,15 @@ def run_sweep(sweep: dict, out: Path, workers: int, quiet: bool = False) -> list
         eta = f"{left / rate:.0f} s" if rate > 0 else "?"
         print(f"\r[{done}/{total}] cases, {failed} failed, ETA {eta}   ", end="", file=sys.stderr, flush=True)
 
+    jobs = [(i, sweep["cases"][i]["config"], sweep["base"], sweep["mode"], sweep["params"]) for i in todo]
     try:
         progress()
-        pool = mp.get_context("fork").Pool(min(workers, max(len(todo), 1))) if workers > 1 and todo else None
-        results = pool.imap_unordered(_run_case, todo) if pool else map(_run_case, todo)
-        for case_id, result, error, seconds in results:
+        for case_id, result, error, seconds in (_dask(jobs, scheduler) if scheduler else _local(jobs, workers)):
             store.put(case_id, sweep["cases"][case_id]["label"], result, error, seconds)
             done += 1
             failed += error is not None
             progress()
-        if pool:
-            pool.close()
-            pool.join()
     finally:
-        _SWEEP = None
         if not quiet:
             print(file=sys.stderr)
     return store.rows()
