@@ -11,10 +11,15 @@ A sweep file:
     axes:                                # the cases are the product of the axes
       - {key: tuned.mL.upper, values: [0.25, 0.5, 1.0]}
       - {key: constraints.travel_ratio.limit, grid: {from: 1, to: 3, points: 3}}
+      - {key: fixed.m2, range: {from: 24, to: 36}}    # sampled, see below
+    samples: 20                          # space-filling points over the range axes
+    seed: 0
 
 Each axis sets one dotted key of the base config (``fixed.m2``,
 ``tuned.mL.upper``, ``constraints.travel_ratio.limit``, ``model``, …), by a
-``values`` list or a ``grid`` (linear or ``scale: log``). Every case config is
+``values`` list, a ``grid`` (linear or ``scale: log``), or a ``range``: the
+range axes are sampled together by a seeded Latin hypercube of ``samples``
+points, and that set is crossed with the other axes. Every case config is
 validated before anything runs. Cases run in a process pool (one case per
 worker, each case single-process, so parallelism never exceeds the cores);
 each finished case is committed to ``sweep.db`` at once, and rerunning the
@@ -40,7 +45,7 @@ from .output import write_json
 from .study import ConfigError, _Reader, parse_study
 from .yamlio import load_yaml
 
-SWEEP_KEYS = ("sweep", "base", "mode", "params", "set", "axes")
+SWEEP_KEYS = ("sweep", "base", "mode", "params", "set", "axes", "samples", "seed")
 
 
 def _set(cfg: dict, dotted: str, value: Any) -> None:
@@ -85,12 +90,20 @@ def load_sweep(path: str | Path) -> dict:
     mode = r.choice(spec.get("mode", "optimise"), "mode", ("optimise", "evaluate"))
     if not isinstance(spec["axes"], list) or not spec["axes"]:
         raise r.fail("axes", "expected a list of {key, values | grid}")
-    axes = []
+    axes, sampled = [], []
     for i, ax in enumerate(spec["axes"]):
         key = f"axes[{i}]"
-        ax = r.mapping(ax, key, ("key", "values", "grid"))
-        if "key" not in ax or ("values" in ax) == ("grid" in ax):
-            raise r.fail(key, "expected a key and exactly one of values or grid")
+        ax = r.mapping(ax, key, ("key", "values", "grid", "range"))
+        if "key" not in ax or sum(k in ax for k in ("values", "grid", "range")) != 1:
+            raise r.fail(key, "expected a key and exactly one of values, grid or range")
+        if "range" in ax:
+            g = r.mapping(ax["range"], f"{key}.range", ("from", "to", "scale"))
+            lo, hi = r.number(g.get("from"), f"{key}.range.from"), r.number(g.get("to"), f"{key}.range.to")
+            scale = r.choice(g.get("scale", "linear"), f"{key}.range.scale", ("linear", "log"))
+            if scale == "log" and not (lo > 0 and hi > 0):
+                raise r.fail(f"{key}.range.scale", "log needs from and to > 0")
+            sampled.append((str(ax["key"]), lo, hi, scale))
+            continue
         if "values" in ax:
             if not isinstance(ax["values"], list) or not ax["values"]:
                 raise r.fail(f"{key}.values", "expected a non-empty list")
@@ -103,14 +116,31 @@ def load_sweep(path: str | Path) -> dict:
             vals = list(np.geomspace(lo, hi, n) if scale == "log" else np.linspace(lo, hi, n))
             vals = [float(v) for v in vals]
         axes.append((str(ax["key"]), vals))
+    if sampled:
+        n = r.integer(spec.get("samples"), "samples", 1) if "samples" in spec else None
+        if n is None:
+            raise r.fail("samples", "missing: range axes need a number of space-filling samples")
+        from .multistart import latin_hypercube
+
+        u = latin_hypercube(n, len(sampled), r.integer(spec.get("seed", 0), "seed", 0))
+        points = []
+        for row in u:
+            point = []
+            for (k, lo, hi, scale), x in zip(sampled, row):
+                point.append(float(lo * (hi / lo) ** x if scale == "log" else lo + (hi - lo) * x))
+            points.append(tuple(point))
+        axes.append(("+".join(k for k, *_ in sampled), points))  # one joint axis of sample points
     common = r.mapping(spec.get("set") or {}, "set")
+    keys_of = {k: k.split("+") for k, _ in axes}
     cases = []
     for combo in itertools.product(*[vals for _, vals in axes]):
         cfg = copy.deepcopy(base)
         _merge(cfg, copy.deepcopy(common))
+        label = {}
         for (k, _), v in zip(axes, combo):
-            _set(cfg, k, v)
-        label = {k: v for (k, _), v in zip(axes, combo)}
+            for sub, value in zip(keys_of[k], v if isinstance(v, tuple) else (v,)):
+                _set(cfg, sub, value)
+                label[sub] = value
         cfg["study"] = f"{spec.get('sweep', path.stem)}_{len(cases)}"
         try:
             parse_study(cfg, base_path)  # every case is valid before anything runs
@@ -118,7 +148,8 @@ def load_sweep(path: str | Path) -> dict:
             raise ConfigError(path, f"case {len(cases)} {label}", str(err).split(": ", 1)[-1]) from None
         cases.append({"id": len(cases), "label": label, "config": cfg})
     return {"name": str(spec.get("sweep", path.stem)), "mode": mode, "params": spec.get("params", "thesis"),
-            "axes": [k for k, _ in axes], "cases": cases, "path": str(path), "base": str(base_path)}
+            "axes": [sub for k, _ in axes for sub in keys_of[k]], "cases": cases, "path": str(path),
+            "base": str(base_path)}
 
 
 class Store:
@@ -289,6 +320,23 @@ def write_report(folder: Path) -> Path:
         fig.savefig(folder / "pareto_harshness.png")
         plt.close(fig)
         figures.append(("Pareto front: improvement against harshness", "pareto_harshness.png"))
+        if all("mL" in r["result"]["parameters"] for r in ok):
+            mass = np.array([r["result"]["parameters"]["mL"] for r in ok])
+            front = [i for i in range(len(ok)) if not any(imp[j] >= imp[i] and mass[j] <= mass[i] and
+                                                            (imp[j] > imp[i] or mass[j] < mass[i]) for j in range(len(ok)))]
+            front.sort(key=lambda i: mass[i])
+            fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+            ax.plot(mass, imp, "o", color="0.6", label="cases")
+            ax.plot(mass[front], imp[front], "-o", color="C3", label="Pareto front")
+            ax.set_xlabel("decoupler mass mL at the optimum (kg)")
+            ax.set_ylabel(f"{metric.replace('_', ' ')} improvement (%)")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=8)
+            ax.set_title(f"{meta['name']}: improvement against decoupler mass", fontsize=10)
+            fig.tight_layout()
+            fig.savefig(folder / "pareto_mass.png")
+            plt.close(fig)
+            figures.append(("Pareto front: improvement against decoupler mass", "pareto_mass.png"))
     lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures]
     (folder / "report.md").write_text("\n".join(lines) + "\n")
     return folder / "report.md"
