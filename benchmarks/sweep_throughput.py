@@ -102,7 +102,7 @@ def main() -> None:
     assert full.returncode == 0, full.stderr
     print(f"   uninterrupted: {wall:.1f} s wall, {side * side * args.big_starts / wall:.1f} starts/s")
     p = subprocess.Popen([sys.executable, "-m", "dampopt", "sweep", big, "--out", tmp / "killed", "--quiet",
-                          "--workers", "2"])
+                          "--workers", "2"], stderr=subprocess.DEVNULL)  # its orphaned workers complain
     db = tmp / "killed" / "sweep.db"
     while True:
         time.sleep(0.2)
