@@ -249,6 +249,24 @@ def run_sweep(sweep: dict, out: Path, workers: int, quiet: bool = False,
     return store.rows()
 
 
+def _pareto_plot(path: Path, cost: np.ndarray, gain: np.ndarray, xlabel: str, ylabel: str, title: str, plt) -> None:
+    """Cases and their Pareto front: least cost, most gain."""
+    front = sorted((i for i in range(len(gain)) if not any(
+        gain[j] >= gain[i] and cost[j] <= cost[i] and (gain[j] > gain[i] or cost[j] < cost[i])
+        for j in range(len(gain)))), key=lambda i: cost[i])
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+    ax.plot(cost, gain, "o", color="0.6", label="cases")
+    ax.plot(cost[front], gain[front], "-o", color="C3", label="Pareto front")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def write_report(folder: Path) -> Path:
     """report.md with the case table, an improvement surface (two axes) and a
     Pareto front of improvement against harshness, from sweep.db."""
@@ -304,39 +322,16 @@ def write_report(folder: Path) -> Path:
         figures.append(("Improvement surface", "surface.png"))
     if ok:
         imp = np.array([r["result"]["improvement_pct"][metric] for r in ok])
-        harsh = np.array([r["result"]["harshness"]["value"] for r in ok])
-        front = [i for i in range(len(ok)) if not any(imp[j] >= imp[i] and harsh[j] <= harsh[i] and
-                                                        (imp[j] > imp[i] or harsh[j] < harsh[i]) for j in range(len(ok)))]
-        front.sort(key=lambda i: harsh[i])
-        fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
-        ax.plot(harsh, imp, "o", color="0.6", label="cases")
-        ax.plot(harsh[front], imp[front], "-o", color="C3", label="Pareto front")
-        ax.set_xlabel("harshness max |D|/|D_baseline| (30-150 Hz)")
-        ax.set_ylabel(f"{metric.replace('_', ' ')} improvement (%)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        ax.set_title(f"{meta['name']}: improvement against harshness", fontsize=10)
-        fig.tight_layout()
-        fig.savefig(folder / "pareto_harshness.png")
-        plt.close(fig)
-        figures.append(("Pareto front: improvement against harshness", "pareto_harshness.png"))
+        ylabel = f"{metric.replace('_', ' ')} improvement (%)"
+        axes_to_plot = [("harshness", "harshness max |D|/|D_baseline| (30-150 Hz)",
+                         np.array([r["result"]["harshness"]["value"] for r in ok]))]
         if all("mL" in r["result"]["parameters"] for r in ok):
-            mass = np.array([r["result"]["parameters"]["mL"] for r in ok])
-            front = [i for i in range(len(ok)) if not any(imp[j] >= imp[i] and mass[j] <= mass[i] and
-                                                            (imp[j] > imp[i] or mass[j] < mass[i]) for j in range(len(ok)))]
-            front.sort(key=lambda i: mass[i])
-            fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
-            ax.plot(mass, imp, "o", color="0.6", label="cases")
-            ax.plot(mass[front], imp[front], "-o", color="C3", label="Pareto front")
-            ax.set_xlabel("decoupler mass mL at the optimum (kg)")
-            ax.set_ylabel(f"{metric.replace('_', ' ')} improvement (%)")
-            ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=8)
-            ax.set_title(f"{meta['name']}: improvement against decoupler mass", fontsize=10)
-            fig.tight_layout()
-            fig.savefig(folder / "pareto_mass.png")
-            plt.close(fig)
-            figures.append(("Pareto front: improvement against decoupler mass", "pareto_mass.png"))
+            axes_to_plot.append(("mass", "decoupler mass mL at the optimum (kg)",
+                                 np.array([r["result"]["parameters"]["mL"] for r in ok])))
+        for stem, xlabel, cost in axes_to_plot:
+            _pareto_plot(folder / f"pareto_{stem}.png", cost, imp, xlabel, ylabel,
+                         f"{meta['name']}: improvement against {xlabel.split(' (')[0].split(' max')[0]}", plt)
+            figures.append((f"Pareto front: improvement against {stem}", f"pareto_{stem}.png"))
     lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures]
     (folder / "report.md").write_text("\n".join(lines) + "\n")
     return folder / "report.md"
