@@ -33,25 +33,54 @@ class NoSteadyState(RuntimeError):
     active, non-passive model) or too slow for ``max_periods``."""
 
 
+DEGREES = 3  # coefficient stacks hold s^0, s^1, s^2
+
+
 def _matrices(model: Model, values: Mapping[str, float]):
-    """Numeric coefficient matrices A[k] (n×n), B[k] (n×2), C[k] (m×n), D[k] (m×2)."""
+    """Numeric coefficient stacks A[k] (n×n), B[k] (n×2), C[k] (m×n), D[k] (m×2),
+    k = 0, 1, 2, from one evaluation of all the root-equation coefficients."""
     eqs = model.root_equations()
     sym = model._symbols
-    pvec = ca.vertcat(*sym.values())
-    pnum = [float(values[name]) for name in sym]
     polys = {"A": eqs.A, "B": eqs.B, "C": eqs.Cy, "D": eqs.Dy}
-    degree = max((len(p) for rows in polys.values() for row in rows for p in row), default=1) or 1
+    if any(len(p) > DEGREES for rows in polys.values() for row in rows for p in row):
+        raise ValueError("root equations above second order in s are not supported in the time domain")
     n, m, k_in = len(eqs.unknowns), len(eqs.outputs), len(eqs.inputs)
     shapes = {"A": (n, n), "B": (n, k_in), "C": (m, n), "D": (m, k_in)}
-    out = {}
-    for key, rows in polys.items():
-        M = np.zeros((degree,) + shapes[key])
-        for i, row in enumerate(rows):
-            for j, p in enumerate(row):
-                for k, c in enumerate(p):
-                    M[k, i, j] = float(ca.Function("c", [pvec], [c])(pnum))
-        out[key] = M
+    slots = [(key, k, i, j, c) for key, rows in polys.items() for i, row in enumerate(rows)
+             for j, p in enumerate(row) for k, c in enumerate(p)]
+    coeffs = ca.Function("coefficients", [ca.vertcat(*sym.values())], [ca.vertcat(*[c for *_, c in slots])])
+    flat = np.array(coeffs([float(values[name]) for name in sym])).ravel() if slots else []
+    out = {key: np.zeros((DEGREES,) + shape) for key, shape in shapes.items()}
+    for (key, k, i, j, _), v in zip(slots, flat):
+        out[key][k, i, j] = v
     return out, list(eqs.outputs)
+
+
+class _BDF2:
+    """BDF2 on Σ_k A_k s^k u = rhs with a constant step h: s acting on y becomes
+    (3y_{n+1} − 4y_n + y_{n−1})/2h, applied once for s and twice for s², so
+    d1 = α·u_{n+1} + β1 and d2 = α·d1_{n+1} + β2 with α = 3/2h, and each step
+    solves K·u_{n+1} = rhs − A1·β1 − A2·(α·β1 + β2), K = A0 + α·A1 + α²·A2."""
+
+    def __init__(self, A: np.ndarray, h: float):
+        self.A1, self.A2, self.h = A[1], A[2], h
+        self.alpha = 3.0 / (2.0 * h)
+        self.K = A[0] + self.alpha * A[1] + self.alpha**2 * A[2]
+        self.K_inv = np.linalg.inv(self.K)  # constant step: factor once (n ≤ ~12)
+        n = A.shape[1]
+        self.u, self.d1 = [np.zeros(n), np.zeros(n)], [np.zeros(n), np.zeros(n)]  # at rest
+
+    def prepare(self, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The step's right-hand side and the history terms β1, β2."""
+        beta1 = (-4 * self.u[1] + self.u[0]) / (2 * self.h)
+        beta2 = (-4 * self.d1[1] + self.d1[0]) / (2 * self.h)
+        return rhs - self.A1 @ beta1 - self.A2 @ (self.alpha * beta1 + beta2), beta1, beta2
+
+    def advance(self, un: np.ndarray, beta1: np.ndarray, beta2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Accept u_{n+1}; return its first and second derivatives."""
+        d1n = self.alpha * un + beta1
+        self.u, self.d1 = [self.u[1], un], [self.d1[1], d1n]
+        return d1n, self.alpha * d1n + beta2
 
 
 @dataclass
@@ -67,9 +96,6 @@ class Dyno:
 
     def __post_init__(self):
         self.m, self.outputs = _matrices(self.model, self.values)
-        self.degree = self.m["A"].shape[0]
-        if self.degree > 3:
-            raise ValueError("root equations above second order in s are not supported in the time domain")
         self.nonlinear = None
         if self.orifice is not None:
             term = getattr(self.model, "orifice_term", None)
@@ -98,42 +124,28 @@ class Dyno:
     def steady_period(self, amplitude: float, freq_hz: float, steps_per_period: int = 400,
                       max_periods: int = 400, output: str = "F2") -> tuple[np.ndarray, np.ndarray]:
         """One period of the output at periodic steady state, from rest at t = 0."""
-        A, B, C, D = (self.m[k] for k in "ABCD")
-        n = A.shape[1]
+        B, C, D = (self.m[k] for k in "BCD")
         w = 2 * np.pi * freq_hz
         h = 1.0 / (freq_hz * steps_per_period)
-        alpha = 3.0 / (2.0 * h)
-        pad = [np.zeros_like(A[0])] * (3 - self.degree)
-        A0, A1, A2 = (list(A) + pad)[:3]
-        K = A0 + alpha * A1 + alpha**2 * A2
-        lu = np.linalg.inv(K)  # constant step: factor once (n ≤ ~12)
+        bdf = _BDF2(self.m["A"], h)
         iy = self.outputs.index(output)
-        Cs = (list(C) + [np.zeros_like(C[0])] * 3)[:3]
-        Ds = list(D)
 
         def x_derivs(t: float) -> list[np.ndarray]:
             # x1 = 0, x2 = a sin(ωt): the k-th derivative is a ω^k sin(ωt + kπ/2)
-            return [np.array([0.0, amplitude * w**k * np.sin(w * t + k * np.pi / 2)]) for k in range(len(Ds))]
+            return [np.array([0.0, amplitude * w**k * np.sin(w * t + k * np.pi / 2)]) for k in range(DEGREES)]
 
-        u = [np.zeros(n), np.zeros(n)]     # u_{n−1}, u_n (rest)
-        d1 = [np.zeros(n), np.zeros(n)]
         previous = None
         for period in range(max_periods):
             y = np.empty(steps_per_period)
             for j in range(steps_per_period):
                 t = (period * steps_per_period + j + 1) * h
                 xs = x_derivs(t)
-                rhs = sum(Bk @ xk for Bk, xk in zip(B, xs))
-                beta1 = (-4 * u[1] + u[0]) / (2 * h)            # d1 = α u + β1
-                beta2 = (-4 * d1[1] + d1[0]) / (2 * h)          # d2 = α d1 + β2
-                rhs = rhs - A1 @ beta1 - A2 @ (alpha * beta1 + beta2)
-                un = lu @ rhs if self.nonlinear is None else self._newton(K, lu, rhs, u[1], beta1, alpha,
-                                                                          amplitude * w * np.cos(w * t))
-                d1n = alpha * un + beta1
-                d2n = alpha * d1n + beta2
-                y[j] = (Cs[0][iy] @ un + Cs[1][iy] @ d1n + Cs[2][iy] @ d2n
-                        + sum(Dk[iy] @ xk for Dk, xk in zip(Ds, xs)))
-                u, d1 = [u[1], un], [d1[1], d1n]
+                rhs, beta1, beta2 = bdf.prepare(sum(Bk @ xk for Bk, xk in zip(B, xs)))
+                un = (bdf.K_inv @ rhs if self.nonlinear is None
+                      else self._newton(bdf, rhs, beta1, amplitude * w * np.cos(w * t)))
+                d1n, d2n = bdf.advance(un, beta1, beta2)
+                y[j] = (C[0][iy] @ un + C[1][iy] @ d1n + C[2][iy] @ d2n
+                        + sum(Dk[iy] @ xk for Dk, xk in zip(D, xs)))
             if not np.all(np.isfinite(y)) or (previous is not None and np.max(np.abs(y)) > 1e6 * np.max(np.abs(previous))):
                 raise NoSteadyState(f"the response grows without bound at {freq_hz:g} Hz: the model's internal "
                                     f"dynamics are unstable on the rig")
@@ -147,13 +159,14 @@ class Dyno:
         return np.arange(steps_per_period) * h, y
 
 
-    def _newton(self, K, lu, rhs, guess, beta1, alpha, stroke_rate):
-        """Solve K·u − e_row·Φ(q(u)) = rhs, q = α·u[col] + β1[col] (the orifice flow)."""
+    def _newton(self, bdf: _BDF2, rhs, beta1, stroke_rate):
+        """Solve K·u − e_row·Φ(q(u)) = rhs, q = α·u[col] + β1[col] (the orifice
+        flow), from the previous step's u."""
         row, col, area, Rh = self.nonlinear
         o = self.orifice
-        b1 = o.low_speed_rate
-        gain = Rh * area / (b1 * float(o.control(stroke_rate)))
-        u = guess.copy()
+        K, alpha = bdf.K, bdf.alpha
+        gain = Rh * area / (o.low_speed_rate * float(o.control(stroke_rate)))
+        u = bdf.u[1].copy()
         for _ in range(50):
             q = alpha * u[col] + beta1[col]
             phi = gain * o.passive_force(q / area)
@@ -184,7 +197,7 @@ def quarter_car_matrices(model: Model, values: Mapping[str, float]) -> tuple[np.
     m2 s² x2 = −k12(x2 − x1) − F2 + k2r(xr − x2). Returns coefficient stacks
     AA (3 × N × N) and BB (3 × N × 1), k12 left out if the ports hold it."""
     m, outputs = _matrices(model, values)
-    A, B, C, D = (np.concatenate([m[k], np.zeros((3 - m[k].shape[0],) + m[k].shape[1:])])[:3] for k in "ABCD")
+    A, B, C, D = (m[k] for k in "ABCD")
     n = A.shape[1]
     N = n + 2
     i1, i2 = outputs.index("F1"), outputs.index("F2")
@@ -212,17 +225,11 @@ def simulate_linear(AA: np.ndarray, BB: np.ndarray, xr: np.ndarray, h: float) ->
     (step h, from rest); returns u and its BDF2 second derivative per step."""
     if np.any(BB[1:]):
         raise ValueError("input derivatives are not supported here")
-    alpha = 3.0 / (2.0 * h)
-    K_inv = np.linalg.inv(AA[0] + alpha * AA[1] + alpha**2 * AA[2])
-    N = AA.shape[1]
-    u0 = u1 = d0 = d1 = np.zeros(N)
-    U, A2 = np.empty((len(xr), N)), np.empty((len(xr), N))
+    bdf = _BDF2(AA, h)
+    U, acc = np.empty((len(xr), AA.shape[1])), np.empty((len(xr), AA.shape[1]))
     b = BB[0][:, 0]
     for j, x in enumerate(xr):
-        beta1 = (-4 * u1 + u0) / (2 * h)
-        beta2 = (-4 * d1 + d0) / (2 * h)
-        un = K_inv @ (b * x - AA[1] @ beta1 - AA[2] @ (alpha * beta1 + beta2))
-        dn = alpha * un + beta1
-        U[j], A2[j] = un, alpha * dn + beta2
-        u0, u1, d0, d1 = u1, un, d1, dn
-    return U, A2
+        rhs, beta1, beta2 = bdf.prepare(b * x)
+        U[j] = bdf.K_inv @ rhs
+        _, acc[j] = bdf.advance(U[j], beta1, beta2)
+    return U, acc
