@@ -38,11 +38,11 @@ def slsqp(nlp: NLP, z0: np.ndarray) -> tuple[float, float, float, int]:
     n = nlp.n
     finite_u, finite_l = np.isfinite(nlp.ubg), np.isfinite(nlp.lbg)
 
-    def g(x):
-        return np.array(nlp.functions(x)[1]).ravel()
+    def ineq(x):  # one evaluation of the constraints per call, as g(x) ≤ ubg and g(x) ≥ lbg
+        g = np.array(nlp.functions(x)[1]).ravel()
+        return np.concatenate([nlp.ubg[finite_u] - g[finite_u], g[finite_l] - nlp.lbg[finite_l]])
 
-    cons = [{"type": "ineq", "fun": lambda x: np.concatenate([nlp.ubg[finite_u] - g(x)[finite_u],
-                                                              g(x)[finite_l] - nlp.lbg[finite_l]])}]
+    cons = [{"type": "ineq", "fun": ineq}]
     x0 = np.append(z0, float(np.max(np.array(nlp.h2(z0)))))
     bounds = [(0.0, 1.0)] * n + [(None, None)]
     t0 = time.perf_counter()
@@ -62,6 +62,10 @@ def main() -> None:
     fns = StudyFunctions(study)
     grids = Grids(study)
     nlp = NLP(fns, grids.band, grids.travel, _baseline_peak(study, grids.band), study.screen_iterations)
+    t0 = time.perf_counter()  # built once per study, as the NLP above: not charged to either row
+    _ = nlp.coarse.screen_solver, nlp.continue_solver
+    print(f"IPOPT instances (screening on the coarse grid, continuation on the full one) built in "
+          f"{time.perf_counter() - t0:.2f} s")
     ipopt, ipopt_par = "IPOPT, dampopt starts, 1 core", f"IPOPT, dampopt starts, {default_workers()} cores"
     sl_same, sl_raw = "SLSQP-FD, dampopt starts", "SLSQP-FD, raw LHS starts"
     rows = {ipopt: [], ipopt_par: [], sl_same: [], sl_raw: []}

@@ -1,17 +1,20 @@
 """Seeded space-filling starts, screened, solved in parallel, one record per start.
 
 Start selection: a Latin hypercube of ``factor × starts`` candidates in the
-unit-scaled box; each gets a short IPOPT run (``screen_iterations``), and the
-``starts`` best (feasible first, then lowest objective after the short run)
-are solved to the end from their candidate points. Random points of this
-design space often leave the decoupler detuned from the band, where descent
-can end in the "decoupler switched off" local minimum; twenty iterations tell
-most of those apart (screen_factor 3: 97 % of Model A starts reach the best
-optimum, against 87 % unscreened; ``benchmarks/``). Screening time is charged
-to the starts it selects.
+unit-scaled box; each gets a short IPOPT run (``screen_iterations``) on the
+study's NLP with every other grid point (``NLP.coarse``, half the
+constraints), and the ``starts`` best (feasible first, then lowest objective
+after the short run) are continued to the end on the full grids from where
+their short run stopped (IPOPT warm started from its primal–dual point, so no
+screening iteration is wasted). Random points of this design space often
+leave the decoupler detuned from the band, where descent can end in the
+"decoupler switched off" local minimum; twenty iterations tell most of those
+apart (screen_factor 3: ≥ 95 % of Model A starts reach the best optimum,
+against 74 % unscreened; ``benchmarks/slsqp_vs_ipopt.py``). Screening time is
+charged to the starts it selects.
 
-The NLP (its CasADi graph and IPOPT instances) is built once in the parent and
-inherited by forked worker processes, so no worker rebuilds it.
+The NLPs (CasADi graphs and IPOPT instances) are built once in the parent and
+inherited by forked worker processes, so no worker rebuilds them.
 """
 
 from __future__ import annotations
@@ -50,14 +53,20 @@ class StartRecord:
     time_s: float
 
 
-_NLP: NLP | None = None  # set in the parent before forking workers
+_NLPS: tuple[NLP, NLP | None] | None = None  # (study NLP, screening NLP), set before forking workers
 
 
-def _run(args: tuple[int, np.ndarray, bool]) -> tuple[int, dict, float]:
-    index, z0, screen = args
-    assert _NLP is not None
+def _run(args: tuple[int, np.ndarray, bool, dict | None]) -> tuple[int, dict, float]:
+    """A screening run (on the coarse NLP), or a full solve from z0 or
+    continued from a screening run's warm state."""
+    index, z0, screen, warm = args
+    assert _NLPS is not None
+    nlp, coarse = _NLPS
     t0 = time.perf_counter()
-    result = _NLP.solve(z0, screen=screen)
+    if screen:
+        result = coarse.solve(z0, screen=True)
+    else:
+        result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(coarse, warm))
     return index, result, time.perf_counter() - t0
 
 
@@ -72,27 +81,31 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     ``on_record`` sees each record as soon as its start finishes. Returns the
     records (by index) and the number of candidates screened.
     """
-    global _NLP
-    _NLP = nlp
+    global _NLPS
+    coarse = nlp.coarse if factor > 1 else None
+    # build the IPOPT instances here, once, for the forked workers to inherit
+    _ = (coarse.screen_solver, nlp.continue_solver) if coarse else nlp.solver
+    _NLPS = (nlp, coarse)
     cand = latin_hypercube(n_starts * max(factor, 1), nlp.n, seed)
     pool = mp.get_context("fork").Pool(workers) if workers > 1 else None
 
-    def run(jobs: list[tuple[int, np.ndarray, bool]]) -> Iterator[tuple[int, dict, float]]:
+    def run(jobs: list[tuple[int, np.ndarray, bool, dict | None]]) -> Iterator[tuple[int, dict, float]]:
         return pool.imap_unordered(_run, jobs) if pool else map(_run, jobs)
 
     try:
         if factor > 1:
-            short = sorted(run([(i, z, True) for i, z in enumerate(cand)]), key=lambda r: r[0])
+            short = sorted(run([(i, z, True, None) for i, z in enumerate(cand)]), key=lambda r: r[0])
             order = sorted(range(len(cand)), key=lambda i: (short[i][1]["violation"] > 1e-6,
                                                            short[i][1]["violation"], short[i][1]["objective"]))
             chosen = order[:n_starts]
-            starts = [cand[i] for i in chosen]
+            jobs = [(k, cand[i], False, short[i][1]["warm"]) for k, i in enumerate(chosen)]
             screen_cost = sum(r[2] for r in short) / n_starts
             screen_iters = {i: short[i][1]["iterations"] for i in chosen}
         else:
-            chosen, starts, screen_cost, screen_iters = list(range(n_starts)), list(cand), 0.0, {}
+            chosen, screen_cost, screen_iters = list(range(n_starts)), 0.0, {}
+            jobs = [(k, z, False, None) for k, z in enumerate(cand)]
         records: list[StartRecord] = []
-        for k, result, seconds in run([(k, z, False) for k, z in enumerate(starts)]):
+        for k, result, seconds in run(jobs):
             i = chosen[k]
             rec = StartRecord(k, nlp.fns.physical(cand[i]), result["x"], result["status"], result["success"],
                               result["iterations"] + screen_iters.get(i, 0), result["objective"],
@@ -103,7 +116,7 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     finally:
         if pool:
             pool.terminate()
-        _NLP = None
+        _NLPS = None
     return sorted(records, key=lambda r: r.index), len(cand)
 
 

@@ -142,9 +142,11 @@ def _unpack(vals: np.ndarray, metrics: tuple[str, ...] | list[str], has_travel: 
 
 
 class NLP:
-    """The epigraph NLP of a study over given objective and travel grids.
+    """The epigraph NLP of a study over given objective, travel and harshness grids.
 
     Built once; ``solve`` is called for every start (in worker processes too).
+    ``coarse()`` is the same NLP on every other grid point, for screening;
+    ``warm_from`` carries a coarse primal–dual point over to this NLP.
     """
 
     def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, travel_hz: np.ndarray | None,
@@ -153,6 +155,10 @@ class NLP:
         self.fns = fns
         self.band_hz = np.asarray(band_hz)
         self.travel_hz = None if travel_hz is None else np.asarray(travel_hz)
+        self.harshness_hz = None if harshness_hz is None else np.asarray(harshness_hz)
+        self.screen_iterations = screen_iterations
+        #: constraint blocks: label → (first row, rows, the block's frequencies or None)
+        self.blocks: dict[str, tuple[int, int, np.ndarray | None]] = {}
         n = len(fns.names)
         z = ca.SX.sym("z", n)
         t = ca.SX.sym("t")
@@ -164,8 +170,9 @@ class NLP:
         g, lbg, ubg = [], [], []
         excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
 
-        def add(expr, lo, hi, label):
+        def add(expr, lo, hi, label, freqs=None):
             expr = ca.SX(expr)  # a constraint on fixed values only is a constant
+            self.blocks[label] = (len(lbg), expr.numel(), freqs)
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
             if label != "objective band":
@@ -174,7 +181,7 @@ class NLP:
         self.road_scale = None
         if obj.aggregate == "max":
             self.epigraph = True
-            add(h2 - t, -ca.inf, 0.0, "objective band")
+            add(h2 - t, -ca.inf, 0.0, "objective band", self.band_hz)
             f = t
         elif obj.aggregate == "road_rms":  # ∫|H|²·G df on the study's ISO 8608 road, / the baseline's
             self.epigraph = False
@@ -188,12 +195,12 @@ class NLP:
         if self.travel_hz is not None and study.travel_limit is not None:
             wt = 2 * np.pi * self.travel_hz.reshape(1, -1)
             tr2 = ca.vec(fns.travel_abs2.map(wt.shape[1])(x, wt))
-            add(tr2 / study.travel_limit**2, -ca.inf, 1.0, "travel ratio")
-        if harshness_hz is not None and study.harshness_epsilon is not None:
-            wh = 2 * np.pi * np.asarray(harshness_hz).reshape(1, -1)
-            base2 = np.abs(BaselineResponse(study).evaluate(np.asarray(harshness_hz))["Z"][1, 1]) ** 2
+            add(tr2 / study.travel_limit**2, -ca.inf, 1.0, "travel ratio", self.travel_hz)
+        if self.harshness_hz is not None and study.harshness_epsilon is not None:
+            wh = 2 * np.pi * self.harshness_hz.reshape(1, -1)
+            base2 = np.abs(BaselineResponse(study).evaluate(self.harshness_hz)["Z"][1, 1]) ** 2
             d2 = fns.stiffness_abs2.map(wh.shape[1])(x, wh).T
-            add(d2 / ((1 + study.harshness_epsilon) ** 2 * base2), -ca.inf, 1.0, "harshness")
+            add(d2 / ((1 + study.harshness_epsilon) ** 2 * base2), -ca.inf, 1.0, "harshness", self.harshness_hz)
         if study.rod_area_k is not None:
             p = dict(study.values); p.update({nm: x[i] for i, nm in enumerate(fns.names)})
             add((p["Ar"] - study.rod_area_k * p["Ap"]) / p["Ap"], -ca.inf, 0.0, "rod area")
@@ -205,36 +212,107 @@ class NLP:
         self.h2 = ca.Function("h2", [z], [h2])
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         variables = ca.vertcat(z, t) if self.epigraph else z
-        nlp = {"x": variables, "f": f, "g": ca.vertcat(*g)}
+        # each mapped frequency inlines the model's coefficient expressions
+        # afresh; merging them (CSE) halves the graph and its exact Hessian
+        f, g_all = ca.cse(ca.SX(f)), ca.cse(ca.vertcat(*g))
+        self._nlp = {"x": variables, "f": f, "g": g_all}
         #: the NLP's functions, for solvers other than IPOPT (benchmarks)
-        self.functions = ca.Function("nlp", [variables], [f, ca.vertcat(*g)])
-        # tol 1e-6: tighter tolerances make IPOPT stall in the degenerate
-        # optimum (several band peaks and bounds active) and report failure
-        options = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-                   "ipopt.tol": 1e-6, "error_on_fail": False}
-        self.solver = ca.nlpsol("dampopt", "ipopt", nlp, {**options, "ipopt.max_iter": 1000})
-        self.screen_solver = ca.nlpsol("screen", "ipopt", nlp, {**options, "ipopt.max_iter": screen_iterations})
+        self.functions = ca.Function("nlp", [variables], [f, g_all])
         peak_or_mean = ca.mmax(h2) if self.epigraph else f
         #: (objective normalised by the baseline, constraint excess) at z
         self.merit = ca.Function("merit", [z], [peak_or_mean, ca.mmax(ca.vertcat(*excess))])
 
-    def solve(self, z0: np.ndarray, screen: bool = False) -> dict:
-        """One IPOPT solve from unit-scaled start z0 (a short one when screening)."""
-        solver = self.screen_solver if screen else self.solver
-        z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
+    # tol 1e-6: tighter tolerances make IPOPT stall in the degenerate optimum
+    # (several band peaks and bounds active) and report failure. MUMPS'
+    # scaling (MC64 permuting scaling + its own) is switched off: on these
+    # small, dense KKT systems it costs ~20 % of a solve and changes neither
+    # the optima nor the share of starts reaching them (benchmarks/).
+    _OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
+                "error_on_fail": False, "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
+
+    def _ipopt(self, name: str, **options) -> ca.Function:
+        return ca.nlpsol(name, "ipopt", self._nlp, {**self._OPTIONS, "ipopt.max_iter": 1000, **options})
+
+    @cached_property
+    def solver(self) -> ca.Function:
+        return self._ipopt("dampopt")
+
+    @cached_property
+    def screen_solver(self) -> ca.Function:
+        return self._ipopt("screen", **{"ipopt.max_iter": self.screen_iterations})
+
+    @cached_property
+    def continue_solver(self) -> ca.Function:
+        """Continues a screened start from its primal–dual point: after the
+        screening iterations IPOPT's barrier parameter is ~1e-6, so μ restarts
+        near there rather than at 0.1 (which would walk back to the centre)."""
+        push = 1e-3
+        return self._ipopt("continue", **{"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5,
+                                          "ipopt.warm_start_bound_push": push,
+                                          "ipopt.warm_start_mult_bound_push": push,
+                                          "ipopt.warm_start_slack_bound_push": push})
+
+    @cached_property
+    def coarse(self) -> "NLP":
+        """The same NLP on every other point of each grid (ends kept): half
+        the constraints, for ranking candidates cheaply."""
+        def half(f: np.ndarray | None) -> np.ndarray | None:
+            return None if f is None else np.unique(np.append(f[::2], f[-1]))
+        return NLP(self.fns, half(self.band_hz), half(self.travel_hz), self.baseline_peak,
+                   self.screen_iterations, half(self.harshness_hz))
+
+    def shared_rows(self, other: "NLP") -> np.ndarray:
+        """For each constraint row of ``other`` (an NLP on a subset of this
+        one's grid points), the row of this NLP that states the same constraint."""
+        rows = np.empty(len(other.lbg), dtype=int)
+        for label, (start, n_rows, freqs) in other.blocks.items():
+            mine, _, my_freqs = self.blocks[label]
+            if freqs is None:
+                rows[start:start + n_rows] = mine + np.arange(n_rows)
+                continue
+            per = n_rows // len(freqs)  # rows per frequency (several decouplers)
+            at = np.minimum(np.searchsorted(my_freqs, freqs), len(my_freqs) - 1)
+            if not np.allclose(my_freqs[at], freqs, rtol=1e-12, atol=0):
+                raise ValueError(f"{label}: the other NLP's grid is not a subset of this one's")
+            rows[start:start + n_rows] = (mine + per * at[:, None] + np.arange(per)).ravel()
+        return rows
+
+    def warm_from(self, other: "NLP", warm: dict) -> dict:
+        """``other``'s primal–dual point as a start for this NLP: the same
+        variables and bound multipliers, the constraint multipliers of the
+        grid points they share (zero at the others), and for the epigraph t
+        raised to this grid's peak so that every band constraint holds."""
+        lam = np.zeros(len(self.lbg))
+        lam[self.shared_rows(other)] = warm["lam_g"]
+        x = warm["x"].copy()
+        if self.epigraph:
+            x[-1] = max(x[-1], float(np.max(np.array(self.h2(np.clip(x[:self.n], 0.0, 1.0))))))
+        return {"x": x, "lam_x": warm["lam_x"], "lam_g": lam}
+
+    def solve(self, z0: np.ndarray | None = None, screen: bool = False, warm: dict | None = None) -> dict:
+        """One IPOPT solve from unit-scaled start z0: to the end, or a short
+        one (``screen``), or continued to the end from a screened result's
+        ``warm`` state (from z0 if that state is not finite). The result's
+        ``warm`` is the primal–dual point reached."""
         lbx, ubx = np.zeros(self.n), np.ones(self.n)
         if self.epigraph:
-            x0 = np.append(z0, float(np.max(np.array(self.h2(z0)))))
             lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
+        if warm is not None and all(np.all(np.isfinite(v)) for v in warm.values()):
+            solver = self.continue_solver
+            sol = solver(x0=warm["x"], lam_x0=warm["lam_x"], lam_g0=warm["lam_g"],
+                         lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
         else:
-            x0 = z0
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+            solver = self.screen_solver if screen else self.solver
+            z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
+            x0 = np.append(z0, float(np.max(np.array(self.h2(z0))))) if self.epigraph else z0
+            sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
         stats = solver.stats()
-        zopt = np.clip(np.array(sol["x"]).ravel()[: self.n], 0.0, 1.0)
+        state = {k: np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")}
+        zopt = np.clip(state["x"][: self.n], 0.0, 1.0)
         merit, excess = (float(v) for v in self.merit(zopt))
         return {"z": zopt, "x": self.fns.physical(zopt), "status": stats["return_status"],
                 "success": bool(stats["success"]), "iterations": int(stats["iter_count"]),
-                "objective": self.denormalise(merit), "violation": max(excess, 0.0)}
+                "objective": self.denormalise(merit), "violation": max(excess, 0.0), "warm": state}
 
     def denormalise(self, merit: float) -> float:
         """Peak |H| (max) or mean |H|^power (sum) from the normalised merit."""

@@ -1,0 +1,57 @@
+"""The screening NLP (every other grid point) and the warm continuation from
+it onto the study's full NLP, which the multistart relies on."""
+
+import numpy as np
+import pytest
+
+from dampopt import load_study
+from dampopt.multistart import latin_hypercube
+from dampopt.problem import NLP, StudyFunctions
+from dampopt.runner import Grids, _baseline_peak
+
+
+def build(path) -> NLP:
+    study = load_study(path)
+    grids = Grids(study)
+    return NLP(StudyFunctions(study), grids.band, grids.travel, _baseline_peak(study, grids.band),
+               study.screen_iterations, grids.harshness)
+
+
+# Model A (band + travel + rod area + validity), corrected Model B (+ harshness),
+# Model H (two decouplers: two travel rows per frequency)
+@pytest.mark.parametrize("config", ["configs/modelA.yaml", "configs/modelB.yaml", "configs/embodiments/modelH.yaml"])
+def test_coarse_constraints_are_the_full_ones_at_shared_points(root, config):
+    nlp = build(root / config)
+    coarse = nlp.coarse
+    assert len(coarse.lbg) < 0.6 * len(nlp.lbg)
+    rows = nlp.shared_rows(coarse)
+    assert len(set(rows)) == len(rows)
+    np.testing.assert_array_equal(nlp.lbg[rows], coarse.lbg)
+    np.testing.assert_array_equal(nlp.ubg[rows], coarse.ubg)
+    t = 0.7  # any epigraph level: the band rows are h2 − t in both
+    for z in latin_hypercube(5, nlp.n, seed=0):
+        v = np.append(z, t) if nlp.epigraph else z
+        g_full = np.array(nlp.functions(v)[1]).ravel()
+        g_coarse = np.array(coarse.functions(v)[1]).ravel()
+        np.testing.assert_allclose(g_full[rows], g_coarse, rtol=1e-12, atol=1e-14)
+    label = "travel ratio"
+    if label in nlp.blocks:  # both grid ends are kept
+        freqs = coarse.blocks[label][2]
+        assert freqs[0] == nlp.blocks[label][2][0] and freqs[-1] == nlp.blocks[label][2][-1]
+
+
+def test_continuation_from_a_screened_start_reaches_the_cold_optimum(root):
+    nlp = build(root / "configs/modelA.yaml")
+    band_start, band_rows, _ = nlp.blocks["objective band"]
+    same = 0
+    for z0 in latin_hypercube(6, nlp.n, seed=1):
+        short = nlp.coarse.solve(z0, screen=True)
+        warm = nlp.warm_from(nlp.coarse, short["warm"])
+        g = np.array(nlp.functions(warm["x"])[1]).ravel()
+        assert np.all(g[band_start:band_start + band_rows] <= 1e-12)  # t lifted to the full band's peak
+        cont, cold = nlp.solve(warm=warm), nlp.solve(z0)
+        assert cont["success"] and cont["violation"] <= 1e-6
+        # the optimum is flat along CL (z differs by ~1e-2 at equal peaks), so
+        # "the same optimum" is judged by its peak
+        same += cold["success"] and abs(cont["objective"] / cold["objective"] - 1) < 1e-5
+    assert same >= 4  # most starts end where a cold solve from them ends
