@@ -63,7 +63,7 @@ def main() -> None:
     grids = Grids(study)
     nlp = NLP(fns, grids.band, grids.travel, _baseline_peak(study, grids.band), study.screen_iterations)
     t0 = time.perf_counter()  # built once per study, as the NLP above: not charged to either row
-    _ = nlp.coarse.screen_solver, nlp.continue_solver
+    nlp.coarse.solver("screen"), nlp.coarse.solver("resume", warm=True), nlp.solver("full", warm=True)
     print(f"IPOPT instances (screening on the coarse grid, continuation on the full one) built in "
           f"{time.perf_counter() - t0:.2f} s")
     ipopt, ipopt_par = "IPOPT, dampopt starts, 1 core", f"IPOPT, dampopt starts, {default_workers()} cores"

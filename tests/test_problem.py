@@ -23,7 +23,7 @@ def build(path) -> NLP:
 def test_coarse_constraints_are_the_full_ones_at_shared_points(root, config):
     nlp = build(root / config)
     coarse = nlp.coarse
-    assert len(coarse.lbg) < 0.6 * len(nlp.lbg)
+    assert len(coarse.lbg) < 0.8 * len(nlp.lbg)
     rows = nlp.shared_rows(coarse)
     assert len(set(rows)) == len(rows)
     np.testing.assert_array_equal(nlp.lbg[rows], coarse.lbg)
@@ -44,8 +44,9 @@ def test_continuation_from_a_screened_start_reaches_the_cold_optimum(root):
     nlp = build(root / "configs/modelA.yaml")
     band_start, band_rows, _ = nlp.blocks["objective band"]
     same = 0
-    for z0 in latin_hypercube(6, nlp.n, seed=1):
-        short = nlp.coarse.solve(z0, screen=True)
+    for z0 in latin_hypercube(16, nlp.n, seed=1):
+        short = nlp.coarse.solve(z0, stage="screen")
+        short = nlp.coarse.solve(z0, warm=short["warm"], stage="resume")
         warm = nlp.warm_from(nlp.coarse, short["warm"])
         g = np.array(nlp.functions(warm["x"])[1]).ravel()
         assert np.all(g[band_start:band_start + band_rows] <= 1e-12)  # t lifted to the full band's peak
@@ -54,4 +55,4 @@ def test_continuation_from_a_screened_start_reaches_the_cold_optimum(root):
         # the optimum is flat along CL (z differs by ~1e-2 at equal peaks), so
         # "the same optimum" is judged by its peak
         same += cold["success"] and abs(cont["objective"] / cold["objective"] - 1) < 1e-5
-    assert same >= 4  # most starts end where a cold solve from them ends
+    assert same >= 12  # most starts end where a cold solve from them ends (16 of 16 when written)

@@ -1,17 +1,18 @@
 """Seeded space-filling starts, screened, solved in parallel, one record per start.
 
 Start selection: a Latin hypercube of ``factor × starts`` candidates in the
-unit-scaled box; each gets a short IPOPT run (``screen_iterations``) on the
-study's NLP with every other grid point (``NLP.coarse``, half the
-constraints), and the ``starts`` best (feasible first, then lowest objective
-after the short run) are continued to the end on the full grids from where
-their short run stopped (IPOPT warm started from its primal–dual point, so no
-screening iteration is wasted). Random points of this design space often
-leave the decoupler detuned from the band, where descent can end in the
-"decoupler switched off" local minimum; twenty iterations tell most of those
-apart (screen_factor 3: ≥ 95 % of Model A starts reach the best optimum,
-against 74 % unscreened; ``benchmarks/slsqp_vs_ipopt.py``). Screening time is
-charged to the starts it selects.
+unit-scaled box, screened by short IPOPT runs on the study's NLP with every
+other constraint-grid point (``NLP.coarse``): all candidates get half of
+``screen_iterations``, the better half of them the other half, and the
+``starts`` best (feasible first, then lowest objective) are continued to the
+end on the full grids from where screening stopped (IPOPT warm started from
+its primal–dual point, so no screening iteration is wasted). Random points
+of this design space often leave the decoupler detuned from the band, where
+descent can end in the "decoupler switched off" local minimum; twenty
+iterations tell most of those apart (screen_factor 3: ≥ 95 % of Model A
+starts reach the best optimum, against 74 % unscreened;
+``benchmarks/slsqp_vs_ipopt.py``). Screening time is charged to the starts
+it selects.
 
 The NLPs (CasADi graphs and IPOPT instances) are built once in the parent and
 inherited by forked worker processes, so no worker rebuilds them.
@@ -55,19 +56,27 @@ class StartRecord:
 
 _NLPS: tuple[NLP, NLP | None] | None = None  # (study NLP, screening NLP), set before forking workers
 
+Job = tuple[int, np.ndarray, str, dict | None]  # (index, start z0, stage, warm state)
 
-def _run(args: tuple[int, np.ndarray, bool, dict | None]) -> tuple[int, dict, float]:
-    """A screening run (on the coarse NLP), or a full solve from z0 or
-    continued from a screening run's warm state."""
-    index, z0, screen, warm = args
+
+def _run(job: Job) -> tuple[int, dict, float]:
+    """One stage of one candidate: screening and its resumption on the coarse
+    NLP; the full solve on the study's, from z0 or warm from screening."""
+    index, z0, stage, warm = job
     assert _NLPS is not None
     nlp, coarse = _NLPS
     t0 = time.perf_counter()
-    if screen:
-        result = coarse.solve(z0, screen=True)
-    else:
+    if stage == "full":
         result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(coarse, warm))
+    else:
+        result = coarse.solve(z0, warm=warm, stage=stage)
     return index, result, time.perf_counter() - t0
+
+
+def _ranked(results: dict[int, dict]) -> list[int]:
+    """Feasible first, then the least excess, then the lowest objective."""
+    return sorted(results, key=lambda i: (results[i]["violation"] > 1e-6, results[i]["violation"],
+                                          results[i]["objective"]))
 
 
 def default_workers() -> int:
@@ -78,37 +87,51 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
                  on_record: Callable[[StartRecord], None] | None = None) -> tuple[list[StartRecord], int]:
     """Screen ``factor·n_starts`` candidates, solve the best ``n_starts``.
 
+    Screening halves the field: every candidate gets the first half of the
+    screening iterations, the better half of them (at least ``n_starts``) the
+    rest, and the best ``n_starts`` are solved to the end.
+
     ``on_record`` sees each record as soon as its start finishes. Returns the
     records (by index) and the number of candidates screened.
     """
     global _NLPS
     coarse = nlp.coarse if factor > 1 else None
     # build the IPOPT instances here, once, for the forked workers to inherit
-    _ = (coarse.screen_solver, nlp.continue_solver) if coarse else nlp.solver
+    if coarse:
+        coarse.solver("screen"), coarse.solver("resume", warm=True), nlp.solver("full", warm=True)
+    else:
+        nlp.solver("full")
     _NLPS = (nlp, coarse)
     cand = latin_hypercube(n_starts * max(factor, 1), nlp.n, seed)
     pool = mp.get_context("fork").Pool(workers) if workers > 1 else None
 
-    def run(jobs: list[tuple[int, np.ndarray, bool, dict | None]]) -> Iterator[tuple[int, dict, float]]:
+    def run(jobs: list[Job]) -> Iterator[tuple[int, dict, float]]:
         return pool.imap_unordered(_run, jobs) if pool else map(_run, jobs)
 
     try:
-        if factor > 1:
-            short = sorted(run([(i, z, True, None) for i, z in enumerate(cand)]), key=lambda r: r[0])
-            order = sorted(range(len(cand)), key=lambda i: (short[i][1]["violation"] > 1e-6,
-                                                           short[i][1]["violation"], short[i][1]["objective"]))
-            chosen = order[:n_starts]
-            jobs = [(k, cand[i], False, short[i][1]["warm"]) for k, i in enumerate(chosen)]
-            screen_cost = sum(r[2] for r in short) / n_starts
-            screen_iters = {i: short[i][1]["iterations"] for i in chosen}
+        screen_s, screen_iters, warm = 0.0, {i: 0 for i in range(len(cand))}, {}
+        if coarse:
+            field = list(range(len(cand)))
+            rounds = [("screen", max(n_starts, len(cand) // 2))]
+            if coarse.screen_split[1] > 0 and rounds[0][1] > n_starts:
+                rounds.append(("resume", n_starts))
+            for stage, keep in rounds:
+                results = {}
+                for i, result, seconds in run([(i, cand[i], stage, warm.get(i)) for i in field]):
+                    results[i] = result
+                    screen_s += seconds
+                    screen_iters[i] += result["iterations"]
+                    warm[i] = result["warm"]
+                field = _ranked(results)[:keep]
+            chosen = field
         else:
-            chosen, screen_cost, screen_iters = list(range(n_starts)), 0.0, {}
-            jobs = [(k, z, False, None) for k, z in enumerate(cand)]
+            chosen = list(range(n_starts))
+        screen_cost = screen_s / n_starts  # charged to the starts it selected
         records: list[StartRecord] = []
-        for k, result, seconds in run(jobs):
+        for k, result, seconds in run([(k, cand[i], "full", warm.get(i)) for k, i in enumerate(chosen)]):
             i = chosen[k]
             rec = StartRecord(k, nlp.fns.physical(cand[i]), result["x"], result["status"], result["success"],
-                              result["iterations"] + screen_iters.get(i, 0), result["objective"],
+                              result["iterations"] + screen_iters[i], result["objective"],
                               result["violation"], seconds + screen_cost)
             records.append(rec)
             if on_record:

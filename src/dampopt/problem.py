@@ -216,6 +216,7 @@ class NLP:
         # afresh; merging them (CSE) halves the graph and its exact Hessian
         f, g_all = ca.cse(ca.SX(f)), ca.cse(ca.vertcat(*g))
         self._nlp = {"x": variables, "f": f, "g": g_all}
+        self._solvers: dict[tuple[str, bool], ca.Function] = {}
         #: the NLP's functions, for solvers other than IPOPT (benchmarks)
         self.functions = ca.Function("nlp", [variables], [f, g_all])
         peak_or_mean = ca.mmax(h2) if self.epigraph else f
@@ -230,35 +231,49 @@ class NLP:
     _OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
                 "error_on_fail": False, "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
 
-    def _ipopt(self, name: str, **options) -> ca.Function:
-        return ca.nlpsol(name, "ipopt", self._nlp, {**self._OPTIONS, "ipopt.max_iter": 1000, **options})
+    #: multistart stages: screening (a short cold run), its resumption (a
+    #: short warm one), and the solve to the end (cold, or warm from screening)
+    STAGES = ("screen", "resume", "full")
 
-    @cached_property
-    def solver(self) -> ca.Function:
-        return self._ipopt("dampopt")
+    @property
+    def screen_split(self) -> tuple[int, int]:
+        """Screening iterations before and after the halving of candidates."""
+        first = -(-self.screen_iterations // 2)
+        return first, self.screen_iterations - first
 
-    @cached_property
-    def screen_solver(self) -> ca.Function:
-        return self._ipopt("screen", **{"ipopt.max_iter": self.screen_iterations})
+    def solver(self, stage: str = "full", warm: bool = False) -> ca.Function:
+        """The IPOPT instance of a stage, built on first use (build the ones a
+        multistart needs before forking workers, so that each is built once).
 
-    @cached_property
-    def continue_solver(self) -> ca.Function:
-        """Continues a screened start from its primal–dual point: after the
-        screening iterations IPOPT's barrier parameter is ~1e-6, so μ restarts
-        near there rather than at 0.1 (which would walk back to the centre)."""
-        push = 1e-3
-        return self._ipopt("continue", **{"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5,
-                                          "ipopt.warm_start_bound_push": push,
-                                          "ipopt.warm_start_mult_bound_push": push,
-                                          "ipopt.warm_start_slack_bound_push": push})
+        A warm start restarts the barrier parameter μ near where the run it
+        continues left it (~1e-4 after half the screening, ~1e-6 after all of
+        it) rather than at 0.1, which would walk back to the centre."""
+        key = (stage, warm)
+        if key not in self._solvers:
+            if stage not in self.STAGES:
+                raise ValueError(f"unknown stage {stage!r}")
+            first, second = self.screen_split
+            options = {"ipopt.max_iter": {"screen": first, "resume": second, "full": 1000}[stage]}
+            if warm:
+                push = 1e-3
+                options.update({"ipopt.warm_start_init_point": "yes",
+                                "ipopt.mu_init": 1e-5 if stage == "full" else 1e-4,
+                                "ipopt.warm_start_bound_push": push, "ipopt.warm_start_mult_bound_push": push,
+                                "ipopt.warm_start_slack_bound_push": push})
+            self._solvers[key] = ca.nlpsol(f"{stage}_{'warm' if warm else 'cold'}", "ipopt", self._nlp,
+                                           {**self._OPTIONS, **options})
+        return self._solvers[key]
 
     @cached_property
     def coarse(self) -> "NLP":
-        """The same NLP on every other point of each grid (ends kept): half
-        the constraints, for ranking candidates cheaply."""
+        """The same NLP on every other point of the constraint grids (travel,
+        harshness; ends kept), for ranking candidates cheaply. The objective
+        band keeps every point: where a design can gain only ~1 % (Model C),
+        a coarser band misjudges peaks by as much and ranks "decoupler off"
+        starts first (23 of 64 starts at the best optimum against 64 of 64)."""
         def half(f: np.ndarray | None) -> np.ndarray | None:
             return None if f is None else np.unique(np.append(f[::2], f[-1]))
-        return NLP(self.fns, half(self.band_hz), half(self.travel_hz), self.baseline_peak,
+        return NLP(self.fns, self.band_hz, half(self.travel_hz), self.baseline_peak,
                    self.screen_iterations, half(self.harshness_hz))
 
     def shared_rows(self, other: "NLP") -> np.ndarray:
@@ -289,20 +304,19 @@ class NLP:
             x[-1] = max(x[-1], float(np.max(np.array(self.h2(np.clip(x[:self.n], 0.0, 1.0))))))
         return {"x": x, "lam_x": warm["lam_x"], "lam_g": lam}
 
-    def solve(self, z0: np.ndarray | None = None, screen: bool = False, warm: dict | None = None) -> dict:
-        """One IPOPT solve from unit-scaled start z0: to the end, or a short
-        one (``screen``), or continued to the end from a screened result's
-        ``warm`` state (from z0 if that state is not finite). The result's
-        ``warm`` is the primal–dual point reached."""
+    def solve(self, z0: np.ndarray | None = None, warm: dict | None = None, stage: str = "full") -> dict:
+        """One IPOPT run of a stage (``STAGES``) from unit-scaled start z0, or
+        from a previous run's ``warm`` state (from z0 if that state is not
+        finite). The result's ``warm`` is the primal–dual point reached."""
         lbx, ubx = np.zeros(self.n), np.ones(self.n)
         if self.epigraph:
             lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
         if warm is not None and all(np.all(np.isfinite(v)) for v in warm.values()):
-            solver = self.continue_solver
+            solver = self.solver(stage, warm=True)
             sol = solver(x0=warm["x"], lam_x0=warm["lam_x"], lam_g0=warm["lam_g"],
                          lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
         else:
-            solver = self.screen_solver if screen else self.solver
+            solver = self.solver(stage)
             z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
             x0 = np.append(z0, float(np.max(np.array(self.h2(z0))))) if self.epigraph else z0
             sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
