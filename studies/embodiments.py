@@ -45,10 +45,11 @@ def has_shape(ratio: np.ndarray, kind: str) -> bool:
 #: measured caveats, stated in the report next to the numbers they explain
 CAVEATS = {
     "modelE": lambda res: (f"The decoupler's travel is {res['constraints']['travel_ratio_max']:.2f} "
-                           + ("(its limit 2 is not active)" if res['constraints']['travel_ratio_max'] < 1.99
-                              else "(at its limit 2)")
-                           + ", and the gain comes from the dividing-piston mass mB on the gas spring acting "
-                           "as a tuned mass, whose own travel no thesis constraint limits."),
+                           + ("(its limit 2 is not active), so the gain comes from"
+                              if res['constraints']['travel_ratio_max'] < 1.99 else
+                              "(at its limit 2); beyond Model A's 11.9 % the gain comes from")
+                           + " the dividing-piston mass mB on the gas spring acting as a tuned mass, whose own "
+                           "travel no thesis constraint limits."),
     "modelF": lambda res: ("Within the Table 4-1 bounds the decoupler on the top chamber always diverts flow "
                            "past the orifice, so this layout cannot reach the baseline's wheel control."),
     "modelI": lambda res: ("The upper gas spring (kT <= 10^4 N/m) makes the top chamber compliant enough that "

@@ -105,8 +105,8 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     cand = latin_hypercube(n_starts * max(factor, 1), nlp.n, seed)
     pool = mp.get_context("fork").Pool(workers) if workers > 1 else None
 
-    def run(jobs: list[Job]) -> Iterator[tuple[int, dict, float]]:
-        return pool.imap_unordered(_run, jobs) if pool else map(_run, jobs)
+    def run(jobs: list[Job], chunksize: int = 1) -> Iterator[tuple[int, dict, float]]:
+        return pool.imap_unordered(_run, jobs, chunksize) if pool else map(_run, jobs)
 
     try:
         screen_s, screen_iters, warm = 0.0, {i: 0 for i in range(len(cand))}, {}
@@ -117,7 +117,9 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
                 rounds.append(("resume", n_starts))
             for stage, keep in rounds:
                 results = {}
-                for i, result, seconds in run([(i, cand[i], stage, warm.get(i)) for i in field]):
+                # screening runs take ~5 ms: batches of 4 spare the pool's
+                # per-job round trip (~5 % of a multistart's wall time)
+                for i, result, seconds in run([(i, cand[i], stage, warm.get(i)) for i in field], chunksize=4):
                     results[i] = result
                     screen_s += seconds
                     screen_iters[i] += result["iterations"]

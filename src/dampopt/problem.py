@@ -145,8 +145,8 @@ class NLP:
     """The epigraph NLP of a study over given objective, travel and harshness grids.
 
     Built once; ``solve`` is called for every start (in worker processes too).
-    ``coarse()`` is the same NLP on every other grid point, for screening;
-    ``warm_from`` carries a coarse primal–dual point over to this NLP.
+    ``coarse`` is the same NLP on every other constraint-grid point, for
+    screening; ``warm_from`` carries its primal–dual points over to this NLP.
     """
 
     def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, travel_hz: np.ndarray | None,

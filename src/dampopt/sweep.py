@@ -43,6 +43,7 @@ import numpy as np
 
 from .output import write_json
 from .study import ConfigError, _Reader, parse_study
+from .tuned_values import load_params
 from .yamlio import load_yaml
 
 SWEEP_KEYS = ("sweep", "base", "mode", "params", "set", "axes", "samples", "seed")
@@ -183,7 +184,6 @@ def run_case(job: tuple[int, dict, str, str, Any]) -> tuple[int, dict | None, st
     """One case, from plain data (so any executor can ship it): the worker
     parses the study and builds its CasADi graph once, for all its starts."""
     from . import report, runner
-    from .cli import load_params
 
     case_id, config, base_path, mode, params = job
     t0 = time.perf_counter()
