@@ -107,6 +107,11 @@ def main() -> None:
         print(f"{key}: per-start time ratio SLSQP/IPOPT {t_sl / t_ip:.2f}; time-to-best ratio SLSQP/IPOPT "
               f"{per_best[key] / per_best[ipopt]:.2f} (1 core), {per_best[key] / per_best[ipopt_par]:.2f} "
               f"(IPOPT on {default_workers()} cores)")
+    at_best = [v <= 1e-6 and o <= best * (1 + SAME_OPTIMUM_RTOL) for o, v, _, _ in rows[ipopt]]
+    share, ratio = sum(at_best) / len(at_best), per_best[sl_raw] / per_best[ipopt_par]
+    print(f"issue-2 targets: IPOPT starts at the best {100 * share:.1f} % (>= 90 %: "
+          f"{'met' if share >= 0.9 else 'NOT met'}); time to a best optimum, dampopt as it runs "
+          f"({default_workers()} cores) vs the raw SLSQP loop, {ratio:.2f}x (>= 5x: {'met' if ratio >= 5 else 'NOT met'})")
 
 
 if __name__ == "__main__":

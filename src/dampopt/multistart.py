@@ -130,7 +130,10 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
             chosen = list(range(n_starts))
         screen_cost = screen_s / n_starts  # charged to the starts it selected
         records: list[StartRecord] = []
-        for k, result, seconds in run([(k, cand[i], "full", warm.get(i)) for k, i in enumerate(chosen)]):
+        # the worse-ranked starts take longer (more iterations left): handing
+        # them out first keeps a long one from finishing alone at the end
+        jobs = [(k, cand[i], "full", warm.get(i)) for k, i in enumerate(chosen)][::-1]
+        for k, result, seconds in run(jobs):
             i = chosen[k]
             rec = StartRecord(k, nlp.fns.physical(cand[i]), result["x"], result["status"], result["success"],
                               result["iterations"] + screen_iters[i], result["objective"],
