@@ -30,7 +30,7 @@ from scipy.optimize import minimize
 from dampopt import load_study
 from dampopt.multistart import default_workers, latin_hypercube, solve_starts
 from dampopt.problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions
-from dampopt.runner import Grids, _baseline_peak
+from dampopt.runner import Grids, study_nlp
 
 
 def slsqp(nlp: NLP, z0: np.ndarray) -> tuple[float, float, float, int]:
@@ -59,9 +59,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1, help="multistarts with seeds seed, seed+1, ...")
     args = ap.parse_args()
     study = load_study(args.config)
-    fns = StudyFunctions(study)
-    grids = Grids(study)
-    nlp = NLP(fns, grids.band, grids.travel, _baseline_peak(study, grids.band), study.screen_iterations)
+    nlp = study_nlp(StudyFunctions(study), Grids(study))
     t0 = time.perf_counter()  # built once per study, as the NLP above: not charged to either row
     nlp.coarse.solver("screen"), nlp.coarse.solver("resume", warm=True), nlp.solver("full", warm=True)
     print(f"IPOPT instances (screening on the coarse grid, continuation on the full one) built in "
@@ -90,9 +88,9 @@ def main() -> None:
           f"({100 * (1 - best / nlp.baseline_peak):.2f} % relative-position improvement on the optimiser grid)")
     print(f"{'solver':<34}{'median s/start':>15}{'mean s/start':>13}{'iterations':>11}{'at best':>10}"
           f"{'wall s':>9}{'s per best':>12}{'own best':>11}")
-    per_best = {}
+    per_best, at_best = {}, {}
     for k, rs in rows.items():
-        at = sum(1 for o, v, _, _ in rs if v <= 1e-6 and o <= best * (1 + SAME_OPTIMUM_RTOL))
+        at = at_best[k] = sum(1 for o, v, _, _ in rs if v <= 1e-6 and o <= best * (1 + SAME_OPTIMUM_RTOL))
         per_best[k] = walls[k] / at if at else float("inf")
         print(f"{k:<34}{np.median([r[2] for r in rs]):>15.4f}{np.mean([r[2] for r in rs]):>13.4f}"
               f"{np.mean([r[3] for r in rs]):>11.1f}{f'{at}/{len(rs)}':>10}{walls[k]:>9.2f}{per_best[k]:>12.4f}"
@@ -107,11 +105,11 @@ def main() -> None:
         print(f"{key}: per-start time ratio SLSQP/IPOPT {t_sl / t_ip:.2f}; time-to-best ratio SLSQP/IPOPT "
               f"{per_best[key] / per_best[ipopt]:.2f} (1 core), {per_best[key] / per_best[ipopt_par]:.2f} "
               f"(IPOPT on {default_workers()} cores)")
-    at_best = [v <= 1e-6 and o <= best * (1 + SAME_OPTIMUM_RTOL) for o, v, _, _ in rows[ipopt]]
-    share, ratio = sum(at_best) / len(at_best), per_best[sl_raw] / per_best[ipopt_par]
+    share, ratio = at_best[ipopt] / len(rows[ipopt]), per_best[sl_raw] / per_best[ipopt_par]
     print(f"issue-2 targets: IPOPT starts at the best {100 * share:.1f} % (>= 90 %: "
           f"{'met' if share >= 0.9 else 'NOT met'}); time to a best optimum, dampopt as it runs "
-          f"({default_workers()} cores) vs the raw SLSQP loop, {ratio:.2f}x (>= 5x: {'met' if ratio >= 5 else 'NOT met'})")
+          f"({default_workers()} cores) vs the raw SLSQP loop, {ratio:.2f}x "
+          f"(>= 5x: {'met' if ratio >= 5 else 'NOT met'})")
 
 
 if __name__ == "__main__":

@@ -31,8 +31,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from slsqp_vs_ipopt import slsqp  # noqa: E402
 
 from dampopt.multistart import latin_hypercube  # noqa: E402
-from dampopt.problem import NLP, StudyFunctions  # noqa: E402
-from dampopt.runner import Grids, _baseline_peak  # noqa: E402
+from dampopt.problem import StudyFunctions  # noqa: E402
+from dampopt.runner import Grids, study_nlp  # noqa: E402
 from dampopt.study import parse_study  # noqa: E402
 from dampopt.sweep import load_sweep, run_sweep  # noqa: E402
 
@@ -79,8 +79,7 @@ def main() -> None:
     found = 0
     for case in small["cases"]:
         study = parse_study(case["config"], small["base"])
-        fns, g = StudyFunctions(study), Grids(study)
-        nlp = NLP(fns, g.band, g.travel, _baseline_peak(study, g.band))
+        nlp = study_nlp(StudyFunctions(study), Grids(study))
         best = min((o for o, v, _, _ in (slsqp(nlp, z) for z in latin_hypercube(16, nlp.n, study.seed)) if v <= 1e-6),
                    default=np.inf)
         found += best <= ref[case["id"]] * (1 + 1e-3)  # dense-grid value vs optimiser-grid: 0.1 %

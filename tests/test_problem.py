@@ -7,14 +7,12 @@ import pytest
 from dampopt import load_study
 from dampopt.multistart import latin_hypercube
 from dampopt.problem import NLP, StudyFunctions
-from dampopt.runner import Grids, _baseline_peak
+from dampopt.runner import Grids, study_nlp
 
 
 def build(path) -> NLP:
     study = load_study(path)
-    grids = Grids(study)
-    return NLP(StudyFunctions(study), grids.band, grids.travel, _baseline_peak(study, grids.band),
-               study.screen_iterations, grids.harshness)
+    return study_nlp(StudyFunctions(study), Grids(study))
 
 
 # Model A (band + travel + rod area + validity), corrected Model B (+ harshness),

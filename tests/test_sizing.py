@@ -1,8 +1,6 @@
 """Physical sizing reproduces the thesis' numbers to the digits it prints
 (Sections 4.4.8 and 4.5.8), from the Table 4-1 and 4-6 optima."""
 
-import pytest
-
 from dampopt import evaluate, load_study, result_dict
 from dampopt.sizing import sizing
 

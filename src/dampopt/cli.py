@@ -60,8 +60,6 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
-
-
 def _sweep_commands(args) -> int:
     from .sweep import load_sweep, run_sweep, write_report
 

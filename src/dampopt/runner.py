@@ -66,6 +66,14 @@ def _baseline_peak(study: Study, freqs: np.ndarray) -> float:
     return float(BaselineResponse(study).evaluate(freqs)[study.objective.metric].max())
 
 
+def study_nlp(fns: StudyFunctions, grids: Grids) -> NLP:
+    """The NLP ``optimise`` solves: the study's objective, travel and harshness
+    grids, normalised by the baseline's peak over the band."""
+    study = fns.study
+    return NLP(fns, grids.band, grids.travel, _baseline_peak(study, grids.band), study.screen_iterations,
+               grids.harshness)
+
+
 def optimise(study: Study, workers: int | None = None,
              on_record: Callable[[StartRecord], None] | None = None,
              starts: int | None = None) -> Outcome:
@@ -75,8 +83,7 @@ def optimise(study: Study, workers: int | None = None,
     workers = workers or default_workers()
     fns = StudyFunctions(study)
     grids = Grids(study)
-    peak = _baseline_peak(study, grids.band)
-    nlp = NLP(fns, grids.band, grids.travel, peak, study.screen_iterations, grids.harshness)
+    nlp = study_nlp(fns, grids)
     records, candidates = solve_starts(nlp, starts or study.starts, study.seed, study.screen_factor,
                                        workers, on_record)
     best = best_record(records)
@@ -93,7 +100,8 @@ def optimise(study: Study, workers: int | None = None,
         refinements.append(ver.worst_hz)
         for kind, freqs in ver.worst_hz.items():
             extra[kind] = np.unique(np.concatenate([extra[kind], freqs]))
-        r = NLP(fns, grids.band, extra["travel"], peak, study.screen_iterations, extra["harshness"]).solve(z)
+        r = NLP(fns, grids.band, extra["travel"], nlp.baseline_peak, study.screen_iterations,
+                extra["harshness"]).solve(z)
         if r["violation"] > 1e-6:
             break
         x, z = r["x"], r["z"]
