@@ -73,9 +73,10 @@ def jw(omega: Any) -> C:
     return C(0.0, omega)
 
 
-def horner(coeffs: list[Any], s: C) -> C:
-    """Evaluate the polynomial Σ coeffs[k]·s^k at complex s (coefficients real)."""
-    acc = C(0.0, 0.0)
+def horner(coeffs: list[Any], s: Any) -> Any:
+    """Evaluate the polynomial Σ coeffs[k]·s^k at complex s (coefficients real),
+    or build it in any type with C's operators (``rational.Rational``)."""
+    acc = s * 0.0
     for c in reversed(coeffs):
         acc = acc * s + c
     return acc

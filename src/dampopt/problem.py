@@ -24,6 +24,7 @@ import numpy as np
 from .cplx import jw
 from .models import Baseline, Ports
 from .quarter_car import responses
+from .rational import Rational, abs2_on_axis
 from .study import Study
 
 #: relative step that counts as "the same optimum" across starts
@@ -69,18 +70,39 @@ class StudyFunctions:
             out.append(ca.mmax(travel2))
         out += [ca.vertcat(*[z.re for z in Z]), ca.vertcat(*[z.im for z in Z])]
         #: per frequency: |metric|² for each metric, [|travel|²], Re Z (4), Im Z (4)
+        # (complex arithmetic per frequency: what verification evaluates on dense grids)
         self.pointwise = ca.Function("pointwise", [x, w], [ca.vertcat(*out)])
-        self.metric_abs2 = ca.Function("metric_abs2", [x, w], [metric_abs2])
-        #: |X_L|² of every travel output (a column per frequency when mapped)
-        self.travel_abs2 = ca.Function("travel_abs2", [x, w], [travel2]) if self.has_travel else None
-        #: |D|² of the modified absorber, D = Z22 (with the spring for external designs)
-        self.stiffness_abs2 = ca.Function("stiffness_abs2", [x, w], [ports.Z[1][1].abs2()])
+        # the same responses as fractions in s, for the NLP's rows (``abs2_rows``)
+        s_r = Rational.s()
+        ports_r = self.model.ports(p, s_r)
+        r_r = responses(study.vehicle, ports_r, p, s_r, self.model.includes_spring, self.model.travel_reference)
+        fractions = {"stiffness": [ports_r.Z[1][1].fraction()], "travel": [t.fraction() for t in r_r.get("travel", ())]}
+        fractions.update({m: [r_r[m].fraction()] for m in self.metrics})
+        self._layout = {k: [(len(num), len(den)) for num, den in v] for k, v in fractions.items()}
+        flat = [c for v in fractions.values() for num, den in v for c in num + den]
+        self._coefficients = ca.Function("coefficients", [x], [ca.vertcat(*flat)])
         validity = self.model.validity(p)
         self.validity_names = list(validity)
         derived = {self.model.normalised.name: p[self.model.normalised.name]} if self.model.normalised else {}
         self.derived_names = list(derived)
         self.derived = ca.Function("derived", [x], [ca.vertcat(*derived.values(), *validity.values(),
                                                               self.model.quasi_static_damping(p))])
+
+    def abs2_rows(self, x: ca.SX, response: str, omega: np.ndarray) -> ca.SX:
+        """|response(jω)|² at every ω (rad/s) for symbolic tuned values x: a
+        column, or a matrix with a column per output (``travel``). ``response``
+        is a metric, ``travel`` or ``stiffness`` (Z22). Equal to the complex
+        path (``pointwise``) to rounding; cheaper to differentiate, see ``rational``."""
+        flat = self._coefficients(x)
+        at, cols = 0, {}
+        for key, layout in self._layout.items():
+            for n_num, n_den in layout:
+                if key == response:
+                    cols.setdefault(key, []).append(abs2_on_axis(
+                        Rational([flat[at + i] for i in range(n_num)],
+                                 {0: ([flat[at + n_num + i] for i in range(n_den)], 1)}), omega))
+                at += n_num + n_den
+        return ca.horzcat(*cols[response])
 
     def physical(self, z: ca.SX | np.ndarray):
         """Map unit-scaled variables to physical parameter values."""
@@ -164,9 +186,8 @@ class NLP:
         t = ca.SX.sym("t")
         x = fns.physical(z)
         obj = study.objective
-        k_metric = fns.metrics.index(obj.metric)
         wb = 2 * np.pi * self.band_hz.reshape(1, -1)
-        h2 = fns.metric_abs2.map(wb.shape[1])(x, wb)[k_metric, :].T / baseline_peak**2
+        h2 = fns.abs2_rows(x, obj.metric, wb.ravel()) / baseline_peak**2
         g, lbg, ubg = [], [], []
         excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
 
@@ -194,12 +215,12 @@ class NLP:
             f = ca.sum1(h2 ** (obj.power / 2)) / h2.numel()
         if self.travel_hz is not None and study.travel_limit is not None:
             wt = 2 * np.pi * self.travel_hz.reshape(1, -1)
-            tr2 = ca.vec(fns.travel_abs2.map(wt.shape[1])(x, wt))
+            tr2 = ca.vec(fns.abs2_rows(x, "travel", wt.ravel()).T)  # each frequency's decouplers together
             add(tr2 / study.travel_limit**2, -ca.inf, 1.0, "travel ratio", self.travel_hz)
         if self.harshness_hz is not None and study.harshness_epsilon is not None:
             wh = 2 * np.pi * self.harshness_hz.reshape(1, -1)
             base2 = np.abs(BaselineResponse(study).evaluate(self.harshness_hz)["Z"][1, 1]) ** 2
-            d2 = fns.stiffness_abs2.map(wh.shape[1])(x, wh).T
+            d2 = fns.abs2_rows(x, "stiffness", wh.ravel())
             add(d2 / ((1 + study.harshness_epsilon) ** 2 * base2), -ca.inf, 1.0, "harshness", self.harshness_hz)
         if study.rod_area_k is not None:
             p = dict(study.values); p.update({nm: x[i] for i, nm in enumerate(fns.names)})

@@ -47,8 +47,7 @@ def responses(vehicle: str, ports: Ports, p: Mapping, s: C, spring_in_ports: boo
     m1, m2, k2r = p["m1"], p["m2"], p["k2r"]
     k12 = 0.0 if spring_in_ports else p["k12"]
     s2 = s * s
-    if vehicle == "grounded":
-        X1 = C(0.0, 0.0)
+    if vehicle == "grounded":  # x1 = 0 (no X1 below)
         X2 = k2r / (s2 * m2 + (k12 + k2r) + Z22)
     elif vehicle == "free":
         a11, a12 = s2 * m1 + k12 - Z11, -(Z12 + k12)
