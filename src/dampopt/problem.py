@@ -230,8 +230,14 @@ class NLP:
             add(validity, 0.0, ca.inf, "validity")
         self.baseline_peak = baseline_peak
         self.n = n
-        self.h2 = ca.Function("h2", [z], [h2])
+        #: the peak of the normalised |H|² over the band (the epigraph's t where it is tight)
+        self.peak2 = ca.Function("peak2", [z], [ca.mmax(h2)])
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        lbx, ubx = np.zeros(n), np.ones(n)
+        if self.epigraph:
+            lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
+        # as DM once, not converted from NumPy on every solve (~0.04 ms of a ~4.5 ms screening run)
+        self._bounds = {"lbx": ca.DM(lbx), "ubx": ca.DM(ubx), "lbg": ca.DM(self.lbg), "ubg": ca.DM(self.ubg)}
         variables = ca.vertcat(z, t) if self.epigraph else z
         # each mapped frequency inlines the model's coefficient expressions
         # afresh; merging them (CSE) halves the graph and its exact Hessian
@@ -248,9 +254,12 @@ class NLP:
     # (several band peaks and bounds active) and report failure. MUMPS'
     # scaling (MC64 permuting scaling + its own) is switched off: on these
     # small, dense KKT systems it costs ~20 % of a solve and changes neither
-    # the optima nor the share of starts reaching them (benchmarks/).
+    # the optima nor the share of starts reaching them (benchmarks/). No
+    # iterative refinement of a step unless its residual asks for it (IPOPT
+    # refines at least once by default): −9 % per iteration, +5 % iterations.
     _OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
-                "error_on_fail": False, "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
+                "error_on_fail": False, "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
+                "ipopt.min_refinement_steps": 0}
 
     #: multistart stages: screening (a short cold run), its resumption (a
     #: short warm one), and the solve to the end (cold, or warm from screening)
@@ -322,25 +331,21 @@ class NLP:
         lam[self.shared_rows(other)] = warm["lam_g"]
         x = warm["x"].copy()
         if self.epigraph:
-            x[-1] = max(x[-1], float(np.max(np.array(self.h2(np.clip(x[:self.n], 0.0, 1.0))))))
+            x[-1] = max(x[-1], float(self.peak2(np.clip(x[:self.n], 0.0, 1.0))))
         return {"x": x, "lam_x": warm["lam_x"], "lam_g": lam}
 
     def solve(self, z0: np.ndarray | None = None, warm: dict | None = None, stage: str = "full") -> dict:
         """One IPOPT run of a stage (``STAGES``) from unit-scaled start z0, or
         from a previous run's ``warm`` state (from z0 if that state is not
         finite). The result's ``warm`` is the primal–dual point reached."""
-        lbx, ubx = np.zeros(self.n), np.ones(self.n)
-        if self.epigraph:
-            lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
         if warm is not None and all(np.all(np.isfinite(v)) for v in warm.values()):
             solver = self.solver(stage, warm=True)
-            sol = solver(x0=warm["x"], lam_x0=warm["lam_x"], lam_g0=warm["lam_g"],
-                         lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+            sol = solver(x0=warm["x"], lam_x0=warm["lam_x"], lam_g0=warm["lam_g"], **self._bounds)
         else:
             solver = self.solver(stage)
             z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
-            x0 = np.append(z0, float(np.max(np.array(self.h2(z0))))) if self.epigraph else z0
-            sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+            x0 = np.append(z0, float(self.peak2(z0))) if self.epigraph else z0
+            sol = solver(x0=x0, **self._bounds)
         stats = solver.stats()
         state = {k: np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")}
         zopt = np.clip(state["x"][: self.n], 0.0, 1.0)
