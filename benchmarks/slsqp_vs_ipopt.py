@@ -43,7 +43,7 @@ def slsqp(nlp: NLP, z0: np.ndarray) -> tuple[float, float, float, int]:
         return np.concatenate([nlp.ubg[finite_u] - g[finite_u], g[finite_l] - nlp.lbg[finite_l]])
 
     cons = [{"type": "ineq", "fun": ineq}]
-    x0 = np.append(z0, float(np.max(np.array(nlp.h2(z0)))))
+    x0 = np.append(z0, float(nlp.peak2(z0)))
     bounds = [(0.0, 1.0)] * n + [(None, None)]
     t0 = time.perf_counter()
     r = minimize(lambda x: x[-1], x0, jac=lambda x: np.eye(n + 1)[-1], method="SLSQP",

@@ -2,8 +2,9 @@
 
 Start selection: a Latin hypercube of ``factor × starts`` candidates in the
 unit-scaled box, screened by short IPOPT runs on the study's NLP with every
-other constraint-grid point (``NLP.coarse``): all candidates get half of
-``screen_iterations``, the better half of them the other half, and the
+other constraint-grid point (``NLP.coarse``), in groups of ``3 × GROUP_STARTS``
+candidates: in each group all candidates get half of ``screen_iterations``,
+the better half of them the other half, and the group's share of the
 ``starts`` best (feasible first, then lowest objective) are continued to the
 end on the full grids from where screening stopped (IPOPT warm started from
 its primal–dual point, so no screening iteration is wasted). Random points
@@ -22,9 +23,10 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import queue
 import time
 from dataclasses import dataclass
-from typing import Callable, Iterable, Iterator
+from typing import Callable, Iterable
 
 import numpy as np
 
@@ -56,21 +58,39 @@ class StartRecord:
 
 _NLPS: tuple[NLP, NLP | None] | None = None  # (study NLP, screening NLP), set before forking workers
 
-Job = tuple[int, np.ndarray, str, dict | None]  # (index, start z0, stage, warm state)
+#: final starts per screening group: 32 starts screen in two groups of 48 candidates
+GROUP_STARTS = 16
+
+Screened = list[tuple[int, dict, int]]  # (candidate, warm state, screening iterations), best first
 
 
-def _run(job: Job) -> tuple[int, dict, float]:
-    """One stage of one candidate: screening and its resumption on the coarse
-    NLP; the full solve on the study's, from z0 or warm from screening."""
-    index, z0, stage, warm = job
+def _screen(job: tuple[list[int], np.ndarray, int]) -> tuple[Screened, float]:
+    """Screen one group of candidates on the coarse NLP: all of them for the
+    first half of the screening iterations, the better half (at least
+    ``keep``) for the rest; return the best ``keep`` with their states."""
+    indices, z0s, keep = job
+    assert _NLPS is not None and _NLPS[1] is not None
+    coarse = _NLPS[1]
+    t0 = time.perf_counter()
+    results = {i: coarse.solve(z, stage="screen") for i, z in zip(indices, z0s)}
+    iterations = {i: r["iterations"] for i, r in results.items()}
+    field = _ranked(results)[:max(keep, len(indices) // 2)]
+    if coarse.screen_split[1] > 0 and len(field) > keep:
+        results = {i: coarse.solve(None, warm=results[i]["warm"], stage="resume") for i in field}
+        for i, r in results.items():
+            iterations[i] += r["iterations"]
+    chosen = [(i, results[i]["warm"], iterations[i]) for i in _ranked(results)[:keep]]
+    return chosen, time.perf_counter() - t0
+
+
+def _solve(job: tuple[int, np.ndarray, dict | None]) -> tuple[int, dict, float]:
+    """The solve to the end on the study's NLP, from z0 or warm from screening."""
+    k, z0, warm = job
     assert _NLPS is not None
     nlp, coarse = _NLPS
     t0 = time.perf_counter()
-    if stage == "full":
-        result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(coarse, warm))
-    else:
-        result = coarse.solve(z0, warm=warm, stage=stage)
-    return index, result, time.perf_counter() - t0
+    result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(coarse, warm))
+    return k, result, time.perf_counter() - t0
 
 
 def _ranked(results: dict[int, dict]) -> list[int]:
@@ -87,9 +107,12 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
                  on_record: Callable[[StartRecord], None] | None = None) -> tuple[list[StartRecord], int]:
     """Screen ``factor·n_starts`` candidates, solve the best ``n_starts``.
 
-    Screening halves the field: every candidate gets the first half of the
-    screening iterations, the better half of them (at least ``n_starts``) the
-    rest, and the best ``n_starts`` are solved to the end.
+    Candidates are screened in fixed groups (``GROUP_STARTS`` final starts
+    each, interleaved rows of the Latin hypercube), each group in one job and
+    ranked on its own, so that no worker waits for another between stages
+    and the result does not depend on the number of workers. A group's final
+    solves are queued as soon as its screening ends, its worse-ranked (longer)
+    ones first.
 
     ``on_record`` sees each record as soon as its start finishes. Returns the
     records (by index) and the number of candidates screened.
@@ -103,40 +126,48 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
         nlp.solver("full")
     _NLPS = (nlp, coarse)
     cand = latin_hypercube(n_starts * max(factor, 1), nlp.n, seed)
+    n_groups = max(1, n_starts // GROUP_STARTS) if coarse else 0
+    groups = [(list(range(g, len(cand), n_groups)), n_starts // n_groups + (g < n_starts % n_groups))
+              for g in range(n_groups)]
+    records: list[StartRecord] = []
     pool = mp.get_context("fork").Pool(workers) if workers > 1 else None
+    done: queue.SimpleQueue = queue.SimpleQueue()  # the pool's callbacks put results here
 
-    def run(jobs: list[Job], chunksize: int = 1) -> Iterator[tuple[int, dict, float]]:
-        return pool.imap_unordered(_run, jobs, chunksize) if pool else map(_run, jobs)
-
-    try:
-        screen_s, screen_iters, warm = 0.0, {i: 0 for i in range(len(cand))}, {}
-        if coarse:
-            field = list(range(len(cand)))
-            rounds = [("screen", max(n_starts, len(cand) // 2))]
-            if coarse.screen_split[1] > 0 and rounds[0][1] > n_starts:
-                rounds.append(("resume", n_starts))
-            for stage, keep in rounds:
-                results = {}
-                # screening runs take ~5 ms: batches of 4 spare the pool's
-                # per-job round trip (~5 % of a multistart's wall time)
-                for i, result, seconds in run([(i, cand[i], stage, warm.get(i)) for i in field], chunksize=4):
-                    results[i] = result
-                    screen_s += seconds
-                    screen_iters[i] += result["iterations"]
-                    warm[i] = result["warm"]
-                field = _ranked(results)[:keep]
-            chosen = field
+    def submit(fn: Callable, job) -> None:
+        if pool:
+            pool.apply_async(fn, (job,), callback=lambda r: done.put((fn, job, r)), error_callback=done.put)
         else:
-            chosen = list(range(n_starts))
-        screen_cost = screen_s / n_starts  # charged to the starts it selected
-        records: list[StartRecord] = []
-        # the worse-ranked starts take longer (more iterations left): handing
-        # them out first keeps a long one from finishing alone at the end
-        jobs = [(k, cand[i], "full", warm.get(i)) for k, i in enumerate(chosen)][::-1]
-        for k, result, seconds in run(jobs):
-            i = chosen[k]
+            done.put((fn, job, fn(job)))
+
+    def finals(chosen: Screened, screen_cost: float) -> None:
+        for i, warm, iterations in reversed(chosen):  # worse-ranked first
+            k = len(plan)
+            plan.append((i, iterations, screen_cost))
+            submit(_solve, (k, cand[i], warm))
+
+    plan: list[tuple[int, int, float]] = []  # per final start: (candidate, screening iterations, cost)
+    try:
+        if coarse:
+            for indices, keep in groups:
+                submit(_screen, (indices, cand[indices], keep))
+        else:
+            finals([(i, None, 0) for i in range(n_starts)][::-1], 0.0)
+        pending = n_groups if coarse else n_starts
+        while pending:
+            item = done.get()
+            if isinstance(item, BaseException):
+                raise item
+            fn, job, out = item
+            pending -= 1
+            if fn is _screen:
+                chosen, seconds = out
+                finals(chosen, seconds / len(chosen))  # screening time charged to the starts it selected
+                pending += len(chosen)
+                continue
+            k, result, seconds = out
+            i, screen_iterations, screen_cost = plan[k]
             rec = StartRecord(k, nlp.fns.physical(cand[i]), result["x"], result["status"], result["success"],
-                              result["iterations"] + screen_iters[i], result["objective"],
+                              result["iterations"] + screen_iterations, result["objective"],
                               result["violation"], seconds + screen_cost)
             records.append(rec)
             if on_record:

@@ -6,8 +6,9 @@ with a row per frequency pays for each of them again. Built instead with s
 as a polynomial variable, the same expression becomes N(s)/D(s): coefficient
 lists that are functions of the parameters only, computed once per
 evaluation. Each frequency then costs two constant dot products per
-polynomial, Re and Im of Σ c_k (jω)^k, and one quotient of squared moduli;
-that is 2.4× fewer Hessian instructions for Model A (``benchmarks/``).
+polynomial, Re and Im of Σ c_k (jω)^k, and one quotient of squared moduli.
+For Model A's NLP that takes the exact Hessian of the Lagrangian from 88 k to
+37 k CasADi instructions, and an IPOPT iteration from 0.61 to 0.50 ms.
 
 ``Rational`` has ``C``'s operators, so the models' closed forms and the
 quarter car (``quarter_car.responses``) build either from the same code.
