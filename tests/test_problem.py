@@ -59,3 +59,18 @@ def test_continuation_from_a_screened_start_reaches_the_cold_optimum(root):
     # often with IPOPT's default refinement (1 of 64 on seed 7)
     assert succeeded >= 15
     assert same >= 12  # most starts end where a cold solve from them ends (16 of 16 when written)
+
+
+def test_multistart_does_not_depend_on_the_number_of_workers(root):
+    """Screening groups are fixed by the candidate order: one worker and two
+    screen, select and solve the same starts to the same results."""
+    from dampopt.multistart import solve_starts
+
+    nlp = build(root / "configs/modelA.yaml")
+    serial, n_serial = solve_starts(nlp, 32, seed=2, factor=3, workers=1)
+    parallel, n_parallel = solve_starts(nlp, 32, seed=2, factor=3, workers=2)
+    assert n_serial == n_parallel == 96 and len(serial) == len(parallel) == 32
+    for a, b in zip(serial, parallel):
+        np.testing.assert_array_equal(a.x0, b.x0)
+        np.testing.assert_array_equal(a.x, b.x)
+        assert (a.iterations, a.status) == (b.iterations, b.status)
