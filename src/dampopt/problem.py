@@ -256,7 +256,9 @@ class NLP:
     # small, dense KKT systems it costs ~20 % of a solve and changes neither
     # the optima nor the share of starts reaching them (benchmarks/). No
     # iterative refinement of a step unless its residual asks for it (IPOPT
-    # refines at least once by default): −9 % per iteration, +5 % iterations.
+    # refines at least once by default): −9 % per iteration, +5 % iterations,
+    # as many failed starts (road study 20 against 19, Model B relaxed 3
+    # against 1, external 1 and 1, of 128 each).
     _OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
                 "error_on_fail": False, "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
                 "ipopt.min_refinement_steps": 0}
