@@ -258,12 +258,10 @@ class NLP:
     # iterative refinement of a step unless its residual asks for it (IPOPT
     # refines at least once by default): −9 % per iteration, +5 % iterations,
     # as many failed starts (road study 20 against 19, Model B relaxed 3
-    # against 1, external 1 and 1, of 128 each). No NLP scaling: the rows are
-    # already O(1) (|H|²/peak², |XL/δ|²/limit², harshness ratio), and IPOPT's
-    # gradient-based scaling costs a Jacobian a solve for 2-4 % of the time.
+    # against 1, external 1 and 1, of 128 each).
     _OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
                 "error_on_fail": False, "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
-                "ipopt.min_refinement_steps": 0, "ipopt.nlp_scaling_method": "none"}
+                "ipopt.min_refinement_steps": 0}
 
     #: multistart stages: screening (a short cold run), its resumption (a
     #: short warm one), and the solve to the end (cold, or warm from screening)
