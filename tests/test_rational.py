@@ -35,7 +35,7 @@ def test_rational_arithmetic_matches_complex_values():
     expr = build(jw(x))
     want = np.array([float(ca.substitute(expr.abs2(), x, w)) for w in omega])
     r = build(Rational.s())
-    got = np.array(ca.evalf(abs2_on_axis(r, omega))).ravel()
+    got = np.array(ca.evalf(abs2_on_axis(*r.fraction(), omega))).ravel()
     np.testing.assert_allclose(got, want, rtol=1e-11)
     # dividing by det (denominator A²) cancels A against the numerator's A: A keeps power 1
     za = horner(b, Rational.s()) / horner(a, Rational.s())

@@ -139,8 +139,8 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
         else:
             done.put((fn, job, fn(job)))
 
-    def finals(chosen: Screened, screen_cost: float) -> None:
-        for i, warm, iterations in reversed(chosen):  # worse-ranked first
+    def finals(order: Screened, screen_cost: float) -> None:
+        for i, warm, iterations in order:
             k = len(plan)
             plan.append((i, iterations, screen_cost))
             submit(_solve, (k, cand[i], warm))
@@ -151,7 +151,7 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
             for indices, keep in groups:
                 submit(_screen, (indices, cand[indices], keep))
         else:
-            finals([(i, None, 0) for i in range(n_starts)][::-1], 0.0)
+            finals([(i, None, 0) for i in range(n_starts)], 0.0)
         pending = n_groups if coarse else n_starts
         while pending:
             item = done.get()
@@ -161,7 +161,8 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
             pending -= 1
             if fn is _screen:
                 chosen, seconds = out
-                finals(chosen, seconds / len(chosen))  # screening time charged to the starts it selected
+                # worse-ranked (longer) first; screening time charged to the starts it selected
+                finals(chosen[::-1], seconds / len(chosen))
                 pending += len(chosen)
                 continue
             k, result, seconds = out

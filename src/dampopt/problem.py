@@ -1,8 +1,9 @@
 """A study as CasADi functions and as the min–max NLP that IPOPT solves.
 
-The frequency responses are built once per study as CasADi ``Function`` s of
-(tuned parameter values, ω) and mapped over frequency grids; the NLP is the
-epigraph form of the min–max objective
+The frequency responses are built once per study: as CasADi ``Function`` s of
+(tuned parameter values, ω), mapped over dense grids for verification, and as
+fractions in s (``rational``) whose coefficients give the NLP's rows. The NLP
+is the epigraph form of the min–max objective
 
     min t  s.t.  |H(ωᵢ)|²/peak_baseline² ≤ t  (ωᵢ in the objective band),
                  |X_L/δ(ωⱼ)|² ≤ limit²       (ωⱼ in the travel range),
@@ -98,9 +99,8 @@ class StudyFunctions:
         for key, layout in self._layout.items():
             for n_num, n_den in layout:
                 if key == response:
-                    cols.setdefault(key, []).append(abs2_on_axis(
-                        Rational([flat[at + i] for i in range(n_num)],
-                                 {0: ([flat[at + n_num + i] for i in range(n_den)], 1)}), omega))
+                    num, den = [flat[at + i] for i in range(n_num)], [flat[at + n_num + i] for i in range(n_den)]
+                    cols.setdefault(key, []).append(abs2_on_axis(num, den, omega))
                 at += n_num + n_den
         return ca.horzcat(*cols[response])
 
@@ -239,8 +239,9 @@ class NLP:
         # as DM once, not converted from NumPy on every solve (~0.04 ms of a ~4.5 ms screening run)
         self._bounds = {"lbx": ca.DM(lbx), "ubx": ca.DM(ubx), "lbg": ca.DM(self.lbg), "ubg": ca.DM(self.ubg)}
         variables = ca.vertcat(z, t) if self.epigraph else z
-        # each mapped frequency inlines the model's coefficient expressions
-        # afresh; merging them (CSE) halves the graph and its exact Hessian
+        # each block of rows (band, travel, harshness) inlines the coefficient
+        # expressions afresh; merging them (CSE) cuts the exact Hessian by
+        # 12 % (Model A) to 17 % (Model B, with harshness rows)
         f, g_all = ca.cse(ca.SX(f)), ca.cse(ca.vertcat(*g))
         self._nlp = {"x": variables, "f": f, "g": g_all}
         self._solvers: dict[tuple[str, bool], ca.Function] = {}

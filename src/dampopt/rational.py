@@ -130,8 +130,8 @@ def _on_axis(coeffs: Poly, omega: np.ndarray) -> tuple[ca.SX, ca.SX]:
     return ca.mtimes(ca.DM(V.real), c), ca.mtimes(ca.DM(V.imag), c)
 
 
-def abs2_on_axis(r: Rational, omega: np.ndarray) -> ca.SX:
-    """|r(jω)|² at every ω (rad/s), as a column."""
-    num, den = r.fraction()
+def abs2_on_axis(num: Poly, den: Poly, omega: np.ndarray) -> ca.SX:
+    """|num(jω)/den(jω)|² at every ω (rad/s), as a column (``Rational.fraction``
+    gives num and den)."""
     (nr, ni), (dr, di) = _on_axis(num, omega), _on_axis(den, omega)
     return (nr * nr + ni * ni) / (dr * dr + di * di)
