@@ -1,13 +1,18 @@
 """The screening NLP (every other grid point) and the warm continuation from
 it onto the study's full NLP, which the multistart relies on."""
 
+import time
+
 import numpy as np
 import pytest
 
-from dampopt import load_study
+from dampopt import load_study, multistart
 from dampopt.multistart import latin_hypercube
 from dampopt.problem import NLP, StudyFunctions
 from dampopt.runner import Grids, study_nlp
+
+
+_SCREEN = multistart._screen
 
 
 def build(path) -> NLP:
@@ -61,14 +66,21 @@ def test_continuation_from_a_screened_start_reaches_the_cold_optimum(root):
     assert same >= 12  # most starts end where a cold solve from them ends (16 of 16 when written)
 
 
-def test_multistart_does_not_depend_on_the_number_of_workers(root):
-    """Screening groups are fixed by the candidate order: one worker and two
-    screen, select and solve the same starts to the same results."""
-    from dampopt.multistart import solve_starts
+def _first_group_last(job):
+    """Screening with the first group held back, so that the second ends first."""
+    if job[0] == 0:
+        time.sleep(0.3)
+    return _SCREEN(job)
 
+
+def test_multistart_does_not_depend_on_the_number_of_workers(root, monkeypatch):
+    """Screening groups are fixed by the candidate order: one worker and two
+    screen, select and solve the same starts to the same results, under the
+    same start indices whichever group is screened first."""
     nlp = build(root / "configs/modelA.yaml")
-    serial, n_serial = solve_starts(nlp, 32, seed=2, factor=3, workers=1)
-    parallel, n_parallel = solve_starts(nlp, 32, seed=2, factor=3, workers=2)
+    serial, n_serial = multistart.solve_starts(nlp, 32, seed=2, factor=3, workers=1)
+    monkeypatch.setattr(multistart, "_screen", _first_group_last)
+    parallel, n_parallel = multistart.solve_starts(nlp, 32, seed=2, factor=3, workers=2)
     assert n_serial == n_parallel == 96 and len(serial) == len(parallel) == 32
     for a, b in zip(serial, parallel):
         np.testing.assert_array_equal(a.x0, b.x0)

@@ -64,11 +64,12 @@ GROUP_STARTS = 16
 Screened = list[tuple[int, dict, int]]  # (candidate, warm state, screening iterations), best first
 
 
-def _screen(job: tuple[list[int], np.ndarray, int]) -> tuple[Screened, float]:
+def _screen(job: tuple[int, list[int], np.ndarray, int]) -> tuple[int, Screened, float]:
     """Screen one group of candidates on the coarse NLP: all of them for the
     first half of the screening iterations, the better half (at least
-    ``keep``) for the rest; return the best ``keep`` with their states."""
-    indices, z0s, keep = job
+    ``keep``) for the rest; return the best ``keep`` with their states, after
+    the index of the group's first start."""
+    first, indices, z0s, keep = job
     assert _NLPS is not None and _NLPS[1] is not None
     coarse = _NLPS[1]
     t0 = time.perf_counter()
@@ -80,7 +81,7 @@ def _screen(job: tuple[list[int], np.ndarray, int]) -> tuple[Screened, float]:
         for i, r in results.items():
             iterations[i] += r["iterations"]
     chosen = [(i, results[i]["warm"], iterations[i]) for i in _ranked(results)[:keep]]
-    return chosen, time.perf_counter() - t0
+    return first, chosen, time.perf_counter() - t0
 
 
 def _solve(job: tuple[int, np.ndarray, dict | None]) -> tuple[int, dict, float]:
@@ -127,8 +128,9 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     _NLPS = (nlp, coarse)
     cand = latin_hypercube(n_starts * max(factor, 1), nlp.n, seed)
     n_groups = max(1, n_starts // GROUP_STARTS) if coarse else 0
-    groups = [(list(range(g, len(cand), n_groups)), n_starts // n_groups + (g < n_starts % n_groups))
-              for g in range(n_groups)]
+    keeps = [n_starts // n_groups + (g < n_starts % n_groups) for g in range(n_groups)]
+    # (first start index, candidates, starts) per group: start indices do not depend on which group ends first
+    groups = [(sum(keeps[:g]), list(range(g, len(cand), n_groups)), keeps[g]) for g in range(n_groups)]
     records: list[StartRecord] = []
     pool = mp.get_context("fork").Pool(workers) if workers > 1 else None
     done: queue.SimpleQueue = queue.SimpleQueue()  # the pool's callbacks put results here
@@ -139,19 +141,21 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
         else:
             done.put((fn, job, fn(job)))
 
-    def finals(order: Screened, screen_cost: float) -> None:
-        for i, warm, iterations in order:
-            k = len(plan)
-            plan.append((i, iterations, screen_cost))
-            submit(_solve, (k, cand[i], warm))
+    def finals(first: int, chosen: Screened, screen_cost: float) -> None:
+        """Queue the solves of ``chosen`` (best first) as starts first, first + 1, …,
+        the worse-ranked (longer) ones first."""
+        for pos in reversed(range(len(chosen))):
+            i, warm, iterations = chosen[pos]
+            plan[first + pos] = (i, iterations, screen_cost)
+            submit(_solve, (first + pos, cand[i], warm))
 
-    plan: list[tuple[int, int, float]] = []  # per final start: (candidate, screening iterations, cost)
+    plan: dict[int, tuple[int, int, float]] = {}  # start → (candidate, screening iterations, cost)
     try:
         if coarse:
-            for indices, keep in groups:
-                submit(_screen, (indices, cand[indices], keep))
+            for first, indices, keep in groups:
+                submit(_screen, (first, indices, cand[indices], keep))
         else:
-            finals([(i, None, 0) for i in range(n_starts)], 0.0)
+            finals(0, [(i, None, 0) for i in range(n_starts)], 0.0)
         pending = n_groups if coarse else n_starts
         while pending:
             item = done.get()
@@ -160,9 +164,8 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
             fn, job, out = item
             pending -= 1
             if fn is _screen:
-                chosen, seconds = out
-                # worse-ranked (longer) first; screening time charged to the starts it selected
-                finals(chosen[::-1], seconds / len(chosen))
+                first, chosen, seconds = out
+                finals(first, chosen, seconds / len(chosen))  # screening time charged to the starts it selected
                 pending += len(chosen)
                 continue
             k, result, seconds = out
