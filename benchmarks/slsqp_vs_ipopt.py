@@ -1,7 +1,7 @@
 """IPOPT with exact derivatives (dampopt) against SciPy SLSQP with finite
 differences, on the same Model A problem, the same starts, in one run.
 
-    python benchmarks/slsqp_vs_ipopt.py [configs/modelA.yaml] [--repeat N]
+    python benchmarks/slsqp_vs_ipopt.py [configs/modelA.yaml] [--repeat N (default 10)]
 
 Both solve the same epigraph NLP (same objective band points, travel points,
 rod-area and validity constraints, same unit-scaled variables); SLSQP calls
@@ -56,7 +56,9 @@ def slsqp(nlp: NLP, z0: np.ndarray) -> tuple[float, float, float, int]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("config", nargs="?", default="configs/modelA.yaml")
-    ap.add_argument("--repeat", type=int, default=1, help="multistarts with seeds seed, seed+1, ...")
+    # 10 seeds: about one SLSQP start in five reaches the best, and with fewer
+    # seeds that count is too small a sample for a ratio near the target
+    ap.add_argument("--repeat", type=int, default=10, help="multistarts with seeds seed, seed+1, ...")
     args = ap.parse_args()
     study = load_study(args.config)
     nlp = study_nlp(StudyFunctions(study), Grids(study))
