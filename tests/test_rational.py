@@ -46,10 +46,9 @@ def test_rational_arithmetic_matches_complex_values():
 @pytest.mark.parametrize("config", CONFIGS)
 def test_nlp_rows_equal_the_complex_path(config):
     """|metric|², |travel|² (each decoupler) and |Z22|² as the NLP computes
-    them equal ``StudyFunctions.evaluate`` at random designs. Measured worst
-    disagreement: 2e-12 on a grounded vehicle, 3e-8 on the free quarter car
-    near a lightly damped decoupler (RL ~ 400 N·s/m^5), where both paths
-    lose digits to the resonance."""
+    them (fractions in s on the grounded vehicle, complex arithmetic on the
+    free one) equal ``StudyFunctions.evaluate`` at random designs. Measured
+    worst disagreement of the fractions: 2e-12."""
     study = load_study(ROOT / config)
     fns = StudyFunctions(study)
     x = ca.SX.sym("x", len(fns.names))
@@ -57,7 +56,7 @@ def test_nlp_rows_equal_the_complex_path(config):
     w = 2 * np.pi * freqs
     names = [*fns.metrics, "stiffness"] + (["travel"] if fns.has_travel else [])
     rows = ca.Function("rows", [x], [fns.abs2_rows(x, name, w) for name in names])
-    tol = 1e-6 if study.vehicle == "free" else 1e-10
+    tol = 1e-10
     for z in latin_hypercube(8, len(fns.names), seed=4):
         values = fns.physical(z)
         ref = fns.evaluate(values, freqs)

@@ -73,15 +73,29 @@ class StudyFunctions:
         #: per frequency: |metric|² for each metric, [|travel|²], Re Z (4), Im Z (4)
         # (complex arithmetic per frequency: what verification evaluates on dense grids)
         self.pointwise = ca.Function("pointwise", [x, w], [ca.vertcat(*out)])
-        # the same responses as fractions in s, for the NLP's rows (``abs2_rows``)
-        s_r = Rational.s()
-        ports_r = self.model.ports(p, s_r)
-        r_r = responses(study.vehicle, ports_r, p, s_r, self.model.includes_spring, self.model.travel_reference)
-        fractions = {"stiffness": [ports_r.Z[1][1].fraction()], "travel": [t.fraction() for t in r_r.get("travel", ())]}
-        fractions.update({m: [r_r[m].fraction()] for m in self.metrics})
-        self._layout = {k: [(len(num), len(den)) for num, den in v] for k, v in fractions.items()}
-        flat = [c for v in fractions.values() for num, den in v for c in num + den]
-        self._coefficients = ca.Function("coefficients", [x], [ca.vertcat(*flat)])
+        # the NLP's rows (``abs2_rows``): on the grounded vehicle the same responses
+        # as fractions in s. The free quarter car's determinant contains det A
+        # as a factor that its numerators share and the fractions cannot cancel;
+        # near a lightly damped decoupler the rows then lose digits (3e-8), and
+        # IPOPT ended 18 of the road study's 128 starts in Error_In_Step_Computation
+        # or Infeasible_Problem_Detected (0 with these rows by complex arithmetic)
+        self._layout: dict[str, list[tuple[int, int]]] = {}
+        self._complex_rows: dict[str, ca.Function] = {}
+        if study.vehicle == "grounded":
+            s_r = Rational.s()
+            ports_r = self.model.ports(p, s_r)
+            r_r = responses(study.vehicle, ports_r, p, s_r, self.model.includes_spring,
+                            self.model.travel_reference)
+            fractions = {"stiffness": [ports_r.Z[1][1].fraction()],
+                         "travel": [t.fraction() for t in r_r.get("travel", ())]}
+            fractions.update({m: [r_r[m].fraction()] for m in self.metrics})
+            self._layout = {k: [(len(num), len(den)) for num, den in v] for k, v in fractions.items()}
+            flat = [c for v in fractions.values() for num, den in v for c in num + den]
+            self._coefficients = ca.Function("coefficients", [x], [ca.vertcat(*flat)])
+        else:
+            rows = {"stiffness": [ports.Z[1][1].abs2()], "travel": [t.abs2() for t in r.get("travel", ())]}
+            rows.update({m: [r[m].abs2()] for m in self.metrics})
+            self._complex_rows = {k: ca.Function(f"abs2_{k}", [x, w], [ca.vertcat(*v)]) for k, v in rows.items() if v}
         validity = self.model.validity(p)
         self.validity_names = list(validity)
         derived = {self.model.normalised.name: p[self.model.normalised.name]} if self.model.normalised else {}
@@ -94,6 +108,8 @@ class StudyFunctions:
         column, or a matrix with a column per output (``travel``). ``response``
         is a metric, ``travel`` or ``stiffness`` (Z22). Equal to the complex
         path (``pointwise``) to rounding; cheaper to differentiate, see ``rational``."""
+        if self._complex_rows:
+            return self._complex_rows[response].map(len(omega))(x, np.reshape(omega, (1, -1))).T
         flat = self._coefficients(x)
         at, cols = 0, {}
         for key, layout in self._layout.items():
@@ -258,8 +274,8 @@ class NLP:
     # the optima nor the share of starts reaching them (benchmarks/). No
     # iterative refinement of a step unless its residual asks for it (IPOPT
     # refines at least once by default): −9 % per iteration, +5 % iterations,
-    # as many failed starts (road study 20 against 19, Model B relaxed 3
-    # against 1, external 1 and 1, of 128 each).
+    # as many failed starts (Model B relaxed 3 against 1, external 1 and 1,
+    # of 128 each).
     _OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
                 "error_on_fail": False, "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
                 "ipopt.min_refinement_steps": 0}

@@ -14,7 +14,10 @@ For Model A's NLP that takes the exact Hessian of the Lagrangian from 88 k to
 quarter car (``quarter_car.responses``) build either from the same code.
 Denominators are kept as products of factors, by identity: sums over a
 common denominator (the ports' det A) do not multiply it again, and dividing
-by a quotient cancels the factors the two share. Re and Im are summed in the
+by a quotient cancels the factors the two share (by identity: a factor hidden
+inside an expanded product, as det A is inside the free quarter car's
+determinant, stays, which is why that vehicle's rows are not built here; see
+``StudyFunctions``). Re and Im are summed in the
 monomial basis, as Horner's rule would: the moduli are never expanded as
 polynomials in ω², which loses up to 8 digits to cancellation near a
 lightly damped resonance.
