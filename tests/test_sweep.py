@@ -70,10 +70,15 @@ def test_sigkill_then_resume_gives_the_same_table(root, tmp_path):
     (lambda s: s.replace("tuned.mL.upper, values: [0.3, 0.5]", "tuned.mL.upper, values: [0.3, -1]"),
      "case 2", "lower < upper"),
     (lambda s: s.replace("base: ", "base: nowhere/"), "base", "no such study config"),
+    (lambda s: s + "axes: [unclosed\n", "bad.yaml", "malformed YAML"),
+    (lambda s: s.replace("values: [2, 3]", "grid: {{from: 0, to: 3, scale: log}}"), "axes[1].grid.scale",
+     "log needs from and to > 0"),
+    (lambda s: s.replace("base: {base}", "base: broken.yaml"), "broken.yaml", "malformed YAML"),
 ])
 def test_bad_sweep_file(root, tmp_path, change, key, message):
     f = tmp_path / "bad.yaml"
-    f.write_text(change(SWEEP.format(base=root / "configs/modelA.yaml")))
+    (tmp_path / "broken.yaml").write_text("tuned: [unclosed\n")
+    f.write_text(change(SWEEP).format(base=root / "configs/modelA.yaml"))
     r = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", tmp_path / "o"], cwd=tmp_path,
                        capture_output=True, text=True)
     assert r.returncode == 2

@@ -168,8 +168,9 @@ ORIFICE_KEYS = ("low_speed_rate", "high_speed_rate", "changeover_velocity", "reb
 
 
 # ----------------------------------------------------------------------------- loading
-def load_study(path: str | Path) -> Study:
-    """Read and validate a study config; raise ConfigError on the first problem."""
+def read_yaml_file(path: str | Path) -> Any:
+    """A YAML file's contents; ConfigError naming the file if it is missing,
+    unreadable or malformed (study configs and sweep files)."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -178,13 +179,17 @@ def load_study(path: str | Path) -> Study:
     except OSError as err:
         raise ConfigError(path, "", f"cannot read ({err.strerror})") from None
     try:
-        raw = load_yaml(text)
+        return load_yaml(text)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(err, "problem", None) or "could not parse"
         raise ConfigError(path, "", f"malformed YAML{where}: {problem}") from None
-    return parse_study(raw, path)
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and validate a study config; raise ConfigError on the first problem."""
+    return parse_study(read_yaml_file(path), path)
 
 
 def parse_study(raw: Any, path: str | Path = "<config>") -> Study:

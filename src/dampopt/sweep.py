@@ -42,9 +42,8 @@ from typing import Any
 import numpy as np
 
 from .output import write_json
-from .study import ConfigError, _Reader, parse_study
+from .study import ConfigError, _Reader, parse_study, read_yaml_file
 from .tuned_values import load_params
-from .yamlio import load_yaml
 
 SWEEP_KEYS = ("sweep", "base", "mode", "params", "set", "axes", "samples", "seed")
 
@@ -69,25 +68,28 @@ def _merge(cfg: dict, overrides: dict) -> None:
             cfg[k] = v
 
 
+def _span(r: _Reader, raw: Any, key: str, extra: tuple[str, ...] = ()) -> tuple[dict, float, float, str]:
+    """An axis' {from, to, scale} (a grid's or a range's): the mapping, its ends and scale."""
+    g = r.mapping(raw, key, ("from", "to", "scale") + extra)
+    lo, hi = r.number(g.get("from"), f"{key}.from"), r.number(g.get("to"), f"{key}.to")
+    scale = r.choice(g.get("scale", "linear"), f"{key}.scale", ("linear", "log"))
+    if scale == "log" and not (lo > 0 and hi > 0):
+        raise r.fail(f"{key}.scale", "log needs from and to > 0")
+    return g, lo, hi, scale
+
+
 def load_sweep(path: str | Path) -> dict:
     """Read and validate a sweep file; returns name, mode, params spec, case configs."""
     path = Path(path)
     r = _Reader(path)
-    try:
-        raw = load_yaml(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(path, "", "no such file") from None
-    except Exception as err:  # yaml errors
-        raise ConfigError(path, "", f"malformed YAML ({getattr(err, 'problem', err)})") from None
-    spec = r.mapping(raw, "", SWEEP_KEYS)
+    spec = r.mapping(read_yaml_file(path), "", SWEEP_KEYS)
     for k in ("base", "axes"):
         if k not in spec:
             raise r.fail(k, "missing (required)")
     base_path = path.parent / str(spec["base"])
-    try:
-        base = load_yaml(base_path.read_text())
-    except FileNotFoundError:
-        raise r.fail("base", f"no such study config {base_path}") from None
+    if not base_path.is_file():
+        raise r.fail("base", f"no such study config {base_path}")
+    base = read_yaml_file(base_path)  # a malformed base is named by its own path
     mode = r.choice(spec.get("mode", "optimise"), "mode", ("optimise", "evaluate"))
     if not isinstance(spec["axes"], list) or not spec["axes"]:
         raise r.fail("axes", "expected a list of {key, values | grid}")
@@ -98,11 +100,7 @@ def load_sweep(path: str | Path) -> dict:
         if "key" not in ax or sum(k in ax for k in ("values", "grid", "range")) != 1:
             raise r.fail(key, "expected a key and exactly one of values, grid or range")
         if "range" in ax:
-            g = r.mapping(ax["range"], f"{key}.range", ("from", "to", "scale"))
-            lo, hi = r.number(g.get("from"), f"{key}.range.from"), r.number(g.get("to"), f"{key}.range.to")
-            scale = r.choice(g.get("scale", "linear"), f"{key}.range.scale", ("linear", "log"))
-            if scale == "log" and not (lo > 0 and hi > 0):
-                raise r.fail(f"{key}.range.scale", "log needs from and to > 0")
+            _, lo, hi, scale = _span(r, ax["range"], f"{key}.range")
             sampled.append((str(ax["key"]), lo, hi, scale))
             continue
         if "values" in ax:
@@ -110,10 +108,8 @@ def load_sweep(path: str | Path) -> dict:
                 raise r.fail(f"{key}.values", "expected a non-empty list")
             vals = ax["values"]
         else:
-            g = r.mapping(ax["grid"], f"{key}.grid", ("from", "to", "points", "scale"))
-            lo, hi = r.number(g.get("from"), f"{key}.grid.from"), r.number(g.get("to"), f"{key}.grid.to")
+            g, lo, hi, scale = _span(r, ax["grid"], f"{key}.grid", ("points",))
             n = r.integer(g.get("points", 5), f"{key}.grid.points", 2)
-            scale = r.choice(g.get("scale", "linear"), f"{key}.grid.scale", ("linear", "log"))
             vals = list(np.geomspace(lo, hi, n) if scale == "log" else np.linspace(lo, hi, n))
             vals = [float(v) for v in vals]
         axes.append((str(ax["key"]), vals))
@@ -221,7 +217,8 @@ def run_sweep(sweep: dict, out: Path, workers: int, quiet: bool = False,
     cluster at ``scheduler``); returns every row."""
     out.mkdir(parents=True, exist_ok=True)
     store = Store(out / "sweep.db")
-    todo = [c["id"] for c in sweep["cases"] if c["id"] not in store.done()]
+    finished = store.done()
+    todo = [c["id"] for c in sweep["cases"] if c["id"] not in finished]
     write_json(out / "sweep.json", {k: sweep[k] for k in ("name", "mode", "axes", "path", "base")}
                | {"cases": [{"id": c["id"], "label": c["label"]} for c in sweep["cases"]]})
     t0, done, failed = time.perf_counter(), len(sweep["cases"]) - len(todo), 0
