@@ -13,12 +13,13 @@ from __future__ import annotations
 
 import argparse
 import collections
+import sys
 import time
 
-from dampopt import load_study
+from dampopt import ConfigError, load_study
 from dampopt.multistart import default_workers, solve_starts
-from dampopt.runner import Grids, study_nlp
 from dampopt.problem import StudyFunctions
+from dampopt.runner import Grids, study_nlp
 
 
 def main() -> None:
@@ -27,9 +28,13 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=2, help="multistarts with seeds seed, seed+1, ...")
     ap.add_argument("--starts", type=int, default=None, help="starts per multistart (default: the config's)")
     args = ap.parse_args()
+    try:  # every config is valid before anything runs
+        studies = [load_study(path) for path in args.configs]
+    except ConfigError as err:
+        print(f"start_statuses: {err}", file=sys.stderr)
+        sys.exit(2)
     total: collections.Counter = collections.Counter()
-    for path in args.configs:
-        study = load_study(path)
+    for path, study in zip(args.configs, studies):
         nlp = study_nlp(StudyFunctions(study), Grids(study))
         statuses: collections.Counter = collections.Counter()
         bests = []
