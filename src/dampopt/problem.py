@@ -22,6 +22,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from . import kkt
 from .cplx import jw
 from .models import Baseline, Ports
 from .quarter_car import responses
@@ -188,9 +189,12 @@ class NLP:
     """
 
     def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, travel_hz: np.ndarray | None,
-                 baseline_peak: float, screen_iterations: int = 20, harshness_hz: np.ndarray | None = None):
+                 baseline_peak: float, screen_iterations: int = 20, harshness_hz: np.ndarray | None = None,
+                 linear_solver: str = "auto"):
         study = fns.study
         self.fns = fns
+        #: IPOPT's KKT solver (``kkt.LINEAR_SOLVERS``), resolved to ``arrow`` or ``mumps``
+        self.linear_solver = kkt.resolve(linear_solver)
         self.band_hz = np.asarray(band_hz)
         self.travel_hz = None if travel_hz is None else np.asarray(travel_hz)
         self.harshness_hz = None if harshness_hz is None else np.asarray(harshness_hz)
@@ -268,17 +272,13 @@ class NLP:
         self.merit = ca.Function("merit", [z], [peak_or_mean, ca.mmax(ca.vertcat(*excess))])
 
     # tol 1e-6: tighter tolerances make IPOPT stall in the degenerate optimum
-    # (several band peaks and bounds active) and report failure. MUMPS'
-    # scaling (MC64 permuting scaling + its own) is switched off: on these
-    # small, dense KKT systems it costs ~20 % of a solve and changes neither
-    # the optima nor the share of starts reaching them (benchmarks/). No
-    # iterative refinement of a step unless its residual asks for it (IPOPT
+    # (several band peaks and bounds active) and report failure. The linear
+    # solver's options are ``kkt.ipopt_options``. No iterative refinement of a step unless its residual asks for it (IPOPT
     # refines at least once by default): −9 % per iteration, +5 % iterations,
     # as many failed starts (Model B relaxed 3 against 1, external 1 and 1,
     # of 128 each).
     _OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
-                "error_on_fail": False, "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
-                "ipopt.min_refinement_steps": 0}
+                "error_on_fail": False, "ipopt.min_refinement_steps": 0}
 
     #: multistart stages: screening (a short cold run), its resumption (a
     #: short warm one), and the solve to the end (cold, or warm from screening)
@@ -310,7 +310,8 @@ class NLP:
                                 "ipopt.warm_start_bound_push": push, "ipopt.warm_start_mult_bound_push": push,
                                 "ipopt.warm_start_slack_bound_push": push})
             self._solvers[key] = ca.nlpsol(f"{stage}_{'warm' if warm else 'cold'}", "ipopt", self._nlp,
-                                           {**self._OPTIONS, **options})
+                                           {**self._OPTIONS, **kkt.ipopt_options(self.linear_solver),
+                                            **options})
         return self._solvers[key]
 
     @cached_property
@@ -323,7 +324,7 @@ class NLP:
         def half(f: np.ndarray | None) -> np.ndarray | None:
             return None if f is None else np.unique(np.append(f[::2], f[-1]))
         return NLP(self.fns, self.band_hz, half(self.travel_hz), self.baseline_peak,
-                   self.screen_iterations, half(self.harshness_hz))
+                   self.screen_iterations, half(self.harshness_hz), self.linear_solver)
 
     def shared_rows(self, other: "NLP") -> np.ndarray:
         """For each constraint row of ``other`` (an NLP on a subset of this

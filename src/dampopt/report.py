@@ -10,6 +10,7 @@ from importlib import metadata
 import casadi
 import numpy as np
 
+from . import kkt
 from .multistart import StartRecord
 from .runner import Outcome
 from .models import Baseline
@@ -25,7 +26,8 @@ def versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             return "not installed"
     return {"dampopt": ver("dampopt"), "casadi": casadi.__version__, "numpy": np.__version__,
-            "python": sys.version.split()[0], "platform": platform.platform()}
+            "python": sys.version.split()[0], "platform": platform.platform(),
+            "ipopt_linear_solver": kkt.resolve()}
 
 
 def result_dict(o: Outcome) -> dict:

@@ -1,0 +1,385 @@
+/* A symmetric indefinite solver for IPOPT's KKT systems of small, dense-
+ * column NLPs, behind the HSL MA27 interface that IPOPT loads at run time
+ * (options linear_solver=ma27, hsllib=<this library>).
+ *
+ * Why: dampopt's NLPs have a handful of variables and one row per frequency,
+ * so IPOPT's augmented system is an "arrowhead": every constraint's
+ * multiplier y_i and slack s_i couple only to each other and to the few
+ * variables. MUMPS spends ~70 us per factorization on its general machinery
+ * for a system whose arithmetic is ~10 k flops.
+ *
+ * How: the high-degree nodes (the variables) form a dense set D; removing
+ * them splits the graph into small connected components (here {s_i, y_i}).
+ * Each component block A_cc is factorized densely (Bunch-Kaufman LDL^T),
+ * F_c = A_cc^-1 A_cD is formed, and the Schur complement
+ * S = A_DD - sum_c A_Dc F_c is factorized densely too. The inertia is the sum
+ * of the blocks' inertias (Haynsworth), which IPOPT's inertia correction
+ * needs. Any structure works; one without small components ends up dense.
+ *
+ * State lives only in the caller's arrays, as with MA27: IKEEP (3N ints) holds
+ * the partition from the analysis (ma27ad); IW and A (after the matrix
+ * values) hold the factors for the solves (ma27cd).
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define COMPONENT_MAX 32 /* a larger component moves its highest-degree nodes to D */
+#define DENSE_MAX 400    /* beyond this many dense nodes, factorize all of A densely */
+#define HEADER 4         /* IW: n, components, dense nodes, first factor entry in A */
+
+static const double BK_ALPHA = 0.6403882032022076; /* (1 + sqrt(17)) / 8 */
+
+/* ---- dense Bunch-Kaufman LDL^T, full storage, row-major, lower triangle used ---- */
+
+/* Factorize the k x k symmetric matrix a in place (L below the diagonal, D on it
+ * and in the 2x2 blocks' sub-diagonal); ipiv as LAPACK's dsytf2 (0-based; a 2x2
+ * pivot is stored as -(p+1) in both of its rows). Counts negative and zero
+ * eigenvalues of D; a pivot is zero only when exactly zero, as MA27's default
+ * (a relative threshold flags the well-defined small pivots of a Schur
+ * complement with barrier terms of 1e10 as singular). */
+static void bk_factor(double *a, int k, int *ipiv, int *neg, int *zero)
+{
+#define A(i, j) a[(i) * k + (j)]
+    int j = 0;
+    while (j < k) {
+        int step = 1, p = j;
+        double ajj = fabs(A(j, j)), colmax = 0.0;
+        int imax = j;
+        for (int i = j + 1; i < k; i++)
+            if (fabs(A(i, j)) > colmax) { colmax = fabs(A(i, j)); imax = i; }
+        if (fmax(ajj, colmax) == 0.0) { /* a zero column: a zero pivot */
+            ipiv[j] = j;
+            A(j, j) = 0.0;
+            (*zero)++;
+            j++;
+            continue;
+        }
+        if (ajj < BK_ALPHA * colmax) {
+            double rowmax = 0.0;
+            for (int c = j; c < imax; c++) rowmax = fmax(rowmax, fabs(A(imax, c)));
+            for (int r = imax + 1; r < k; r++) rowmax = fmax(rowmax, fabs(A(r, imax)));
+            if (ajj * rowmax >= BK_ALPHA * colmax * colmax) p = j;
+            else if (fabs(A(imax, imax)) >= BK_ALPHA * rowmax) p = imax;
+            else { p = imax; step = 2; }
+        }
+        int kk = j + step - 1; /* the row that p is swapped into */
+        if (p != kk) {         /* symmetric interchange of kk and p in the trailing lower triangle */
+            for (int r = p + 1; r < k; r++) { double t = A(r, kk); A(r, kk) = A(r, p); A(r, p) = t; }
+            for (int c = kk + 1; c < p; c++) { double t = A(c, kk); A(c, kk) = A(p, c); A(p, c) = t; }
+            double t = A(kk, kk); A(kk, kk) = A(p, p); A(p, p) = t;
+            if (step == 2) { t = A(kk, j); A(kk, j) = A(p, j); A(p, j) = t; }
+        }
+        if (step == 1) {
+            double d = A(j, j);
+            if (d == 0.0) { (*zero)++; ipiv[j] = p; j++; continue; }
+            if (d < 0) (*neg)++;
+            for (int r = j + 1; r < k; r++) {
+                double l = A(r, j) / d;
+                for (int c = j + 1; c <= r; c++) A(r, c) -= l * A(c, j);
+                /* A(c, j) for c < r is still the unscaled column here: scale after the row loop */
+            }
+            for (int r = j + 1; r < k; r++) A(r, j) /= d;
+            ipiv[j] = p;
+        } else {
+            double d11 = A(j, j), d21 = A(j + 1, j), d22 = A(j + 1, j + 1);
+            double det = d11 * d22 - d21 * d21;
+            if (det < 0) (*neg)++;
+            else if (d11 + d22 < 0) (*neg) += 2;
+            if (det == 0.0) (*zero)++;
+            for (int r = j + 2; r < k; r++) {
+                /* [l1 l2] = [a_r,j a_r,j+1] D^-1 */
+                double x1 = A(r, j), x2 = A(r, j + 1);
+                double l1 = (d22 * x1 - d21 * x2) / det, l2 = (d11 * x2 - d21 * x1) / det;
+                for (int c = j + 2; c <= r; c++) A(r, c) -= l1 * A(c, j) + l2 * A(c, j + 1);
+            }
+            for (int r = j + 2; r < k; r++) {
+                double x1 = A(r, j), x2 = A(r, j + 1);
+                A(r, j) = (d22 * x1 - d21 * x2) / det;
+                A(r, j + 1) = (d11 * x2 - d21 * x1) / det;
+            }
+            ipiv[j] = ipiv[j + 1] = -(p + 1);
+        }
+        j += step;
+    }
+#undef A
+}
+
+/* Solve (P L D L^T P^T) x = b in place for one right-hand side with stride 1. */
+static void bk_solve(const double *a, int k, const int *ipiv, double *b)
+{
+#define A(i, j) a[(i) * k + (j)]
+    /* forward: apply the interchanges and L, in factorization order */
+    for (int j = 0; j < k;) {
+        if (ipiv[j] >= 0) {
+            int p = ipiv[j];
+            if (p != j) { double t = b[j]; b[j] = b[p]; b[p] = t; }
+            for (int r = j + 1; r < k; r++) b[r] -= A(r, j) * b[j];
+            j++;
+        } else {
+            int p = -ipiv[j] - 1;
+            if (p != j + 1) { double t = b[j + 1]; b[j + 1] = b[p]; b[p] = t; }
+            for (int r = j + 2; r < k; r++) b[r] -= A(r, j) * b[j] + A(r, j + 1) * b[j + 1];
+            j += 2;
+        }
+    }
+    /* D */
+    for (int j = 0; j < k;) {
+        if (ipiv[j] >= 0) {
+            b[j] = A(j, j) != 0.0 ? b[j] / A(j, j) : 0.0;
+            j++;
+        } else {
+            double d11 = A(j, j), d21 = A(j + 1, j), d22 = A(j + 1, j + 1), det = d11 * d22 - d21 * d21;
+            double x1 = b[j], x2 = b[j + 1];
+            b[j] = (d22 * x1 - d21 * x2) / det;
+            b[j + 1] = (d11 * x2 - d21 * x1) / det;
+            j += 2;
+        }
+    }
+    /* backward: L^T and the interchanges in reverse order */
+    for (int j = k - 1; j >= 0;) {
+        if (ipiv[j] >= 0) {
+            for (int r = j + 1; r < k; r++) b[j] -= A(r, j) * b[r];
+            int p = ipiv[j];
+            if (p != j) { double t = b[j]; b[j] = b[p]; b[p] = t; }
+            j--;
+        } else { /* rows j-1, j form the block */
+            int j0 = j - 1;
+            for (int r = j + 1; r < k; r++) {
+                b[j0] -= A(r, j0) * b[r];
+                b[j] -= A(r, j) * b[r];
+            }
+            int p = -ipiv[j] - 1;
+            if (p != j) { double t = b[j]; b[j] = b[p]; b[p] = t; }
+            j -= 2;
+        }
+    }
+#undef A
+}
+
+/* ---- the partition (analysis) ---- */
+
+static int uf_find(int *parent, int i)
+{
+    while (parent[i] != i) { parent[i] = parent[parent[i]]; i = parent[i]; }
+    return i;
+}
+
+/* comp[i]: component of node i (0..nc-1) or -1 for a dense node; local[i]: its
+ * index in its component or in D. Returns nc; *nd gets |D|. */
+static int partition(int n, int nz, const int *irn, const int *icn, int *comp, int *local, int *nd_out)
+{
+    int *degree = calloc((size_t)n, sizeof(int)), *parent = malloc((size_t)n * sizeof(int));
+    int *size = malloc((size_t)n * sizeof(int));
+    int nd = 0, nc = 0;
+    for (int e = 0; e < nz; e++)
+        if (irn[e] != icn[e]) { degree[irn[e] - 1]++; degree[icn[e] - 1]++; }
+    for (int i = 0; i < n; i++) comp[i] = 0; /* 0: sparse, -1: dense */
+    for (;;) {
+        for (int i = 0; i < n; i++) { parent[i] = i; size[i] = 0; }
+        for (int e = 0; e < nz; e++) {
+            int i = irn[e] - 1, j = icn[e] - 1;
+            if (i == j || comp[i] < 0 || comp[j] < 0) continue;
+            int ri = uf_find(parent, i), rj = uf_find(parent, j);
+            if (ri != rj) parent[ri] = rj;
+        }
+        int biggest = 0;
+        for (int i = 0; i < n; i++)
+            if (comp[i] >= 0) { int r = uf_find(parent, i); if (++size[r] > biggest) biggest = size[r]; }
+        if (biggest <= COMPONENT_MAX) break;
+        /* move the highest-degree nodes of oversized components to D */
+        int top = 0;
+        for (int i = 0; i < n; i++)
+            if (comp[i] >= 0 && size[uf_find(parent, i)] > COMPONENT_MAX && degree[i] > top) top = degree[i];
+        for (int i = 0; i < n; i++)
+            if (comp[i] >= 0 && size[uf_find(parent, i)] > COMPONENT_MAX && 2 * degree[i] >= top) {
+                comp[i] = -1;
+                nd++;
+            }
+        if (nd > DENSE_MAX) { /* no useful structure: all of A dense */
+            for (int i = 0; i < n; i++) comp[i] = -1;
+            nd = n;
+            break;
+        }
+    }
+    /* number the components and the nodes within them */
+    for (int i = 0; i < n; i++) size[i] = -1; /* root -> component id */
+    int *count = calloc((size_t)n + 1, sizeof(int));
+    int dense = 0;
+    for (int i = 0; i < n; i++) {
+        if (comp[i] < 0) { local[i] = dense++; continue; }
+        int r = uf_find(parent, i);
+        if (size[r] < 0) size[r] = nc++;
+        comp[i] = size[r];
+        local[i] = count[comp[i]]++;
+    }
+    free(count); free(size); free(parent); free(degree);
+    *nd_out = nd;
+    return nc;
+}
+
+/* ---- factor layout ---- */
+
+typedef struct {
+    int n, nc, nd, base;
+    const int *start;  /* component c's nodes are order[start[c] .. start[c+1]) */
+    const int *order;  /* node (0-based) at each position; dense nodes last */
+    int *ipiv;         /* per position */
+} Layout;
+
+static size_t factor_doubles(const int *start, int nc, int nd)
+{
+    size_t total = (size_t)nd * nd;
+    for (int c = 0; c < nc; c++) {
+        size_t k = (size_t)(start[c + 1] - start[c]);
+        total += k * k + k * (size_t)nd;
+    }
+    return total;
+}
+
+/* ---- the MA27 entry points ---- */
+
+void ma27id_(int *icntl, double *cntl)
+{
+    memset(icntl, 0, 30 * sizeof(int));
+    memset(cntl, 0, 5 * sizeof(double));
+    cntl[0] = 0.1;
+}
+
+void ma27ad_(int *N, int *NZ, const int *irn, const int *icn, int *iw, int *liw, int *ikeep, int *iw1,
+             int *nsteps, int *iflag, int *icntl, double *cntl, int *info, double *ops)
+{
+    (void)iw; (void)liw; (void)iw1; (void)icntl; (void)cntl; (void)iflag;
+    int n = *N, nz = *NZ;
+    memset(info, 0, 20 * sizeof(int));
+    for (int e = 0; e < nz; e++)
+        if (irn[e] < 1 || irn[e] > n || icn[e] < 1 || icn[e] > n) { info[0] = -1; info[1] = e + 1; return; }
+    int nd = 0, nc = partition(n, nz, irn, icn, ikeep, ikeep + n, &nd);
+    ikeep[2 * n] = nc;
+    int *start = calloc((size_t)nc + 1, sizeof(int));
+    for (int i = 0; i < n; i++) if (ikeep[i] >= 0) start[ikeep[i] + 1]++;
+    double flops = (double)nd * nd * nd / 3;
+    for (int c = 0; c < nc; c++) {
+        double k = start[c + 1];
+        flops += k * k * k / 3 + k * k * nd + k * (double)nd * nd;
+        start[c + 1] += start[c];
+    }
+    size_t doubles = factor_doubles(start, nc, nd);
+    free(start);
+    info[4] = (int)((size_t)nz + doubles + 1);            /* LA needed */
+    info[5] = HEADER + (nc + 1) + 2 * n + 1;              /* LIW needed */
+    *nsteps = 1;
+    *ops = flops;
+}
+
+void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double *a, int *la, int *iw, int *liw, int *ikeep,
+             int *nsteps, int *maxfrt, int *iw1, int *icntl, double *cntl, int *info)
+{
+    (void)nsteps; (void)iw1; (void)icntl; (void)cntl;
+    int n = *N, nz = *NZ, nc = ikeep[2 * n];
+    const int *comp = ikeep, *local = ikeep + n;
+    memset(info, 0, 20 * sizeof(int));
+    int need_iw = HEADER + (nc + 1) + 2 * n + 1;
+    if (*liw < need_iw) { info[0] = -3; info[1] = need_iw; return; }
+    int *start = iw + HEADER, *order = start + nc + 1, *ipiv = order + n;
+    int nd = 0;
+    memset(start, 0, (size_t)(nc + 1) * sizeof(int));
+    for (int i = 0; i < n; i++) { if (comp[i] >= 0) start[comp[i] + 1]++; else nd++; }
+    for (int c = 0; c < nc; c++) start[c + 1] += start[c];
+    for (int i = 0; i < n; i++) order[comp[i] >= 0 ? start[comp[i]] + local[i] : start[nc] + local[i]] = i;
+    size_t need_a = (size_t)nz + factor_doubles(start, nc, nd) + 1;
+    if ((size_t)*la < need_a) { info[0] = -4; info[1] = (int)need_a; return; }
+    iw[0] = n; iw[1] = nc; iw[2] = nd; iw[3] = nz;
+    double *f = a + nz;
+    memset(f, 0, factor_doubles(start, nc, nd) * sizeof(double));
+    /* block offsets: component c's A_cc at off[c], its F_c (k x nd) after it; S last */
+    size_t *off = malloc((size_t)(nc + 1) * sizeof(size_t));
+    off[0] = 0;
+    for (int c = 0; c < nc; c++) {
+        size_t k = (size_t)(start[c + 1] - start[c]);
+        off[c + 1] = off[c] + k * k + k * (size_t)nd;
+    }
+    double *S = f + off[nc];
+    for (int e = 0; e < nz; e++) {
+        int i = irn[e] - 1, j = icn[e] - 1;
+        double v = a[e];
+        int ci = comp[i], cj = comp[j], li = local[i], lj = local[j];
+        if (ci >= 0 && cj >= 0) {
+            int k = start[ci + 1] - start[ci];
+            double *B = f + off[ci];
+            B[li * k + lj] += v;
+            if (li != lj) B[lj * k + li] += v;
+        } else if (ci >= 0) {
+            int k = start[ci + 1] - start[ci];
+            f[off[ci] + (size_t)k * k + (size_t)li * nd + lj] += v;
+        } else if (cj >= 0) {
+            int k = start[cj + 1] - start[cj];
+            f[off[cj] + (size_t)k * k + (size_t)lj * nd + li] += v;
+        } else {
+            S[li * nd + lj] += v;
+            if (li != lj) S[lj * nd + li] += v;
+        }
+    }
+    int neg = 0, zero = 0, kmax = 1;
+    double *C = malloc(((size_t)COMPONENT_MAX * (nd > 0 ? nd : 1)) * sizeof(double));
+    double *col = malloc(((size_t)COMPONENT_MAX + 1) * sizeof(double));
+    for (int c = 0; c < nc; c++) {
+        int k = start[c + 1] - start[c];
+        if (k > kmax) kmax = k;
+        double *B = f + off[c], *F = B + (size_t)k * k;
+        bk_factor(B, k, ipiv + start[c], &neg, &zero);
+        if (!nd) continue;
+        memcpy(C, F, (size_t)k * nd * sizeof(double));
+        for (int d = 0; d < nd; d++) { /* F = A_cc^-1 C, column by column */
+            for (int r = 0; r < k; r++) col[r] = C[r * nd + d];
+            bk_solve(B, k, ipiv + start[c], col);
+            for (int r = 0; r < k; r++) F[r * nd + d] = col[r];
+        }
+        for (int r = 0; r < k; r++) /* S -= C^T F (lower triangle) */
+            for (int p = 0; p < nd; p++) {
+                double cp = C[r * nd + p];
+                if (cp == 0.0) continue;
+                for (int q = 0; q <= p; q++) S[p * nd + q] -= cp * F[r * nd + q];
+            }
+    }
+    if (nd) bk_factor(S, nd, ipiv + start[nc], &neg, &zero);
+    free(C); free(col); free(off);
+    info[14] = neg;
+    if (zero) { info[0] = 3; info[1] = n - zero; }
+    info[8] = (int)need_a;
+    info[9] = need_iw;
+    *maxfrt = n > kmax ? n : kmax;
+}
+
+void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *w, int *maxfrt, double *rhs, int *iw1,
+             int *nsteps, int *icntl, int *info)
+{
+    (void)N; (void)la; (void)liw; (void)maxfrt; (void)iw1; (void)nsteps; (void)icntl;
+    int n = iw[0], nc = iw[1], nd = iw[2];
+    const int *start = iw + HEADER, *order = start + nc + 1, *ipiv = order + n;
+    const double *f = a + iw[3];
+    memset(info, 0, 20 * sizeof(int));
+    for (int q = 0; q < n; q++) w[q] = rhs[order[q]]; /* permuted copy: components, then D */
+    double *wd = w + start[nc];
+    size_t at = 0;
+    for (int c = 0; c < nc; c++) { /* b_D -= F_c^T b_c, then w_c = A_cc^-1 b_c */
+        int k = start[c + 1] - start[c];
+        double *wc = w + start[c];
+        const double *B = f + at, *F = B + (size_t)k * k;
+        for (int r = 0; r < k; r++)
+            for (int d = 0; d < nd; d++) wd[d] -= F[r * nd + d] * wc[r];
+        bk_solve(B, k, ipiv + start[c], wc);
+        at += (size_t)k * k + (size_t)k * nd;
+    }
+    if (nd) bk_solve(f + at, nd, ipiv + start[nc], wd);
+    at = 0;
+    for (int c = 0; c < nc; c++) { /* u_c = w_c - F_c u_D */
+        int k = start[c + 1] - start[c];
+        double *wc = w + start[c];
+        const double *F = f + at + (size_t)k * k;
+        for (int r = 0; r < k; r++)
+            for (int d = 0; d < nd; d++) wc[r] -= F[r * nd + d] * wd[d];
+        at += (size_t)k * k + (size_t)k * nd;
+    }
+    for (int q = 0; q < n; q++) rhs[order[q]] = w[q];
+}
