@@ -1,12 +1,13 @@
 """How starts end: IPOPT's return statuses and the best optimum per seed.
 
-    python benchmarks/start_statuses.py CONFIG [CONFIG ...] [--seeds 2] [--starts 32]
+    python benchmarks/start_statuses.py CONFIG [CONFIG ...] [--seeds 2] [--starts 32] [--linear-solver mumps]
 
 For each study, the multistart as ``dampopt run`` runs it (all cores) for
 seeds seed, seed+1, …: the count of each IPOPT status over all final starts,
 the best feasible optimum of each seed and the wall time. Run it from a
 checkout of another commit (its own ``src`` first on ``PYTHONPATH``) to
-compare versions on the same studies.
+compare versions on the same studies, or with ``--linear-solver`` to compare
+IPOPT's KKT solvers (``dampopt.kkt``).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import collections
 import sys
 import time
 
-from dampopt import ConfigError, load_study
+from dampopt import ConfigError, kkt, load_study
 from dampopt.multistart import default_workers, solve_starts
 from dampopt.problem import StudyFunctions
 from dampopt.runner import Grids, study_nlp
@@ -27,6 +28,7 @@ def main() -> None:
     ap.add_argument("configs", nargs="+")
     ap.add_argument("--seeds", type=int, default=2, help="multistarts with seeds seed, seed+1, ...")
     ap.add_argument("--starts", type=int, default=None, help="starts per multistart (default: the config's)")
+    ap.add_argument("--linear-solver", choices=kkt.LINEAR_SOLVERS, default="auto", help="IPOPT's KKT solver")
     args = ap.parse_args()
     try:  # every config is valid before anything runs
         studies = [load_study(path) for path in args.configs]
@@ -35,7 +37,7 @@ def main() -> None:
         sys.exit(2)
     total: collections.Counter = collections.Counter()
     for path, study in zip(args.configs, studies):
-        nlp = study_nlp(StudyFunctions(study), Grids(study))
+        nlp = study_nlp(StudyFunctions(study), Grids(study), args.linear_solver)
         statuses: collections.Counter = collections.Counter()
         bests = []
         t0 = time.perf_counter()
