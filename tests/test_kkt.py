@@ -126,3 +126,11 @@ def test_ipopt_same_optimum_with_either_solver():
 def test_unknown_linear_solver():
     with pytest.raises(ValueError, match="expected one of"):
         kkt.resolve("ma57")
+
+
+def test_mumps_where_the_library_was_not_built(monkeypatch):
+    monkeypatch.setattr(kkt, "library", lambda: None)
+    assert kkt.resolve() == "mumps"
+    assert kkt.ipopt_options()["ipopt.linear_solver"] == "mumps"
+    with pytest.raises(RuntimeError, match="was not built"):
+        kkt.resolve("arrow")
