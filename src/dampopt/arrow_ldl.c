@@ -14,7 +14,13 @@
  * F_c = A_cc^-1 A_cD is formed, and the Schur complement
  * S = A_DD - sum_c A_Dc F_c is factorized densely too. The inertia is the sum
  * of the blocks' inertias (Haynsworth), which IPOPT's inertia correction
- * needs. Any structure works; one without small components ends up dense.
+ * needs. A component whose block is singular, or whose elimination would
+ * grow entries beyond 1/u (|F_c| > 1/CNTL(1), MA27's pivot threshold u), is
+ * not eliminated first but delayed into S with its coupling to D, as a
+ * sparse solver delays a pivot: an equality multiplier's zero diagonal, or a
+ * strongly active row (slack term ~1e10), is then pivoted together with the
+ * variables. Any structure works; one without small components ends up
+ * dense (sized for a few hundred dense nodes, not thousands).
  *
  * State lives only in the caller's arrays, as with MA27: IKEEP (3N ints) holds
  * the partition from the analysis (ma27ad); IW and A (after the matrix
@@ -26,7 +32,7 @@
 
 #define COMPONENT_MAX 32 /* a larger component moves its highest-degree nodes to D */
 #define DENSE_MAX 400    /* beyond this many dense nodes, factorize all of A densely */
-#define HEADER 4         /* IW: n, components, dense nodes, first factor entry in A */
+#define HEADER 5         /* IW: n, components, dense nodes, first factor entry in A, order of S */
 
 static const double BK_ALPHA = 0.6403882032022076; /* (1 + sqrt(17)) / 8 */
 
@@ -40,7 +46,7 @@ static const double BK_ALPHA = 0.6403882032022076; /* (1 + sqrt(17)) / 8 */
  * complement with barrier terms of 1e10 as singular). */
 static void bk_factor(double *a, int k, int *ipiv, int *neg, int *zero)
 {
-#define A(i, j) a[(i) * k + (j)]
+#define A(i, j) a[(size_t)(i) * k + (j)]
     int j = 0;
     while (j < k) {
         int step = 1, p = j;
@@ -108,7 +114,7 @@ static void bk_factor(double *a, int k, int *ipiv, int *neg, int *zero)
 /* Solve (P L D L^T P^T) x = b in place for one right-hand side with stride 1. */
 static void bk_solve(const double *a, int k, const int *ipiv, double *b)
 {
-#define A(i, j) a[(i) * k + (j)]
+#define A(i, j) a[(size_t)(i) * k + (j)]
     /* forward: apply the interchanges and L, in factorization order */
     for (int j = 0; j < k;) {
         if (ipiv[j] >= 0) {
@@ -218,24 +224,24 @@ static int partition(int n, int nz, const int *irn, const int *icn, int *comp, i
     return nc;
 }
 
-/* ---- factor layout ---- */
+/* ---- factor layout ----
+ * A (after the NZ values): a slot per component, k*k (A_cc's factor) then
+ * k*nd (F_c), unused by a delayed component; then S (ns x ns, ns = nd + the
+ * delayed components' nodes). IW: the header, component starts (nc + 1), the
+ * node at each position (n: components in order, then D), a delayed flag per
+ * component (nc), pivots (n for the components' positions, then ns for S). */
 
-typedef struct {
-    int n, nc, nd, base;
-    const int *start;  /* component c's nodes are order[start[c] .. start[c+1]) */
-    const int *order;  /* node (0-based) at each position; dense nodes last */
-    int *ipiv;         /* per position */
-} Layout;
-
-static size_t factor_doubles(const int *start, int nc, int nd)
+static size_t component_doubles(const int *start, int nc, int nd)
 {
-    size_t total = (size_t)nd * nd;
+    size_t total = 0;
     for (int c = 0; c < nc; c++) {
         size_t k = (size_t)(start[c + 1] - start[c]);
         total += k * k + k * (size_t)nd;
     }
     return total;
 }
+
+static int iw_needed(int n, int nc) { return HEADER + (nc + 1) + n + nc + 2 * n + 1; }
 
 /* ---- the MA27 entry points ---- */
 
@@ -252,6 +258,9 @@ void ma27ad_(int *N, int *NZ, const int *irn, const int *icn, int *iw, int *liw,
     (void)iw; (void)liw; (void)iw1; (void)icntl; (void)cntl; (void)iflag;
     int n = *N, nz = *NZ;
     memset(info, 0, 20 * sizeof(int));
+    *nsteps = 1;
+    *ops = 0.0;
+    if (n <= 0) { info[4] = nz + 1; info[5] = HEADER + 2; return; }
     for (int e = 0; e < nz; e++)
         if (irn[e] < 1 || irn[e] > n || icn[e] < 1 || icn[e] > n) { info[0] = -1; info[1] = e + 1; return; }
     int nd = 0, nc = partition(n, nz, irn, icn, ikeep, ikeep + n, &nd);
@@ -264,42 +273,49 @@ void ma27ad_(int *N, int *NZ, const int *irn, const int *icn, int *iw, int *liw,
         flops += k * k * k / 3 + k * k * nd + k * (double)nd * nd;
         start[c + 1] += start[c];
     }
-    size_t doubles = factor_doubles(start, nc, nd);
+    /* room for S with some delayed nodes; ma27bd asks for more (INFO(1) = -4) if a factorization needs it */
+    size_t ns = (size_t)nd + (size_t)(n - nd < 2 * nd + 16 ? n - nd : 2 * nd + 16);
+    double la = (double)nz + (double)component_doubles(start, nc, nd) + (double)ns * ns + 1;
     free(start);
-    info[4] = (int)((size_t)nz + doubles + 1);            /* LA needed */
-    info[5] = HEADER + (nc + 1) + 2 * n + 1;              /* LIW needed */
-    *nsteps = 1;
+    if (la > 2147483647.0) { info[0] = -1; info[1] = n; return; } /* beyond an int LA: not this solver's kind */
+    info[4] = (int)la;
+    info[5] = iw_needed(n, nc);
     *ops = flops;
 }
 
 void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double *a, int *la, int *iw, int *liw, int *ikeep,
              int *nsteps, int *maxfrt, int *iw1, int *icntl, double *cntl, int *info)
 {
-    (void)nsteps; (void)iw1; (void)icntl; (void)cntl;
-    int n = *N, nz = *NZ, nc = ikeep[2 * n];
-    const int *comp = ikeep, *local = ikeep + n;
+    (void)nsteps; (void)iw1; (void)icntl;
+    int n = *N, nz = *NZ;
     memset(info, 0, 20 * sizeof(int));
-    int need_iw = HEADER + (nc + 1) + 2 * n + 1;
+    *maxfrt = 2 * (n > 0 ? n : 1);
+    if (n <= 0) { iw[0] = 0; return; }
+    int nc = ikeep[2 * n];
+    const int *comp = ikeep, *local = ikeep + n;
+    for (int e = 0; e < nz; e++)
+        if (!isfinite(a[e])) { info[0] = -1; info[1] = e + 1; return; }
+    int need_iw = iw_needed(n, nc);
     if (*liw < need_iw) { info[0] = -3; info[1] = need_iw; return; }
-    int *start = iw + HEADER, *order = start + nc + 1, *ipiv = order + n;
+    int *start = iw + HEADER, *order = start + nc + 1, *delayed = order + n, *ipiv = delayed + nc;
     int nd = 0;
     memset(start, 0, (size_t)(nc + 1) * sizeof(int));
     for (int i = 0; i < n; i++) { if (comp[i] >= 0) start[comp[i] + 1]++; else nd++; }
     for (int c = 0; c < nc; c++) start[c + 1] += start[c];
     for (int i = 0; i < n; i++) order[comp[i] >= 0 ? start[comp[i]] + local[i] : start[nc] + local[i]] = i;
-    size_t need_a = (size_t)nz + factor_doubles(start, nc, nd) + 1;
-    if ((size_t)*la < need_a) { info[0] = -4; info[1] = (int)need_a; return; }
-    iw[0] = n; iw[1] = nc; iw[2] = nd; iw[3] = nz;
+    size_t slots = component_doubles(start, nc, nd);
+    if ((size_t)*la < (size_t)nz + slots + (size_t)nd * nd + 1) {
+        info[0] = -4; info[1] = (int)((size_t)nz + slots + (size_t)nd * nd + 1); return;
+    }
     double *f = a + nz;
-    memset(f, 0, factor_doubles(start, nc, nd) * sizeof(double));
-    /* block offsets: component c's A_cc at off[c], its F_c (k x nd) after it; S last */
+    memset(f, 0, slots * sizeof(double));
     size_t *off = malloc((size_t)(nc + 1) * sizeof(size_t));
     off[0] = 0;
     for (int c = 0; c < nc; c++) {
         size_t k = (size_t)(start[c + 1] - start[c]);
         off[c + 1] = off[c] + k * k + k * (size_t)nd;
     }
-    double *S = f + off[nc];
+    double *Sd = calloc((size_t)nd * nd + 1, sizeof(double)); /* A_DD minus the eliminated components */
     for (int e = 0; e < nz; e++) {
         int i = irn[e] - 1, j = icn[e] - 1;
         double v = a[e];
@@ -316,70 +332,117 @@ void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double *a, int *la
             int k = start[cj + 1] - start[cj];
             f[off[cj] + (size_t)k * k + (size_t)lj * nd + li] += v;
         } else {
-            S[li * nd + lj] += v;
-            if (li != lj) S[lj * nd + li] += v;
+            Sd[(size_t)li * nd + lj] += v;
+            if (li != lj) Sd[(size_t)lj * nd + li] += v;
         }
     }
-    int neg = 0, zero = 0, kmax = 1;
+    double u = cntl[0] > 0.0 ? fmin(cntl[0], 0.5) : 0.0;
+    int neg = 0, zero = 0, kdel = 0;
+    double *Bsave = malloc((size_t)COMPONENT_MAX * COMPONENT_MAX * sizeof(double));
     double *C = malloc(((size_t)COMPONENT_MAX * (nd > 0 ? nd : 1)) * sizeof(double));
     double *col = malloc(((size_t)COMPONENT_MAX + 1) * sizeof(double));
     for (int c = 0; c < nc; c++) {
-        int k = start[c + 1] - start[c];
-        if (k > kmax) kmax = k;
-        double *B = f + off[c], *F = B + (size_t)k * k;
-        bk_factor(B, k, ipiv + start[c], &neg, &zero);
-        if (!nd) continue;
+        int k = start[c + 1] - start[c], cneg = 0, czero = 0;
+        double *B = f + off[c], *F = B + (size_t)k * k, fmaxabs = 0.0;
+        memcpy(Bsave, B, (size_t)k * k * sizeof(double));
         memcpy(C, F, (size_t)k * nd * sizeof(double));
-        for (int d = 0; d < nd; d++) { /* F = A_cc^-1 C, column by column */
-            for (int r = 0; r < k; r++) col[r] = C[r * nd + d];
-            bk_solve(B, k, ipiv + start[c], col);
-            for (int r = 0; r < k; r++) F[r * nd + d] = col[r];
+        bk_factor(B, k, ipiv + start[c], &cneg, &czero);
+        if (!czero)
+            for (int d = 0; d < nd; d++) { /* F = A_cc^-1 C, column by column */
+                for (int r = 0; r < k; r++) col[r] = C[r * nd + d];
+                bk_solve(B, k, ipiv + start[c], col);
+                for (int r = 0; r < k; r++) { F[r * nd + d] = col[r]; fmaxabs = fmax(fmaxabs, fabs(col[r])); }
+            }
+        delayed[c] = czero > 0 || (u > 0.0 && fmaxabs * u > 1.0);
+        if (delayed[c]) { /* keep A_cc and A_cD as given, for S */
+            memcpy(B, Bsave, (size_t)k * k * sizeof(double));
+            memcpy(F, C, (size_t)k * nd * sizeof(double));
+            kdel += k;
+            continue;
         }
-        for (int r = 0; r < k; r++) /* S -= C^T F (lower triangle) */
+        neg += cneg;
+        for (int r = 0; r < k; r++) /* Sd -= C^T F (lower triangle) */
             for (int p = 0; p < nd; p++) {
                 double cp = C[r * nd + p];
                 if (cp == 0.0) continue;
-                for (int q = 0; q <= p; q++) S[p * nd + q] -= cp * F[r * nd + q];
+                for (int q = 0; q <= p; q++) Sd[(size_t)p * nd + q] -= cp * F[r * nd + q];
             }
     }
-    if (nd) bk_factor(S, nd, ipiv + start[nc], &neg, &zero);
-    free(C); free(col); free(off);
+    int ns = nd + kdel;
+    size_t need_a = (size_t)nz + slots + (size_t)ns * ns + 1;
+    if ((size_t)*la < need_a) { /* IPOPT enlarges A, refills it and calls again */
+        info[0] = -4; info[1] = need_a > 2147483647u ? 2147483647 : (int)need_a;
+        free(Sd); free(Bsave); free(C); free(col); free(off);
+        return;
+    }
+    double *S = f + off[nc];
+    memset(S, 0, (size_t)ns * ns * sizeof(double));
+    for (int p = 0; p < nd; p++)
+        for (int q = 0; q <= p; q++) S[(size_t)p * ns + q] = Sd[(size_t)p * nd + q];
+    for (int c = 0, p0 = nd; c < nc; c++) { /* the delayed components and their coupling to D */
+        if (!delayed[c]) continue;
+        int k = start[c + 1] - start[c];
+        const double *B = f + off[c], *Cc = B + (size_t)k * k;
+        for (int r = 0; r < k; r++) {
+            for (int d = 0; d < nd; d++) S[(size_t)(p0 + r) * ns + d] = Cc[r * nd + d];
+            for (int q = 0; q <= r; q++) S[(size_t)(p0 + r) * ns + p0 + q] = B[r * k + q];
+        }
+        p0 += k;
+    }
+    if (ns) bk_factor(S, ns, ipiv + n, &neg, &zero);
+    free(Sd); free(Bsave); free(C); free(col); free(off);
+    iw[0] = n; iw[1] = nc; iw[2] = nd; iw[3] = nz; iw[4] = ns;
     info[14] = neg;
     if (zero) { info[0] = 3; info[1] = n - zero; }
     info[8] = (int)need_a;
     info[9] = need_iw;
-    *maxfrt = n > kmax ? n : kmax;
 }
 
 void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *w, int *maxfrt, double *rhs, int *iw1,
              int *nsteps, int *icntl, int *info)
 {
     (void)N; (void)la; (void)liw; (void)maxfrt; (void)iw1; (void)nsteps; (void)icntl;
-    int n = iw[0], nc = iw[1], nd = iw[2];
-    const int *start = iw + HEADER, *order = start + nc + 1, *ipiv = order + n;
-    const double *f = a + iw[3];
     memset(info, 0, 20 * sizeof(int));
+    int n = iw[0];
+    if (n <= 0) return;
+    int nc = iw[1], nd = iw[2], ns = iw[4];
+    const int *start = iw + HEADER, *order = start + nc + 1, *delayed = order + n, *ipiv = delayed + nc;
+    const double *f = a + iw[3];
     for (int q = 0; q < n; q++) w[q] = rhs[order[q]]; /* permuted copy: components, then D */
-    double *wd = w + start[nc];
+    double *wd = w + start[nc], *z = w + n;        /* z: S's unknowns, D then the delayed nodes */
     size_t at = 0;
     for (int c = 0; c < nc; c++) { /* b_D -= F_c^T b_c, then w_c = A_cc^-1 b_c */
         int k = start[c + 1] - start[c];
         double *wc = w + start[c];
         const double *B = f + at, *F = B + (size_t)k * k;
+        at += (size_t)k * k + (size_t)k * nd;
+        if (delayed[c]) continue;
         for (int r = 0; r < k; r++)
             for (int d = 0; d < nd; d++) wd[d] -= F[r * nd + d] * wc[r];
         bk_solve(B, k, ipiv + start[c], wc);
-        at += (size_t)k * k + (size_t)k * nd;
     }
-    if (nd) bk_solve(f + at, nd, ipiv + start[nc], wd);
+    memcpy(z, wd, (size_t)nd * sizeof(double));
+    for (int c = 0, p0 = nd; c < nc; c++)
+        if (delayed[c]) {
+            int k = start[c + 1] - start[c];
+            memcpy(z + p0, w + start[c], (size_t)k * sizeof(double));
+            p0 += k;
+        }
+    if (ns) bk_solve(f + at, ns, ipiv + n, z);
+    memcpy(wd, z, (size_t)nd * sizeof(double));
     at = 0;
-    for (int c = 0; c < nc; c++) { /* u_c = w_c - F_c u_D */
+    for (int c = 0, p0 = nd; c < nc; c++) { /* u_c = w_c - F_c u_D */
         int k = start[c + 1] - start[c];
         double *wc = w + start[c];
         const double *F = f + at + (size_t)k * k;
+        at += (size_t)k * k + (size_t)k * nd;
+        if (delayed[c]) {
+            memcpy(wc, z + p0, (size_t)k * sizeof(double));
+            p0 += k;
+            continue;
+        }
         for (int r = 0; r < k; r++)
             for (int d = 0; d < nd; d++) wc[r] -= F[r * nd + d] * wd[d];
-        at += (size_t)k * k + (size_t)k * nd;
     }
     for (int q = 0; q < n; q++) rhs[order[q]] = w[q];
 }
