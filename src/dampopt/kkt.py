@@ -6,10 +6,9 @@ couple only to each other and to the variables. ``arrow_ldl.c`` (compiled with
 the package as ``dampopt._arrow_ldl``) factorizes it through the dense
 Schur complement on the variables, behind the HSL MA27 interface that IPOPT
 loads from a library at run time. Against MUMPS, IPOPT's general sparse
-solver, it takes 36–73 % off the grounded studies' multistarts, with the same
-optima (8 % off the free quarter car's road study, whose complex rows cost
-more than the factorizations; ``benchmarks/linear_solver.py``). Where the
-library was not built (no C compiler at install), IPOPT uses MUMPS.
+solver, it takes 15–74 % off the multistarts measured, with the same optima
+(``benchmarks/linear_solver.py``). Where the library was not built (no C
+compiler at install), IPOPT uses MUMPS.
 """
 
 from __future__ import annotations
