@@ -4,6 +4,7 @@ against MUMPS."""
 
 import ctypes
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -182,7 +183,6 @@ def test_ipopt_with_equality_constraints():
     their components must be delayed into the Schur complement; IPOPT with
     either solver reaches the same optimum of a small NLP with 2 equality and
     42 inequality rows."""
-    import casadi as ca
     rng = np.random.default_rng(7)
     x = ca.SX.sym("x", 5)
     G = rng.standard_normal((40, 5))

@@ -5,8 +5,8 @@
  * Why: dampopt's NLPs have a handful of variables and one row per frequency,
  * so IPOPT's augmented system is an "arrowhead": every constraint's
  * multiplier y_i and slack s_i couple only to each other and to the few
- * variables. MUMPS spends ~70 us per factorization on its general machinery
- * for a system whose arithmetic is ~10 k flops.
+ * variables. MUMPS took about a third of a Model A multistart (perf) for a
+ * system whose arithmetic is about 10 k flops.
  *
  * How: the high-degree nodes (the variables) form a dense set D; removing
  * them splits the graph into small connected components (here {s_i, y_i}).
@@ -243,6 +243,17 @@ static size_t component_doubles(const int *start, int nc, int nd)
 
 static int iw_needed(int n, int nc) { return HEADER + (nc + 1) + n + nc + 2 * n + 1; }
 
+/* start[c]: component c's first position (start[nc]: D's), from the partition
+ * in IKEEP; returns the number of dense nodes. */
+static int component_starts(int n, int nc, const int *comp, int *start)
+{
+    int nd = 0;
+    memset(start, 0, (size_t)(nc + 1) * sizeof(int));
+    for (int i = 0; i < n; i++) { if (comp[i] >= 0) start[comp[i] + 1]++; else nd++; }
+    for (int c = 0; c < nc; c++) start[c + 1] += start[c];
+    return nd;
+}
+
 /* ---- the MA27 entry points ---- */
 
 void ma27id_(int *icntl, double *cntl)
@@ -265,13 +276,12 @@ void ma27ad_(int *N, int *NZ, const int *irn, const int *icn, int *iw, int *liw,
         if (irn[e] < 1 || irn[e] > n || icn[e] < 1 || icn[e] > n) { info[0] = -1; info[1] = e + 1; return; }
     int nd = 0, nc = partition(n, nz, irn, icn, ikeep, ikeep + n, &nd);
     ikeep[2 * n] = nc;
-    int *start = calloc((size_t)nc + 1, sizeof(int));
-    for (int i = 0; i < n; i++) if (ikeep[i] >= 0) start[ikeep[i] + 1]++;
+    int *start = malloc(((size_t)nc + 1) * sizeof(int));
+    component_starts(n, nc, ikeep, start);
     double flops = (double)nd * nd * nd / 3;
     for (int c = 0; c < nc; c++) {
-        double k = start[c + 1];
+        double k = start[c + 1] - start[c];
         flops += k * k * k / 3 + k * k * nd + k * (double)nd * nd;
-        start[c + 1] += start[c];
     }
     /* room for S with some delayed nodes; ma27bd asks for more (INFO(1) = -4) if a factorization needs it */
     size_t ns = (size_t)nd + (size_t)(n - nd < 2 * nd + 16 ? n - nd : 2 * nd + 16);
@@ -298,10 +308,7 @@ void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double *a, int *la
     int need_iw = iw_needed(n, nc);
     if (*liw < need_iw) { info[0] = -3; info[1] = need_iw; return; }
     int *start = iw + HEADER, *order = start + nc + 1, *delayed = order + n, *ipiv = delayed + nc;
-    int nd = 0;
-    memset(start, 0, (size_t)(nc + 1) * sizeof(int));
-    for (int i = 0; i < n; i++) { if (comp[i] >= 0) start[comp[i] + 1]++; else nd++; }
-    for (int c = 0; c < nc; c++) start[c + 1] += start[c];
+    int nd = component_starts(n, nc, comp, start);
     for (int i = 0; i < n; i++) order[comp[i] >= 0 ? start[comp[i]] + local[i] : start[nc] + local[i]] = i;
     size_t slots = component_doubles(start, nc, nd);
     if ((size_t)*la < (size_t)nz + slots + (size_t)nd * nd + 1) {

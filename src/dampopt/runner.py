@@ -102,7 +102,7 @@ def optimise(study: Study, workers: int | None = None,
         for kind, freqs in ver.worst_hz.items():
             extra[kind] = np.unique(np.concatenate([extra[kind], freqs]))
         r = NLP(fns, grids.band, extra["travel"], nlp.baseline_peak, study.screen_iterations,
-                extra["harshness"]).solve(z)
+                extra["harshness"], nlp.linear_solver).solve(z)
         if r["violation"] > 1e-6:
             break
         x, z = r["x"], r["z"]
