@@ -18,6 +18,8 @@ objective:
   power: 4
 constraints:
   travel_ratio: {limit: 10}  # |Xd/Xr|
+fairness:                   # reproduces the published table: the absorber's static stiffness
+  static_stiffness: free    # adds to k12 as in the thesis (reported, and flagged not fair)
 grid: {range_hz: [0.1, 30], points: 100, band_points: 41}
 multistart: {starts: 16, seed: 1}
 reference:

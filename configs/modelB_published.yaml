@@ -24,6 +24,8 @@ constraints:
   travel_ratio: {limit: 2}
   rod_area: {k: 0.625}
   harshness: off
+fairness:                   # reproduces the published table: the absorber's static stiffness
+  static_stiffness: free    # adds to k12 as in the thesis (reported, and flagged not fair)
 grid: {range_hz: [0.1, 30], points: 100, band_points: 57}
 multistart: {starts: 32, seed: 1}
 reference:

@@ -2,6 +2,7 @@
 in YAML equal the built-in models; a declared study runs end to end; bad
 model files get one line naming the model file and key."""
 
+import json
 import subprocess
 import sys
 
@@ -43,7 +44,7 @@ def test_declared_model_a_study_gives_the_builtin_result(root):
 
 
 GOOD = (
-    "name: tiny\nparameters:\n  c: {unit: N·s/m, default: 100}\nunknowns: [F]\n"
+    "name: tiny\nparameters:\n  c: {unit: N·s/m, default: 100}\nnormalised: none\nunknowns: [F]\n"
     "equations:\n  - F = c*s*(x2 - x1)\noutputs: {F1: F, F2: F}\n"
 )
 BAD = {
@@ -54,6 +55,8 @@ BAD = {
                     "equations", "not passive"),
     "misspelt key": (GOOD.replace("unknowns:", "unkowns:"), "unkowns", "did you mean 'unknowns'"),
     "missing output": (GOOD.replace("{F1: F, F2: F}", "{F1: F}"), "outputs.F2", "missing"),
+    # a model must say which parameter the quasi-static damping rule fixes, or that none does
+    "no normalised": (GOOD.replace("normalised: none\n", ""), "normalised", "missing (required)"),
 }
 
 
@@ -72,11 +75,20 @@ def test_bad_model_file(tmp_path, case):
     assert not (tmp_path / "results").exists()
 
 
-def test_good_tiny_model_runs(tmp_path):
+def test_dashpot_tuned_away_from_b12_is_flagged_not_fair(tmp_path):
+    """A plain dashpot c·s declared with ``normalised: none`` escapes the
+    quasi-static damping rule; tuned over [10, 1000] its damping moves away
+    from b12 (damping buys wheel control) and the result says it is not fair."""
     (tmp_path / "m.yaml").write_text(GOOD)
-    (tmp_path / "s.yaml").write_text("model: m.yaml\ntuned: {c: [10, 1000]}\nmultistart: {starts: 2}\n"
+    (tmp_path / "s.yaml").write_text("model: m.yaml\ntuned: {c: [10, 1000]}\n"
+                                     "multistart: {starts: 2, unscreened: 2, tunnelling: 2}\n"
                                      "objective: {metric: relative_position, band_hz: [12, 16]}\n")
     r = subprocess.run([sys.executable, "-m", "dampopt", "run", "s.yaml", "--quiet"], cwd=tmp_path,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    assert (tmp_path / "results" / "s" / "result.json").exists()
+    res = json.loads((tmp_path / "results" / "s" / "result.json").read_text())
+    c = res["parameters"]["c"]
+    assert res["quasi_static_damping_Ns_per_m"] == pytest.approx(c, rel=1e-9)  # the dashpot is the absorber
+    assert abs(c - 500.0) > 1.0
+    assert res["fair"] is False and "quasi-static damping" in res["fairness"]["reasons"][0]
+    assert "fair: NO" in r.stdout

@@ -16,6 +16,7 @@ FREQS = np.linspace(0.1, 30, 600)
 def test_external_matches_numpy_equations_of_motion(vehicle):
     rng = np.random.default_rng(3)
     study = parse_study({"model": "external", "variant": "published", "vehicle": vehicle,
+                         "fairness": {"static_stiffness": "free"},  # the equations as printed
                          "tuned": {"C1": [3e-11, 3e-8], "md": [0.001, 0.5]},
                          "objective": {"metric": "relative_position", "band_hz": [10, 17]}})
     fns = StudyFunctions(study)
@@ -29,14 +30,14 @@ def test_external_matches_numpy_equations_of_motion(vehicle):
 
 def test_external_two_port_is_passive():
     from dampopt.models import External
-    from dampopt.verify import _passivity
+    from dampopt.passivity import worst_sample
 
     rng = np.random.default_rng(5)
     f = np.geomspace(0.01, 1000, 800)
     for _ in range(20):
         p = {**VEHICLE, **EXTERNAL, "C1": 10 ** rng.uniform(-10.5, -7.5), "md": rng.uniform(0.001, 0.5)}
         Z, _ = External().numeric(p, f)
-        assert _passivity(Z, f)["passive"]
+        assert worst_sample(Z, f)[0]
 
 
 @pytest.mark.parametrize("config,expected,travel", [
@@ -69,8 +70,9 @@ def test_external_quasi_static_damping_is_reported_not_normalised(root):
 
 
 def test_normalised_external_keeps_b12_and_matches_equations_of_motion(root):
-    """The default variant fixes br by the quasi-static rule; with that br the
-    note's equations of motion give the same responses."""
+    """The default variant fixes br by the quasi-static rule; with that br (and
+    the coil spring of the static rule) the note's equations of motion give
+    the same responses."""
     study = load_study(root / "configs/external_fair.yaml")
     assert study.model.variant == "normalised"
     out = evaluate(study, {"C1": 5.0098e-10, "md": 0.1264})
@@ -80,7 +82,12 @@ def test_normalised_external_keeps_b12_and_matches_equations_of_motion(root):
     assert 0 < br < EXTERNAL["br"]
     f = np.linspace(0.1, 30, 400)
     got = StudyFunctions(study).evaluate(np.array([5.0098e-10, 0.1264]), f)
-    want = external_quarter_car({**VEHICLE, **EXTERNAL, "br": br, "C1": 5.0098e-10, "md": 0.1264}, f)
+    # the static rule re-specifies the coil spring inside the assembly so that
+    # its static rate is k12; the mount in series is softer, so the coil stiffer
+    coil = v.derived["coil_spring"]
+    assert v.derived["static_stiffness"] == pytest.approx(VEHICLE["k12"], rel=1e-9)
+    assert coil > VEHICLE["k12"]
+    want = external_quarter_car({**VEHICLE, **EXTERNAL, "br": br, "k12": coil, "C1": 5.0098e-10, "md": 0.1264}, f)
     for m in study.metrics():
         np.testing.assert_allclose(got[m], want[m], rtol=1e-9)
     assert v.passive["passive"]

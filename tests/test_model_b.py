@@ -99,7 +99,10 @@ def test_corrected_study_holds_harshness_and_b12(root):
     out = optimise(study, workers=2, starts=8)
     v = out.verification
     assert v.feasible, v.violations
-    assert v.harshness["value"] <= 1.01 * 1.005
+    assert v.harshness["value"] <= 1.01 * (1 + 1e-6)
     assert v.passive["passive"]
     assert v.derived["quasi_static_damping"] == pytest.approx(500, rel=1e-6)
-    assert v.improvement_pct["relative_position"] > 0
+    # its one "gain" was the static spring of a locked decoupler (0.85 %); with
+    # the coil spring re-specified so that the static rate stays k12 it is gone
+    assert v.derived["static_stiffness"] + v.derived["coil_spring"] == pytest.approx(35000, rel=1e-9)
+    assert abs(v.improvement_pct["relative_position"]) <= 0.01

@@ -72,18 +72,22 @@ def test_baseline_is_a_linear_damper():
     assert T.size == 0
 
 
-def test_grounded_metrics_match_quarter_car_module(params):
+@pytest.mark.parametrize("rule", ["free", "hold"])
+def test_grounded_metrics_match_quarter_car_module(params, rule):
+    """Under the static-stiffness rule "hold" the coil spring is k12 − D(0),
+    so the wheel sees k12 + D(s) − D(0); under "free", k12 + D(s)."""
     from dampopt.problem import StudyFunctions
     from dampopt.study import parse_study
 
-    study = parse_study({"model": "modelA", "tuned": {"AL": [1e-3, 0.1]},
+    study = parse_study({"model": "modelA", "tuned": {"AL": [1e-3, 0.1]}, "fairness": {"static_stiffness": rule},
                          "objective": {"metric": "relative_position", "band_hz": [12, 16]}})
     fns = StudyFunctions(study)
     p = dict(study.values)
     p["Rh"] = rh_quasi_static(p)
     got = fns.evaluate(np.array([p["AL"]]), FREQS[FREQS <= 30])
     D, XL = model_a_solve(p, FREQS[FREQS <= 30])
-    want = grounded_metrics(D, FREQS[FREQS <= 30])
+    D0 = model_a_solve(p, np.array([1e-12]))[0][0].real if rule == "hold" else 0.0
+    want = grounded_metrics(D - D0, FREQS[FREQS <= 30])
     for m, v in want.items():
         np.testing.assert_allclose(got[m], v, rtol=1e-9)
     np.testing.assert_allclose(got["travel"], np.abs(XL), rtol=1e-9)

@@ -175,6 +175,28 @@ class Model:
         m = M + [0.0, 0.0]
         return (n[1] * m[0] - n[0] * m[1]) / (m[0] * m[0])
 
+    def static_stiffness(self, p: Mapping[str, ca.SX]) -> ca.SX:
+        """Z22(0), the force per unit static compression the absorber adds to the
+        wheel rate (N/m), from the transfer polynomials. The normalised
+        parameter (a resistance) does not enter it, so it may be absent."""
+        if self.normalised is not None and self.normalised.name not in p:
+            p = {**p, self.normalised.name: ca.SX(0)}
+        M, N = self._transfer_polys(p)
+        return (N[("F2", "x2")] + [ca.SX(0)])[0] / M[0]
+
+    def spring_for_static_stiffness(self, p: Mapping[str, ca.SX], target: ca.SX) -> ca.SX:
+        """For a model whose ports include the coil spring: the k12 that makes
+        Z22(0) = target. k12 enters A(0) in one place, so numerator and
+        denominator of Z22(0) are affine in it, a + b·k and c + d·k, and
+        (a + b·k)/(c + d·k) = target is solved exactly (slopes by CasADi's
+        derivative, as in ``normalise``)."""
+        k = ca.SX.sym("k12")
+        M, N = self._transfer_polys({**p, "k12": k, **({} if self.normalised is None or self.normalised.name in p
+                                                       else {self.normalised.name: ca.SX(0)})})
+        num, den = (N[("F2", "x2")] + [ca.SX(0)])[0], M[0]
+        a, c, b, d = ca.substitute([num, den, ca.jacobian(num, k), ca.jacobian(den, k)], [k], [ca.SX(0)])
+        return (target * c - a) / (b - target * d)
+
     def normalise(self, p: Mapping[str, ca.SX]) -> dict[str, ca.SX]:
         """Add the normalised parameter (Rh) so that the quasi-static damping is b12.
 

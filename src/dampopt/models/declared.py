@@ -4,8 +4,9 @@ A model file names its parameters (unit, default, validity), its unknowns,
 its root equations as residuals ``expr`` or ``lhs = rhs`` (linear in the
 unknowns, polynomial in ``s``; inputs ``x1``, ``x2``; the vehicle's m1, m2,
 k12, b12, k2r may appear), the outputs ``F1``, ``F2`` and any travel outputs,
-and optionally a normalised parameter (an orifice resistance fixed by the
-quasi-static damping rule) and validity expressions (≥ 0). dampopt parses
+and the normalised parameter (an orifice resistance fixed by the
+quasi-static damping rule) or ``normalised: none``, and optionally validity
+expressions (≥ 0). dampopt parses
 the expressions with a small arithmetic grammar (numbers, names, + − * / and
 ** or ^), eliminates the unknowns once like for any built-in model, and checks
 the result before a study runs: square, solvable (det A(s) ≠ 0 and A(0)
@@ -37,6 +38,7 @@ import casadi as ca
 import numpy as np
 
 from ..parameters import VEHICLE, Parameter
+from ..passivity import worst_sample
 from ..yamlio import load_yaml
 from .base import Model
 
@@ -143,8 +145,12 @@ def declared_model(raw: Any, path: str | Path) -> type[Model]:
     clash = {q.name for q in params} & {q.name for q in VEHICLE}
     if clash:
         raise ModelFileError("parameters", f"{sorted(clash)} are vehicle parameters (Table 3-2); use other names")
+    if "normalised" not in spec:
+        raise ModelFileError("normalised", "missing (required): name the parameter the quasi-static damping "
+                             "rule fixes, e.g. {name: Rh, unit: N·s/m^5}, or write 'normalised: none' (the "
+                             "results are then fair only if the model keeps b12 by itself)")
     normalised = None
-    if spec.get("normalised") is not None:
+    if spec["normalised"] != "none":
         ns = _mapping(spec["normalised"], "normalised", ("name", "unit", "description"))
         if "name" not in ns:
             raise ModelFileError("normalised.name", "missing (required)")
@@ -202,8 +208,6 @@ def declared_model(raw: Any, path: str | Path) -> type[Model]:
 def check_model(model: Model, samples: int = 5, seed: int = 0) -> None:
     """Eliminate once and check: linear, solvable, regular at s = 0, passive at
     the defaults and at random points around them (×0.5…×2)."""
-    from ..verify import _passivity  # the same test every result gets
-
     try:
         model.root_equations()
     except ValueError as err:
@@ -225,10 +229,10 @@ def check_model(model: Model, samples: int = 5, seed: int = 0) -> None:
         if not np.all(np.isfinite(Z)):
             raise ModelFileError("equations", "the responses are not finite: det A(jω) vanishes")
         if getattr(model, "expect_passive", True):
-            check = _passivity(Z, f)
-            if not check["passive"]:
+            passive, worst_hz = worst_sample(Z, f)  # the test every result gets
+            if not passive:
                 raise ModelFileError("equations", f"not passive at {'the defaults' if k == 0 else 'a sample point'}: "
-                                     f"delivers power at {check['worst_hz']:.3g} Hz (set expect_passive: false "
+                                     f"delivers power at {worst_hz:.3g} Hz (set expect_passive: false "
                                      f"to study such a model anyway)")
 
 
