@@ -21,5 +21,5 @@ constraints:
   travel_ratio: {limit: 2}
   rod_area: {k: 0.625}
 road: {class: C, speed_m_s: 20, band_hz: [0.5, 30]}
-grid: {range_hz: [0.1, 30], points: 100, band_points: 120}
+grid: {range_hz: [0.1, 30], points: 100, band_points: 121}
 multistart: {starts: 32, seed: 1}   # the best is found by 2-3 starts in 64: 16 starts miss it in 3 of 8 seeds

@@ -78,7 +78,7 @@ def main() -> None:
         res = run_to_folder(study, out / study.name)
         values = res["parameters"]
         defaults = {**study.values, **{q.name: q.default for q in study.model.parameters}}
-        defaults = {k: float(v) for k, v in study.model.normalise(defaults).items()}
+        defaults = {k: float(v) for k, v in study.resolved(defaults).items()}
         D = np.abs(study.model.numeric(values, FREQS)[0][1, 1])
         D_def = np.abs(study.model.numeric(defaults, FREQS)[0][1, 1])
         D_base = np.abs(2j * np.pi * FREQS * values["b12"])
@@ -109,14 +109,22 @@ def main() -> None:
     lines = ["# Model A and embodiments C–I on the Table 4-1 study", "",
              "Regenerate with `python studies/embodiments.py`. Every model: bounds of Table 4-1 (plus its own "
              "elements, see `configs/embodiments/`), peak wheel-ground relative position over 12–16 Hz, "
-             "|XL/δ| ≤ 2, Ar ≤ 5/8·Ap, Rh by the quasi-static damping rule, verified on the dense grid.", "",
-             "| model | relative position | travel max | harshness (30–150 Hz) | passive | starts at best |",
-             "|---|---|---|---|---|---|"]
+             "|XL/δ| ≤ 2, Ar ≤ 5/8·Ap, Rh by the quasi-static damping rule, the coil spring re-specified so "
+             "that the static wheel rate stays k12, the min–max converged by exchange on the continuous "
+             "frequency.", "",
+             "| model | relative position | travel max | harshness (30–150 Hz) | passive | fair | exchange converged "
+             "| basins | unseen basin (BRK) | starts at best |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for study, res, _ in rows:
-        c, ms = res["constraints"], res["multistart"]
+        c, ms, se = res["constraints"], res["multistart"], res["search"]
+        fr = res["fairness"]
         lines.append(f"| {study.model.title} | {res['improvement_pct']['relative_position']:.2f} % | "
                      f"{c['travel_ratio_max']:.3f} | {res['harshness']['value']:.3f} | "
-                     f"{'yes' if res['passive']['passive'] else 'no'} | {ms['at_best']}/{ms['starts']} |")
+                     f"{'yes' if res['passive']['passive'] else 'no'} | "
+                     f"{'yes' if fr['fair'] else 'no: ' + '; '.join(fr['reasons'])} | "
+                     f"{'yes' if res['verification']['exchange']['converged'] else 'no'} | {len(res['basins'])} | "
+                     f"{100 * se['unseen_probability']:.1f} %{'' if se['conclusive'] else ' (not conclusive)'} | "
+                     f"{ms['at_best']}/{ms['starts']} |")
     lines += ["", "## Dynamic stiffness shapes (log–log, 0.01 Hz – 10 kHz)", "",
               "Each plot shows |F2/X2| at the study's optimum and at the model's default parameters (Table 4-1 "
               "optimum plus the embodiment's own elements) against the baseline b12·s. Ratios below are "

@@ -7,7 +7,14 @@ prints one) and optimises the study, writing both result folders (with their
 plots) under OUT, then OUT/report.md: one table per thesis table (thesis
 value | ours at the thesis' parameters | ours optimised | harshness) and a
 sentence on each disagreement. Regenerate the committed report with this one
-command; it takes a few minutes on 2 cores.
+command; it takes several minutes on 2 cores.
+
+The studies of ``configs/related.yaml`` (strict and relaxed versions of one
+problem) seed each other: every study is optimised with the optima of its
+related studies from this same run as extra starting points (both ways),
+again until no optimum improves, and then every pair must be monotone
+(relaxing a bound never gives a worse optimum, to 1e-6). A violation is a
+failed campaign: the report says so and the script exits with status 1.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ from pathlib import Path
 
 from dampopt import load_study
 from dampopt.jobs import run_to_folder
+from dampopt.related import load_relations, optimise_related, violations
 
 ROOT = Path(__file__).resolve().parents[1]
 AGREE_PCT_POINTS = 0.1  # "reproduced" means within 0.1 percentage point
@@ -83,6 +91,15 @@ def cell(text: str) -> str:
     return text.replace("|", "\\|")  # a literal bar inside a Markdown table
 
 
+def yes(flag: bool) -> str:
+    return "yes" if flag else "**no**"
+
+
+def fair(result: dict) -> str:
+    f = result["fairness"]
+    return "yes" if f["fair"] else "**no**: " + cell("; ".join(f["reasons"]))
+
+
 def compare(ref: dict, at: dict | None, opt: dict) -> str:
     """Sentences on the differences, from the numbers."""
     out = []
@@ -114,12 +131,16 @@ def main() -> None:
              "optimum (`dampopt evaluate CONFIG --params thesis`), 'optimised' runs the study (`dampopt run "
              "CONFIG`). Harshness is max |D|/|D_baseline| over 30–150 Hz; passive means the absorber never "
              f"delivers power over 0.01–1000 Hz. 'Reproduced' means within {AGREE_PCT_POINTS} percentage point.", ""]
+    relations = load_relations(ROOT / "configs" / "related.yaml")
+    names = list(dict.fromkeys([t.config for t in TABLES] + [n for r in relations for n in (r.strict, r.relaxed)]))
+    results = run_related(names, relations, out)
+    broken = violations(relations, {n: r["objective"]["value"] for n, r in results.items()})
     for tab in TABLES:
         study = load_study(ROOT / "configs" / f"{tab.config}.yaml")
         ref = study.reference.get("improvement_pct", {})
         at = (run_to_folder(study, out / f"{tab.config}_thesis_parameters", params=study.reference["optimum"])
               if tab.params_table else None)
-        opt = run_to_folder(study, out / tab.config)
+        opt = results[tab.config]
         print(f"Table {tab.number}: done", flush=True)
         suffix = {"c": " (corrected equations)", "f": " (fair damping)"}.get(tab.number[3:], "")
         lines += [f"## Table {tab.number[:3]}{suffix}: "
@@ -139,6 +160,9 @@ def main() -> None:
                      f"{fmt(opt['harshness']['value'], 3)} |")
         lines.append(f"| passive | – | {('yes' if at['passive']['passive'] else '**no**') if at else '–'} | "
                      f"{'yes' if opt['passive']['passive'] else '**no**'} |")
+        lines.append(f"| fair (damping b12, static rate k12) | – | {fair(at) if at else '–'} | {fair(opt)} |")
+        lines.append(f"| exchange converged, constraints to 1e-6 | – | {'–' if not at else yes(at['constraints']['satisfied'])} | "
+                     f"{yes(opt['verification']['exchange']['converged'] and opt['constraints']['satisfied'])} |")
         if tab.params_table:
             lines += ["", f"Parameters (Table {tab.params_table} optimum against ours):", "",
                       "| parameter | thesis | ours optimised | unit |", "|---|---|---|---|"]
@@ -148,8 +172,34 @@ def main() -> None:
         plots = (f"[at thesis parameters]({tab.config}_thesis_parameters/) · " if at else "") + \
             f"[optimised]({tab.config}/)"
         lines += ["", compare(ref, at, opt), "", tab.note, "", f"Result folders with plots: {plots}.", ""]
+    lines += ["## Related studies: relaxing a bound never gives a worse optimum", "",
+              "Each pair of `configs/related.yaml`, optimised with the other's optimum (from this run) among its "
+              "starting points; the relaxed study's objective must not exceed the strict one's by more than "
+              "1e-6 (relative).", "",
+              "| strict | relaxed | what is relaxed | strict objective | relaxed objective | monotone |",
+              "|---|---|---|---|---|---|"]
+    for r in relations:
+        s_, r_ = results[r.strict]["objective"]["value"], results[r.relaxed]["objective"]["value"]
+        lines.append(f"| {r.strict} | {r.relaxed} | {cell(r.what)} | {s_:.7g} | {r_:.7g} | "
+                     f"{'no' if r.violation({r.strict: s_, r.relaxed: r_}) else 'yes'} |")
+    lines += ["", ("**Campaign failed: " + "; ".join(broken) + ".**") if broken else
+              "Every pair is monotone.", ""]
     (out / "report.md").write_text("\n".join(lines))
     print(f"wrote {out / 'report.md'}")
+    if broken:
+        raise SystemExit("monotonicity violated: " + "; ".join(broken))
+
+
+def run_related(names: list[str], relations, out: Path) -> dict[str, dict]:
+    """Every study optimised into OUT/<name>, seeded by its related studies
+    (``dampopt.related.optimise_related``); their result.json contents by name."""
+    def run(study):
+        res = run_to_folder(study, out / Path(study.path).stem)
+        return res["objective"]["value"], {t: res["parameters"][t] for t in res["tuned"]}, res
+
+    studies = {n: load_study(ROOT / "configs" / f"{n}.yaml") for n in names}
+    done = optimise_related(studies, relations, run, log=lambda line: print(line, flush=True))
+    return {n: r[2] for n, r in done.items()}
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ tuned:
   mL: [0, 0.5]
 objective: {metric: relative_position, band_hz: [12, 16]}
 constraints: {travel_ratio: {limit: 2}, rod_area: {k: 0.625}}
-multistart: {starts: 2, seed: 3, screen_factor: 1}
+multistart: {starts: 2, seed: 3, screen_factor: 1, unscreened: 3, tunnelling: 4}
 """
 
 
@@ -112,7 +112,10 @@ def test_run_and_evaluate_write_the_result_contract(tmp_path):
     assert set(res["improvement_pct"]) == {"relative_position", "absolute_position", "absolute_acceleration"}
     assert "Rh" in res["parameters"] and "m2" in res["parameters"]
     rows = (out / "starts.csv").read_text().strip().splitlines()
-    assert len(rows) == 1 + 2 and rows[0].startswith("start,status")
+    # 2 starts, 3 unscreened, then one tunnelling round of 4 (or more rounds if one found a better design)
+    assert len(rows) == 1 + res["multistart"]["starts"] and rows[0].startswith("start,status")
+    origins = [row.split(",")[-2] for row in rows[1:]]
+    assert origins[:5] == ["unscreened"] * 5 and origins[5:9] == ["tunnelling"] * 4
     assert {"relative_position.png", "travel.png", "dynamic_stiffness.png"} <= {p.name for p in out.iterdir()}
     # evaluate the optimum just found, from its result.json, into --out
     r = dampopt("evaluate", cfg, "--params", out / "result.json", "--out", tmp_path / "ev", cwd=tmp_path)

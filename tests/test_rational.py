@@ -15,7 +15,8 @@ from dampopt.rational import Rational, abs2_on_axis
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted(p.relative_to(ROOT).as_posix() for p in [*ROOT.glob("configs/*.yaml"),
-                                                         *ROOT.glob("configs/embodiments/*.yaml")])
+                                                         *ROOT.glob("configs/embodiments/*.yaml")]
+                 if p.name != "related.yaml")
 
 
 def test_rational_arithmetic_matches_complex_values():

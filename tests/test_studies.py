@@ -6,6 +6,7 @@ import pytest
 from independent import grounded_metrics, model_a_solve, rh_quasi_static
 
 from dampopt import evaluate, load_study, optimise
+from dampopt.multistart import Origin
 
 DENSE = np.linspace(0.1, 30.0, 30_001)  # 3× the package's own verification grid
 
@@ -57,13 +58,15 @@ def test_optimum_beats_thesis_and_holds_on_dense_grid(root, name, beat, limit, m
     assert v.feasible, v.violations
     imp, travel, rod, Rh = independent_check(study, out.x)
     assert imp["relative_position"] > beat
-    assert travel <= limit * 1.005
-    assert rod <= 0.625 * 1.005
+    assert travel <= limit * (1 + 1e-6)  # the independent, sampled maximum
+    assert rod <= 0.625 * (1 + 1e-6)
     assert Rh > 0
     # the package's dense-grid numbers agree with the independent ones
     assert v.improvement_pct["relative_position"] == pytest.approx(imp["relative_position"], abs=0.02)
-    assert v.travel_max == pytest.approx(travel, rel=2e-3)
+    assert v.travel_max == pytest.approx(travel, rel=1e-5)  # refined against 30 001 samples
     assert v.passive["passive"]
     # nearly every start reaches the best optimum (screened multistart)
-    assert out.at_best >= 0.8 * len(out.records)
+    screened = [r for r in out.records if r.origin is Origin.SCREENED]
+    best = out.basins[0].representative.objective
+    assert sum(1 for r in screened if r.objective <= best * (1 + 1e-4) and r.violation <= 1e-6) >= 0.8 * len(screened)
 

@@ -92,7 +92,7 @@ def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
 
     freqs = np.linspace(*freq_range_hz, points)
     values = {**study.values, **params}
-    values = {k: float(v) for k, v in study.model.normalise(values).items()}
+    values = {k: float(v) for k, v in study.resolved(values).items()}
     dyno = Dyno(study.model, values)
     rows, unstable = [], None
     for a in amplitudes_m:

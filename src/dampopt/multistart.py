@@ -25,7 +25,8 @@ import multiprocessing as mp
 import os
 import queue
 import time
-from dataclasses import dataclass
+import enum
+from dataclasses import dataclass, field
 from typing import Callable, Iterable
 
 import numpy as np
@@ -40,10 +41,21 @@ def latin_hypercube(n_points: int, dim: int, seed: int) -> np.ndarray:
     return (strata + rng.random((n_points, dim))) / n_points
 
 
+class Origin(enum.Enum):
+    """Where a start came from."""
+
+    SCREENED = "screened"      # survivor of the screening
+    UNSCREENED = "unscreened"  # a plain Latin-hypercube draw, run to its end: the basin estimate's sample
+    INITIAL = "initial"        # given by the study (``multistart.initial_points``)
+    TUNNELLING = "tunnelling"  # a search below the best objective found (``tunnel``)
+
+
 @dataclass(frozen=True)
 class StartRecord:
-    """One start: the candidate it began from (physical values), its result, and
-    the cost including its share of screening."""
+    """One start: the candidate it began from (physical values), its result,
+    the cost including its share of screening, where it came from, the
+    constraints active at its end (``NLP.active_set``) and its final
+    primal–dual point (for the exchange)."""
 
     index: int
     x0: np.ndarray
@@ -54,6 +66,9 @@ class StartRecord:
     objective: float
     violation: float
     time_s: float
+    origin: Origin = Origin.SCREENED
+    active: tuple[str, ...] = ()
+    result: dict | None = field(default=None, repr=False, compare=False)
 
 
 _NLPS: tuple[NLP, NLP | None] | None = None  # (study NLP, screening NLP), set before forking workers
@@ -91,6 +106,23 @@ def _solve(job: tuple[int, np.ndarray, dict | None]) -> tuple[int, dict, float]:
     nlp, coarse = _NLPS
     t0 = time.perf_counter()
     result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(coarse, warm))
+    result["active"] = nlp.active_set(result["warm"])
+    return k, result, time.perf_counter() - t0
+
+
+def _tunnel(job: tuple[int, np.ndarray, float]) -> tuple[int, dict, float]:
+    """A feasibility solve with the epigraph bounded by ``level`` (t ≤ level,
+    normalised), then, if it found such a design, the solve to its optimum."""
+    k, z0, level = job
+    assert _NLPS is not None
+    nlp = _NLPS[0]
+    t0 = time.perf_counter()
+    result = nlp.solve(z0, stage="tunnel", t_max=level)
+    iterations = result["iterations"]
+    if result["violation"] <= 1e-6 and result["warm"]["x"][-1] <= level * (1 + 1e-6):
+        result = nlp.solve(None, warm=result["warm"])
+        result["iterations"] += iterations
+    result["active"] = nlp.active_set(result["warm"])
     return k, result, time.perf_counter() - t0
 
 
@@ -105,7 +137,8 @@ def default_workers() -> int:
 
 
 def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: int = 1,
-                 on_record: Callable[[StartRecord], None] | None = None) -> tuple[list[StartRecord], int]:
+                 on_record: Callable[[StartRecord], None] | None = None, unscreened: int = 0,
+                 initial: tuple[np.ndarray, ...] = ()) -> tuple[list[StartRecord], int]:
     """Screen ``factor·n_starts`` candidates, solve the best ``n_starts``.
 
     Candidates are screened in fixed groups (``GROUP_STARTS`` final starts
@@ -115,6 +148,10 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     solves are queued as soon as its screening ends, its worse-ranked (longer)
     ones first.
 
+    Beside them, ``unscreened`` starts from a Latin hypercube of their own
+    (the same seed, another stream) and the ``initial`` points (unit-scaled)
+    are solved to the end cold; their records follow the screened ones.
+
     ``on_record`` sees each record as soon as its start finishes. Returns the
     records (by index) and the number of candidates screened.
     """
@@ -123,7 +160,7 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     # build the IPOPT instances here, once, for the forked workers to inherit
     if coarse:
         coarse.solver("screen"), coarse.solver("resume", warm=True), nlp.solver("full", warm=True)
-    else:
+    if not coarse or unscreened or initial:
         nlp.solver("full")
     _NLPS = (nlp, coarse)
     cand = latin_hypercube(n_starts * max(factor, 1), nlp.n, seed)
@@ -146,17 +183,23 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
         the worse-ranked (longer) ones first."""
         for pos in reversed(range(len(chosen))):
             i, warm, iterations = chosen[pos]
-            plan[first + pos] = (i, iterations, screen_cost)
+            plan[first + pos] = (cand[i], iterations, screen_cost, Origin.SCREENED if coarse else Origin.UNSCREENED)
             submit(_solve, (first + pos, cand[i], warm))
 
-    plan: dict[int, tuple[int, int, float]] = {}  # start → (candidate, screening iterations, cost)
+    # start → (unit-scaled start point, screening iterations, cost, origin)
+    plan: dict[int, tuple[np.ndarray, int, float, Origin]] = {}
+    extra = [(z, Origin.UNSCREENED) for z in latin_hypercube(unscreened, nlp.n, (seed, 1))] if unscreened else []
+    extra += [(np.asarray(z, dtype=float), Origin.INITIAL) for z in initial]
     try:
         if coarse:
             for first, indices, keep in groups:
                 submit(_screen, (first, indices, cand[indices], keep))
         else:
             finals(0, [(i, None, 0) for i in range(n_starts)], 0.0)
-        pending = n_groups if coarse else n_starts
+        for k, (z, origin) in enumerate(extra, start=n_starts):
+            plan[k] = (z, 0, 0.0, origin)
+            submit(_solve, (k, z, None))
+        pending = (n_groups if coarse else n_starts) + len(extra)
         while pending:
             item = done.get()
             if isinstance(item, BaseException):
@@ -169,10 +212,10 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
                 pending += len(chosen)
                 continue
             k, result, seconds = out
-            i, screen_iterations, screen_cost = plan[k]
-            rec = StartRecord(k, nlp.fns.physical(cand[i]), result["x"], result["status"], result["success"],
+            z0, screen_iterations, screen_cost, origin = plan[k]
+            rec = StartRecord(k, nlp.fns.physical(z0), result["x"], result["status"], result["success"],
                               result["iterations"] + screen_iterations, result["objective"],
-                              result["violation"], seconds + screen_cost)
+                              result["violation"], seconds + screen_cost, origin, result["active"], result)
             records.append(rec)
             if on_record:
                 on_record(rec)
@@ -183,7 +226,49 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     return sorted(records, key=lambda r: r.index), len(cand)
 
 
-def best_record(records: Iterable[StartRecord], tol: float = 1e-6) -> StartRecord | None:
-    """The lowest objective among feasible starts (constraint excess ≤ tol)."""
-    feasible = [r for r in records if r.violation <= tol and np.isfinite(r.objective)]
-    return min(feasible, key=lambda r: r.objective) if feasible else None
+#: starts of one tunnelling round
+TUNNEL_STARTS = 32
+
+
+def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, workers: int = 1,
+           on_record: Callable[[StartRecord], None] | None = None, round_: int = 0) -> list[StartRecord]:
+    """Search for a design better than ``below`` (the objective, physical): from
+    ``n_starts`` Latin-hypercube points, IPOPT solves the NLP with its
+    epigraph bounded by that level, a feasibility problem whose only
+    solutions lie in better basins (the level-set idea of the tunnelling
+    methods, Levy & Montalvo 1985), each feasible end polished to its local
+    optimum. Successful starts are new basins; if none succeeds, the round is
+    evidence that no design better than ``below`` was within reach. Only for
+    epigraph (max) objectives. Records are numbered from ``first``; each
+    round (``round_``) draws its own points."""
+    global _NLPS
+    level = (below / nlp.baseline_peak) ** 2
+    nlp.solver("tunnel"), nlp.solver("full", warm=True)
+    _NLPS = (nlp, None)
+    cand = latin_hypercube(n_starts, nlp.n, (seed, 2, round_))
+    jobs = [(first + i, z, level) for i, z in enumerate(cand)]
+    records: list[StartRecord] = []
+
+    def emit(out: tuple[int, dict, float]) -> None:
+        records.append(_record(nlp, out, cand[out[0] - first]))
+        if on_record:
+            on_record(records[-1])
+
+    try:
+        if workers > 1:
+            with mp.get_context("fork").Pool(workers) as pool:
+                for out in pool.imap_unordered(_tunnel, jobs):
+                    emit(out)
+        else:
+            for job in jobs:
+                emit(_tunnel(job))
+    finally:
+        _NLPS = None
+    return sorted(records, key=lambda r: r.index)
+
+
+def _record(nlp: NLP, out: tuple[int, dict, float], z0: np.ndarray) -> StartRecord:
+    k, result, seconds = out
+    return StartRecord(k, nlp.fns.physical(z0), result["x"], result["status"], result["success"],
+                       result["iterations"], result["objective"], result["violation"], seconds,
+                       Origin.TUNNELLING, result["active"], result)

@@ -31,15 +31,62 @@ from .study import Study
 
 #: relative step that counts as "the same optimum" across starts
 SAME_OPTIMUM_RTOL = 1e-4
+#: the NLP's limits are backed off by this (relative, on magnitudes), so that a
+#: solution within IPOPT's constraint tolerance still meets every limit to 1e-6
+FEASIBILITY_MARGIN = 1e-7
+#: a constraint row within this of its bound is active (rows are O(1))
+ACTIVE_ATOL = 1e-5
+#: a variable bound is active when its multiplier exceeds this
+ACTIVE_MULTIPLIER = 1e-6
+#: iterations of a tunnelling feasibility solve (``multistart.tunnel``): a
+#: feasible design is found in < 100 or not at all (Model B relaxed without harshness)
+TUNNEL_ITERATIONS = 100
+#: IPOPT's constr_viol_tol in the exchange's solves (default 1e-4)
+EXCHANGE_CONSTR_VIOL_TOL = 1e-9
+
+
+def quadrature_weights(freqs_hz: np.ndarray) -> np.ndarray:
+    """Weights w with Σ w·y ≈ ∫y df over the grid: composite Simpson in f on a
+    uniform grid, in ln f (times f) on a geometric one, where the error falls
+    16-fold per doubling of the points (the exchange's test of a converged
+    quadrature), trapezoidal on any other grid."""
+    f = np.asarray(freqs_hz, dtype=float)
+    if len(f) < 3:
+        return _trapezoid(f)
+    if np.allclose(np.diff(f), f[1] - f[0], rtol=1e-9, atol=0):
+        return _simpson(len(f)) * (f[1] - f[0])
+    u = np.log(f)
+    if np.allclose(np.diff(u), u[1] - u[0], rtol=1e-9, atol=0):
+        return _simpson(len(f)) * (u[1] - u[0]) * f
+    return _trapezoid(f)
+
+
+def _simpson(n: int) -> np.ndarray:
+    """Composite Simpson weights for unit spacing (an even n ends with one trapezoid)."""
+    m = n if n % 2 else n - 1
+    w = np.zeros(n)
+    w[:m] = np.r_[1.0, np.tile([4.0, 2.0], (m - 3) // 2), 4.0, 1.0] / 3.0
+    if m < n:
+        w[-2:] += 0.5
+    return w
+
+
+def _trapezoid(f: np.ndarray) -> np.ndarray:
+    w = np.zeros_like(f)
+    w[1:] += np.diff(f) / 2
+    w[:-1] += np.diff(f) / 2
+    return w
 
 
 def road_weights(freqs_hz: np.ndarray, study: Study) -> np.ndarray:
-    """Trapezoidal weights × the road PSD G(f): Σ w·|H|² ≈ ∫|H|²·G df."""
+    """Quadrature weights × the road PSD G(f): Σ w·|H|² ≈ ∫|H|²·G df."""
+    return quadrature_weights(freqs_hz) * study.road.psd(np.asarray(freqs_hz, dtype=float))
+
+
+def mean_weights(freqs_hz: np.ndarray) -> np.ndarray:
+    """Weights of the mean over a band: Σ w·y ≈ ∫y df / (f_hi − f_lo)."""
     f = np.asarray(freqs_hz, dtype=float)
-    dw = np.zeros_like(f)
-    dw[1:] += np.diff(f) / 2
-    dw[:-1] += np.diff(f) / 2
-    return dw * study.road.psd(f)
+    return quadrature_weights(f) / (f[-1] - f[0])
 
 
 def band_grid(lo: float, hi: float, points: int, edges: tuple[tuple[float, float], ...]) -> np.ndarray:
@@ -59,7 +106,7 @@ class StudyFunctions:
         w = ca.SX.sym("w")
         p = dict(study.values)
         p.update({name: x[i] for i, name in enumerate(self.names)})
-        p = self.model.normalise(p)
+        p = study.resolved(p)
         self.metrics = study.metrics()
         self.has_travel = bool(self.model.travel_outputs)
         ports = self.model.ports(p, jw(w))
@@ -98,19 +145,28 @@ class StudyFunctions:
             rows.update({m: [r[m].abs2()] for m in self.metrics})
             self._complex_rows = {k: ca.Function(f"abs2_{k}", [x, w], [ca.vertcat(*v)]) for k, v in rows.items() if v}
         validity = self.model.validity(p)
+        if study.static_stiffness == "hold":  # the re-specified coil spring must remain a spring
+            validity["coil spring k12 > 0"] = p["k12"] / study.values["k12"]
         self.validity_names = list(validity)
-        derived = {self.model.normalised.name: p[self.model.normalised.name]} if self.model.normalised else {}
+        #: design quantities the fairness rules and reports use (SI units)
+        derived = {"quasi_static_damping": self.model.quasi_static_damping(p),
+                   "static_stiffness": self.model.static_stiffness(p), "coil_spring": p["k12"]}
+        if self.model.normalised:
+            derived[self.model.normalised.name] = p[self.model.normalised.name]
         self.derived_names = list(derived)
-        self.derived = ca.Function("derived", [x], [ca.vertcat(*derived.values(), *validity.values(),
-                                                              self.model.quasi_static_damping(p))])
+        self.derived = ca.Function("derived", [x], [ca.vertcat(*derived.values(), *validity.values())])
+        self._maps: dict[int, ca.Function] = {}
+        self.baseline = BaselineResponse(study)
+        self._baseline_grids: dict[bytes, dict[str, np.ndarray]] = {}
 
-    def abs2_rows(self, x: ca.SX, response: str, omega: np.ndarray) -> ca.SX:
+    def abs2_rows(self, x: ca.SX, response: str, omega: np.ndarray | ca.SX) -> ca.SX:
         """|response(jω)|² at every ω (rad/s) for symbolic tuned values x: a
         column, or a matrix with a column per output (``travel``). ``response``
         is a metric, ``travel`` or ``stiffness`` (Z22). Equal to the complex
         path (``pointwise``) to rounding; cheaper to differentiate, see ``rational``."""
         if self._complex_rows:
-            return self._complex_rows[response].map(len(omega))(x, np.reshape(omega, (1, -1))).T
+            n = omega.numel() if isinstance(omega, ca.SX) else len(omega)
+            return self._complex_rows[response].map(n)(x, ca.reshape(omega, 1, n)).T
         flat = self._coefficients(x)
         at, cols = 0, {}
         for key, layout in self._layout.items():
@@ -133,17 +189,30 @@ class StudyFunctions:
 
     def evaluate(self, x: np.ndarray, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
         """All pointwise responses at tuned values x over a frequency grid (Hz)."""
-        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float)
-        vals = np.array(self.pointwise.map(len(omega))(x, omega.reshape(1, -1)))
+        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float).ravel()
+        n = len(omega)
+        if n not in self._maps:  # peak refinement calls the same sizes many times
+            self._maps[n] = self.pointwise.map(n)
+        vals = np.array(self._maps[n](x, omega.reshape(1, -1)))
         return _unpack(vals, self.metrics, self.has_travel)
 
-    def derived_values(self, x: np.ndarray) -> dict[str, float]:
-        v = np.array(self.derived(x)).ravel()
-        names = self.derived_names + [f"validity: {n}" for n in self.validity_names] + ["quasi_static_damping"]
-        return dict(zip(names, map(float, v)))
+    def baseline_on(self, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
+        """The baseline's responses on a grid, computed once per grid (every
+        verification of a study uses the same dense grids)."""
+        f = np.asarray(freqs_hz, dtype=float)
+        key = f.tobytes()
+        if key not in self._baseline_grids:
+            self._baseline_grids[key] = self.baseline.evaluate(f)
+        return self._baseline_grids[key]
+
+    def derived_values(self, x: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
+        """(derived quantities by name, validity expressions by name) at x."""
+        v = [float(a) for a in np.array(self.derived(x)).ravel()]
+        k = len(self.derived_names)
+        return dict(zip(self.derived_names, v[:k])), dict(zip(self.validity_names, v[k:]))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BaselineResponse:
     """The baseline absorber (D = b12·s) on the same vehicle, evaluated numerically."""
 
@@ -152,6 +221,21 @@ class BaselineResponse:
     def evaluate(self, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
         """Baseline responses; its Z22 includes k12 when the study's model
         includes the spring, so that harshness compares like with like."""
+        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float).ravel()
+        vals = np.array(self._function.map(len(omega))(omega.reshape(1, -1)))
+        return _unpack(vals, self.study.metrics(), False)
+
+    def stiffness_abs2(self, freqs_hz: np.ndarray | ca.SX) -> np.ndarray | ca.SX:
+        """|Z22(jω)|² of the baseline at numeric or symbolic frequencies (Hz), a column."""
+        n = freqs_hz.numel() if isinstance(freqs_hz, ca.SX) else len(freqs_hz)
+        out = self._function.map(n)(2 * np.pi * ca.reshape(ca.SX(freqs_hz) if isinstance(freqs_hz, ca.SX)
+                                                            else ca.DM(np.asarray(freqs_hz, dtype=float)), 1, n))
+        m = len(self.study.metrics())
+        z2 = (out[m + 3, :] ** 2 + out[m + 7, :] ** 2).T
+        return z2 if isinstance(freqs_hz, ca.SX) else np.array(z2).ravel()
+
+    @cached_property
+    def _function(self) -> ca.Function:
         w = ca.SX.sym("w")
         base = Baseline()
         ports = base.ports(self.study.values, jw(w))
@@ -161,11 +245,8 @@ class BaselineResponse:
             ports = Ports(tuple(tuple(z + k * sgn for z, sgn in zip(row, (-1.0, 1.0))) for row in ports.Z), ())
         metrics = self.study.metrics()
         Z = [z for row in ports.Z for z in row]
-        f = ca.Function("baseline", [w], [ca.vertcat(*[r[m].abs2() for m in metrics],
-                                                     *[z.re for z in Z], *[z.im for z in Z])])
-        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float)
-        vals = np.array(f.map(len(omega))(omega.reshape(1, -1)))
-        return _unpack(vals, metrics, False)
+        return ca.Function("baseline", [w], [ca.vertcat(*[r[m].abs2() for m in metrics],
+                                                       *[z.re for z in Z], *[z.im for z in Z])])
 
 
 def _unpack(vals: np.ndarray, metrics: tuple[str, ...] | list[str], has_travel: bool) -> dict[str, np.ndarray]:
@@ -186,11 +267,16 @@ class NLP:
     Built once; ``solve`` is called for every start (in worker processes too).
     ``coarse`` is the same NLP on every other constraint-grid point, for
     screening; ``warm_from`` carries its primal–dual points over to this NLP.
+
+    ``slots`` adds that many rows per grid whose frequencies are parameters of
+    the NLP (``Slots``): the exchange (``exchange.py``) puts the worst
+    frequencies of the continuous problem there without rebuilding the NLP.
+    Unused slots have no bounds, so they constrain nothing.
     """
 
     def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, travel_hz: np.ndarray | None,
                  baseline_peak: float, screen_iterations: int = 20, harshness_hz: np.ndarray | None = None,
-                 linear_solver: str = "auto"):
+                 linear_solver: str = "auto", slots: int = 0):
         study = fns.study
         self.fns = fns
         #: IPOPT's KKT solver (``kkt.LINEAR_SOLVERS``), resolved to ``arrow`` or ``mumps``
@@ -199,27 +285,40 @@ class NLP:
         self.travel_hz = None if travel_hz is None else np.asarray(travel_hz)
         self.harshness_hz = None if harshness_hz is None else np.asarray(harshness_hz)
         self.screen_iterations = screen_iterations
+        self.slots = slots
         #: constraint blocks: label → (first row, rows, the block's frequencies or None)
         self.blocks: dict[str, tuple[int, int, np.ndarray | None]] = {}
+        #: per grid ("objective band", "travel ratio", "harshness"): its parameter indices
+        self.slot_params: dict[str, np.ndarray] = {}
         n = len(fns.names)
         z = ca.SX.sym("z", n)
         t = ca.SX.sym("t")
         x = fns.physical(z)
         obj = study.objective
-        wb = 2 * np.pi * self.band_hz.reshape(1, -1)
-        h2 = fns.abs2_rows(x, obj.metric, wb.ravel()) / baseline_peak**2
         g, lbg, ubg = [], [], []
         excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
+        params: list[ca.SX] = []
 
         def add(expr, lo, hi, label, freqs=None):
             expr = ca.SX(expr)  # a constraint on fixed values only is a constant
             self.blocks[label] = (len(lbg), expr.numel(), freqs)
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
-            if label != "objective band":
+            if label != "objective band" and not label.endswith("+"):  # slot rows: judged by the exchange
                 excess.append(ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
 
+        def rows(label, response, freqs_hz):
+            """|response|² on the grid, then on the grid's slots (a column per output)."""
+            grid = fns.abs2_rows(x, response, 2 * np.pi * freqs_hz)
+            if not slots:
+                return grid, None
+            self.slot_params[label] = slots * len(params) + np.arange(slots)
+            params.append(ca.SX.sym(f"f_{label.split()[0]}", slots))  # Hz
+            return grid, fns.abs2_rows(x, response, 2 * np.pi * params[-1])
+
         self.road_scale = None
+        h2, h2_slots = rows("objective band", obj.metric, self.band_hz)
+        h2 = h2 / baseline_peak**2
         if obj.aggregate == "max":
             self.epigraph = True
             add(h2 - t, -ca.inf, 0.0, "objective band", self.band_hz)
@@ -230,24 +329,36 @@ class NLP:
             hb = BaselineResponse(study).evaluate(self.band_hz)[obj.metric]
             self.road_scale = float(np.sum(wts * hb**2))
             f = baseline_peak**2 * ca.dot(ca.DM(wts), h2) / self.road_scale
-        else:  # normalised sum: the mean of |H|^power over the band points
+        else:  # normalised sum: the trapezoidal mean of |H|^power over the band
             self.epigraph = False
-            f = ca.sum1(h2 ** (obj.power / 2)) / h2.numel()
+            f = ca.dot(ca.DM(mean_weights(self.band_hz)), h2 ** (obj.power / 2))
         if self.travel_hz is not None and study.travel_limit is not None:
-            wt = 2 * np.pi * self.travel_hz.reshape(1, -1)
-            tr2 = ca.vec(fns.abs2_rows(x, "travel", wt.ravel()).T)  # each frequency's decouplers together
-            add(tr2 / study.travel_limit**2, -ca.inf, 1.0, "travel ratio", self.travel_hz)
+            # each frequency's decouplers together; limits backed off by FEASIBILITY_MARGIN
+            tr2, tr2_slots = rows("travel ratio", "travel", self.travel_hz)
+            lim2 = (study.travel_limit * (1 - FEASIBILITY_MARGIN)) ** 2
+            add(ca.vec(tr2.T) / lim2, -ca.inf, 1.0, "travel ratio", self.travel_hz)
         if self.harshness_hz is not None and study.harshness_epsilon is not None:
-            wh = 2 * np.pi * self.harshness_hz.reshape(1, -1)
-            base2 = np.abs(BaselineResponse(study).evaluate(self.harshness_hz)["Z"][1, 1]) ** 2
-            d2 = fns.abs2_rows(x, "stiffness", wh.ravel())
-            add(d2 / ((1 + study.harshness_epsilon) ** 2 * base2), -ca.inf, 1.0, "harshness", self.harshness_hz)
+            base = BaselineResponse(study)
+            d2, d2_slots = rows("harshness", "stiffness", self.harshness_hz)
+            lim2 = ((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2
+            add(d2 / (lim2 * base.stiffness_abs2(self.harshness_hz)), -ca.inf, 1.0, "harshness", self.harshness_hz)
         if study.rod_area_k is not None:
             p = dict(study.values); p.update({nm: x[i] for i, nm in enumerate(fns.names)})
-            add((p["Ar"] - study.rod_area_k * p["Ap"]) / p["Ap"], -ca.inf, 0.0, "rod area")
-        validity = fns.derived(x)[len(fns.derived_names):len(fns.derived_names) + len(fns.validity_names)]
+            add((p["Ar"] - study.rod_area_k * (1 - FEASIBILITY_MARGIN) * p["Ap"]) / p["Ap"], -ca.inf, 0.0, "rod area")
+        k = len(fns.derived_names)
+        validity = fns.derived(x)[k:k + len(fns.validity_names)]
         if validity.numel():
             add(validity, 0.0, ca.inf, "validity")
+        if slots:  # the exchange's rows: free until ``Slots.bounds`` gives them bounds
+            if self.epigraph:
+                add(h2_slots / baseline_peak**2 - t, -ca.inf, ca.inf, "objective band+")
+            if "travel ratio" in self.blocks:
+                lim2 = (study.travel_limit * (1 - FEASIBILITY_MARGIN)) ** 2
+                add(ca.vec(tr2_slots.T) / lim2, -ca.inf, ca.inf, "travel ratio+")
+            if "harshness" in self.blocks:
+                lim2 = ((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2
+                add(d2_slots / (lim2 * base.stiffness_abs2(params[-1])), -ca.inf, ca.inf, "harshness+")
+        self.p = ca.vertcat(*params) if params else ca.SX(0, 1)
         self.baseline_peak = baseline_peak
         self.n = n
         #: the peak of the normalised |H|² over the band (the epigraph's t where it is tight)
@@ -263,12 +374,12 @@ class NLP:
         # expressions afresh; merging them (CSE) cuts the exact Hessian by
         # 12 % (Model A) to 17 % (Model B, with harshness rows)
         f, g_all = ca.cse(ca.SX(f)), ca.cse(ca.vertcat(*g))
-        self._nlp = {"x": variables, "f": f, "g": g_all}
+        self._nlp = {"x": variables, "f": f, "g": g_all, "p": self.p}
         self._solvers: dict[tuple[str, bool], ca.Function] = {}
         #: the NLP's functions, for solvers other than IPOPT (benchmarks)
-        self.functions = ca.Function("nlp", [variables], [f, g_all])
+        self.functions = ca.Function("nlp", [variables], [f, g_all]) if not slots else None
         peak_or_mean = ca.mmax(h2) if self.epigraph else f
-        #: (objective normalised by the baseline, constraint excess) at z
+        #: (objective normalised by the baseline, constraint excess) at z (grid rows only)
         self.merit = ca.Function("merit", [z], [peak_or_mean, ca.mmax(ca.vertcat(*excess))])
 
     # tol 1e-6: tighter tolerances make IPOPT stall in the degenerate optimum
@@ -282,7 +393,7 @@ class NLP:
 
     #: multistart stages: screening (a short cold run), its resumption (a
     #: short warm one), and the solve to the end (cold, or warm from screening)
-    STAGES = ("screen", "resume", "full")
+    STAGES = ("screen", "resume", "full", "exchange", "tunnel")
 
     @property
     def screen_split(self) -> tuple[int, int]:
@@ -302,7 +413,10 @@ class NLP:
             if stage not in self.STAGES:
                 raise ValueError(f"unknown stage {stage!r}")
             first, second = self.screen_split
-            options = {"ipopt.max_iter": {"screen": first, "resume": second, "full": 1000}[stage]}
+            options = {"ipopt.max_iter": {"screen": first, "resume": second, "full": 1000, "exchange": 1000,
+                                           "tunnel": TUNNEL_ITERATIONS}[stage]}
+            if stage == "exchange":  # rows of squared magnitudes: 1e-9 there is ~5e-10 on a magnitude
+                options["ipopt.constr_viol_tol"] = EXCHANGE_CONSTR_VIOL_TOL
             if warm:
                 push = 1e-3
                 options.update({"ipopt.warm_start_init_point": "yes",
@@ -354,18 +468,39 @@ class NLP:
             x[-1] = max(x[-1], float(self.peak2(np.clip(x[:self.n], 0.0, 1.0))))
         return {"x": x, "lam_x": warm["lam_x"], "lam_g": lam}
 
-    def solve(self, z0: np.ndarray | None = None, warm: dict | None = None, stage: str = "full") -> dict:
+    def slot_inputs(self, points: dict[str, np.ndarray]) -> dict:
+        """Solver inputs that put ``points`` (Hz, per grid label) into the slots
+        and bound their rows like the grid's; the other slots stay free."""
+        p = np.full(self.p.numel(), float(self.band_hz[0]))
+        ubg = self.ubg.copy()
+        for label, freqs in points.items():
+            if len(freqs) > self.slots:
+                raise ValueError(f"{label}: {len(freqs)} points for {self.slots} slots")
+            p[self.slot_params[label][:len(freqs)]] = freqs
+            start, n_rows, _ = self.blocks[label + "+"]
+            per = n_rows // self.slots
+            ubg[start:start + per * len(freqs)] = 0.0 if label == "objective band" else 1.0
+        return {"p": ca.DM(p), "ubg": ca.DM(ubg)}
+
+    def solve(self, z0: np.ndarray | None = None, warm: dict | None = None, stage: str = "full",
+              points: dict[str, np.ndarray] | None = None, t_max: float | None = None) -> dict:
         """One IPOPT run of a stage (``STAGES``) from unit-scaled start z0, or
         from a previous run's ``warm`` state (from z0 if that state is not
-        finite). The result's ``warm`` is the primal–dual point reached."""
+        finite), with ``points`` in the slots and the epigraph bounded by
+        ``t_max`` (tunnelling). The result's ``warm`` is the primal–dual point reached."""
+        inputs = {**self._bounds, **(self.slot_inputs(points) if self.slots else {})}
+        if t_max is not None:
+            ubx = np.array(inputs["ubx"]).ravel()
+            ubx[-1] = t_max
+            inputs["ubx"] = ca.DM(ubx)
         if warm is not None and all(np.all(np.isfinite(v)) for v in warm.values()):
             solver = self.solver(stage, warm=True)
-            sol = solver(x0=warm["x"], lam_x0=warm["lam_x"], lam_g0=warm["lam_g"], **self._bounds)
+            sol = solver(x0=warm["x"], lam_x0=warm["lam_x"], lam_g0=warm["lam_g"], **inputs)
         else:
             solver = self.solver(stage)
             z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
-            x0 = np.append(z0, float(self.peak2(z0))) if self.epigraph else z0
-            sol = solver(x0=x0, **self._bounds)
+            x0 = np.append(z0, min(float(self.peak2(z0)), t_max or np.inf)) if self.epigraph else z0
+            sol = solver(x0=x0, **inputs)
         stats = solver.stats()
         state = {k: np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")}
         zopt = np.clip(state["x"][: self.n], 0.0, 1.0)
@@ -373,6 +508,31 @@ class NLP:
         return {"z": zopt, "x": self.fns.physical(zopt), "status": stats["return_status"],
                 "success": bool(stats["success"]), "iterations": int(stats["iter_count"]),
                 "objective": self.denormalise(merit), "violation": max(excess, 0.0), "warm": state}
+
+    def active_set(self, state: dict) -> tuple[str, ...]:
+        """The constraints active at a solve's end (``warm`` state): each block
+        of rows (travel, harshness, rod area) and each validity row within
+        ``ACTIVE_ATOL`` of its bound (rows are O(1)), and each variable bound
+        with a multiplier above ``ACTIVE_MULTIPLIER`` (a flat direction, such
+        as a locked decoupler's mass, has none, wherever it ends)."""
+        g = np.array(self.functions(state["x"])[1]).ravel()
+        active = []
+        for label, (start, n_rows, _) in self.blocks.items():
+            if label == "objective band":
+                continue
+            rows = slice(start, start + n_rows)
+            near = (np.abs(g[rows] - self.ubg[rows]) <= ACTIVE_ATOL) | (np.abs(g[rows] - self.lbg[rows]) <= ACTIVE_ATOL)
+            if label == "validity":
+                active += [f"validity: {name}" for name, on in zip(self.fns.validity_names, near) if on]
+            elif near.any():
+                active.append(label)
+        z, lam = state["x"][:self.n], state["lam_x"][:self.n]
+        for name, zi, li in zip(self.fns.names, z, lam):
+            if zi <= ACTIVE_ATOL and li < -ACTIVE_MULTIPLIER:
+                active.append(f"{name} at lower bound")
+            elif zi >= 1 - ACTIVE_ATOL and li > ACTIVE_MULTIPLIER:
+                active.append(f"{name} at upper bound")
+        return tuple(active)
 
     def denormalise(self, merit: float) -> float:
         """Peak |H| (max) or mean |H|^power (sum) from the normalised merit."""

@@ -123,17 +123,24 @@ class Rational:
         return self.num, den
 
 
-def _on_axis(coeffs: Poly, omega: np.ndarray) -> tuple[ca.SX, ca.SX]:
+def _on_axis(coeffs: Poly, omega: np.ndarray | ca.SX) -> tuple[ca.SX, ca.SX]:
     """Re and Im of Σ c_k (jω)^k at every ω: constant matrices times the coefficients."""
     if not coeffs:
         zero = ca.SX.zeros(len(omega))
         return zero, zero
-    V = np.vander(np.asarray(omega, dtype=float), len(coeffs), increasing=True) * 1j ** np.arange(len(coeffs))
     c = ca.vertcat(*coeffs)
+    if isinstance(omega, ca.SX):  # frequencies as NLP parameters (the exchange's added points)
+        powers = [ca.SX.ones(omega.numel())]
+        for _ in range(1, len(coeffs)):
+            powers.append(powers[-1] * omega)
+        re = sum((((-1) ** (k // 2)) * powers[k] * c[k] for k in range(0, len(coeffs), 2)), ca.SX.zeros(omega.numel()))
+        im = sum((((-1) ** (k // 2)) * powers[k] * c[k] for k in range(1, len(coeffs), 2)), ca.SX.zeros(omega.numel()))
+        return re, im
+    V = np.vander(np.asarray(omega, dtype=float), len(coeffs), increasing=True) * 1j ** np.arange(len(coeffs))
     return ca.mtimes(ca.DM(V.real), c), ca.mtimes(ca.DM(V.imag), c)
 
 
-def abs2_on_axis(num: Poly, den: Poly, omega: np.ndarray) -> ca.SX:
+def abs2_on_axis(num: Poly, den: Poly, omega: np.ndarray | ca.SX) -> ca.SX:
     """|num(jω)/den(jω)|² at every ω (rad/s), as a column (``Rational.fraction``
     gives num and den)."""
     (nr, ni), (dr, di) = _on_axis(num, omega), _on_axis(den, omega)

@@ -11,12 +11,15 @@ import casadi
 import numpy as np
 
 from . import kkt
-from .multistart import StartRecord
+from .multistart import Origin, StartRecord
 from .runner import Outcome
 from .models import Baseline
 from .road import frequency_rms
 from .sizing import sizing
-from .verify import TOLERANCE
+from .verify import FEASIBILITY_RTOL, VALIDITY_ATOL
+
+#: the fairness rules hold when measured within this (relative)
+FAIR_RTOL = 1e-6
 
 
 def versions() -> dict[str, str]:
@@ -40,6 +43,7 @@ def result_dict(o: Outcome) -> dict:
         name = s.model.normalised.name
         values[name] = v.derived[name]
         units[name] = s.model.normalised.unit
+    values["k12"] = v.derived["coil_spring"]  # the coil spring the design runs with (fairness rule)
     ok = v.feasible
     constraints = {
         "travel_ratio_max": v.travel_max,
@@ -52,15 +56,20 @@ def result_dict(o: Outcome) -> dict:
         "travel_range_hz": list(s.travel_range_hz) if s.travel_range_hz else None,
         "rod_area_ratio": v.rod_area_ratio,
         "rod_area_limit": s.rod_area_k,
-        "tolerance": TOLERANCE,
+        "tolerance": FEASIBILITY_RTOL,
+        "validity_tolerance": VALIDITY_ATOL,
         "satisfied": ok,
-        "violations": v.violations,
+        "violations": [str(x) for x in v.violations],
+        "violation_sizes": [x.to_dict() for x in v.violations],
     }
     records = o.records
     converged = sum(1 for r in records if r.success and r.violation <= 1e-6)
     multistart = {
         "starts": len(records), "candidates_screened": o.candidates,
         "screen_iterations": s.screen_iterations if o.candidates > len(records) else 0,
+        "unscreened_starts": sum(1 for r in records if r.origin is Origin.UNSCREENED),
+        "initial_points": sum(1 for r in records if r.origin is Origin.INITIAL),
+        "tunnelling_starts": sum(1 for r in records if r.origin is Origin.TUNNELLING),
         "converged": converged, "at_best": o.at_best, "wall_s": round(o.wall_s, 3),
         "median_start_s": float(np.median([r.time_s for r in records])) if records else None,
         "workers": o.workers, "seed": s.seed,
@@ -91,20 +100,53 @@ def result_dict(o: Outcome) -> dict:
         "constraints": constraints,
         "harshness": v.harshness,
         "passive": v.passive,
-        "quasi_static_damping_Ns_per_m": v.derived.get("quasi_static_damping"),
+        "quasi_static_damping_Ns_per_m": v.derived["quasi_static_damping"],
+        "fairness": fairness(s, v.derived),
+        "fair": fairness(s, v.derived)["fair"],
         "sizing": sizing(values, s.model.decoupler_layout),
         "road": _road(s, values, v.passive["passive"]),
         "verification": {
             "grid_points": int(len(v.freqs_hz)),
             "grid_range_hz": list(s.grid_range_hz),
+            "peaks_refined": "golden-section on the continuous frequency around every local maximum",
             "optimiser_grid": o.optimiser_grid,
-            "refinements_hz": o.refinements,
-            "validity": {k[10:]: x for k, x in v.derived.items() if k.startswith("validity: ")},
+            "exchange": o.exchange.to_dict() if o.exchange else None,
+            "validity": v.validity,
         },
         "multistart": multistart,
+        "basins": [_basin(b, s) for b in o.basins],
+        "search": None if o.evidence is None else {**o.evidence.to_dict(), "tunnelling": o.tunnelling},
         "reference": reference,
         "versions": versions(),
     }
+
+
+def fairness(s, derived: dict[str, float]) -> dict:
+    """The fairness rules, measured: the quasi-static damping equals b12 and
+    the total static wheel rate equals k12, each to ``FAIR_RTOL``."""
+    b12, k12 = s.values["b12"], s.values["k12"]
+    qsd, z0, coil = derived["quasi_static_damping"], derived["static_stiffness"], derived["coil_spring"]
+    total = z0 if s.model.includes_spring else z0 + coil
+    reasons = []
+    if not abs(qsd - b12) <= FAIR_RTOL * b12:
+        reasons.append(f"quasi-static damping {qsd:.6g} N·s/m, not b12 = {b12:g}")
+    if not abs(total - k12) <= FAIR_RTOL * k12:
+        reasons.append(f"static wheel rate {total:.6g} N/m, not k12 = {k12:g}")
+    return {"fair": not reasons, "tolerance_relative": FAIR_RTOL, "reasons": reasons,
+            "static_stiffness_rule": s.static_stiffness,
+            "quasi_static_damping_Ns_per_m": qsd, "baseline_damping_Ns_per_m": b12,
+            "absorber_static_stiffness_N_per_m": z0, "coil_spring_N_per_m": coil,
+            "total_static_stiffness_N_per_m": total, "baseline_static_stiffness_N_per_m": k12}
+
+
+def _basin(b, s) -> dict:
+    r = b.representative
+    return {"objective": b.objective, "converged_objective": b.converged_objective,
+            "exchange_converged": None if b.exchanged is None else b.exchanged.converged,
+            "starts": b.starts, **{f"{o.value}_starts": b.count(o) for o in Origin},
+            "active": list(b.active), "representative_start": r.index,
+            "representative": {t.name: float(x) for t, x in
+                               zip(s.tuned, r.x if b.exchanged is None else b.exchanged.x)}}
 
 
 def _road(s, values: dict, passive: bool) -> dict:
@@ -120,12 +162,13 @@ def _road(s, values: dict, passive: bool) -> dict:
 
 def starts_header(tuned: list[str]) -> list[str]:
     return (["start", "status", "success", "iterations", "objective", "violation", "time_s"]
-            + [f"start_{n}" for n in tuned] + [f"final_{n}" for n in tuned])
+            + [f"start_{n}" for n in tuned] + [f"final_{n}" for n in tuned] + ["origin", "active"])
 
 
 def starts_row(r: StartRecord) -> list:
     return ([r.index, r.status, int(r.success), r.iterations, f"{r.objective:.10g}", f"{r.violation:.3g}",
-             f"{r.time_s:.4f}"] + [f"{x:.10g}" for x in r.x0] + [f"{x:.10g}" for x in r.x])
+             f"{r.time_s:.4f}"] + [f"{x:.10g}" for x in r.x0] + [f"{x:.10g}" for x in r.x]
+            + [r.origin.value, "; ".join(r.active)])
 
 
 def summary(result: dict, folder: str) -> str:
@@ -149,8 +192,23 @@ def summary(result: dict, folder: str) -> str:
     h, p = result["harshness"], result["passive"]
     lines.append(f"  harshness max |D|/|D_baseline| {h['value']:.4f} over {h['band_hz'][0]:g}-{h['band_hz'][1]:g} Hz; "
                  f"passive: {'yes' if p['passive'] else 'NO (delivers power at %.3g Hz)' % p['worst_hz']}")
-    lines.append(f"  verified on {result['verification']['grid_points']} frequencies; constraints "
-                 + ("satisfied" if c["satisfied"] else "VIOLATED: " + "; ".join(c["violations"])))
+    ver = result["verification"]
+    ex = ver["exchange"]
+    if ex is not None:
+        sizes = ", ".join(f"{k} {n}" for k, n in ex["grid_points"].items())
+        state = (f"converged in {ex['iterations']} iterations" if ex["converged"] else
+                 f"NOT converged after {ex['iterations']} iterations")
+        worst = max([ex["objective_gap_relative"]] + list(ex["constraint_excess_relative"].values()))
+        lines.append(f"  exchange (min-max on the continuous frequency): {state}, largest gap {worst:.1e} "
+                     f"(tolerance {ex['tolerance_relative']:g}); NLP points {sizes}")
+    lines.append(f"  verified on {ver['grid_points']} frequencies, peaks refined; constraints "
+                 + (f"satisfied to {c['tolerance']:g} relative" if c["satisfied"]
+                    else "VIOLATED: " + "; ".join(c["violations"])))
+    fr = result["fairness"]
+    rule = "" if fr["static_stiffness_rule"] == "hold" else ", static stiffness free (rule off)"
+    lines.append(f"  fair: {'yes' if fr['fair'] else 'NO (' + '; '.join(fr['reasons']) + ')'}: quasi-static "
+                 f"damping {fr['quasi_static_damping_Ns_per_m']:.1f} N·s/m, static wheel rate "
+                 f"{fr['total_static_stiffness_N_per_m']:.1f} N/m (coil {fr['coil_spring_N_per_m']:.1f}){rule}")
     sz = result.get("sizing")
     if sz:
         parts = [f"bore {1000 * sz['bore_diameter_m']:.1f} mm", f"rod {1000 * sz['rod_diameter_m']:.1f} mm"]
@@ -169,6 +227,23 @@ def summary(result: dict, folder: str) -> str:
     ms = result["multistart"]
     if ms["starts"]:
         lines.append(f"  multistart: {ms['at_best']}/{ms['starts']} starts at the best optimum "
-                     f"({ms['candidates_screened']} screened), {ms['wall_s']:.1f} s on {ms['workers']} workers")
+                     f"({ms['candidates_screened']} screened, {ms['unscreened_starts']} unscreened, "
+                     f"{ms['initial_points']} given, {ms['tunnelling_starts']} tunnelling), "
+                     f"{ms['wall_s']:.1f} s on {ms['workers']} workers")
+    basins = result["basins"]
+    if basins:
+        shown = "; ".join(f"{b['converged_objective'] if b['converged_objective'] is not None else b['objective']:.6g}"
+                          f" × {b['starts']}" for b in basins[:5])
+        lines.append(f"  basins: {len(basins)} distinct local optima (objective × starts): {shown}"
+                     + (" …" if len(basins) > 5 else ""))
+    se = result["search"]
+    if se:
+        verdict = ("conclusive" if se["conclusive"] else
+                   f"NOT conclusive: more starts advised (multistart.unscreened ≥ {se['sample_starts_needed']})")
+        lines.append(f"  search: chance of an unseen basin {100 * se['unseen_probability']:.1f} % "
+                     f"({se['sample_basins']} basins in {se['sample_starts']} unscreened starts, "
+                     f"limit {100 * se['limit']:g} %): {verdict}")
+        for t in se["tunnelling"]:
+            lines.append(f"  tunnelling below {t['below']:.6g}: {t['found']} of {t['starts']} starts found a better design")
     return "\n".join(lines)
 

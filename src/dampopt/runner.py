@@ -3,19 +3,24 @@ given parameters. Both end in a ``Outcome`` that ``report`` turns into files."""
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
-from .multistart import StartRecord, best_record, default_workers, solve_starts
+from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, group, rank
+from .exchange import Exchange, ExchangeResult
+from .multistart import Origin, StartRecord, default_workers, solve_starts, tunnel
+
+#: tunnelling looks for designs this much better than the best found (relative) …
+TUNNEL_MARGIN = 0.01
+#: … in at most this many rounds (a round that finds one starts another below it)
+MAX_TUNNEL_ROUNDS = 3
 from .problem import NLP, SAME_OPTIMUM_RTOL, BaselineResponse, StudyFunctions, band_grid
 from .study import Study
 from .verify import Verification, verify
-
-MAX_REFINEMENTS = 5
-
 
 class NoFeasibleStart(RuntimeError):
     """No start reached a feasible point."""
@@ -31,9 +36,15 @@ class Outcome:
     wall_s: float = 0.0
     workers: int = 1
     optimiser_grid: dict = field(default_factory=dict)
-    refinements: list[dict[str, list[float]]] = field(default_factory=list)
     at_best: int = 0
     candidates: int = 0
+    #: the distinct local optima, best first (the exchanged ones ranked by their converged objective)
+    basins: list[Basin] = field(default_factory=list)
+    evidence: SearchEvidence | None = None
+    #: the exchange of the reported design (None when it was not run)
+    exchange: ExchangeResult | None = None
+    #: tunnelling rounds: the level searched below, starts, how many found a better design
+    tunnelling: list[dict] = field(default_factory=list)
 
 
 class Grids:
@@ -77,40 +88,62 @@ def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str = "auto") ->
 
 def optimise(study: Study, workers: int | None = None,
              on_record: Callable[[StartRecord], None] | None = None,
-             starts: int | None = None) -> Outcome:
-    """Multistart IPOPT on the study's NLP, then dense-grid verification with
-    refinement of the travel grid where the dense grid finds a violation."""
+             starts: int | None = None, exchange: bool = True) -> Outcome:
+    """Multistart IPOPT on the study's NLP (screened, unscreened and given
+    starts, then tunnelling below the best), the starts grouped into basins,
+    the exchange run from the representative of every basin within
+    ``EXCHANGE_WITHIN`` of the best (and of any further basin whose grid
+    optimum is below the best converged one), and the best converged one
+    reported. ``exchange=False`` verifies the best start's design as it is
+    (for benchmarks)."""
     t_start = time.perf_counter()
     workers = workers or default_workers()
     fns = StudyFunctions(study)
     grids = Grids(study)
     nlp = study_nlp(fns, grids)
+    initial = tuple(np.array([t.to_unit(p[t.name]) for t in study.tuned]) for p in study.initial_points)
     records, candidates = solve_starts(nlp, starts or study.starts, study.seed, study.screen_factor,
-                                       workers, on_record)
-    best = best_record(records)
-    if best is None:
+                                       workers, on_record, study.unscreened_starts, initial)
+    basins = group(records)
+    if not basins:
         raise NoFeasibleStart(f"none of {len(records)} starts reached a feasible point "
                               f"(statuses: {sorted({r.status for r in records})})")
+    tunnelling = []
+    while nlp.epigraph and study.tunnel_starts and len(tunnelling) < MAX_TUNNEL_ROUNDS:
+        below = basins[0].objective * (1 - TUNNEL_MARGIN)
+        found = tunnel(nlp, below, study.tunnel_starts, study.seed, len(records), workers, on_record,
+                       len(tunnelling))
+        records += found
+        better = sum(1 for r in found if r.success and r.violation <= 1e-6 and r.objective <= below)
+        tunnelling.append({"below": below, "starts": len(found), "found": better})
+        basins = group(records)
+        if not better:
+            break
+    if exchange:
+        # a basin's grid optimum is a relaxation of its continuous one (fewer
+        # rows), so once the next basin's grid value is no better than the best
+        # converged value found, no basin left can beat it
+        ex = Exchange(nlp, grids.points)
+        best = math.inf
+        for b in basins:
+            if b.objective > basins[0].objective * (1 + EXCHANGE_WITHIN) and b.objective >= best:
+                break
+            b.exchanged = ex.run(b.representative.result)
+            if b.exchanged.converged and b.exchanged.verification.feasible:
+                best = min(best, b.exchanged.verification.objective_value)
+        basins = rank(basins)
+        result = basins[0].exchanged
+        x, ver = result.x, result.verification
+    else:
+        result = None
+        x = basins[0].representative.x
+        ver = verify(fns, x, grids.points)
+    best = basins[0].representative
     at_best = sum(1 for r in records if r.violation <= 1e-6
                   and r.objective <= best.objective * (1 + SAME_OPTIMUM_RTOL))
-    x, z = best.x, np.asarray([t.to_unit(v) for t, v in zip(study.tuned, best.x)])
-    ver = verify(fns, x, grids.points)
-    refinements: list[dict[str, list[float]]] = []
-    extra = {"travel": grids.travel, "harshness": grids.harshness}
-    while ver.worst_hz and len(refinements) < MAX_REFINEMENTS:
-        refinements.append(ver.worst_hz)
-        for kind, freqs in ver.worst_hz.items():
-            extra[kind] = np.unique(np.concatenate([extra[kind], freqs]))
-        r = NLP(fns, grids.band, extra["travel"], nlp.baseline_peak, study.screen_iterations,
-                extra["harshness"], nlp.linear_solver).solve(z)
-        if r["violation"] > 1e-6:
-            break
-        x, z = r["x"], r["z"]
-        ver = verify(fns, x, grids.points)
-    desc = grids.describe()
-    desc.update({f"{k}_points_after_refinement": int(len(v)) for k, v in extra.items() if v is not None})
     return Outcome(study, "optimise", np.asarray(x), ver, records, time.perf_counter() - t_start,
-                   workers, desc, refinements, at_best, candidates)
+                   workers, grids.describe(), at_best, candidates, basins,
+                   SearchEvidence.of(basins, Origin.UNSCREENED), result, tunnelling)
 
 
 def evaluate(study: Study, values: dict[str, float]) -> Outcome:

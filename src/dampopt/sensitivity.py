@@ -51,7 +51,7 @@ class SensitivityFunctions:
         w = ca.SX.sym("w")
         p = dict(study.values)
         p.update({n: x[i] for i, n in enumerate(self.names)})
-        p = study.model.normalise(p)  # Rh re-derived from the perturbed parameters
+        p = study.resolved(p)  # Rh (and the coil spring) re-derived from the perturbed parameters
         ports = study.model.ports(p, jw(w))
         D2 = ports.Z[1][1].abs2()
         outs = [D2] + [T2.abs2() for _, T2 in ports.travels()]

@@ -9,10 +9,11 @@ file and the key (``tuned.AL.lower``) and what was expected.
 from __future__ import annotations
 
 import difflib
+import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import yaml
 
@@ -86,6 +87,17 @@ class Study:
     road: Road = field(default_factory=Road)
     reference: dict[str, Any] = field(default_factory=dict)
     description: str = ""
+    #: the static-stiffness rule: "hold" (the coil spring is re-specified so that
+    #: the static wheel rate stays k12) or "free" (the absorber's static
+    #: stiffness adds to k12, as the thesis' tables assume)
+    static_stiffness: str = "hold"
+    #: extra starting points (tuned name → value), solved to the end unscreened
+    initial_points: tuple[dict[str, float], ...] = ()
+    #: unscreened Latin-hypercube starts run beside the screened ones: the
+    #: independent sample the estimate of unseen basins needs
+    unscreened_starts: int = 16
+    #: starts of each tunnelling round below the best found (0: none)
+    tunnel_starts: int = 32
 
     @property
     def parameters(self) -> dict[str, Parameter]:
@@ -93,6 +105,30 @@ class Study:
 
     def metrics(self) -> tuple[str, ...]:
         return metrics_available(self.vehicle)
+
+    def seeded(self, points: list[Mapping[str, float]]) -> "Study":
+        """The study with ``points`` added to its initial points: each one's
+        tuned values (the study's own value where a point lacks one) clipped
+        into the tuned bounds."""
+        extra = tuple({t.name: min(max(float(pt.get(t.name, self.values[t.name])), t.lower), t.upper)
+                       for t in self.tuned} for pt in points)
+        return replace(self, initial_points=self.initial_points + extra)
+
+    def resolved(self, p: Mapping[str, Any]) -> dict[str, Any]:
+        """Every parameter of a design (numeric or symbolic): ``p`` with the
+        fairness rules applied. First the static stiffness (under "hold" the
+        coil spring k12 becomes k12 − Z22(0) for an absorber beside it, or is
+        solved inside an assembly that includes it so that Z22(0) = k12; a
+        resistance does not enter Z22(0)), then the quasi-static damping rule
+        (``Model.normalise``, which may depend on that spring)."""
+        p = dict(p)
+        if self.static_stiffness == "hold":
+            k12 = self.values["k12"]
+            if self.model.includes_spring:
+                p["k12"] = self.model.spring_for_static_stiffness(p, k12)
+            else:
+                p["k12"] = k12 - self.model.static_stiffness(p)
+        return self.model.normalise(p)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -162,7 +198,7 @@ def _suggest(word: str, options: tuple[str, ...] | list[str]) -> str:
 
 
 TOP_KEYS = ("study", "description", "model", "variant", "vehicle", "fixed", "tuned", "objective",
-            "constraints", "grid", "multistart", "orifice", "road", "reference")
+            "constraints", "fairness", "grid", "multistart", "orifice", "road", "reference")
 ORIFICE_KEYS = ("low_speed_rate", "high_speed_rate", "changeover_velocity", "rebound_ratio", "smoothing",
                 "opening_velocity", "opening_gain")
 
@@ -323,11 +359,18 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
         harshness_points = r.integer(h.get("points", 40), "constraints.harshness.points", 2)
 
     ms = r.mapping(cfg.get("multistart") or {}, "multistart",
-                   ("starts", "seed", "screen_factor", "screen_iterations"))
+                   ("starts", "seed", "screen_factor", "screen_iterations", "unscreened", "tunnelling",
+                    "initial_points"))
     starts = r.integer(ms.get("starts", 32), "multistart.starts", 1)
     seed = r.integer(ms.get("seed", 0), "multistart.seed", 0)
     screen_factor = r.integer(ms.get("screen_factor", 3), "multistart.screen_factor", 1)
     screen_iterations = r.integer(ms.get("screen_iterations", 20), "multistart.screen_iterations", 1)
+    unscreened = r.integer(ms.get("unscreened", 16), "multistart.unscreened", 0)
+    tunnelling = r.integer(ms.get("tunnelling", 32), "multistart.tunnelling", 0)
+    initial_points = _initial_points(r, ms.get("initial_points", []), tuned, Path(path).parent)
+
+    fair = r.mapping(cfg.get("fairness") or {}, "fairness", ("static_stiffness",))
+    static_rule = r.choice(fair.get("static_stiffness", "hold"), "fairness.static_stiffness", ("hold", "free"))
 
     orf = r.mapping(cfg.get("orifice") or {}, "orifice", ORIFICE_KEYS)
     orifice = Orifice(**{k: r.number(v, f"orifice.{k}", lambda x: x > 0, "> 0") for k, v in orf.items()},
@@ -351,7 +394,36 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
                  screen_factor=screen_factor, screen_iterations=screen_iterations,
                  harshness_band_hz=harshness_band, harshness_epsilon=harshness_eps,
                  harshness_points=harshness_points, orifice=orifice, road=road, reference=reference,
-                 description=description)
+                 description=description, static_stiffness=static_rule, initial_points=initial_points,
+                 unscreened_starts=unscreened, tunnel_starts=tunnelling)
+
+
+def _initial_points(r: _Reader, raw: Any, tuned: list[Tuned], base: Path) -> tuple[dict[str, float], ...]:
+    """``multistart.initial_points``: result.json files (their tuned values) or
+    {name: value} maps, each clipped into the tuned bounds."""
+    if not isinstance(raw, list):
+        raise r.fail("multistart.initial_points", f"expected a list of result.json files or "
+                     f"{{name: value}} maps, got {_kind(raw)}")
+    points = []
+    for i, item in enumerate(raw):
+        key = f"multistart.initial_points[{i}]"
+        if isinstance(item, str):
+            file = base / item
+            try:
+                data = json.loads(file.read_text())
+            except OSError as err:
+                raise r.fail(key, f"cannot read {file} ({err.strerror})") from None
+            except ValueError:
+                raise r.fail(key, f"{file} is not JSON") from None
+            item = data.get("parameters", data) if isinstance(data, dict) else data
+        item = r.mapping(item, key)
+        point = {}
+        for t in tuned:
+            if t.name not in item:
+                raise r.fail(key, f"no value for the tuned parameter {t.name}")
+            point[t.name] = min(max(r.number(item[t.name], f"{key}.{t.name}"), t.lower), t.upper)
+        points.append(point)
+    return tuple(points)
 
 
 def _reference(r: _Reader, raw: Any, params: dict[str, Parameter], vehicle: str) -> dict[str, Any]:

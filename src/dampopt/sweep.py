@@ -281,7 +281,7 @@ def write_report(folder: Path) -> Path:
              f"Base study `{meta['base']}`, sweep file `{meta['path']}`; {len(rows)} of {len(meta['cases'])} cases "
              f"finished, {sum(1 for r in rows if r['error'])} failed. Regenerate with `dampopt report {folder}`.", "",
              "| case | " + " | ".join(axes) + f" | {metric.replace('_', ' ')} improvement (%) | harshness | "
-             "travel max | passive | s |", "|---" * (len(axes) + 6) + "|"]
+             "travel max | passive | fair | verified | s |", "|---" * (len(axes) + 8) + "|"]
     for r in rows:
         res = r["result"]
         cells = [str(r["id"])] + [f"{r['label'][a]:g}" if isinstance(r["label"][a], float) else str(r["label"][a])
@@ -290,9 +290,9 @@ def write_report(folder: Path) -> Path:
             tr = res["constraints"]["travel_ratio_max"]
             cells += [f"{res['improvement_pct'][metric]:.2f}", f"{res['harshness']['value']:.3f}",
                       "–" if tr is None else f"{tr:.3f}", "yes" if res["passive"]["passive"] else "no",
-                      f"{r['seconds']:.1f}"]
+                      "yes" if res.get("fair") else "**no**", _verified(res), f"{r['seconds']:.1f}"]
         else:
-            cells += [f"failed: {r['error']}", "", "", "", f"{r['seconds']:.1f}"]
+            cells += [f"failed: {r['error']}", "", "", "", "", "", f"{r['seconds']:.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
     figures = []
     numeric = [a for a in axes if all(isinstance(r["label"][a], (int, float)) for r in ok)]
@@ -332,3 +332,10 @@ def write_report(folder: Path) -> Path:
     lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures]
     (folder / "report.md").write_text("\n".join(lines) + "\n")
     return folder / "report.md"
+
+
+def _verified(res: dict) -> str:
+    """A case's design is verified when every constraint holds to 1e-6 and,
+    for an optimum, the exchange converged."""
+    ex = res["verification"].get("exchange")
+    return "yes" if res["constraints"]["satisfied"] and (ex is None or ex["converged"]) else "**no**"

@@ -1,34 +1,67 @@
 """Re-evaluation of a design the way a reviewer would.
 
 Every reported number comes from here: a dense grid (≥ 20× the optimiser's
-points and ≥ 10 000 over the grid range), constraints re-checked on it, and
-two physical checks over wider bands:
+points and ≥ 10 000 over the grid range) to find the peaks, constraints
+re-checked on it, and two physical checks over wider bands:
 
 * ``harshness``: max |D_modified(jω)| / |D_baseline(jω)| over the study's
   harshness band (30–150 Hz by default), with D = Z22, the dynamic stiffness
   the wheel sees (thesis Fig. 1-1); for a design whose ports include the
   spring k12 (the external mount), the baseline is k12 + b12·s;
-* ``passive``: the absorber never delivers power over 0.01–1000 Hz. With
-  forces applied *on* the absorber f = G·X, G = [[−Z11, −Z12], [Z21, Z22]],
-  the mean power it absorbs is (ω/2)·Xᴴ·[(G − Gᴴ)/2j]·X, so passivity is
-  λ_min((G − Gᴴ)/2j) ≥ 0 at every ω (one port: Im D ≥ 0). The value reported
-  is λ_min/ω, in N·s/m (a damping).
+* ``passive``: the absorber never delivers power over 0.01–1000 Hz
+  (``passivity``), its worst frequency refined like every peak.
+
+Every maximum (objective metrics over the band, travel, harshness) and the
+passivity minimum are refined on the continuous frequency (``peaks``), and a
+constraint holds only when that converged maximum is within
+``FEASIBILITY_RTOL`` (1e-6, relative) of its limit.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
-from .problem import BaselineResponse, StudyFunctions, band_grid, road_weights
+from .passivity import PASSIVITY_RTOL, passivity
+from .peaks import Peaks, refine
+from .problem import StudyFunctions, band_grid, mean_weights, road_weights
 
 MIN_DENSE_POINTS = 10_000
 DENSE_FACTOR = 20
-TOLERANCE = 0.005  # a constraint may exceed its limit by 0.5 % on the dense grid
 HARSHNESS_POINTS = 2001
 PASSIVITY_BAND_HZ = (0.01, 1000.0)
 PASSIVITY_POINTS = 4001
+#: a constraint holds when its converged maximum is ≤ limit·(1 + FEASIBILITY_RTOL)
+FEASIBILITY_RTOL = 1e-6
+#: validity rows (≥ 0, each in its own O(1) scale) hold to ≥ −VALIDITY_ATOL
+VALIDITY_ATOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Violation:
+    """A constraint that does not hold: its converged value, limit and where."""
+
+    constraint: str
+    value: float
+    limit: float
+    at_hz: float | None = None
+
+    @property
+    def excess(self) -> float:
+        """Relative excess over the limit (absolute for limits of 0)."""
+        return (self.value - self.limit) / abs(self.limit) if self.limit else self.limit - self.value
+
+    def __str__(self) -> str:
+        where = f" at {self.at_hz:.4g} Hz" if self.at_hz is not None else ""
+        if self.limit == 0:
+            return f"{self.constraint} {self.value:.3g} < 0{where}"
+        return f"{self.constraint} {self.value:.7g} > {self.limit:.7g}{where} (+{100 * self.excess:.2g} %)"
+
+    def to_dict(self) -> dict:
+        return {"constraint": self.constraint, "value": self.value, "limit": self.limit, "at_hz": self.at_hz,
+                "excess_relative": self.excess}
 
 
 @dataclass
@@ -45,9 +78,11 @@ class Verification:
     harshness: dict
     passive: dict
     derived: dict[str, float]
-    violations: list[str] = field(default_factory=list)
-    #: per grid constraint ("travel", "harshness"): frequencies where it is exceeded, worst first
-    worst_hz: dict[str, list[float]] = field(default_factory=dict)
+    validity: dict[str, float]
+    violations: list[Violation] = field(default_factory=list)
+    #: refined local maxima of the objective metric over its band and of every
+    #: grid constraint ("travel ratio", "harshness"), what the exchange adds
+    peaks: dict[str, Peaks] = field(default_factory=dict)
 
     @property
     def feasible(self) -> bool:
@@ -62,83 +97,90 @@ def dense_grid(fns: StudyFunctions, optimiser_points: int) -> np.ndarray:
 
 
 def aggregate(values: np.ndarray, freqs_hz: np.ndarray, study) -> float:
-    """The objective over band samples: peak |H| for max, mean |H|^power for
-    sum, the RMS √∫|H|²G df on the study's ISO 8608 road for road_rms."""
+    """The objective over band samples: peak |H| for max, the trapezoidal mean
+    of |H|^power for sum, the RMS √∫|H|²G df on the study's ISO 8608 road."""
     obj = study.objective
     if obj.aggregate == "max":
         return float(np.max(values))
     if obj.aggregate == "road_rms":
         return float(np.sqrt(np.sum(road_weights(freqs_hz, study) * values**2)))
-    return float(np.mean(values ** obj.power))
+    return float(np.sum(mean_weights(freqs_hz) * values ** obj.power))
 
 
-def _local_maxima(f: np.ndarray, y: np.ndarray, above: float, most: int = 20) -> list[float]:
-    """Frequencies of local maxima of y exceeding ``above``, worst first."""
-    idx = [i for i in range(len(y)) if y[i] > above
-           and (i == 0 or y[i] >= y[i - 1]) and (i == len(y) - 1 or y[i] >= y[i + 1])]
-    idx.sort(key=lambda i: -y[i])
-    return [float(f[i]) for i in idx[:most]]
-
-
-def _passivity(Z: np.ndarray, freqs: np.ndarray) -> dict:
-    w = 2 * np.pi * freqs
-    G = np.moveaxis(np.array([[-Z[0, 0], -Z[0, 1]], [Z[1, 0], Z[1, 1]]]), -1, 0)  # N×2×2
-    lam = np.linalg.eigvalsh((G - np.conj(np.swapaxes(G, 1, 2))) / 2j) / w[:, None]
-    # a one-port absorber always has a zero eigenvalue (the rigid-body mode), so
-    # λ_min is judged against the size of the matrix, not against exactly zero
-    lam_min = lam[:, 0]
-    i = int(np.argmin(lam_min))
-    ok = bool(np.all(lam_min >= -1e-9 * np.abs(lam).max(axis=1)))
-    damping = Z[1, 1].imag / w  # what the wheel sees with the chassis grounded
+def _passive(fns: StudyFunctions, x: np.ndarray) -> dict:
+    fp = np.geomspace(*PASSIVITY_BAND_HZ, PASSIVITY_POINTS)
+    Z = fns.evaluate(x, fp)["Z"]
+    _, rel = passivity(Z, fp)
+    worst = refine(lambda f: -passivity(fns.evaluate(x, f)["Z"], f)[1], fp, -rel)
+    f_worst = worst.at_hz
+    lam_worst = float(passivity(fns.evaluate(x, [f_worst])["Z"], [f_worst])[0][0])
+    damping = Z[1, 1].imag / (2 * np.pi * fp)  # what the wheel sees with the chassis grounded
     k = int(np.argmin(damping))
-    return {"passive": ok, "band_hz": list(PASSIVITY_BAND_HZ), "points": len(freqs),
-            "worst_hz": float(freqs[i]), "worst_eigenvalue_Ns_per_m": float(lam_min[i]),
-            "min_grounded_damping_Ns_per_m": float(damping[k]), "min_grounded_damping_at_hz": float(freqs[k])}
+    return {"passive": bool(-worst.max >= -PASSIVITY_RTOL), "band_hz": list(PASSIVITY_BAND_HZ), "points": len(fp),
+            "refined": True, "worst_hz": f_worst, "worst_eigenvalue_Ns_per_m": lam_worst,
+            "worst_relative_eigenvalue": -worst.max, "tolerance_relative": PASSIVITY_RTOL,
+            "min_grounded_damping_Ns_per_m": float(damping[k]), "min_grounded_damping_at_hz": float(fp[k])}
 
 
-def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int) -> Verification:
+def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: bool = True) -> Verification:
+    """Every reported number of a design x (tuned values), with each band
+    maximum refined on the continuous frequency (``peaks``). ``physics=False``
+    skips what the exchange does not need: passivity and the peaks of the
+    metrics other than the objective's."""
     study = fns.study
-    base = BaselineResponse(study)
+    base = fns.baseline
     f = dense_grid(fns, optimiser_points)
-    mod, bas = fns.evaluate(x, f), base.evaluate(f)
+    mod, bas = fns.evaluate(x, f), fns.baseline_on(f)
     lo, hi = study.objective.band_hz
     band = (f >= lo) & (f <= hi)
-    improvement = {m: 100.0 * (1.0 - mod[m][band].max() / bas[m][band].max()) for m in fns.metrics}
-    obj = study.objective
-    value = aggregate(mod[obj.metric][band], f[band], study)
-    base_value = aggregate(bas[obj.metric][band], f[band], study)
+    fb = f[band]
 
-    violations, worst = [], {}
+    def modified(key: str) -> Callable[[np.ndarray], np.ndarray]:
+        return lambda q: fns.evaluate(x, q)[key]
+
+    def baseline(key: str) -> Callable[[np.ndarray], np.ndarray]:
+        return lambda q: base.evaluate(q)[key]
+
+    metrics = fns.metrics if physics else (study.objective.metric,)
+    peaks = {m: refine(modified(m), fb, mod[m][band]) for m in metrics}
+    base_peaks = {m: refine(baseline(m), fb, bas[m][band]).max for m in metrics}
+    improvement = {m: 100.0 * (1.0 - peaks[m].max / base_peaks[m]) for m in metrics}
+    obj = study.objective
+    if obj.aggregate == "max":
+        value, base_value = peaks[obj.metric].max, base_peaks[obj.metric]
+    else:
+        value = aggregate(mod[obj.metric][band], fb, study)
+        base_value = aggregate(bas[obj.metric][band], fb, study)
+    out_peaks = {"objective band": peaks[obj.metric]}
+
+    violations: list[Violation] = []
     travel_max = travel_at = None
     if fns.has_travel:
         rng = study.travel_range_hz or study.grid_range_hz
         sel = (f >= rng[0]) & (f <= rng[1])
-        tr = mod["travel"][sel]
-        k = int(np.argmax(tr))
-        travel_max, travel_at = float(tr[k]), float(f[sel][k])
-        if study.travel_limit is not None and travel_max > study.travel_limit * (1 + TOLERANCE):
-            violations.append(f"travel ratio {travel_max:.4f} > {study.travel_limit:g} at {travel_at:.3f} Hz")
-            worst["travel"] = _local_maxima(f[sel], tr, study.travel_limit)
+        tp = refine(modified("travel"), f[sel], mod["travel"][sel], study.travel_limit)
+        travel_max, travel_at = tp.max, tp.at_hz
+        out_peaks["travel ratio"] = tp
+        if study.travel_limit is not None and travel_max > study.travel_limit * (1 + FEASIBILITY_RTOL):
+            violations.append(Violation("travel ratio", travel_max, study.travel_limit, travel_at))
     values = dict(study.values)
     values.update(dict(zip(fns.names, map(float, x))))
     rod = values["Ar"] / values["Ap"] if {"Ar", "Ap"} <= set(values) else None
-    if study.rod_area_k is not None and rod is not None and rod > study.rod_area_k * (1 + TOLERANCE):
-        violations.append(f"rod area ratio {rod:.4f} > {study.rod_area_k:g}")
-    derived = fns.derived_values(x)
-    for name, v in derived.items():
-        if name.startswith("validity: ") and v < -1e-9:
-            violations.append(f"{name[10:]} fails ({v:.3g})")
+    if study.rod_area_k is not None and rod is not None and rod > study.rod_area_k * (1 + FEASIBILITY_RTOL):
+        violations.append(Violation("rod area ratio", rod, study.rod_area_k))
+    derived, validity = fns.derived_values(x)
+    violations += [Violation(name, v, 0.0) for name, v in validity.items() if v < -VALIDITY_ATOL]
 
     fh = np.geomspace(*study.harshness_band_hz, HARSHNESS_POINTS)
-    ratio = np.abs(fns.evaluate(x, fh)["Z"][1, 1]) / np.abs(base.evaluate(fh)["Z"][1, 1])
-    j = int(np.argmax(ratio))
+    def ratio(q: np.ndarray) -> np.ndarray:
+        return np.abs(fns.evaluate(x, q)["Z"][1, 1]) / np.abs(base.evaluate(q)["Z"][1, 1])
     eps = study.harshness_epsilon
-    harshness = {"value": float(ratio[j]), "at_hz": float(fh[j]), "band_hz": list(study.harshness_band_hz),
-                 "points": len(fh), "limit": None if eps is None else 1 + eps}
-    if eps is not None and ratio[j] > (1 + eps) * (1 + TOLERANCE):
-        violations.append(f"harshness {ratio[j]:.4f} > {1 + eps:g} at {fh[j]:.1f} Hz")
-        worst["harshness"] = _local_maxima(fh, ratio, 1 + eps)
-    fp = np.geomspace(*PASSIVITY_BAND_HZ, PASSIVITY_POINTS)
-    passive = _passivity(fns.evaluate(x, fp)["Z"], fp)
+    hp = refine(ratio, fh, ratio(fh), None if eps is None else 1 + eps)
+    harshness = {"value": hp.max, "at_hz": hp.at_hz, "band_hz": list(study.harshness_band_hz),
+                 "points": len(fh), "refined": True, "limit": None if eps is None else 1 + eps}
+    if eps is not None:
+        out_peaks["harshness"] = hp
+        if hp.max > (1 + eps) * (1 + FEASIBILITY_RTOL):
+            violations.append(Violation("harshness", hp.max, 1 + eps, hp.at_hz))
     return Verification(f, mod, bas, improvement, value, base_value, travel_max, travel_at, rod,
-                        harshness, passive, derived, violations, worst)
+                        harshness, _passive(fns, x) if physics else {}, derived, validity, violations, out_peaks)

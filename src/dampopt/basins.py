@@ -1,0 +1,158 @@
+"""Evidence about the global search: distinct local optima and the chance of
+one not yet seen.
+
+A basin is a local optimum as the finished starts see it: the same objective
+and the same active set of constraints (``NLP.active_set``), not the same
+point, since flat directions (a locked decoupler's mass) leave one optimum's
+starts at many points. Starts are grouped on the NLP's grid to
+``GRID_RTOL``; the representatives of the basins near the best are then
+exchanged, and basins whose converged objectives agree to ``BASIN_RTOL``
+(1e-6) with the same active set are merged (``rank``).
+
+The chance that a further start would find an unseen basin is Boender and
+Rinnooy Kan's Bayesian estimate (Boender, C. G. E., Rinnooy Kan, A. H. G.,
+"Bayesian stopping rules for multistart global optimization methods",
+Mathematical Programming 37 (1987) 59–80): after n independent uniform starts
+that found w distinct basins, the posterior expectation of the total
+relative size of the regions of attraction not yet seen is
+
+    P_unseen = w (w + 1) / (n (n − 1)),
+
+and the posterior expected number of basins is w (n − 1)/(n − w − 2)
+(n ≥ w + 3). It assumes uniform, independent starts each run to its local
+optimum, so it is computed on the multistart's unscreened sample only (the
+screened survivors are selected, not drawn). ``SearchEvidence`` can be
+updated start by start, so it can later serve as an adaptive stopping rule.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Iterable
+
+from .multistart import Origin, StartRecord
+
+if TYPE_CHECKING:
+    from .exchange import ExchangeResult
+
+#: the same optimum after the exchange: objectives within this (relative), same active set
+BASIN_RTOL = 1e-6
+#: the same optimum before it, on the NLP's grid: IPOPT's tol (1e-6, on the
+#: optimality error) leaves the starts of one degenerate optimum up to ~1e-5
+#: apart in objective (Model A's "decoupler off": 4.53301 … 4.53307)
+GRID_RTOL = 1e-4
+#: above this chance of an unseen basin the search is not conclusive
+UNSEEN_LIMIT = 0.05
+#: basins whose objective is within this of the best are exchanged and ranked
+EXCHANGE_WITHIN = 0.01
+
+
+@dataclass
+class Basin:
+    """A distinct local optimum: its objective, active set and starts."""
+
+    objective: float
+    active: tuple[str, ...]
+    records: list[StartRecord] = field(default_factory=list)
+    #: the exchange from the representative (basins within EXCHANGE_WITHIN of the best)
+    exchanged: "ExchangeResult | None" = None
+
+    @property
+    def converged_objective(self) -> float | None:
+        """The objective after the exchange, on the continuous frequency."""
+        return None if self.exchanged is None else self.exchanged.verification.objective_value
+
+    @property
+    def representative(self) -> StartRecord:
+        return min(self.records, key=lambda r: r.objective)
+
+    @property
+    def starts(self) -> int:
+        return len(self.records)
+
+    def count(self, origin: "Origin") -> int:
+        return sum(1 for r in self.records if r.origin is origin)
+
+
+def group(records: Iterable[StartRecord], rtol: float = GRID_RTOL) -> list[Basin]:
+    """Basins of the successful, feasible starts, best first. Starts are
+    taken in order of objective; a start joins the basin of its active set
+    whose objective is within ``rtol`` of its own."""
+    basins: list[Basin] = []
+    for r in sorted((r for r in records if r.success and r.violation <= 1e-6), key=lambda r: r.objective):
+        for b in basins:
+            if b.active == r.active and abs(r.objective - b.objective) <= rtol * abs(b.objective):
+                b.records.append(r)
+                break
+        else:
+            basins.append(Basin(r.objective, r.active, [r]))
+    return basins
+
+
+def rank(basins: list[Basin], rtol: float = BASIN_RTOL) -> list[Basin]:
+    """Basins after the exchange: the exchanged ones first, converged and
+    feasible before the others, by their converged objective, then the rest
+    as they were; exchanged basins that reached the same converged objective
+    (within ``rtol``) and active set are merged into one."""
+    def key(b: Basin):
+        ex = b.exchanged
+        if ex is None:
+            return (2, b.objective)
+        return (0 if ex.converged and ex.verification.feasible else 1, ex.verification.objective_value)
+
+    merged: list[Basin] = []
+    for b in sorted(basins, key=key):
+        twin = next((m for m in merged if b.exchanged is not None and m.exchanged is not None
+                     and m.active == b.active and abs(m.converged_objective - b.converged_objective)
+                     <= rtol * abs(m.converged_objective)), None)
+        if twin is None:
+            merged.append(b)
+        else:
+            twin.records += b.records
+    return merged
+
+
+@dataclass(frozen=True)
+class SearchEvidence:
+    """Boender–Rinnooy Kan on an independent sample: n starts, w basins."""
+
+    n: int
+    w: int
+
+    @property
+    def unseen_probability(self) -> float:
+        """Posterior expected relative size of the unseen regions of attraction
+        (1 where the sample is too small to say anything)."""
+        if self.n < 2 or self.w == 0:
+            return 1.0
+        return min(1.0, self.w * (self.w + 1) / (self.n * (self.n - 1)))
+
+    @property
+    def expected_basins(self) -> float | None:
+        """Posterior expected number of basins (None for n < w + 3)."""
+        return self.w * (self.n - 1) / (self.n - self.w - 2) if self.n >= self.w + 3 else None
+
+    @property
+    def conclusive(self) -> bool:
+        return self.unseen_probability <= UNSEEN_LIMIT
+
+    def starts_needed(self) -> int:
+        """The smallest sample at which w basins would be conclusive."""
+        n = max(self.n, 2)
+        while self.w * (self.w + 1) / (n * (n - 1)) > UNSEEN_LIMIT:
+            n += 1
+        return n
+
+    @classmethod
+    def of(cls, basins: list[Basin], origin: "Origin") -> "SearchEvidence":
+        """The evidence of the starts of one ``origin`` (the unscreened sample);
+        failed starts are not samples of a basin and are left out."""
+        n = sum(b.count(origin) for b in basins)
+        return cls(n, sum(1 for b in basins if b.count(origin)))
+
+    def to_dict(self) -> dict:
+        return {"estimator": "Boender & Rinnooy Kan (1987), posterior expected unseen share w(w+1)/(n(n-1))",
+                "sample": "unscreened starts", "sample_starts": self.n, "sample_basins": self.w,
+                "unseen_probability": self.unseen_probability, "expected_basins": self.expected_basins,
+                "limit": UNSEEN_LIMIT, "conclusive": self.conclusive,
+                "sample_starts_needed": self.starts_needed()}

@@ -1,0 +1,96 @@
+"""Related studies and the monotonicity they promise.
+
+``configs/related.yaml`` lists pairs of studies with the same objective where
+one (``relaxed``) loosens a bound of the other (``strict``), or states the
+same problem another way (``equal``). Relaxing a bound can never make the
+optimum worse, so a pair whose optima say otherwise shows a search that
+missed a basin. Campaigns seed each study with the optima of its related
+studies from the same run (``seeds``), both ways, and then check every pair
+(``violations``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+from .study import ConfigError, Study, read_yaml_file
+
+#: relaxed may exceed strict by this much (relative) before it is a violation
+MONOTONICITY_RTOL = 1e-6
+#: seeded passes over the studies until no optimum improves
+MAX_PASSES = 4
+
+
+@dataclass(frozen=True)
+class Relation:
+    """``relaxed`` loosens a bound of ``strict`` (config stems under configs/)."""
+
+    strict: str
+    relaxed: str
+    what: str
+    equal: bool = False
+
+    def violation(self, objectives: Mapping[str, float]) -> str | None:
+        """Why the pair's optima break monotonicity, or None."""
+        s, r = objectives[self.strict], objectives[self.relaxed]
+        if r > s * (1 + MONOTONICITY_RTOL):
+            return f"{self.relaxed} ({self.what}) reached {r:.7g}, worse than {self.strict}'s {s:.7g}"
+        if self.equal and s > r * (1 + MONOTONICITY_RTOL):
+            return f"{self.strict} reached {s:.7g}, worse than the same problem {self.relaxed}'s {r:.7g}"
+        return None
+
+
+def load_relations(path: str | Path) -> list[Relation]:
+    """The pairs of a relations file; ConfigError naming the key on bad input."""
+    raw = read_yaml_file(path)
+    if not isinstance(raw, dict) or not isinstance(raw.get("pairs"), list):
+        raise ConfigError(path, "pairs", "expected a list of {strict, relaxed, what}")
+    out = []
+    for i, item in enumerate(raw["pairs"]):
+        key = f"pairs[{i}]"
+        if not isinstance(item, dict) or not {"strict", "relaxed", "what"} <= set(item) \
+                or not set(item) <= {"strict", "relaxed", "what", "equal"}:
+            raise ConfigError(path, key, f"expected {{strict, relaxed, what[, equal]}}, got {item!r}")
+        out.append(Relation(str(item["strict"]), str(item["relaxed"]), str(item["what"]), bool(item.get("equal"))))
+    return out
+
+
+def partners(name: str, relations: list[Relation]) -> list[str]:
+    """The studies related to ``name``, either way."""
+    return [r.relaxed if r.strict == name else r.strict for r in relations if name in (r.strict, r.relaxed)]
+
+
+def seeds(name: str, relations: list[Relation], optima: Mapping[str, Mapping[str, Any]]) -> list[dict[str, float]]:
+    """The parameters of the related studies' optima that are known (from the
+    same campaign run), as initial points for ``name``."""
+    return [dict(optima[p]) for p in partners(name, relations) if p in optima]
+
+
+def violations(relations: list[Relation], objectives: Mapping[str, float]) -> list[str]:
+    return [v for r in relations if r.strict in objectives and r.relaxed in objectives
+            and (v := r.violation(objectives)) is not None]
+
+
+def optimise_related(studies: Mapping[str, Study], relations: list[Relation],
+                     run: Callable[[Study], tuple[float, dict[str, float], Any]],
+                     log: Callable[[str], None] = lambda line: None) -> dict[str, tuple[float, dict[str, float], Any]]:
+    """Optimise every study, each seeded with the optima its related studies
+    have reached so far in this run (``seeds``), pass after pass until no
+    optimum improves (at most ``MAX_PASSES``). ``run`` optimises one study and
+    returns (objective, tuned values, anything else); returns those by name."""
+    results: dict[str, tuple[float, dict[str, float], Any]] = {}
+    for n_pass in range(1, MAX_PASSES + 1):
+        improved = []
+        optima = {name: r[1] for name, r in results.items()}
+        for name, study in studies.items():
+            out = run(study.seeded(seeds(name, relations, optima)))
+            if name not in results or out[0] < results[name][0] * (1 - 1e-9):
+                improved.append(name)
+            results[name] = out
+            optima[name] = out[1]
+        log(f"pass {n_pass}: {len(improved)} optima improved ({', '.join(improved)})")
+        if n_pass > 1 and not improved:
+            break
+    return results
