@@ -226,26 +226,33 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     return sorted(records, key=lambda r: r.index), len(cand)
 
 
-#: starts of one tunnelling round
-TUNNEL_STARTS = 32
+#: the spread of the tunnelling points around the best design (unit-scaled)
+HOP_SIGMA = 0.5
 
 
-def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, workers: int = 1,
-           on_record: Callable[[StartRecord], None] | None = None, round_: int = 0) -> list[StartRecord]:
-    """Search for a design better than ``below`` (the objective, physical): from
-    ``n_starts`` Latin-hypercube points, IPOPT solves the NLP with its
-    epigraph bounded by that level, a feasibility problem whose only
-    solutions lie in better basins (the level-set idea of the tunnelling
-    methods, Levy & Montalvo 1985), each feasible end polished to its local
-    optimum. Successful starts are new basins; if none succeeds, the round is
-    evidence that no design better than ``below`` was within reach. Only for
-    epigraph (max) objectives. Records are numbered from ``first``; each
-    round (``round_``) draws its own points."""
+def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbent: np.ndarray,
+           workers: int = 1, on_record: Callable[[StartRecord], None] | None = None,
+           round_: int = 0) -> list[StartRecord]:
+    """Search for a design better than ``below`` (the objective, physical):
+    from ``n_starts`` points, IPOPT solves the NLP with its epigraph bounded
+    by that level, a feasibility problem whose only solutions lie in better
+    basins (the level-set idea of the tunnelling methods, Levy & Montalvo
+    1985), each feasible end polished to its local optimum. Half the points
+    are a Latin hypercube over the box, half the ``incumbent`` (the best
+    design, unit-scaled) perturbed by N(0, ``HOP_SIGMA``) in every coordinate
+    (basin hopping's move, Wales & Doye 1997), since better basins often share
+    bounds with the best one. Successful starts are new basins; if none
+    succeeds, the round is evidence that no design better than ``below`` was
+    within reach. Only for epigraph (max) objectives. Records are numbered
+    from ``first``; each round (``round_``) draws its own points."""
     global _NLPS
     level = (below / nlp.baseline_peak) ** 2
     nlp.solver("tunnel"), nlp.solver("full", warm=True)
     _NLPS = (nlp, None)
-    cand = latin_hypercube(n_starts, nlp.n, (seed, 2, round_))
+    hops = n_starts // 2
+    rng = np.random.default_rng((seed, 3, round_))
+    cand = np.concatenate([latin_hypercube(n_starts - hops, nlp.n, (seed, 2, round_)),
+                           np.clip(incumbent + rng.normal(0.0, HOP_SIGMA, (hops, nlp.n)), 0.0, 1.0)])
     jobs = [(first + i, z, level) for i, z in enumerate(cand)]
     records: list[StartRecord] = []
 

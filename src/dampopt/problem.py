@@ -39,8 +39,9 @@ ACTIVE_ATOL = 1e-5
 #: a variable bound is active when its multiplier exceeds this
 ACTIVE_MULTIPLIER = 1e-6
 #: iterations of a tunnelling feasibility solve (``multistart.tunnel``): a
-#: feasible design is found in < 100 or not at all (Model B relaxed without harshness)
-TUNNEL_ITERATIONS = 100
+#: feasible design is found in < 60 or not at all (Model B relaxed without harshness:
+#: 3 of 64 starts at 60, 100 or 200 iterations)
+TUNNEL_ITERATIONS = 60
 #: IPOPT's constr_viol_tol in the exchange's solves (default 1e-4)
 EXCHANGE_CONSTR_VIOL_TOL = 1e-9
 

@@ -97,7 +97,7 @@ class Study:
     #: independent sample the estimate of unseen basins needs
     unscreened_starts: int = 16
     #: starts of each tunnelling round below the best found (0: none)
-    tunnel_starts: int = 32
+    tunnel_starts: int = 64
 
     @property
     def parameters(self) -> dict[str, Parameter]:
@@ -366,7 +366,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
     screen_factor = r.integer(ms.get("screen_factor", 3), "multistart.screen_factor", 1)
     screen_iterations = r.integer(ms.get("screen_iterations", 20), "multistart.screen_iterations", 1)
     unscreened = r.integer(ms.get("unscreened", 16), "multistart.unscreened", 0)
-    tunnelling = r.integer(ms.get("tunnelling", 32), "multistart.tunnelling", 0)
+    tunnelling = r.integer(ms.get("tunnelling", 64), "multistart.tunnelling", 0)
     initial_points = _initial_points(r, ms.get("initial_points", []), tuned, Path(path).parent)
 
     fair = r.mapping(cfg.get("fairness") or {}, "fairness", ("static_stiffness",))
