@@ -53,7 +53,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
     rp = sub.add_parser("report", help="render a sweep folder to report.md with tables and plots")
     rp.add_argument("folder", help="a sweep results folder (with sweep.db)")
-    se = sub.add_parser("sensitivity", help="% change of F, F/s and XL per 1 %% change of each tuned parameter")
+    se = sub.add_parser("sensitivity", help="%% change of F, F/s and XL per 1 %% change of each tuned parameter")
     common(se)
     se.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
                     help="where to evaluate (default: thesis, the config's reference.optimum)")
