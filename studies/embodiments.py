@@ -21,6 +21,7 @@ import numpy as np  # noqa: E402
 
 from dampopt import load_study  # noqa: E402
 from dampopt.jobs import run_to_folder  # noqa: E402
+from dampopt.output import check_target, write_manifest  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = [ROOT / "configs/modelA.yaml"] + sorted((ROOT / "configs/embodiments").glob("*.yaml"))
@@ -71,7 +72,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "results/embodiments"))
     args = ap.parse_args()
-    out = Path(args.out)
+    out = check_target(args.out)  # a folder dampopt did not write is refused before the campaign starts
+    out.mkdir(parents=True, exist_ok=True)
+    write_manifest(out, ["report.md"])  # first, so a killed campaign leaves a folder it may rerun into
     rows = []
     for cfg in CONFIGS:
         study = load_study(cfg)
@@ -94,6 +97,7 @@ def main() -> None:
         fig.tight_layout()
         fig.savefig(out / study.name / "stiffness_loglog.png")
         plt.close(fig)
+        write_manifest(out / study.name, ["stiffness_loglog.png"])
         words = f"at the optimum, {shape(D / D_base)}; at the model defaults, {shape(D_def / D_base)}"
         if study.name in THESIS:
             text, kind = THESIS[study.name]

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from dampopt import load_study
 from dampopt.jobs import run_to_folder
+from dampopt.output import check_target, write_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 AGREE_PCT_POINTS = 0.1  # "reproduced" means within 0.1 percentage point
@@ -107,7 +108,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "results/thesis"))
     args = ap.parse_args()
-    out = Path(args.out)
+    out = check_target(args.out)  # a folder dampopt did not write is refused before the campaign starts
+    out.mkdir(parents=True, exist_ok=True)
+    write_manifest(out, ["report.md"])  # first, so a killed campaign leaves a folder it may rerun into
     lines = ["# dampopt against the thesis, table by table", "",
              "Regenerate with `python studies/reproduce_thesis.py`. Every number below is dampopt's, on the "
              "dense grid (10 002 frequencies over 0.1–30 Hz); 'at thesis parameters' evaluates the thesis' printed "

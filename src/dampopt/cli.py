@@ -1,22 +1,27 @@
 """``dampopt`` command line: run (optimise) and evaluate studies.
 
 Bad input ends with one line on stderr naming the file and key, exit status 2,
-and nothing written. Results go to ``results/<study>/`` or ``--out DIR``.
+and nothing written. Results go to ``results/<study>/`` (``_evaluate``,
+``_characterise``, ``_sensitivity`` appended for those commands) or ``--out
+DIR``; a target dampopt did not write is refused before any work.
 """
 
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from pathlib import Path
 
-from . import report, runner
+from . import output, report, runner
 from .jobs import characterise_to_folder, run_to_folder, sensitivity_to_folder
 from .multistart import default_workers
 from .study import ConfigError, load_study
 from .tuned_values import load_params
 
 EXIT_BAD_INPUT = 2
+#: each command's default folder, results/<study><suffix>, so evaluating never replaces a run's results
+SUFFIX = {"run": "", "evaluate": "_evaluate", "characterise": "_characterise", "sensitivity": "_sensitivity"}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -24,28 +29,30 @@ def _parser() -> argparse.ArgumentParser:
                                  "shock absorbers (Urbaniak 2006).")
     sub = ap.add_subparsers(dest="command", required=True)
 
-    def common(p: argparse.ArgumentParser) -> None:
+    def common(p: argparse.ArgumentParser, command: str) -> None:
         p.add_argument("config", help="study config (YAML), e.g. configs/modelA.yaml")
-        p.add_argument("--out", metavar="DIR", help="results folder (default: results/<study>)")
+        p.add_argument("--out", metavar="DIR", help=f"results folder (default: results/<study>{SUFFIX[command]}); "
+                       "replaced only if dampopt wrote it or it is empty")
         p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
     run = sub.add_parser("run", help="optimise a study: multistart IPOPT, dense-grid verification, plots")
-    common(run)
+    common(run, "run")
     run.add_argument("--workers", type=int, default=None, help=f"processes (default: all cores, {default_workers()})")
     run.add_argument("--starts", type=int, default=None, help="override multistart.starts")
     ev = sub.add_parser("evaluate", help="verify given parameters without optimising")
-    common(ev)
+    common(ev, "evaluate")
     ev.add_argument("--params", required=True, metavar="thesis|FILE.json",
                     help="'thesis' (the config's reference.optimum) or a JSON file of tuned values "
                          "(a flat mapping, or a result.json)")
     ch = sub.add_parser("characterise", help="dynamic stiffness, damping, travel and dynamometer F-v curves "
                         "(frequency and time domain) at given parameters")
-    common(ch)
+    common(ch, "characterise")
     ch.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
                     help="where to evaluate (default: thesis, the config's reference.optimum)")
     sw = sub.add_parser("sweep", help="run a sweep of cases (resumable): a base study and axes of overrides")
     sw.add_argument("config", help="sweep file (YAML), e.g. configs/sweeps/modelA_mass_travel.yaml")
-    sw.add_argument("--out", metavar="DIR", help="results folder (default: results/sweeps/<sweep>)")
+    sw.add_argument("--out", metavar="DIR", help="results folder (default: results/sweeps/<sweep>); "
+                    "resumed only if dampopt wrote it, else it must be empty or absent")
     sw.add_argument("--workers", type=int, default=None, help="processes, one case each (default: all cores)")
     sw.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sw.add_argument("--executor", choices=("local", "dask"), default="local",
@@ -54,7 +61,7 @@ def _parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="render a sweep folder to report.md with tables and plots")
     rp.add_argument("folder", help="a sweep results folder (with sweep.db)")
     se = sub.add_parser("sensitivity", help="%% change of F, F/s and XL per 1 %% change of each tuned parameter")
-    common(se)
+    common(se, "sensitivity")
     se.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
                     help="where to evaluate (default: thesis, the config's reference.optimum)")
     return ap
@@ -76,10 +83,10 @@ def _sweep_commands(args) -> int:
             raise ConfigError("--workers", "", "expected an integer >= 1")
         if args.executor == "dask" and not args.scheduler:
             raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
+        out = output.check_target(args.out if args.out is not None else Path("results") / "sweeps" / sweep["name"])
     except ConfigError as err:
         print(f"dampopt: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    out = Path(args.out) if args.out else Path("results") / "sweeps" / sweep["name"]
     try:
         rows = run_sweep(sweep, out, args.workers or default_workers(), args.quiet,
                          args.scheduler if args.executor == "dask" else None)
@@ -95,6 +102,7 @@ def _sweep_commands(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    output.COMMAND = shlex.join(["dampopt", *(sys.argv[1:] if argv is None else map(str, argv))])
     if args.command in ("sweep", "report"):
         return _sweep_commands(args)
     try:
@@ -104,11 +112,11 @@ def main(argv: list[str] | None = None) -> int:
             raise ConfigError("--workers", "", "expected an integer >= 1")
         if args.command == "run" and args.starts is not None and args.starts < 1:
             raise ConfigError("--starts", "", "expected an integer >= 1")
+        out = output.check_target(args.out if args.out is not None
+                                  else Path("results") / f"{study.name}{SUFFIX[args.command]}")
     except ConfigError as err:
         print(f"dampopt: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    suffix = {"sensitivity": "_sensitivity", "characterise": "_characterise"}.get(args.command, "")
-    out = Path(args.out) if args.out else Path("results") / f"{study.name}{suffix}"
     try:
         if args.command == "sensitivity":
             print(sensitivity_summary(sensitivity_to_folder(study, out, params), str(out)))
@@ -127,6 +135,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
         return 130
+    except output.TargetError as err:  # the target changed during the run: it is left as it is now
+        print(f"dampopt: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except runner.NoFeasibleStart as err:
         print(f"dampopt: {study.path}: {err}", file=sys.stderr)
         return 1

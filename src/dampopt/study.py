@@ -339,8 +339,8 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
                 band_hz=r.band(rd.get("band_hz", [0.5, 30.0]), "road.band_hz"))
     reference = _reference(r, cfg.get("reference"), params, vehicle)
     name = cfg.get("study", Path(path).stem)
-    if not isinstance(name, str) or not name or "/" in name:
-        raise r.fail("study", f"expected a non-empty name without '/', got {name!r}")
+    if not isinstance(name, str) or name in ("", ".", "..") or "/" in name or "\\" in name:
+        raise r.fail("study", f"expected a folder name (not empty, '.' or '..', no '/' or '\\'), got {name!r}")
     description = cfg.get("description", "")
     if not isinstance(description, str):
         raise r.fail("description", f"expected text, got {_kind(description)}")

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from .output import write_json
+from .output import check_target, write_json, write_manifest
 from .study import ConfigError, _Reader, parse_study, read_yaml_file
 from .tuned_values import load_params
 
@@ -215,7 +215,10 @@ def run_sweep(sweep: dict, out: Path, workers: int, quiet: bool = False,
               scheduler: str | None = None) -> list[dict]:
     """Run the cases not yet in out/sweep.db on the local pool (or on the Dask
     cluster at ``scheduler``); returns every row."""
+    check_target(out)
     out.mkdir(parents=True, exist_ok=True)
+    # first, so a sweep killed at any point leaves a folder dampopt may resume (the journal included)
+    write_manifest(out, ["sweep.json", "sweep.db", "sweep.db-journal"])
     store = Store(out / "sweep.db")
     finished = store.done()
     todo = [c["id"] for c in sweep["cases"] if c["id"] not in finished]
@@ -331,4 +334,5 @@ def write_report(folder: Path) -> Path:
             figures.append((f"Pareto front: improvement against {stem}", f"pareto_{stem}.png"))
     lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures]
     (folder / "report.md").write_text("\n".join(lines) + "\n")
+    write_manifest(folder, ["report.md"] + [png for _, png in figures])
     return folder / "report.md"
