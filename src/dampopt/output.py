@@ -225,7 +225,8 @@ def _alive(pid: int) -> bool:
 
 
 def write_json(path: Path, data: Any) -> None:
-    path.write_text(json.dumps(data, indent=2, sort_keys=False, default=_jsonable) + "\n")
+    """Strict JSON: a NaN or infinity is an error, never written."""
+    path.write_text(json.dumps(data, indent=2, sort_keys=False, default=_jsonable, allow_nan=False) + "\n")
 
 
 def _jsonable(value: Any) -> Any:

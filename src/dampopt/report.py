@@ -84,6 +84,7 @@ def result_dict(o: Outcome) -> dict:
         "tuned": [t.name for t in s.tuned],
         "bounds": {t.name: {"lower": t.lower, "upper": t.upper, "scale": "log" if t.log else "linear"}
                    for t in s.tuned},
+        "params_outside_bounds": outside_bounds(s.tuned, values),
         "objective": {"metric": s.objective.metric, "band_hz": list(s.objective.band_hz),
                       "aggregate": s.objective.aggregate, "power": s.objective.power,
                       "value": v.objective_value, "baseline_value": v.baseline_value},
@@ -105,6 +106,15 @@ def result_dict(o: Outcome) -> dict:
         "reference": reference,
         "versions": versions(),
     }
+
+
+def outside_bounds(tuned, values: dict) -> list[str]:
+    """Tuned parameters whose value lies outside their bounds (possible only
+    for given ``--params``); a 1e-9 relative margin absorbs rounding."""
+    def out(t) -> bool:
+        tol = 1e-9 * max(abs(t.lower), abs(t.upper))
+        return not t.lower - tol <= values[t.name] <= t.upper + tol
+    return [t.name for t in tuned if out(t)]
 
 
 def _road(s, values: dict, passive: bool) -> dict:
@@ -149,6 +159,8 @@ def summary(result: dict, folder: str) -> str:
     h, p = result["harshness"], result["passive"]
     lines.append(f"  harshness max |D|/|D_baseline| {h['value']:.4f} over {h['band_hz'][0]:g}-{h['band_hz'][1]:g} Hz; "
                  f"passive: {'yes' if p['passive'] else 'NO (delivers power at %.3g Hz)' % p['worst_hz']}")
+    if result.get("params_outside_bounds"):
+        lines.append(f"  outside the tuned bounds: {', '.join(result['params_outside_bounds'])} (given by --params)")
     lines.append(f"  verified on {result['verification']['grid_points']} frequencies; constraints "
                  + ("satisfied" if c["satisfied"] else "VIOLATED: " + "; ".join(c["violations"])))
     sz = result.get("sizing")

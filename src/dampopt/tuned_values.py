@@ -1,10 +1,12 @@
 """Tuned parameter values given for a study (``dampopt evaluate --params``):
 the thesis optimum in its config, or a JSON file (a result.json or a plain
-object), validated like the config itself."""
+object), validated like the config itself. Values must be finite; values
+outside the study's tuned bounds are allowed (result.json flags them)."""
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from .study import ConfigError, Study
@@ -48,8 +50,15 @@ def load_params(spec: str, study: Study) -> dict[str, float]:
         v = values[name]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise ParamsError(source, key, f"expected a number, got {v!r}")
-        why = study.parameters[name].check(float(v))
+        try:
+            f = float(v)
+        except OverflowError:  # an integer beyond float range
+            f = math.inf
+        if not math.isfinite(f):  # JSON's Infinity/NaN: every metric would be NaN
+            got = v if isinstance(v, float) else "an integer beyond float range"
+            raise ParamsError(source, key, f"expected a finite number, got {got}")
+        why = study.parameters[name].check(f)
         if why:
             raise ParamsError(source, key, why)
-        out[name] = float(v)
+        out[name] = f
     return out
