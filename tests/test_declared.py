@@ -5,6 +5,7 @@ model files get one line naming the model file and key."""
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -36,8 +37,9 @@ def test_declared_equals_builtin(root, file, builtin, sampler):
 
 
 def test_declared_model_a_study_gives_the_builtin_result(root):
-    declared = optimise(load_study(root / "configs/modelA_declared.yaml"), workers=2)
-    builtin = optimise(load_study(root / "configs/modelA.yaml"), workers=2)
+    quick = {"unscreened_starts": 4, "tunnel_starts": 8}  # the same search for both
+    declared = optimise(replace(load_study(root / "configs/modelA_declared.yaml"), **quick), workers=2)
+    builtin = optimise(replace(load_study(root / "configs/modelA.yaml"), **quick), workers=2)
     for m, x in builtin.verification.improvement_pct.items():
         assert declared.verification.improvement_pct[m] == pytest.approx(x, abs=1e-4)
     assert declared.verification.travel_max == pytest.approx(builtin.verification.travel_max, rel=1e-6)

@@ -109,13 +109,14 @@ def test_optimisable_like_model_a(name):
     study = parse_study({"model": name, "tuned": tuned,
                          "objective": {"metric": "relative_position", "band_hz": [12, 16]},
                          "constraints": {"travel_ratio": {"limit": 2}, "rod_area": {"k": 0.625}},
-                         "multistart": {"starts": 4, "seed": 1}})
+                         "multistart": {"starts": 4, "seed": 1, "unscreened": 4, "tunnelling": 8}})
     out = optimise(study, workers=2)
     v = out.verification
     assert v.feasible, v.violations
     assert v.passive["passive"]
     # the reported improvement, recomputed from the independent solve on a denser grid
-    p = {**study.values, **dict(zip([t.name for t in study.tuned], out.x)), "Rh": v.derived["Rh"]}
+    p = {**study.values, **dict(zip([t.name for t in study.tuned], out.x)), "Rh": v.derived["Rh"],
+         "k12": v.derived["coil_spring"]}  # the coil spring of the static-stiffness rule
     f = np.linspace(12, 16, 4001)
     _, D, _ = independent(name, p, f)
     s = 2j * np.pi * f

@@ -2,6 +2,8 @@
 Eqs. 4.20-4.24; passivity of the corrected variant and non-passivity of the
 published one; the quasi-static rule; Table 4-7 reproduced."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from independent import model_b_solve, random_model_b
@@ -96,7 +98,7 @@ def test_corrected_study_holds_harshness_and_b12(root):
 
     study = load_study(root / "configs/modelB.yaml")
     assert study.harshness_epsilon == 0.01 and study.model.variant == "corrected"
-    out = optimise(study, workers=2, starts=8)
+    out = optimise(replace(study, unscreened_starts=4, tunnel_starts=8), workers=2, starts=8)
     v = out.verification
     assert v.feasible, v.violations
     assert v.harshness["value"] <= 1.01 * (1 + 1e-6)

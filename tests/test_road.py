@@ -3,6 +3,8 @@ time-domain simulation of the free quarter car on a generated road of the same
 class within 3 % (record: 40 s after 10 s of settling, 1200 samples a second,
 a random-phase multisine every 0.025 Hz over 0.5-30 Hz, seed 0)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -38,7 +40,7 @@ def test_road_objective_optimises_the_rms_it_reports(root):
     from dampopt import optimise
 
     study = load_study(root / "configs/modelA_road.yaml")
-    out = optimise(study, workers=2, starts=4)
+    out = optimise(replace(study, unscreened_starts=4), workers=2, starts=4)
     v = out.verification
     assert v.feasible, v.violations
     values = {**study.values, **dict(zip([t.name for t in study.tuned], out.x)), "Rh": v.derived["Rh"]}

@@ -15,7 +15,7 @@ SWEEP = """
 sweep: tiny
 base: {base}
 mode: optimise
-set: {{multistart: {{starts: 2, screen_factor: 1}}}}
+set: {{multistart: {{starts: 2, screen_factor: 1, unscreened: 2, tunnelling: 4}}}}
 axes:
   - {{key: tuned.mL.upper, values: [0.3, 0.5]}}
   - {{key: constraints.travel_ratio.limit, values: [2, 3]}}

@@ -60,6 +60,8 @@ class ExchangeResult:
     #: points per grid at the end (grid + added)
     grid_points: dict[str, int]
     statuses: list[str] = field(default_factory=list)
+    #: per iteration, the frequencies (Hz) it added, per grid
+    rounds: list[dict[str, list[float]]] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return {"converged": self.converged, "iterations": self.iterations,
@@ -149,6 +151,7 @@ class Exchange:
         added: dict[str, list[float]] = {label: [] for label in ("objective band", "travel ratio", "harshness")
                                          if label in nlp.slot_params}
         statuses: list[str] = []
+        rounds: list[dict[str, list[float]]] = []
         gap, excess = self._gaps(nlp, ver, t, x)
         iterations = 0
         while iterations < MAX_EXCHANGE_ITERATIONS:
@@ -161,10 +164,13 @@ class Exchange:
                     old, nlp = nlp, self.slot_nlp(band)
                     state = nlp.warm_from(old, state)
                     changed = True
+            this_round = {}
             for label, freqs in self._new_points(nlp, ver, t).items():
                 have = np.asarray(added[label])
                 fresh = [q for q in freqs if not np.any(np.abs(have - q) <= 1e-12 * q)]
                 added[label] += fresh
+                if fresh:
+                    this_round[label] = fresh
                 changed |= bool(fresh)
             if not changed:
                 break  # nothing left to add: what gap remains is IPOPT's tolerance, not the grid's
@@ -178,6 +184,7 @@ class Exchange:
             r = nlp.solve(warm=state, stage="exchange", points={k: np.asarray(v) for k, v in added.items() if v})
             iterations += 1
             statuses.append(r["status"])
+            rounds.append(this_round)
             state = r["warm"]
             x, z = r["x"], r["z"]
             t = float(state["x"][-1]) if nlp.epigraph else None
@@ -191,7 +198,7 @@ class Exchange:
         if nlp.harshness_hz is not None and "harshness" in nlp.slot_params:
             sizes["harshness"] = len(nlp.harshness_hz) + len(added.get("harshness", []))
         return ExchangeResult(np.asarray(x), np.asarray(z), ver, converged, iterations, gap, excess,
-                              added, sizes, statuses)
+                              added, sizes, statuses, rounds)
 
     def _new_points(self, nlp: NLP, ver: Verification, t: float | None) -> dict[str, list[float]]:
         """Peaks at or near the NLP's level, each with its two neighbours."""

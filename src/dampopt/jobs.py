@@ -14,13 +14,15 @@ from .study import Study
 
 
 def _progress(quiet: bool, total: int):
+    """A line per finished start; ``total`` counts the multistart's starts,
+    tunnelling rounds (run only when a round finds a better design) come on top."""
     done = [0]
 
     def show(r: StartRecord) -> None:
         done[0] += 1
         if not quiet:
-            print(f"[{done[0]:>3}/{total}] start {r.index:>3}: {r.status:<28} objective {r.objective:.6g}"
-                  f"  ({r.iterations} it, {r.time_s:.2f} s)", file=sys.stderr, flush=True)
+            print(f"[{done[0]:>3}/{total}] {r.origin.value:<10} start {r.index:>3}: {r.status:<28} "
+                  f"objective {r.objective:.6g}  ({r.iterations} it, {r.time_s:.2f} s)", file=sys.stderr, flush=True)
     return show
 
 
@@ -31,7 +33,8 @@ def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = Non
     with staged_folder(out) as stage:
         if params is None:
             csv = CsvAppender(stage / "starts.csv", report.starts_header([t.name for t in study.tuned]))
-            show = _progress(quiet, starts or study.starts)
+            show = _progress(quiet, (starts or study.starts) + study.unscreened_starts + len(study.initial_points)
+                             + (study.tunnel_starts if study.objective.aggregate == "max" else 0))
             try:
                 outcome = runner.optimise(study, workers, starts=starts,
                                           on_record=lambda r: (csv.append(report.starts_row(r)), show(r)))

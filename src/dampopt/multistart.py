@@ -119,7 +119,9 @@ def _tunnel(job: tuple[int, np.ndarray, float]) -> tuple[int, dict, float]:
     t0 = time.perf_counter()
     result = nlp.solve(z0, stage="tunnel", t_max=level)
     iterations = result["iterations"]
-    if result["violation"] <= 1e-6 and result["warm"]["x"][-1] <= level * (1 + 1e-6):
+    # a design below the level: IPOPT solved the bounded problem (so its band
+    # rows hold too), within the design constraints
+    if result["success"] and result["violation"] <= 1e-6 and result["warm"]["x"][-1] <= level * (1 + 1e-6):
         result = nlp.solve(None, warm=result["warm"])
         result["iterations"] += iterations
     result["active"] = nlp.active_set(result["warm"])

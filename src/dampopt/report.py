@@ -45,6 +45,7 @@ def result_dict(o: Outcome) -> dict:
         units[name] = s.model.normalised.unit
     values["k12"] = v.derived["coil_spring"]  # the coil spring the design runs with (fairness rule)
     ok = v.feasible
+    fair = fairness(s, v.derived)
     constraints = {
         "travel_ratio_max": v.travel_max,
         "travel_ratio_definition": None if v.travel_max is None else (
@@ -102,8 +103,8 @@ def result_dict(o: Outcome) -> dict:
         "harshness": v.harshness,
         "passive": v.passive,
         "quasi_static_damping_Ns_per_m": v.derived["quasi_static_damping"],
-        "fairness": fairness(s, v.derived),
-        "fair": fairness(s, v.derived)["fair"],
+        "fairness": fair,
+        "fair": fair["fair"],
         "sizing": sizing(values, s.model.decoupler_layout),
         "road": _road(s, values, v.passive["passive"]),
         "verification": {
@@ -112,6 +113,7 @@ def result_dict(o: Outcome) -> dict:
             "peaks_refined": "golden-section on the continuous frequency around every local maximum",
             "optimiser_grid": o.optimiser_grid,
             "exchange": o.exchange.to_dict() if o.exchange else None,
+            "refinements_hz": o.exchange.rounds if o.exchange else [],
             "validity": v.validity,
         },
         "multistart": multistart,

@@ -139,7 +139,7 @@ def optimise(study: Study, workers: int | None = None,
         x = basins[0].representative.x
         ver = verify(fns, x, grids.points)
     best = basins[0].representative
-    at_best = sum(1 for r in records if r.violation <= 1e-6
+    at_best = sum(1 for r in records if r.success and r.violation <= 1e-6
                   and r.objective <= best.objective * (1 + SAME_OPTIMUM_RTOL))
     return Outcome(study, "optimise", np.asarray(x), ver, records, time.perf_counter() - t_start,
                    workers, grids.describe(), at_best, candidates, basins,
