@@ -164,7 +164,7 @@ def main() -> None:
         lines.append(f"| passive | – | {('yes' if at['passive']['passive'] else '**no**') if at else '–'} | "
                      f"{'yes' if opt['passive']['passive'] else '**no**'} |")
         lines.append(f"| fair (damping b12, static rate k12) | – | {fair(at) if at else '–'} | {fair(opt)} |")
-        lines.append(f"| exchange converged, constraints to 1e-6 | – | {'–' if not at else yes(at['constraints']['satisfied'])} | "
+        lines.append(f"| constraints met to 1e-6 (optimised: exchange converged) | – | {'–' if not at else yes(at['constraints']['satisfied'])} | "
                      f"{yes(opt['verification']['exchange']['converged'] and opt['constraints']['satisfied'])} |")
         if tab.params_table:
             lines += ["", f"Parameters (Table {tab.params_table} optimum against ours):", "",

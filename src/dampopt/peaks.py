@@ -68,6 +68,8 @@ def refine(fun: Callable[[np.ndarray], np.ndarray], f: np.ndarray, y: np.ndarray
         floor = min(floor, level * (1 - NEAR))
     idx = idx[y[idx] >= floor]
     idx = idx[np.argsort(-y[idx], kind="stable")[:MOST]]
+    if not len(idx):  # no finite sample: nothing to refine (verification reports it)
+        return Peaks(np.array([np.nan]), np.array([np.nan]))
     a, b = f[np.maximum(idx - 1, 0)], f[np.minimum(idx + 1, len(f) - 1)]
     best_f, best_y = f[idx].copy(), y[idx].copy()
     for _ in range(GOLDEN_ITERATIONS):

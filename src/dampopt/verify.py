@@ -169,7 +169,10 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     if study.rod_area_k is not None and rod is not None and rod > study.rod_area_k * (1 + FEASIBILITY_RTOL):
         violations.append(Violation("rod area ratio", rod, study.rod_area_k))
     derived, validity = fns.derived_values(x)
-    violations += [Violation(name, v, 0.0) for name, v in validity.items() if v < -VALIDITY_ATOL]
+    violations += [Violation(name, v, 0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
+    if not all(np.isfinite(mod[k]).all() for k in (*fns.metrics, *(("travel",) if fns.has_travel else ()))):
+        violations.append(Violation("finite response (a parameter makes det A(jω) vanish or Rh infinite)",
+                                    float("nan"), 0.0))
 
     fh = np.geomspace(*study.harshness_band_hz, HARSHNESS_POINTS)
     def ratio(q: np.ndarray) -> np.ndarray:
