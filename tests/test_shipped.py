@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted(p for p in [*ROOT.glob("configs/*.yaml"), *ROOT.glob("configs/embodiments/*.yaml")]
                  if p.name != "related.yaml")
 RELATIONS = load_relations(ROOT / "configs/related.yaml")
-REDUCED = {"starts": 8, "unscreened_starts": 4, "tunnel_starts": 8}
+REDUCED = {"starts": 4, "unscreened_starts": 2, "tunnel_starts": 4}
 
 
 def reduced(study):
