@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
 from dataclasses import replace
 
-from dampopt import ConfigError, load_study
+from _studies import load_studies
+
 from dampopt import runner
 
 
@@ -31,11 +31,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=4, help="multistarts with seeds seed, seed+1, ...")
     ap.add_argument("--workers", type=int, default=1)
     args = ap.parse_args()
-    try:
-        studies = [load_study(path) for path in args.configs]
-    except ConfigError as err:
-        print(f"exchange_cost: {err}", file=sys.stderr)
-        sys.exit(2)
+    studies = load_studies(args.configs, "exchange_cost")
     threads = {k: os.environ.get(k, "unset") for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
     print(f"workers {args.workers}; BLAS threads {threads}")
     print(f"{'study':<28}{'seed':>5}{'with s':>9}{'without s':>11}{'ratio':>7}{'objective with':>16}"

@@ -13,12 +13,12 @@ the best either found) and the time ratio MUMPS / arrowhead.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
 import numpy as np
 
-from dampopt import ConfigError, load_study
+from _studies import load_studies
+
 from dampopt.multistart import solve_starts
 from dampopt.problem import SAME_OPTIMUM_RTOL, StudyFunctions
 from dampopt.runner import Grids, study_nlp
@@ -31,11 +31,7 @@ def main() -> None:
     ap.add_argument("configs", nargs="*", default=["configs/modelA.yaml"])
     ap.add_argument("--seeds", type=int, default=4, help="multistarts with seeds seed, seed+1, ...")
     args = ap.parse_args()
-    try:
-        studies = [load_study(path) for path in args.configs]
-    except ConfigError as err:
-        print(f"linear_solver: {err}", file=sys.stderr)
-        sys.exit(2)
+    studies = load_studies(args.configs, "linear_solver")
     print(f"{'study':<28}{'solver':<8}{'wall s':>8}{'its/start':>10}{'at best':>9}{'succeeded':>10}{'best':>12}")
     for path, study in zip(args.configs, studies):
         fns, grids = StudyFunctions(study), Grids(study)

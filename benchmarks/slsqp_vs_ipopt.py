@@ -22,13 +22,13 @@ A start "reaches the best optimum" when it is feasible (constraint excess
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
 import numpy as np
 from scipy.optimize import minimize
 
-from dampopt import ConfigError, load_study
+from _studies import load_studies
+
 from dampopt.multistart import default_workers, latin_hypercube, solve_starts
 from dampopt.problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions
 from dampopt.runner import Grids, study_nlp
@@ -61,11 +61,7 @@ def main() -> None:
     # seeds that count is too small a sample for a ratio near the target
     ap.add_argument("--repeat", type=int, default=10, help="multistarts with seeds seed, seed+1, ...")
     args = ap.parse_args()
-    try:
-        study = load_study(args.config)
-    except ConfigError as err:
-        print(f"slsqp_vs_ipopt: {err}", file=sys.stderr)
-        sys.exit(2)
+    study = load_studies([args.config], "slsqp_vs_ipopt")[0]
     nlp = study_nlp(StudyFunctions(study), Grids(study))
     t0 = time.perf_counter()  # built once per study, as the NLP above: not charged to either row
     nlp.coarse.solver("screen"), nlp.coarse.solver("resume", warm=True), nlp.solver("full", warm=True)

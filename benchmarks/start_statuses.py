@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import argparse
 import collections
-import sys
 import time
 
-from dampopt import ConfigError, kkt, load_study
+from _studies import load_studies
+
+from dampopt import kkt
 from dampopt.multistart import default_workers, solve_starts
 from dampopt.problem import StudyFunctions
 from dampopt.runner import Grids, study_nlp
@@ -30,11 +31,7 @@ def main() -> None:
     ap.add_argument("--starts", type=int, default=None, help="starts per multistart (default: the config's)")
     ap.add_argument("--linear-solver", choices=kkt.LINEAR_SOLVERS, default="auto", help="IPOPT's KKT solver")
     args = ap.parse_args()
-    try:  # every config is valid before anything runs
-        studies = [load_study(path) for path in args.configs]
-    except ConfigError as err:
-        print(f"start_statuses: {err}", file=sys.stderr)
-        sys.exit(2)
+    studies = load_studies(args.configs, "start_statuses")
     total: collections.Counter = collections.Counter()
     for path, study in zip(args.configs, studies):
         nlp = study_nlp(StudyFunctions(study), Grids(study), args.linear_solver)
