@@ -27,7 +27,7 @@ import queue
 import time
 import enum
 from dataclasses import dataclass, field
-from typing import Callable, Iterable
+from typing import Callable
 
 import numpy as np
 
