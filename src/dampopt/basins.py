@@ -79,7 +79,7 @@ def group(records: Iterable[StartRecord], rtol: float = GRID_RTOL) -> list[Basin
     taken in order of objective; a start joins the basin of its active set
     whose objective is within ``rtol`` of its own."""
     basins: list[Basin] = []
-    for r in sorted((r for r in records if r.success and r.violation <= 1e-6), key=lambda r: r.objective):
+    for r in sorted((r for r in records if r.feasible), key=lambda r: r.objective):
         for b in basins:
             if b.active == r.active and abs(r.objective - b.objective) <= rtol * abs(b.objective):
                 b.records.append(r)

@@ -110,6 +110,12 @@ class Exchange:
         return gap, excess
 
     @staticmethod
+    def _converged(gap: float, ver: Verification) -> bool:
+        """The NLP's value is the continuous one, and verification finds every
+        constraint met (the one test of "satisfied", ``verify.FEASIBILITY_RTOL``)."""
+        return gap <= EXCHANGE_RTOL and ver.feasible
+
+    @staticmethod
     def _doubled(nlp: NLP, f: np.ndarray) -> np.ndarray:
         """The band with its midpoints added (geometric ones on a road's log grid)."""
         mid = np.sqrt(f[1:] * f[:-1]) if nlp.road_scale is not None else (f[1:] + f[:-1]) / 2
@@ -154,9 +160,7 @@ class Exchange:
         rounds: list[dict[str, list[float]]] = []
         gap, excess = self._gaps(nlp, ver, t, x)
         iterations = 0
-        while iterations < MAX_EXCHANGE_ITERATIONS:
-            if gap <= EXCHANGE_RTOL and all(e <= EXCHANGE_RTOL for e in excess.values()):
-                break
+        while iterations < MAX_EXCHANGE_ITERATIONS and not self._converged(gap, ver):
             changed = False
             if not nlp.epigraph and gap > EXCHANGE_RTOL:  # refine the quadrature
                 band = self._converged_band(nlp, x)  # None: not within MAX_BAND_POINTS at this design
@@ -190,7 +194,7 @@ class Exchange:
             t = float(state["x"][-1]) if nlp.epigraph else None
             ver = verify(fns, x, self.optimiser_points, physics=False)
             gap, excess = self._gaps(nlp, ver, t, x)
-        converged = gap <= EXCHANGE_RTOL and all(e <= EXCHANGE_RTOL for e in excess.values())
+        converged = self._converged(gap, ver)
         ver = verify(fns, x, self.optimiser_points)
         sizes = {"objective band": len(nlp.band_hz) + len(added.get("objective band", []))}
         if nlp.travel_hz is not None:

@@ -70,6 +70,11 @@ class StartRecord:
     active: tuple[str, ...] = ()
     result: dict | None = field(default=None, repr=False, compare=False)
 
+    @property
+    def feasible(self) -> bool:
+        """IPOPT converged, and the design meets its constraints on the NLP's grid."""
+        return self.success and self.violation <= 1e-6
+
 
 _NLPS: tuple[NLP, NLP | None] | None = None  # (study NLP, screening NLP), set before forking workers
 

@@ -64,7 +64,7 @@ def result_dict(o: Outcome) -> dict:
         "violation_sizes": [x.to_dict() for x in v.violations],
     }
     records = o.records
-    converged = sum(1 for r in records if r.success and r.violation <= 1e-6)
+    converged = sum(1 for r in records if r.feasible)
     multistart = {
         "starts": len(records), "candidates_screened": o.candidates,
         "screen_iterations": s.screen_iterations if o.candidates > len(records) else 0,

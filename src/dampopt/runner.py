@@ -114,7 +114,7 @@ def optimise(study: Study, workers: int | None = None,
         found = tunnel(nlp, below, study.tunnel_starts, study.seed, len(records),
                        basins[0].representative.result["z"], workers, on_record, len(tunnelling))
         records += found
-        better = sum(1 for r in found if r.success and r.violation <= 1e-6 and r.objective <= below)
+        better = sum(1 for r in found if r.feasible and r.objective <= below)
         tunnelling.append({"below": below, "starts": len(found), "found": better})
         basins = group(records)
         if not better:
@@ -124,13 +124,13 @@ def optimise(study: Study, workers: int | None = None,
         # rows), so once the next basin's grid value is no better than the best
         # converged value found, no basin left can beat it
         ex = Exchange(nlp, grids.points)
-        best = math.inf
+        best_converged = math.inf
         for b in basins:
-            if b.objective > basins[0].objective * (1 + EXCHANGE_WITHIN) and b.objective >= best:
+            if b.objective > basins[0].objective * (1 + EXCHANGE_WITHIN) and b.objective >= best_converged:
                 break
             b.exchanged = ex.run(b.representative.result)
-            if b.exchanged.converged and b.exchanged.verification.feasible:
-                best = min(best, b.exchanged.verification.objective_value)
+            if b.exchanged.converged:
+                best_converged = min(best_converged, b.exchanged.verification.objective_value)
         basins = rank(basins)
         result = basins[0].exchanged
         x, ver = result.x, result.verification
@@ -139,8 +139,7 @@ def optimise(study: Study, workers: int | None = None,
         x = basins[0].representative.x
         ver = verify(fns, x, grids.points)
     best = basins[0].representative
-    at_best = sum(1 for r in records if r.success and r.violation <= 1e-6
-                  and r.objective <= best.objective * (1 + SAME_OPTIMUM_RTOL))
+    at_best = sum(1 for r in records if r.feasible and r.objective <= best.objective * (1 + SAME_OPTIMUM_RTOL))
     return Outcome(study, "optimise", np.asarray(x), ver, records, time.perf_counter() - t_start,
                    workers, grids.describe(), at_best, candidates, basins,
                    SearchEvidence.of(basins, Origin.UNSCREENED), result, tunnelling)

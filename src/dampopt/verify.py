@@ -176,7 +176,7 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
 
     fh = np.geomspace(*study.harshness_band_hz, HARSHNESS_POINTS)
     def ratio(q: np.ndarray) -> np.ndarray:
-        return np.abs(fns.evaluate(x, q)["Z"][1, 1]) / np.abs(base.evaluate(q)["Z"][1, 1])
+        return np.abs(fns.evaluate(x, q)["Z"][1, 1]) / np.sqrt(base.stiffness_abs2(q))
     eps = study.harshness_epsilon
     hp = refine(ratio, fh, ratio(fh), None if eps is None else 1 + eps)
     harshness = {"value": hp.max, "at_hz": hp.at_hz, "band_hz": list(study.harshness_band_hz),
