@@ -21,6 +21,5 @@ objective:
   metric: relative_position
   band_hz: [5, 25]
   aggregate: max
-constraints: {}
 grid: {range_hz: [0.1, 30], points: 100, band_points: 41}
 multistart: {starts: 16, seed: 1}

@@ -83,7 +83,7 @@ def test_missing_file(tmp_path):
 
 def test_bad_params_file(tmp_path):
     cfg = write(tmp_path, GOOD)
-    for content, message in [("{not json", "not readable JSON"), ('{"AL": 0.002}', "missing"),
+    for content, message in [("{not json", "not JSON"), ('{"AL": 0.002}', "missing"),
                              ('{"AL": 0.002, "mL": 0.1, "kB": 3}', "not a tuned parameter"),
                              ('{"AL": -1, "mL": 0.1}', "must be > 0")]:
         pf = write(tmp_path, content, "p.json")

@@ -221,7 +221,7 @@ def test_target_changed_during_the_run_is_not_replaced(tmp_path):
 
 
 @pytest.mark.parametrize("value,shown", [("Infinity", "inf"), ("-Infinity", "-inf"), ("NaN", "nan"),
-                                         ("1e400", "inf"), ("1" + "0" * 400, "integer beyond float range")])
+                                         ("1e400", "inf"), ("1" + "0" * 400, "an integer of 401 digits")])
 def test_non_finite_params_refused(tmp_path, monkeypatch, capsys, modelA, no_work, value, shown):
     monkeypatch.chdir(tmp_path)
     opt = {"AL": 0.0015388, "Ap": 0.0023939, "Ar": 0.001, "CL": 0.0013102, "kB": 9882.7, "mL": 0.5, "RL": 6284800}

@@ -41,21 +41,29 @@ from typing import Any
 
 import numpy as np
 
+from .config.errors import ConfigError, short, validate
+from .config.schema import Axis, SweepConfig
+from .config.yamlfile import read_yaml_file
 from .output import check_target, write_json, write_manifest
-from .study import ConfigError, _Reader, parse_study, read_yaml_file
+from .study import parse_study
 from .tuned_values import load_params
 
-SWEEP_KEYS = ("sweep", "base", "mode", "params", "set", "axes", "samples", "seed")
 
-
-def _set(cfg: dict, dotted: str, value: Any) -> None:
+def _set(cfg: dict, dotted: str, value: Any, path: Path, key: str) -> None:
+    """Set one dotted key of a config; a key that passes through a value
+    (``fixed.m2.x``) is a ConfigError naming the axis."""
     keys = dotted.split(".")
     node = cfg
-    for k in keys[:-1]:
+    for depth, k in enumerate(keys[:-1]):
         child = node.get(k)
         if isinstance(child, list) and len(child) == 2 and keys[-1] in ("lower", "upper"):
             child = {"lower": child[0], "upper": child[1]}  # [lo, hi] shorthand of a tuned bound
-        node[k] = child = dict(child) if isinstance(child, dict) else ({} if child is None else child)
+        if child is None:
+            child = {}
+        if not isinstance(child, dict):
+            raise ConfigError(path, key, f"{dotted!r} passes through {'.'.join(keys[:depth + 1])}, which is a "
+                              f"value ({short(child)}), not a section")
+        node[k] = child = dict(child)
         node = child
     node[keys[-1]] = value
 
@@ -68,83 +76,54 @@ def _merge(cfg: dict, overrides: dict) -> None:
             cfg[k] = v
 
 
-def _span(r: _Reader, raw: Any, key: str, extra: tuple[str, ...] = ()) -> tuple[dict, float, float, str]:
-    """An axis' {from, to, scale} (a grid's or a range's): the mapping, its ends and scale."""
-    g = r.mapping(raw, key, ("from", "to", "scale") + extra)
-    lo, hi = r.number(g.get("from"), f"{key}.from"), r.number(g.get("to"), f"{key}.to")
-    scale = r.choice(g.get("scale", "linear"), f"{key}.scale", ("linear", "log"))
-    if scale == "log" and not (lo > 0 and hi > 0):
-        raise r.fail(f"{key}.scale", "log needs from and to > 0")
-    return g, lo, hi, scale
+def _axis_values(axis: Axis) -> list:
+    if axis.values is not None:
+        return list(axis.values)
+    g = axis.grid
+    return [float(v) for v in (np.geomspace(g.start, g.to, g.points) if g.scale == "log"
+                               else np.linspace(g.start, g.to, g.points))]
 
 
 def load_sweep(path: str | Path) -> dict:
-    """Read and validate a sweep file; returns name, mode, params spec, case configs."""
+    """Read and validate a sweep file and every case; returns name, mode,
+    params spec and the case configs. The number of cases is capped by the
+    schema before any is built."""
     path = Path(path)
-    r = _Reader(path)
-    spec = r.mapping(read_yaml_file(path), "", SWEEP_KEYS)
-    for k in ("base", "axes"):
-        if k not in spec:
-            raise r.fail(k, "missing (required)")
-    base_path = path.parent / str(spec["base"])
+    spec = validate(SweepConfig, read_yaml_file(path), path)
+    base_path = path.parent / spec.base
     if not base_path.is_file():
-        raise r.fail("base", f"no such study config {base_path}")
+        raise ConfigError(path, "base", f"no such study config {base_path}")
     base = read_yaml_file(base_path)  # a malformed base is named by its own path
-    mode = r.choice(spec.get("mode", "optimise"), "mode", ("optimise", "evaluate"))
-    if not isinstance(spec["axes"], list) or not spec["axes"]:
-        raise r.fail("axes", "expected a list of {key, values | grid}")
-    axes, sampled = [], []
-    for i, ax in enumerate(spec["axes"]):
-        key = f"axes[{i}]"
-        ax = r.mapping(ax, key, ("key", "values", "grid", "range"))
-        if "key" not in ax or sum(k in ax for k in ("values", "grid", "range")) != 1:
-            raise r.fail(key, "expected a key and exactly one of values, grid or range")
-        if "range" in ax:
-            _, lo, hi, scale = _span(r, ax["range"], f"{key}.range")
-            sampled.append((str(ax["key"]), lo, hi, scale))
-            continue
-        if "values" in ax:
-            if not isinstance(ax["values"], list) or not ax["values"]:
-                raise r.fail(f"{key}.values", "expected a non-empty list")
-            vals = ax["values"]
-        else:
-            g, lo, hi, scale = _span(r, ax["grid"], f"{key}.grid", ("points",))
-            n = r.integer(g.get("points", 5), f"{key}.grid.points", 2)
-            vals = list(np.geomspace(lo, hi, n) if scale == "log" else np.linspace(lo, hi, n))
-            vals = [float(v) for v in vals]
-        axes.append((str(ax["key"]), vals))
+    parse_study(base, base_path)      # so is a base that is not a valid study
+    axes = [(a.key, _axis_values(a)) for a in spec.axes if a.range is None]
+    sampled = [a for a in spec.axes if a.range is not None]
     if sampled:
-        n = r.integer(spec.get("samples"), "samples", 1) if "samples" in spec else None
-        if n is None:
-            raise r.fail("samples", "missing: range axes need a number of space-filling samples")
         from .multistart import latin_hypercube
 
-        u = latin_hypercube(n, len(sampled), r.integer(spec.get("seed", 0), "seed", 0))
-        points = []
-        for row in u:
-            point = []
-            for (k, lo, hi, scale), x in zip(sampled, row):
-                point.append(float(lo * (hi / lo) ** x if scale == "log" else lo + (hi - lo) * x))
-            points.append(tuple(point))
-        axes.append(("+".join(k for k, *_ in sampled), points))  # one joint axis of sample points
-    common = r.mapping(spec.get("set") or {}, "set")
+        u = latin_hypercube(spec.samples, len(sampled), spec.seed)
+        points = [tuple(float(a.range.start * (a.range.to / a.range.start) ** x if a.range.scale == "log"
+                              else a.range.start + (a.range.to - a.range.start) * x)
+                        for a, x in zip(sampled, row)) for row in u]
+        axes.append(("+".join(a.key for a in sampled), points))  # one joint axis of sample points
+    where = {a.key: f"axes[{i}].key" for i, a in enumerate(spec.axes)}
     keys_of = {k: k.split("+") for k, _ in axes}
+    name = spec.sweep or path.stem
     cases = []
     for combo in itertools.product(*[vals for _, vals in axes]):
         cfg = copy.deepcopy(base)
-        _merge(cfg, copy.deepcopy(common))
+        _merge(cfg, copy.deepcopy(spec.set or {}))
         label = {}
         for (k, _), v in zip(axes, combo):
             for sub, value in zip(keys_of[k], v if isinstance(v, tuple) else (v,)):
-                _set(cfg, sub, value)
+                _set(cfg, sub, value, path, where[sub])
                 label[sub] = value
-        cfg["study"] = f"{spec.get('sweep', path.stem)}_{len(cases)}"
+        cfg["study"] = f"{name}_{len(cases)}"
         try:
             parse_study(cfg, base_path)  # every case is valid before anything runs
         except ConfigError as err:
             raise ConfigError(path, f"case {len(cases)} {label}", str(err).split(": ", 1)[-1]) from None
         cases.append({"id": len(cases), "label": label, "config": cfg})
-    return {"name": str(spec.get("sweep", path.stem)), "mode": mode, "params": spec.get("params", "thesis"),
+    return {"name": name, "mode": spec.mode, "params": spec.params,
             "axes": [sub for k, _ in axes for sub in keys_of[k]], "cases": cases, "path": str(path),
             "base": str(base_path)}
 

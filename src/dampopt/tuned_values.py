@@ -5,11 +5,10 @@ outside the study's tuned bounds are allowed (result.json flags them)."""
 
 from __future__ import annotations
 
-import json
-import math
-from pathlib import Path
-
-from .study import ConfigError, Study
+from .config.errors import ConfigError, validate
+from .config.schema import Params
+from .config.yamlfile import read_json_file
+from .study import Study
 
 
 class ParamsError(ConfigError):
@@ -17,7 +16,8 @@ class ParamsError(ConfigError):
 
 
 def load_params(spec: str, study: Study) -> dict[str, float]:
-    """Tuned values for ``evaluate``, validated like the config."""
+    """Tuned values for ``evaluate``, validated like the config (the schema's
+    ``Params``: finite numbers by name), then against the study."""
     names = [t.name for t in study.tuned]
     if spec == "thesis":
         opt = study.reference.get("optimum")
@@ -26,17 +26,12 @@ def load_params(spec: str, study: Study) -> dict[str, float]:
         source, values, where = study.path, opt, "reference.optimum"
     else:
         source, where = spec, ""
-        try:
-            data = json.loads(Path(spec).read_text())
-        except FileNotFoundError:
-            raise ParamsError(spec, "", "no such file") from None
-        except (OSError, json.JSONDecodeError) as err:
-            raise ParamsError(spec, "", f"not readable JSON ({err})") from None
+        data = read_json_file(spec)
         if isinstance(data, dict) and isinstance(data.get("parameters"), dict):  # a result.json
-            values = {k: v for k, v in data["parameters"].items() if k in names}
             where = "parameters"
+            values = {k: v for k, v in validate(Params, data["parameters"], spec, where).root.items() if k in names}
         elif isinstance(data, dict):
-            values = data
+            values = validate(Params, data, spec).root
             for k in values:
                 if k not in names:
                     raise ParamsError(spec, k, f"not a tuned parameter of {study.name} (tuned: {', '.join(names)})")
@@ -47,18 +42,8 @@ def load_params(spec: str, study: Study) -> dict[str, float]:
         key = f"{where}.{name}" if where else name
         if name not in values:
             raise ParamsError(source, key, "missing: every tuned parameter needs a value")
-        v = values[name]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ParamsError(source, key, f"expected a number, got {v!r}")
-        try:
-            f = float(v)
-        except OverflowError:  # an integer beyond float range
-            f = math.inf
-        if not math.isfinite(f):  # JSON's Infinity/NaN: every metric would be NaN
-            got = v if isinstance(v, float) else "an integer beyond float range"
-            raise ParamsError(source, key, f"expected a finite number, got {got}")
-        why = study.parameters[name].check(f)
+        why = study.parameters[name].check(values[name])
         if why:
             raise ParamsError(source, key, why)
-        out[name] = f
+        out[name] = float(values[name])
     return out

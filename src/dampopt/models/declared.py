@@ -31,20 +31,24 @@ from __future__ import annotations
 
 import ast
 import difflib
+import math
 from pathlib import Path
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 import casadi as ca
 import numpy as np
 
 from ..parameters import VEHICLE, Parameter
 from ..passivity import worst_sample
-from ..yamlio import load_yaml
 from .base import Model
 
-MODEL_KEYS = ("name", "title", "source", "parameters", "normalised", "unknowns", "equations", "outputs",
-              "travel", "travel_reference", "includes_spring", "validity", "expect_passive", "decoupler_layout")
-PARAM_KEYS = ("unit", "default", "description", "sign")
+if TYPE_CHECKING:
+    from ..config.schema import ModelFile
+
+#: the largest expression tree (nodes) and nesting depth a model file may hold
+MAX_NODES, MAX_DEPTH = 2_000, 100
+#: the largest numeric literal (and constant sub-expression) a model file may hold
+MAX_LITERAL = 1e15
 
 
 class ModelFileError(Exception):
@@ -67,36 +71,68 @@ class Expression:
         try:
             self.tree = ast.parse(text.strip().replace("^", "**"), mode="eval").body
         except SyntaxError as err:
-            raise ModelFileError(key, f"cannot parse {text!r} ({err.msg})") from None
+            raise ModelFileError(key, f"cannot parse {_clip(text)} ({err.msg})") from None
+        except (RecursionError, MemoryError, ValueError):
+            raise ModelFileError(key, f"cannot parse {_clip(text)} (nested too deeply)") from None
         self.text = text
-        self._check(self.tree, key, names)
+        self._check(key, names)
 
-    def _check(self, node: ast.AST, key: str, names: set[str]) -> None:
-        if isinstance(node, ast.BinOp) and type(node.op) in self._OPS:
-            self._check(node.left, key, names)
-            self._check(node.right, key, names)
-        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-            self._check(node.operand, key, names)
-        elif isinstance(node, ast.Name):
-            if node.id not in names:
-                close = difflib.get_close_matches(node.id, sorted(names), n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                raise ModelFileError(key, f"unknown name {node.id!r} in {self.text!r}{hint}")
-        elif not (isinstance(node, ast.Constant) and isinstance(node.value, (int, float))
-                  and not isinstance(node.value, bool)):
-            raise ModelFileError(key, f"only numbers, names and + - * / ** are allowed in {self.text!r}")
+    def _check(self, key: str, names: set[str]) -> None:
+        """Only numbers, names and + − * / **, within the size caps; constant
+        parts must evaluate to finite numbers (``10**400`` does not)."""
+        stack, count = [(self.tree, 1)], 0
+        while stack:  # iterative: a 1000-term chain must not exhaust Python's stack
+            node, depth = stack.pop()
+            count += 1
+            if count > MAX_NODES or depth > MAX_DEPTH:
+                raise ModelFileError(key, f"expression larger than {MAX_NODES} terms or nested deeper than "
+                                     f"{MAX_DEPTH} (a cap, see docs/config.md)")
+            if isinstance(node, ast.BinOp) and type(node.op) in self._OPS:
+                stack += [(node.left, depth + 1), (node.right, depth + 1)]
+            elif isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+                stack.append((node.operand, depth + 1))
+            elif isinstance(node, ast.Name):
+                if node.id not in names:
+                    close = difflib.get_close_matches(node.id, sorted(names), n=1)
+                    hint = f" (did you mean {close[0]!r}?)" if close else ""
+                    raise ModelFileError(key, f"unknown name {node.id!r} in {_clip(self.text)}{hint}")
+            elif not (isinstance(node, ast.Constant) and isinstance(node.value, (int, float))
+                      and not isinstance(node.value, bool)):
+                raise ModelFileError(key, f"only numbers, names and + - * / ** are allowed in {_clip(self.text)}")
+        # the largest constant sub-expressions, found bottom-up, must be finite and bounded
+        order = [n for n in ast.walk(self.tree) if isinstance(n, (ast.BinOp, ast.UnaryOp, ast.Constant, ast.Name))]
+        named: dict[int, bool] = {}
+        for node in reversed(order):  # children before parents
+            kids = [c for c in ast.iter_child_nodes(node) if id(c) in named]
+            named[id(node)] = isinstance(node, ast.Name) or any(named[id(c)] for c in kids)
+        roots = [self.tree] if not named[id(self.tree)] else []
+        roots += [c for n in order if named[id(n)] for c in ast.iter_child_nodes(n)
+                  if id(c) in named and not named[id(c)]]
+        for c in roots:
+            try:
+                value = self._eval(c, {})
+            except (OverflowError, ZeroDivisionError):
+                value = math.inf
+            if not (math.isfinite(value) and abs(value) <= MAX_LITERAL):
+                raise ModelFileError(key, f"the constant {_clip(ast.unparse(c))} in {_clip(self.text)} is not "
+                                     f"a finite number of magnitude <= {MAX_LITERAL:g}")
+
+    def _eval(self, node: ast.AST, env: Mapping[str, Any]) -> Any:
+        if isinstance(node, ast.BinOp):
+            return self._OPS[type(node.op)](self._eval(node.left, env), self._eval(node.right, env))
+        if isinstance(node, ast.UnaryOp):
+            v = self._eval(node.operand, env)
+            return -v if isinstance(node.op, ast.USub) else v
+        if isinstance(node, ast.Name):
+            return env[node.id]
+        return float(node.value)  # type: ignore[attr-defined]
 
     def __call__(self, env: Mapping[str, Any]) -> Any:
-        def ev(node: ast.AST) -> Any:
-            if isinstance(node, ast.BinOp):
-                return self._OPS[type(node.op)](ev(node.left), ev(node.right))
-            if isinstance(node, ast.UnaryOp):
-                v = ev(node.operand)
-                return -v if isinstance(node.op, ast.USub) else v
-            if isinstance(node, ast.Name):
-                return env[node.id]
-            return float(node.value)  # type: ignore[attr-defined]
-        return ev(self.tree)
+        return self._eval(self.tree, env)
+
+
+def _clip(text: str) -> str:
+    return repr(text) if len(text) <= 60 else repr(text[:57] + "...")
 
 
 def _residual(text: Any, key: str, names: set[str]) -> tuple[Expression, Expression | None]:
@@ -106,82 +142,46 @@ def _residual(text: Any, key: str, names: set[str]) -> tuple[Expression, Express
     return Expression(text, key, names), None
 
 
-def _mapping(value: Any, key: str, allowed: tuple[str, ...] | None = None) -> dict:
-    if not isinstance(value, dict):
-        raise ModelFileError(key, f"expected a mapping, got {value!r}")
-    for k in value:
-        if allowed is not None and k not in allowed:
-            close = difflib.get_close_matches(str(k), allowed, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ModelFileError(f"{key}.{k}" if key else str(k), f"unknown key{hint}")
-    return value
-
-
 def _parameter(name: str, spec: Any, key: str) -> Parameter:
-    spec = _mapping(spec, key, PARAM_KEYS)
-    for k in ("unit", "default"):
-        if k not in spec:
-            raise ModelFileError(f"{key}.{k}", "missing (required)")
-    default = spec["default"]
-    if isinstance(default, bool) or not isinstance(default, (int, float)):
-        raise ModelFileError(f"{key}.default", f"expected a number, got {default!r}")
-    sign = spec.get("sign", "positive")
-    if sign not in ("positive", "nonnegative", "any"):
-        raise ModelFileError(f"{key}.sign", f"expected positive, nonnegative or any, got {sign!r}")
-    q = Parameter(name, str(spec["unit"]), float(default), str(spec.get("description", name)), sign)
+    q = Parameter(name, spec.unit, spec.default, spec.description or name, spec.sign)
     why = q.check(q.default)
     if why:
         raise ModelFileError(f"{key}.default", why)
     return q
 
 
-def declared_model(raw: Any, path: str | Path) -> type[Model]:
-    """Build a Model class from a parsed model file (raises ModelFileError)."""
-    spec = _mapping(raw, "", MODEL_KEYS)
-    for k in ("name", "parameters", "unknowns", "equations", "outputs"):
-        if k not in spec:
-            raise ModelFileError(k, "missing (required)")
-    params = tuple(_parameter(str(n), v, f"parameters.{n}") for n, v in _mapping(spec["parameters"], "parameters").items())
+def declared_model(spec: "ModelFile", path: str | Path) -> type[Model]:
+    """Build a Model class from a model file validated by the schema
+    (:class:`dampopt.config.schema.ModelFile`); raises ModelFileError."""
+    params = tuple(_parameter(n, v, f"parameters.{n}") for n, v in spec.parameters.items())
     clash = {q.name for q in params} & {q.name for q in VEHICLE}
     if clash:
         raise ModelFileError("parameters", f"{sorted(clash)} are vehicle parameters (Table 3-2); use other names")
-    if "normalised" not in spec:
-        raise ModelFileError("normalised", "missing (required): name the parameter the quasi-static damping "
-                             "rule fixes, e.g. {name: Rh, unit: N·s/m^5}, or write 'normalised: none' (the "
-                             "results are then fair only if the model keeps b12 by itself)")
     normalised = None
-    if spec["normalised"] != "none":
-        ns = _mapping(spec["normalised"], "normalised", ("name", "unit", "description"))
-        if "name" not in ns:
-            raise ModelFileError("normalised.name", "missing (required)")
-        normalised = Parameter(str(ns["name"]), str(ns.get("unit", "")), 0.0,
-                               str(ns.get("description", "fixed by the quasi-static damping rule")), "nonnegative")
-    unknowns = spec["unknowns"]
-    if not isinstance(unknowns, list) or not unknowns or not all(isinstance(u, str) for u in unknowns):
-        raise ModelFileError("unknowns", f"expected a list of names, got {unknowns!r}")
+    if spec.normalised != "none":
+        ns = spec.normalised
+        normalised = Parameter(ns.name, ns.unit, 0.0, ns.description or "fixed by the quasi-static damping rule",
+                               "nonnegative")
+    unknowns = spec.unknowns
     taken = {q.name for q in VEHICLE + params} | ({normalised.name} if normalised else set()) | {"s", "x1", "x2"}
     if set(unknowns) & taken or len(set(unknowns)) != len(unknowns):
         raise ModelFileError("unknowns", "names must be distinct and differ from parameters, s, x1, x2")
     names = taken | set(unknowns)
-    equations = spec["equations"]
-    if not isinstance(equations, list):
-        raise ModelFileError("equations", "expected a list of residuals or 'lhs = rhs' relations")
+    equations = spec.equations
     if len(equations) != len(unknowns):
         raise ModelFileError("equations", f"{len(equations)} equations for {len(unknowns)} unknowns: not square")
     eqs = [_residual(e, f"equations[{i}]", names) for i, e in enumerate(equations)]
-    outputs = _mapping(spec["outputs"], "outputs")
-    travel = spec.get("travel", [])
-    if not isinstance(travel, list) or not all(t in outputs for t in travel):
-        raise ModelFileError("travel", f"expected a list of output names, got {travel!r}")
+    outputs = spec.outputs
+    travel = spec.travel
+    for i, t in enumerate(travel):
+        if t not in outputs:
+            raise ModelFileError(f"travel[{i}]", f"{t!r} is not an output (outputs: {', '.join(outputs)})")
     for f in ("F1", "F2"):
         if f not in outputs:
             raise ModelFileError(f"outputs.{f}", "missing (required): the port forces")
-    outs = {str(k): Expression(v, f"outputs.{k}", names) for k, v in outputs.items()}
-    validity = {str(k): Expression(v, f"validity.{k}", names - set(unknowns) - {"s", "x1", "x2"})
-                for k, v in _mapping(spec.get("validity") or {}, "validity").items()}
-    reference = spec.get("travel_reference", "stroke")
-    if reference not in ("stroke", "road"):
-        raise ModelFileError("travel_reference", f"expected stroke or road, got {reference!r}")
+    outs = {k: Expression(v, f"outputs.{k}", names) for k, v in outputs.items()}
+    validity = {k: Expression(v, f"validity.{k}", names - set(unknowns) - {"s", "x1", "x2"})
+                for k, v in (spec.validity or {}).items()}
 
     def equations_(self, p, s):
         u = {n: ca.SX.sym(n) for n in unknowns}
@@ -192,26 +192,31 @@ def declared_model(raw: Any, path: str | Path) -> type[Model]:
     def validity_(self, p):
         return {k: e(p) for k, e in validity.items()}
 
-    cls = type(f"Declared_{spec['name']}", (Model,), {
-        "name": str(spec["name"]), "title": str(spec.get("title", spec["name"])),
-        "source": str(spec.get("source", f"declared in {path}")), "parameters": params,
-        "normalised": normalised, "travel_outputs": tuple(travel), "travel_reference": reference,
-        "includes_spring": bool(spec.get("includes_spring", False)),
-        "decoupler_layout": spec.get("decoupler_layout"),
+    cls = type(f"Declared_{spec.name}", (Model,), {
+        "name": spec.name, "title": spec.title or spec.name,
+        "source": spec.source or f"declared in {path}", "parameters": params,
+        "normalised": normalised, "travel_outputs": tuple(travel), "travel_reference": spec.travel_reference,
+        "includes_spring": spec.includes_spring, "decoupler_layout": spec.decoupler_layout,
         "equations": equations_, "validity": validity_, "declared_in": str(path),
-        "expect_passive": bool(spec.get("expect_passive", True)),
+        "expect_passive": spec.expect_passive,
     })
     check_model(cls())
     return cls
 
 
 def check_model(model: Model, samples: int = 5, seed: int = 0) -> None:
-    """Eliminate once and check: linear, solvable, regular at s = 0, passive at
-    the defaults and at random points around them (×0.5…×2)."""
+    """Eliminate once and check: linear, solvable, regular at s = 0, finite
+    and passive at the defaults and at random points around them (×0.5…×2)."""
     try:
         model.root_equations()
+        _check_samples(model, samples, seed)
     except ValueError as err:
         raise ModelFileError("equations", str(err)) from None
+    except (ZeroDivisionError, OverflowError, FloatingPointError):
+        raise ModelFileError("equations", "an expression divides by zero or overflows at the defaults") from None
+
+
+def _check_samples(model: Model, samples: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
     base = {q.name: q.default for q in VEHICLE + model.parameters}
     f = np.geomspace(0.01, 1000, 400)
@@ -225,6 +230,10 @@ def check_model(model: Model, samples: int = 5, seed: int = 0) -> None:
             raise ModelFileError("equations", "the static problem A(0) is singular: write the unknowns as "
                                  "displacements, volumes and pressures, not rates")
         p = {n: float(v) for n, v in model.normalise(p).items()}
+        bad = [n for n, v in p.items() if not np.isfinite(v)]
+        if bad:
+            raise ModelFileError("normalised", f"{bad[0]} is not finite at the defaults: an expression divides "
+                                 "by zero")
         Z, _ = model.numeric(p, f)
         if not np.all(np.isfinite(Z)):
             raise ModelFileError("equations", "the responses are not finite: det A(jω) vanishes")
@@ -234,13 +243,3 @@ def check_model(model: Model, samples: int = 5, seed: int = 0) -> None:
                 raise ModelFileError("equations", f"not passive at {'the defaults' if k == 0 else 'a sample point'}: "
                                      f"delivers power at {worst_hz:.3g} Hz (set expect_passive: false "
                                      f"to study such a model anyway)")
-
-
-def load_model_file(path: Path) -> type[Model]:
-    try:
-        raw = load_yaml(path.read_text())
-    except FileNotFoundError:
-        raise ModelFileError("", "no such model file") from None
-    except Exception as err:  # yaml.YAMLError and its kin
-        raise ModelFileError("", f"malformed YAML ({getattr(err, 'problem', err)})") from None
-    return declared_model(raw, path)

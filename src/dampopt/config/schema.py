@@ -1,0 +1,436 @@
+"""The one schema of every input: study configs, model files, sweep files and
+``--params`` files.
+
+Validation, defaults, the caps on sizes, ``docs/config.md`` and the published
+JSON Schema (``dampopt schema``) all come from these classes (pydantic v2,
+``extra="forbid"``). The checks that need a model (parameter names, physical
+validity, bands inside the grid) follow in :mod:`dampopt.study`, on the
+validated object. Every optional constraint is switched off by ``off``; an
+empty or null section is an error, never a silent default.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, RootModel,
+                      Strict, StringConstraints, Tag, model_validator)
+from pydantic_core import PydanticCustomError
+
+from ..orifice import Orifice
+from ..quarter_car import METRICS, VEHICLES
+from ..road import CLASSES, Road
+from .errors import short, suggest
+
+# ----------------------------------------------------------------------------- caps
+#: caps on sizes, checked before any work (stated in docs/config.md)
+MAX_VALUE = 1e15                 # |any parameter value or bound|, SI units
+MAX_LOG_DECADES = 12.0           # a log-scaled tuned range: upper/lower <= 1e12
+MAX_FREQUENCY_HZ = 1e5           # any frequency
+MAX_BAND_DECADES = 8.0           # any band: high/low <= 1e8
+MAX_GRID_POINTS = 20_000
+MAX_BAND_POINTS = 5_000          # the exchange doubles a band up to this many points
+MAX_HARSHNESS_POINTS = 2_000
+MAX_STARTS = 10_000              # each of starts, unscreened, tunnelling
+MAX_SCREEN_FACTOR = 100
+MAX_ITERATIONS = 3_000
+MAX_INITIAL_POINTS = 1_000
+MAX_TUNED = 100
+MAX_ENTRIES = 1_000              # parameters, unknowns, equations, outputs, fixed values
+MAX_TEXT = 10_000                # characters of a description or source
+MAX_EXPRESSION = 2_000           # characters of one model-file expression
+MAX_CASES = 10_000               # cases of a sweep (the product, computed before expansion)
+MAX_AXIS_VALUES = 1_000
+MAX_AXES = 10
+MAX_SEED = 2**32 - 1
+
+NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
+KEY_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$"
+
+
+# ----------------------------------------------------------------------------- value types
+def _fail(message: str, key: str | None = None) -> PydanticCustomError:
+    """A schema error with our own message; ``key`` names the sub-key it is
+    about (the error is raised by the section holding it)."""
+    if key is None:
+        return PydanticCustomError("custom", message)
+    return PydanticCustomError("keyed", message, {"key": str(key)[:40]})
+
+
+def _increasing(band: tuple[float, float]) -> tuple[float, float]:
+    lo, hi = band
+    if not hi > lo:
+        raise _fail(f"expected [low, high] with low < high, got {list(band)}")
+    if math.log10(hi / lo) > MAX_BAND_DECADES:
+        raise _fail(f"{list(band)} Hz spans more than {MAX_BAND_DECADES:g} decades (a cap, see docs/config.md)")
+    return band
+
+
+def _number_text(value: Any) -> Any:
+    return repr(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+
+
+Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-MAX_VALUE, le=MAX_VALUE)]
+Positive = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0, le=MAX_VALUE)]
+NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0, le=MAX_VALUE)]
+Hz = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0, le=MAX_FREQUENCY_HZ)]
+Band = Annotated[tuple[Hz, Hz], AfterValidator(_increasing),
+                 Field(description="[low, high] in Hz")]
+Text = Annotated[str, Strict(), StringConstraints(max_length=MAX_TEXT)]
+Name = Annotated[str, Strict(), StringConstraints(pattern=NAME_PATTERN, max_length=64)]
+def _folder_name(name: str) -> str:
+    if name in ("", ".", "..") or any(c in name for c in "/\\\x00"):
+        raise _fail(f"expected a folder name (not empty, '.' or '..', no '/' or '\\'), got {short(name)}")
+    return name
+
+
+FolderName = Annotated[str, Strict(), StringConstraints(max_length=200), AfterValidator(_folder_name)]
+DottedKey = Annotated[str, Strict(), StringConstraints(pattern=KEY_PATTERN, max_length=200)]
+Expression = Annotated[str, BeforeValidator(_number_text), Strict(), StringConstraints(max_length=MAX_EXPRESSION),
+                       Field(description="arithmetic in numbers, names, + - * / and ** or ^")]
+Flag = Annotated[bool, Strict()]
+
+
+def Count(low: int, high: int) -> Any:
+    """An integer in [low, high] (YAML's 1e8 is a float and is refused: write 100000000)."""
+    return Annotated[int, Strict(), Field(ge=low, le=high)]
+
+
+def _tag(kinds: dict[type, str], default: str):
+    """A discriminator choosing a union member by the input's Python type."""
+    def pick(value: Any) -> str:
+        for kind, tag in kinds.items():
+            if isinstance(value, kind) and not isinstance(value, bool):
+                return tag
+        return default
+    return Discriminator(pick)
+
+
+# ----------------------------------------------------------------------------- sections
+class Section(BaseModel):
+    """A mapping of known keys: an unknown key is named with the nearest known
+    one; an empty mapping is an error (it means nothing)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            if not data:
+                raise _fail("empty: give its entries, or remove the key")
+            known = [f.alias or n for n, f in cls.model_fields.items()]
+            for key in data:
+                if key not in known:
+                    raise _fail(f"unknown key{suggest(key, known)}; expected one of: {', '.join(known)}", key)
+        return data
+
+
+Off = Annotated[Literal["off", False], Field(description="off (the constraint is not imposed)")]
+
+
+def _switchable(section: type) -> Any:
+    """A constraint's settings, or ``off`` (YAML reads a bare off as false)."""
+    return Annotated[Union[Annotated[section, Tag("~on")], Annotated[Off, Tag("~off")]],
+                     Discriminator(lambda v: "~off" if v is False or v == "off" else "~on")]
+
+
+class Bounds(Section):
+    """A tuned parameter's range."""
+
+    lower: Number
+    upper: Number
+    scale: Literal["auto", "log", "linear"] = Field(
+        "auto", description="auto: log when lower > 0 and upper/lower >= 10")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "Bounds":
+        if not self.lower < self.upper:
+            raise _fail(f"expected lower < upper, got {self.lower:g} >= {self.upper:g}", "lower")
+        if self.scale == "log" and not self.lower > 0:
+            raise _fail(f"log scale needs lower > 0, got {self.lower:g}", "scale")
+        if self.lower > 0 and math.log10(self.upper / self.lower) > MAX_LOG_DECADES and self.scale != "linear":
+            raise _fail(f"spans more than {MAX_LOG_DECADES:g} decades (a cap, see docs/config.md)")
+        return self
+
+
+def _pair(value: Any) -> Any:
+    if isinstance(value, (list, tuple)):
+        if len(value) != 2:
+            raise _fail(f"expected [lower, upper] or a mapping with lower and upper, got {short(value)}")
+        return {"lower": value[0], "upper": value[1]}
+    return value
+
+
+TunedBounds = Annotated[Bounds, BeforeValidator(_pair),
+                        Field(description="[lower, upper], or {lower, upper, scale}")]
+
+
+class Objective(Section):
+    """What is minimised: the metric's peak (max), mean (sum) or road RMS over a band."""
+
+    metric: Literal[tuple(METRICS)] = Field(description="; ".join(f"{k}: {v}" for k, v in METRICS.items()))
+    band_hz: Band
+    aggregate: Literal["max", "sum", "road_rms"] = "max"
+    power: Positive = Field(1.0, description="the metric is raised to this power")
+
+
+class TravelRatio(Section):
+    """Decoupler travel per unit stroke (or road input) bounded over a range."""
+
+    limit: Positive
+    range_hz: Band | None = Field(None, description="default: the grid's range")
+
+
+class RodArea(Section):
+    """The piston rod no larger than a fraction of the piston: Ar <= k·Ap."""
+
+    k: Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0, lt=1)]
+
+
+class Harshness(Section):
+    """Transmitted force above the wheel hop, relative to the baseline: <= 1 + epsilon."""
+
+    epsilon: NonNegative = 0.01
+    band_hz: Band = (30.0, 150.0)
+    points: Count(2, MAX_HARSHNESS_POINTS) = 40
+
+
+class Constraints(Section):
+    """Optional constraints; each is switched off by ``off``."""
+
+    travel_ratio: _switchable(TravelRatio) = "off"
+    rod_area: _switchable(RodArea) = "off"
+    harshness: _switchable(Harshness) | None = Field(
+        None, description="default: on (its defaults) for models whose thesis study bounds it (Model B), "
+        "else off")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_null(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            for key, value in data.items():
+                if value is None:
+                    raise _fail("null means nothing here: write off to turn the constraint off, or give "
+                                "its settings", key)
+        return data
+
+
+class Fairness(Section):
+    """What the comparison with the baseline holds equal."""
+
+    static_stiffness: Literal["hold", "free"] = Field(
+        "hold", description="hold: the coil spring is re-specified so that the static wheel rate stays k12; "
+        "free: the absorber's static stiffness adds to k12 (the thesis' tables)")
+
+
+class Grid(Section):
+    """The frequency grid the NLP starts from (refined by the exchange)."""
+
+    range_hz: Band = (0.1, 30.0)
+    points: Count(10, MAX_GRID_POINTS) = 100
+    band_points: Count(3, MAX_BAND_POINTS) = 41
+
+
+InitialPoint = Annotated[Union[Annotated[Text, Tag("~file")],
+                               Annotated[dict[Name, Number], Tag("~values")]],
+                         _tag({str: "~file"}, "~values"),
+                         Field(description="a result.json file (relative to the config) or {name: value}")]
+
+
+class Multistart(Section):
+    """Starts of the search and its evidence."""
+
+    starts: Count(1, MAX_STARTS) = Field(32, description="screened Latin-hypercube starts solved to the end")
+    seed: Count(0, MAX_SEED) = 0
+    screen_factor: Count(1, MAX_SCREEN_FACTOR) = Field(3, description="candidates screened per start")
+    screen_iterations: Count(1, MAX_ITERATIONS) = 20
+    unscreened: Count(0, MAX_STARTS) = Field(16, description="unscreened starts (the basin estimate's sample)")
+    tunnelling: Count(0, MAX_STARTS) = Field(64, description="starts per tunnelling round (0: none)")
+    initial_points: Annotated[list[InitialPoint], Field(max_length=MAX_INITIAL_POINTS)] = []
+
+
+class OrificeSpec(Section):
+    """The four-zone orifice of the time-domain dynamometer and road (thesis Eq. 2.2)."""
+
+    low_speed_rate: Positive | None = Field(None, description="b1, N·s/m (default: b12)")
+    high_speed_rate: Positive | None = Field(None, description="b2, N·s/m (default: b12/2)")
+    changeover_velocity: Positive = Field(Orifice.changeover_velocity, description="v', m/s")
+    rebound_ratio: Positive = Orifice.rebound_ratio
+    smoothing: Positive | None = Field(None, description="ε, m/s (default: 1 % of v')")
+    opening_velocity: Positive | None = Field(None, description="v_open, m/s: a semi-active valve when set")
+    opening_gain: Positive = Field(Orifice.opening_gain, description="k, 1/(m/s)")
+
+
+class RoadSpec(Section):
+    """The ISO 8608 random road of the road_rms objective and the time-domain road."""
+
+    road_class: Literal[tuple(CLASSES)] = Field(Road.road_class, alias="class")
+    speed_m_s: Positive = Road.speed_m_s
+    band_hz: Band = Road.band_hz
+
+
+class Reference(Section):
+    """The thesis' reported numbers, compared in the report."""
+
+    source: Text | None = None
+    improvement_pct: Annotated[dict[Name, Number], Field(min_length=1)] | None = None
+    optimum: Annotated[dict[Name, Number], Field(min_length=1)] | None = None
+    travel_ratio_max: Number | None = None
+
+
+def _model_ref(value: Any) -> Any:
+    if isinstance(value, (str, dict)):
+        return value
+    raise _fail("expected a built-in model name, a model file (*.yaml) or an inline model mapping, "
+                f"got {short(value)}")
+
+
+class ParameterSpec(Section):
+    unit: Text
+    default: Number
+    description: Text | None = None
+    sign: Literal["positive", "nonnegative", "any"] = "positive"
+
+
+class NormalisedSpec(Section):
+    name: Name
+    unit: Text = ""
+    description: Text | None = None
+
+
+class ModelFile(Section):
+    """A model declared by its root equations (see docs/models.md)."""
+
+    name: Name
+    title: Text | None = None
+    source: Text | None = None
+    parameters: Annotated[dict[Name, ParameterSpec], Field(min_length=1, max_length=MAX_ENTRIES)]
+    normalised: NormalisedSpec | Literal["none"] = Field(
+        description="the resistance the quasi-static damping rule fixes, or none")
+    unknowns: Annotated[list[Name], Field(min_length=1, max_length=MAX_ENTRIES)]
+    equations: Annotated[list[Expression], Field(min_length=1, max_length=MAX_ENTRIES)] = Field(
+        description="residuals, or 'lhs = rhs'")
+    outputs: Annotated[dict[Name, Expression], Field(min_length=1, max_length=MAX_ENTRIES)]
+    travel: Annotated[list[Name], Field(max_length=MAX_ENTRIES)] = []
+    travel_reference: Literal["stroke", "road"] = "stroke"
+    includes_spring: Flag = False
+    validity: Annotated[dict[Annotated[str, Strict(), StringConstraints(max_length=200)], Expression],
+                        Field(min_length=1, max_length=MAX_ENTRIES)] | None = None
+    expect_passive: Flag = True
+    decoupler_layout: Text | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _normalised_required(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "normalised" not in data:
+            raise _fail("missing (required): name the parameter the quasi-static damping rule fixes, e.g. "
+                        "{name: Rh, unit: N·s/m^5}, or write 'normalised: none' (the results are then fair only "
+                        "if the model keeps b12 by itself)", "normalised")
+        return data
+
+
+ModelRef = Annotated[Annotated[Union[Annotated[Text, Tag("~name")], Annotated[ModelFile, Tag("~inline")]],
+                               _tag({str: "~name"}, "~inline")],
+                     BeforeValidator(_model_ref),
+                     Field(description="a built-in model (modelA, modelB, …), a model file (*.yaml, relative "
+                           "to the config) or an inline model")]
+
+
+class StudyConfig(Section):
+    """A study: a model, fixed and tuned parameters, an objective, constraints,
+    a grid, a multistart."""
+
+    study: FolderName | None = Field(None, description="the results folder's name (default: the file's stem)")
+    description: Text = ""
+    model: ModelRef
+    variant: Name | None = None
+    vehicle: Literal[VEHICLES] = Field("grounded", description="grounded chassis, or free (with body mass m1)")
+    fixed: Annotated[dict[Name, Number], Field(min_length=1, max_length=MAX_ENTRIES)] | None = None
+    tuned: Annotated[dict[Name, TunedBounds], Field(min_length=1, max_length=MAX_TUNED)]
+    objective: Objective
+    constraints: Constraints | None = None
+    fairness: Fairness = Fairness.model_construct()
+    grid: Grid = Grid.model_construct()
+    multistart: Multistart = Multistart.model_construct()
+    orifice: OrificeSpec = OrificeSpec.model_construct()
+    road: RoadSpec = RoadSpec.model_construct()
+    reference: Reference | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _null_sections(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            for key, value in data.items():
+                if value is None and key in cls.model_fields:
+                    raise _fail("empty (null): give its entries, or remove the key", key)
+        return data
+
+
+# ----------------------------------------------------------------------------- sweeps
+class Span(Section):
+    """An axis range from ``from`` to ``to``."""
+
+    start: Number = Field(alias="from")
+    to: Number
+    scale: Literal["linear", "log"] = "linear"
+
+    @model_validator(mode="after")
+    def _positive_for_log(self) -> "Span":
+        if self.scale == "log" and not (self.start > 0 and self.to > 0):
+            raise _fail("log needs from and to > 0", "scale")
+        return self
+
+
+class GridSpan(Span):
+    points: Count(2, MAX_AXIS_VALUES) = 5
+
+
+class Axis(Section):
+    """One axis: a dotted key of the base config and its values (a list, a grid, or a sampled range)."""
+
+    key: DottedKey = Field(description="a dotted key of the study config, e.g. tuned.mL.upper")
+    values: Annotated[list[Any], Field(min_length=1, max_length=MAX_AXIS_VALUES)] | None = None
+    grid: GridSpan | None = None
+    range: Span | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> "Axis":
+        if sum(x is not None for x in (self.values, self.grid, self.range)) != 1:
+            raise _fail("expected a key and exactly one of values, grid or range")
+        return self
+
+
+class SweepConfig(Section):
+    """A sweep: a base study and axes of overrides; the cases are the axes' product."""
+
+    sweep: FolderName | None = Field(None, description="the sweep's name (default: the file's stem)")
+    base: Text = Field(description="the base study config, relative to the sweep file")
+    mode: Literal["optimise", "evaluate"] = "optimise"
+    params: Text = Field("thesis", description="evaluate mode: thesis or a JSON file of tuned values")
+    set: Annotated[dict[Name, Any], Field(min_length=1)] | None = Field(
+        None, description="overrides applied to every case")
+    axes: Annotated[list[Axis], Field(min_length=1, max_length=MAX_AXES)]
+    samples: Count(1, MAX_CASES) | None = Field(None, description="space-filling samples of the range axes")
+    seed: Count(0, MAX_SEED) = 0
+
+    @model_validator(mode="after")
+    def _cases_capped(self) -> "SweepConfig":
+        n = self.samples if any(a.range is not None for a in self.axes) else 1
+        if any(a.range is not None for a in self.axes) and self.samples is None:
+            raise _fail("missing: range axes need a number of space-filling samples", "samples")
+        for a in self.axes:
+            n *= len(a.values) if a.values is not None else a.grid.points if a.grid is not None else 1
+        if n > MAX_CASES:
+            raise _fail(f"the axes give {n} cases, more than {MAX_CASES} (a cap, see docs/config.md)")
+        return self
+
+
+# ----------------------------------------------------------------------------- --params
+class Params(RootModel[Annotated[dict[Name, Number], Field(min_length=1, max_length=MAX_ENTRIES)]]):
+    """Tuned values: a flat mapping name → value (a result.json's ``parameters``)."""
+
+
+SCHEMAS: dict[str, type[BaseModel]] = {"study": StudyConfig, "model": ModelFile, "sweep": SweepConfig,
+                                       "params": Params}
