@@ -27,7 +27,7 @@ import yaml
 
 from dampopt import cli
 from dampopt.study import load_study
-from dampopt.yamlio import load_yaml
+from dampopt.config.yamlfile import load_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"

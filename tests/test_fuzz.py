@@ -33,7 +33,7 @@ from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
 from dampopt import cli, output
 from dampopt.study import load_study
-from dampopt.yamlio import load_yaml
+from dampopt.config.yamlfile import load_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"

@@ -37,7 +37,9 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="optimise a study: multistart IPOPT, dense-grid verification, plots")
     common(run, "run")
-    run.add_argument("--workers", type=int, default=None, help=f"processes (default: all cores, {default_workers()})")
+    run.add_argument("--workers", type=int, default=None, help=f"processes (default: all cores, {default_workers()}; "
+                     "more needs --oversubscribe)")
+    run.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
     run.add_argument("--starts", type=int, default=None, help="override multistart.starts")
     ev = sub.add_parser("evaluate", help="verify given parameters without optimising")
     common(ev, "evaluate")
@@ -53,7 +55,9 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("config", help="sweep file (YAML), e.g. configs/sweeps/modelA_mass_travel.yaml")
     sw.add_argument("--out", metavar="DIR", help="results folder (default: results/sweeps/<sweep>); "
                     "resumed only if dampopt wrote it, else it must be empty or absent")
-    sw.add_argument("--workers", type=int, default=None, help="processes, one case each (default: all cores)")
+    sw.add_argument("--workers", type=int, default=None, help="processes, one case each (default: all cores; "
+                    "more needs --oversubscribe)")
+    sw.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
     sw.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sw.add_argument("--executor", choices=("local", "dask"), default="local",
                     help="local process pool (default) or a Dask distributed cluster")
@@ -65,6 +69,17 @@ def _parser() -> argparse.ArgumentParser:
     se.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
                     help="where to evaluate (default: thesis, the config's reference.optimum)")
     return ap
+
+
+def _check_workers(args) -> None:
+    """--workers: at least 1, at most the cores unless --oversubscribe says so."""
+    if args.workers is None:
+        return
+    if args.workers < 1:
+        raise ConfigError("--workers", "", f"expected an integer >= 1, got {args.workers}")
+    if args.workers > default_workers() and not args.oversubscribe:
+        raise ConfigError("--workers", "", f"{args.workers} is more than the {default_workers()} cores here; "
+                          "add --oversubscribe to run that many processes anyway")
 
 
 def _sweep_commands(args) -> int:
@@ -79,8 +94,7 @@ def _sweep_commands(args) -> int:
         return 0
     try:
         sweep = load_sweep(args.config)
-        if args.workers is not None and args.workers < 1:
-            raise ConfigError("--workers", "", "expected an integer >= 1")
+        _check_workers(args)
         if args.executor == "dask" and not args.scheduler:
             raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
         out = output.check_target(args.out if args.out is not None else Path("results") / "sweeps" / sweep["name"])
@@ -108,8 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         study = load_study(args.config)
         params = load_params(args.params, study) if args.command != "run" else None
-        if args.command == "run" and args.workers is not None and args.workers < 1:
-            raise ConfigError("--workers", "", "expected an integer >= 1")
+        if args.command == "run":
+            _check_workers(args)
         if args.command == "run" and args.starts is not None and args.starts < 1:
             raise ConfigError("--starts", "", "expected an integer >= 1")
         out = output.check_target(args.out if args.out is not None

@@ -287,10 +287,10 @@ def _initial_point(item: str | dict, key: str, tuned: list[Tuned], path: str | P
         file = Path(path).parent / item
         try:
             data = read_json_file(file)
+            where = "parameters" if isinstance(data, dict) and "parameters" in data else ""
+            item = validate(Params, data[where] if where else data, file, where).root
         except ConfigError as err:
             raise ConfigError(path, key, str(err)) from None
-        item = data.get("parameters", data) if isinstance(data, dict) else data
-        item = validate(Params, item, file, "parameters").root
     point = {}
     for t in tuned:
         if t.name not in item:

@@ -18,7 +18,7 @@ from pydantic import BaseModel, ValidationError
 _REPR = reprlib.Repr()
 _REPR.maxstring = _REPR.maxother = 40
 _REPR.maxlist, _REPR.maxdict, _REPR.maxlevel = 4, 3, 2
-MAX_MESSAGE = 300
+MAX_MESSAGE = 280  # the printed line adds "dampopt: "
 
 
 class ConfigError(Exception):

@@ -150,6 +150,26 @@ def _parameter(name: str, spec: Any, key: str) -> Parameter:
     return q
 
 
+#: where the equations are probed for a division by zero: a generic complex s
+_PROBE_S = 0.37 + 1.91j
+
+
+def _probe(eqs: list, params: tuple[Parameter, ...], normalised: Parameter | None, unknowns: list[str]) -> None:
+    """Evaluate every equation at the defaults (unknowns and inputs 1, a generic
+    s): a division by zero there names the equation."""
+    env = {q.name: q.default for q in VEHICLE + params} | {u: 1.0 for u in unknowns}
+    env |= {"s": _PROBE_S, "x1": 1.0, "x2": 1.0} | ({normalised.name: 1.0} if normalised else {})
+    for i, (lhs, rhs) in enumerate(eqs):
+        for side in (lhs, rhs):
+            try:
+                side is not None and side(env)
+            except ZeroDivisionError:
+                raise ModelFileError(f"equations[{i}]", f"{_clip(side.text)} divides by zero at the "
+                                     "defaults") from None
+            except OverflowError:
+                raise ModelFileError(f"equations[{i}]", f"{_clip(side.text)} overflows at the defaults") from None
+
+
 def declared_model(spec: "ModelFile", path: str | Path) -> type[Model]:
     """Build a Model class from a model file validated by the schema
     (:class:`dampopt.config.schema.ModelFile`); raises ModelFileError."""
@@ -171,6 +191,7 @@ def declared_model(spec: "ModelFile", path: str | Path) -> type[Model]:
     if len(equations) != len(unknowns):
         raise ModelFileError("equations", f"{len(equations)} equations for {len(unknowns)} unknowns: not square")
     eqs = [_residual(e, f"equations[{i}]", names) for i, e in enumerate(equations)]
+    _probe(eqs, params, normalised, unknowns)
     outputs = spec.outputs
     travel = spec.travel
     for i, t in enumerate(travel):
