@@ -9,6 +9,7 @@ DIR``; a target dampopt did not write is refused before any work.
 from __future__ import annotations
 
 import argparse
+import json
 import shlex
 import sys
 from pathlib import Path
@@ -62,6 +63,9 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--executor", choices=("local", "dask"), default="local",
                     help="local process pool (default) or a Dask distributed cluster")
     sw.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
+    sc = sub.add_parser("schema", help="print the JSON Schema of an input file (for editors; see docs/config.md)")
+    sc.add_argument("kind", nargs="?", default="study", choices=("study", "model", "sweep", "params"),
+                    help="which input (default: study)")
     rp = sub.add_parser("report", help="render a sweep folder to report.md with tables and plots")
     rp.add_argument("folder", help="a sweep results folder (with sweep.db)")
     se = sub.add_parser("sensitivity", help="%% change of F, F/s and XL per 1 %% change of each tuned parameter")
@@ -119,6 +123,11 @@ def main(argv: list[str] | None = None) -> int:
     output.COMMAND = shlex.join(["dampopt", *(sys.argv[1:] if argv is None else map(str, argv))])
     if args.command in ("sweep", "report"):
         return _sweep_commands(args)
+    if args.command == "schema":
+        from .config.reference import json_schema
+
+        print(json.dumps(json_schema(args.kind), indent=1, ensure_ascii=False))
+        return 0
     try:
         study = load_study(args.config)
         params = load_params(args.params, study) if args.command != "run" else None

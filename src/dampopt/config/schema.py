@@ -87,7 +87,7 @@ def _folder_name(name: str) -> str:
 
 FolderName = Annotated[str, Strict(), StringConstraints(max_length=200), AfterValidator(_folder_name)]
 DottedKey = Annotated[str, Strict(), StringConstraints(pattern=KEY_PATTERN, max_length=200)]
-Expression = Annotated[str, BeforeValidator(_number_text), Strict(), StringConstraints(max_length=MAX_EXPRESSION),
+Expression = Annotated[str, BeforeValidator(_number_text, json_schema_input_type=Union[str, float]), Strict(), StringConstraints(max_length=MAX_EXPRESSION),
                        Field(description="arithmetic in numbers, names, + - * / and ** or ^")]
 Flag = Annotated[bool, Strict()]
 
@@ -163,7 +163,7 @@ def _pair(value: Any) -> Any:
     return value
 
 
-TunedBounds = Annotated[Bounds, BeforeValidator(_pair),
+TunedBounds = Annotated[Bounds, BeforeValidator(_pair, json_schema_input_type=Union[Bounds, tuple[Number, Number]]),
                         Field(description="[lower, upper], or {lower, upper, scale}")]
 
 
@@ -192,9 +192,9 @@ class RodArea(Section):
 class Harshness(Section):
     """Transmitted force above the wheel hop, relative to the baseline: <= 1 + epsilon."""
 
-    epsilon: NonNegative = 0.01
+    epsilon: NonNegative = Field(0.01, description="allowed relative increase over the baseline")
     band_hz: Band = (30.0, 150.0)
-    points: Count(2, MAX_HARSHNESS_POINTS) = 40
+    points: Count(2, MAX_HARSHNESS_POINTS) = Field(40, description="NLP points (verification refines every peak)")
 
 
 class Constraints(Section):
@@ -229,8 +229,9 @@ class Grid(Section):
     """The frequency grid the NLP starts from (refined by the exchange)."""
 
     range_hz: Band = (0.1, 30.0)
-    points: Count(10, MAX_GRID_POINTS) = 100
-    band_points: Count(3, MAX_BAND_POINTS) = 41
+    points: Count(10, MAX_GRID_POINTS) = Field(100, description="geometric grid over range_hz (plots, travel)")
+    band_points: Count(3, MAX_BAND_POINTS) = Field(41, description="points in the objective band (refined by the "
+                                                    "exchange)")
 
 
 InitialPoint = Annotated[Union[Annotated[Text, Tag("~file")],
@@ -243,9 +244,9 @@ class Multistart(Section):
     """Starts of the search and its evidence."""
 
     starts: Count(1, MAX_STARTS) = Field(32, description="screened Latin-hypercube starts solved to the end")
-    seed: Count(0, MAX_SEED) = 0
+    seed: Count(0, MAX_SEED) = Field(0, description="seed of the Latin hypercubes and tunnelling points")
     screen_factor: Count(1, MAX_SCREEN_FACTOR) = Field(3, description="candidates screened per start")
-    screen_iterations: Count(1, MAX_ITERATIONS) = 20
+    screen_iterations: Count(1, MAX_ITERATIONS) = Field(20, description="IPOPT iterations of each screening solve")
     unscreened: Count(0, MAX_STARTS) = Field(16, description="unscreened starts (the basin estimate's sample)")
     tunnelling: Count(0, MAX_STARTS) = Field(64, description="starts per tunnelling round (0: none)")
     initial_points: Annotated[list[InitialPoint], Field(max_length=MAX_INITIAL_POINTS)] = []
@@ -343,20 +344,23 @@ class StudyConfig(Section):
     a grid, a multistart."""
 
     study: FolderName | None = Field(None, description="the results folder's name (default: the file's stem)")
-    description: Text = ""
+    description: Text = Field("", description="free text, shown in the report")
     model: ModelRef
-    variant: Name | None = None
+    variant: Name | None = Field(None, description="a named variant of the model's equations (default: its first)")
     vehicle: Literal[VEHICLES] = Field("grounded", description="grounded chassis, or free (with body mass m1)")
-    fixed: Annotated[dict[Name, Number], Field(min_length=1, max_length=MAX_ENTRIES)] | None = None
-    tuned: Annotated[dict[Name, TunedBounds], Field(min_length=1, max_length=MAX_TUNED)]
+    fixed: Annotated[dict[Name, Number], Field(min_length=1, max_length=MAX_ENTRIES)] | None = Field(
+        None, description="parameter values replacing the model's defaults (SI units)")
+    tuned: Annotated[dict[Name, TunedBounds], Field(min_length=1, max_length=MAX_TUNED)] = Field(
+        description="the parameters the optimiser sets, each within [lower, upper] (SI units)")
     objective: Objective
-    constraints: Constraints | None = None
+    constraints: Constraints | None = Field(None, description="default: none, except the model's default "
+                                            "harshness bound")
     fairness: Fairness = Fairness.model_construct()
     grid: Grid = Grid.model_construct()
     multistart: Multistart = Multistart.model_construct()
     orifice: OrificeSpec = OrificeSpec.model_construct()
     road: RoadSpec = RoadSpec.model_construct()
-    reference: Reference | None = None
+    reference: Reference | None = Field(None, description="the thesis' numbers to compare with")
 
     @model_validator(mode="before")
     @classmethod
