@@ -86,3 +86,15 @@ def test_multistart_does_not_depend_on_the_number_of_workers(root, monkeypatch):
         np.testing.assert_array_equal(a.x0, b.x0)
         np.testing.assert_array_equal(a.x, b.x)
         assert (a.iterations, a.status) == (b.iterations, b.status)
+
+
+def test_a_non_finite_response_is_a_failed_start_never_a_result(root, monkeypatch):
+    """Issue 12, item 6: a start whose metric is not finite is recorded as failed."""
+    nlp = build(root / "configs/modelA.yaml")
+    z0 = np.full(nlp.n, 0.5)
+    ok = nlp.solve(z0)
+    assert ok["success"] and np.isfinite(ok["objective"])
+    monkeypatch.setattr(nlp, "merit", lambda z: (np.nan, 0.0))
+    bad = nlp.solve(z0)
+    assert not bad["success"] and bad["status"] == "Non_Finite_Response"
+    assert bad["objective"] == np.inf and bad["violation"] == np.inf

@@ -506,9 +506,13 @@ class NLP:
         state = {k: np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")}
         zopt = np.clip(state["x"][: self.n], 0.0, 1.0)
         merit, excess = (float(v) for v in self.merit(zopt))
-        return {"z": zopt, "x": self.fns.physical(zopt), "status": stats["return_status"],
-                "success": bool(stats["success"]), "iterations": int(stats["iter_count"]),
-                "objective": self.denormalise(merit), "violation": max(excess, 0.0), "warm": state}
+        x = self.fns.physical(zopt)
+        finite = all(math.isfinite(v) for v in (merit, excess)) and bool(np.all(np.isfinite(x)))
+        # a non-finite response or metric is never a result: the start is recorded as failed
+        return {"z": zopt, "x": x, "status": stats["return_status"] if finite else "Non_Finite_Response",
+                "success": bool(stats["success"]) and finite, "iterations": int(stats["iter_count"]),
+                "objective": self.denormalise(merit) if finite else math.inf,
+                "violation": max(excess, 0.0) if finite else math.inf, "warm": state}
 
     def active_set(self, state: dict) -> tuple[str, ...]:
         """The constraints active at a solve's end (``warm`` state): each block
