@@ -18,7 +18,7 @@ from dampopt.study import canonical_study, load_study, parse_study
 def test_committed_reference_is_what_the_schema_generates(root):
     assert (root / "docs" / "config.md").read_text() == markdown(), \
         "docs/config.md is stale: run python -m dampopt.config.reference"
-    for kind in ("study", "model", "sweep", "params"):
+    for kind in ("study", "model", "sweep", "params", "related"):
         committed = json.loads((root / "docs" / "schema" / f"{kind}.schema.json").read_text())
         assert committed == json_schema(kind), f"docs/schema/{kind}.schema.json is stale"
 
@@ -42,6 +42,7 @@ def test_shipped_inputs_satisfy_the_published_json_schema(root):
                 continue
             validator.validate(read_yaml_file(path))
             checked += 1
+    jsonschema.Draft202012Validator(json_schema("related")).validate(read_yaml_file(root / "configs/related.yaml"))
     assert checked >= 30
 
 

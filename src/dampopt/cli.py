@@ -64,7 +64,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="local process pool (default) or a Dask distributed cluster")
     sw.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
     sc = sub.add_parser("schema", help="print the JSON Schema of an input file (for editors; see docs/config.md)")
-    sc.add_argument("kind", nargs="?", default="study", choices=("study", "model", "sweep", "params"),
+    sc.add_argument("kind", nargs="?", default="study", choices=("study", "model", "sweep", "params", "related"),
                     help="which input (default: study)")
     rp = sub.add_parser("report", help="render a sweep folder to report.md with tables and plots")
     rp.add_argument("folder", help="a sweep results folder (with sweep.db)")

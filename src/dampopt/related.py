@@ -15,7 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from .study import ConfigError, Study, read_yaml_file
+from .config.errors import validate
+from .config.schema import RelatedConfig
+from .config.yamlfile import read_yaml_file
+from .study import Study
 
 #: relaxed may exceed strict by this much (relative) before it is a violation
 MONOTONICITY_RTOL = 1e-6
@@ -43,18 +46,9 @@ class Relation:
 
 
 def load_relations(path: str | Path) -> list[Relation]:
-    """The pairs of a relations file; ConfigError naming the key on bad input."""
-    raw = read_yaml_file(path)
-    if not isinstance(raw, dict) or not isinstance(raw.get("pairs"), list):
-        raise ConfigError(path, "pairs", "expected a list of {strict, relaxed, what}")
-    out = []
-    for i, item in enumerate(raw["pairs"]):
-        key = f"pairs[{i}]"
-        if not isinstance(item, dict) or not {"strict", "relaxed", "what"} <= set(item) \
-                or not set(item) <= {"strict", "relaxed", "what", "equal"}:
-            raise ConfigError(path, key, f"expected {{strict, relaxed, what[, equal]}}, got {item!r}")
-        out.append(Relation(str(item["strict"]), str(item["relaxed"]), str(item["what"]), bool(item.get("equal"))))
-    return out
+    """The pairs of a relations file (schema ``RelatedConfig``); ConfigError naming the key on bad input."""
+    spec = validate(RelatedConfig, read_yaml_file(path), path)
+    return [Relation(p.strict, p.relaxed, p.what, p.equal) for p in spec.pairs]
 
 
 def partners(name: str, relations: list[Relation]) -> list[str]:

@@ -16,7 +16,8 @@ from typing import Any
 from . import schema
 from .schema import SCHEMAS
 
-TITLES = {"study": "Study config", "model": "Model file", "sweep": "Sweep file", "params": "`--params` file"}
+TITLES = {"study": "Study config", "model": "Model file", "sweep": "Sweep file", "params": "`--params` file",
+          "related": "Related studies (configs/related.yaml)"}
 
 
 def json_schema(kind: str) -> dict[str, Any]:

@@ -436,5 +436,21 @@ class Params(RootModel[Annotated[dict[Name, Number], Field(min_length=1, max_len
     """Tuned values: a flat mapping name → value (a result.json's ``parameters``)."""
 
 
+# ----------------------------------------------------------------------------- related studies
+class Pair(Section):
+    """Two studies (config stems under configs/) where ``relaxed`` loosens a bound of ``strict``."""
+
+    strict: Name
+    relaxed: Name
+    what: Text = Field(description="the bound relaxed, for the report")
+    equal: Flag = Field(False, description="the same problem stated two ways: optima equal either way")
+
+
+class RelatedConfig(Section):
+    """configs/related.yaml: the pairs whose optima the thesis campaign checks for monotonicity."""
+
+    pairs: Annotated[list[Pair], Field(min_length=1, max_length=MAX_ENTRIES)]
+
+
 SCHEMAS: dict[str, type[BaseModel]] = {"study": StudyConfig, "model": ModelFile, "sweep": SweepConfig,
-                                       "params": Params}
+                                       "params": Params, "related": RelatedConfig}
