@@ -10,3 +10,16 @@ sys.path.insert(0, str(Path(__file__).parent))
 @pytest.fixture
 def root() -> Path:
     return ROOT
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Any optimisation, evaluation or sweep started fails the test (raises WorkStarted)."""
+    from dampopt import cli
+    from refusal import WorkStarted
+
+    def work(*a, **k):
+        raise WorkStarted("work started: the input was not refused")
+    for name in ("run_to_folder", "characterise_to_folder", "sensitivity_to_folder"):
+        monkeypatch.setattr(cli, name, work)
+    monkeypatch.setattr("dampopt.sweep.run_sweep", work)

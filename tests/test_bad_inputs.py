@@ -26,6 +26,7 @@ import pytest
 import yaml
 
 from dampopt import cli
+from refusal import WorkStarted, tree
 from dampopt.study import load_study
 from dampopt.config.yamlfile import load_yaml
 
@@ -36,26 +37,6 @@ GIB = 1 << 30
 
 
 # ----------------------------------------------------------------------------- helpers
-class WorkStarted(Exception):
-    """Raised by the patched work functions: the input was not refused before work."""
-
-
-@pytest.fixture
-def no_work(monkeypatch):
-    """Any optimisation, evaluation or sweep started fails the test."""
-    def work(*a, **k):
-        raise WorkStarted("work started: the input was not refused")
-    for name in ("run_to_folder", "characterise_to_folder", "sensitivity_to_folder"):
-        monkeypatch.setattr(cli, name, work)
-    monkeypatch.setattr("dampopt.sweep.run_sweep", work)
-
-
-def tree(folder: Path) -> dict:
-    """Every file (its bytes) and folder (None) under ``folder``, hidden ones included."""
-    return {p.relative_to(folder).as_posix(): (p.read_bytes() if p.is_file() else None)
-            for p in sorted(folder.rglob("*"))}
-
-
 def check_refusal(code, out: str, err: str, *needles: str) -> str:
     """Exit 2, one line on stderr ``dampopt: ...`` of at most 300 characters
     containing every needle, no traceback, nothing on stdout."""

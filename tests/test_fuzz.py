@@ -32,6 +32,7 @@ import yaml
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
 from dampopt import cli, output
+from refusal import WorkStarted, tree
 from dampopt.study import load_study
 from dampopt.config.yamlfile import load_yaml
 
@@ -46,26 +47,6 @@ FUZZ = settings(max_examples=100, deadline=None, derandomize=True, database=None
 
 
 # ----------------------------------------------------------------------------- running one example
-class WorkStarted(Exception):
-    pass
-
-
-@pytest.fixture
-def no_work(monkeypatch):
-    """Any optimisation, evaluation or sweep started fails the example."""
-    def work(*a, **k):
-        raise WorkStarted("work started: the input was not refused")
-    for name in ("run_to_folder", "characterise_to_folder", "sensitivity_to_folder"):
-        monkeypatch.setattr(cli, name, work)
-    monkeypatch.setattr("dampopt.sweep.run_sweep", work)
-
-
-def tree(folder: Path) -> dict:
-    """Every file (its bytes) and folder (None) under ``folder``, hidden ones included."""
-    return {p.relative_to(folder).as_posix(): (p.read_bytes() if p.is_file() else None)
-            for p in sorted(folder.rglob("*"))}
-
-
 class Example:
     """A fresh folder for one example: a user file, a results folder dampopt
     wrote before (so --out there would be replaced), and the inputs."""
@@ -260,6 +241,31 @@ WRONG_AT = {
 }
 
 
+def common_mutation(draw, doc, kind: str, choice, wrong_at: dict, free_keyed: set[str], touched: list,
+                    done: list) -> tuple[bool, str | None]:
+    """Apply the mutations every kind of file shares (delete, a wrong value, a
+    typo'd key, a duplicated top-level key): (whether ``kind`` was one, the
+    key to write twice)."""
+    if kind == "delete":
+        drop(doc, choice)
+        done.append(f"delete {dotted(choice)}")
+    elif kind == "wrong":
+        value = copy.deepcopy(pick(draw, wrong_at[pattern(choice, free_keyed)], "value"))
+        put(doc, choice, value)
+        done.append(f"{dotted(choice)} = {value!r}")
+    elif kind == "typo":
+        level, key, typo = choice
+        get(doc, level)[typo] = copy.deepcopy(get(doc, level)[key])
+        choice = level + (typo,)
+        done.append(f"add {dotted(choice)}")
+    elif kind == "duplicate":
+        done.append(f"duplicate {choice[0]}")
+    else:
+        return False, None
+    touched.append(choice)
+    return True, choice[0] if kind == "duplicate" else None
+
+
 @st.composite
 def bad_studies(draw):
     base = draw(st.sampled_from(sorted(STUDY_BASES)))
@@ -291,20 +297,10 @@ def bad_studies(draw):
         }
         kind = draw(st.sampled_from(sorted(k for k, v in options.items() if v)), label="mutation")
         choice = pick(draw, options[kind], kind)
-        if kind == "delete":
-            drop(cfg, choice)
-            touched.append(choice)
-            done.append(f"delete {dotted(choice)}")
-        elif kind == "wrong":
-            value = copy.deepcopy(pick(draw, WRONG_AT[pattern(choice, STUDY_FREE)], "value"))
-            put(cfg, choice, value)
-            touched.append(choice)
-            done.append(f"{dotted(choice)} = {value!r}")
-        elif kind == "typo":
-            level, key, typo = choice
-            get(cfg, level)[typo] = copy.deepcopy(get(cfg, level)[key])
-            touched.append(level + (typo,))
-            done.append(f"add {dotted(level + (typo,))}")
+        handled, twice = common_mutation(draw, cfg, kind, choice, WRONG_AT, STUDY_FREE, touched, done)
+        duplicate = twice or duplicate
+        if handled:
+            pass
         elif kind == "negative":
             v = get(cfg, choice)
             put(cfg, choice, -abs(v) if v else type(v)(-1))
@@ -314,10 +310,6 @@ def bad_studies(draw):
             get(cfg, choice).reverse()
             touched.append(choice)
             done.append(f"swap {dotted(choice)}")
-        elif kind == "duplicate":
-            duplicate = choice[0]
-            touched.append(choice)
-            done.append(f"duplicate {duplicate}")
         else:  # the thesis optimum, written once and referred to by an alias
             cfg["multistart"]["initial_points"] = [cfg["reference"]["optimum"]]
             touched += [("reference", "optimum"), ("multistart", "initial_points")]
@@ -395,20 +387,10 @@ def bad_models(draw):
         }
         kind = draw(st.sampled_from(sorted(k for k, v in options.items() if v)), label="mutation")
         choice = pick(draw, options[kind], kind)
-        if kind == "delete":
-            drop(m, choice)
-            touched.append(choice)
-            done.append(f"delete {dotted(choice)}")
-        elif kind == "wrong":
-            value = copy.deepcopy(pick(draw, MODEL_WRONG[pattern(choice, MODEL_FREE)], "value"))
-            put(m, choice, value)
-            touched.append(choice)
-            done.append(f"{dotted(choice)} = {value!r}")
-        elif kind == "typo":
-            level, key, typo = choice
-            get(m, level)[typo] = copy.deepcopy(get(m, level)[key])
-            touched.append(level + (typo,))
-            done.append(f"add {dotted(level + (typo,))}")
+        handled, twice = common_mutation(draw, m, kind, choice, MODEL_WRONG, MODEL_FREE, touched, done)
+        duplicate = twice or duplicate
+        if handled:
+            pass
         elif kind == "unknown name":
             name = draw(st.sampled_from(["Zq9", "Apx", "xl", "rh", "x3", "foo"]))
             put(m, choice, f"{get(m, choice)} + 0*{name}")
@@ -429,10 +411,6 @@ def bad_models(draw):
                 m[k].append("Zz9")
             touched += [("equations",), ("unknowns",)]
             done.append(f"{len(m['equations'])} equations for {len(m['unknowns'])} unknowns")
-        elif kind == "duplicate":
-            duplicate = choice[0]
-            touched.append(choice)
-            done.append(f"duplicate {duplicate}")
         else:
             a, b = choice
             put(m, b, get(m, a))  # one parameter's spec written once, referred to by an alias
@@ -509,20 +487,10 @@ def bad_sweeps(draw):
         }
         kind = draw(st.sampled_from(sorted(k for k, v in options.items() if v)), label="mutation")
         choice = pick(draw, options[kind], kind)
-        if kind == "delete":
-            drop(sw, choice)
-            touched.append(choice)
-            done.append(f"delete {dotted(choice)}")
-        elif kind == "wrong":
-            value = copy.deepcopy(pick(draw, SWEEP_WRONG[pattern(choice, set())], "value"))
-            put(sw, choice, value)
-            touched.append(choice)
-            done.append(f"{dotted(choice)} = {value!r}")
-        elif kind == "typo":
-            level, key, typo = choice
-            get(sw, level)[typo] = copy.deepcopy(get(sw, level)[key])
-            touched.append(level + (typo,))
-            done.append(f"add {dotted(level + (typo,))}")
+        handled, twice = common_mutation(draw, sw, kind, choice, SWEEP_WRONG, set(), touched, done)
+        duplicate = twice or duplicate
+        if handled:
+            pass
         elif kind == "key typo":
             a, i, typo = choice
             segs = get(sw, a)["key"].split(".")
@@ -539,10 +507,6 @@ def bad_sweeps(draw):
             ax.update({"values": [1.0, 2.0]} if "grid" in ax else {"grid": {"from": 1, "to": 2, "points": 2}})
             touched.append(choice)
             done.append(f"{dotted(choice)} has values and grid")
-        else:
-            duplicate = choice[0]
-            touched.append(choice)
-            done.append(f"duplicate {duplicate}")
     text = dump(sw)
     if duplicate is not None:
         text += dump({duplicate: sw[duplicate]})

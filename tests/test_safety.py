@@ -25,16 +25,6 @@ def modelA(root):
     return root / "configs" / "modelA.yaml"
 
 
-@pytest.fixture
-def no_work(monkeypatch):
-    """Any optimisation, evaluation or sweep started fails the test."""
-    def work(*a, **k):
-        raise AssertionError("work started before the target was refused")
-    for name in ("run_to_folder", "characterise_to_folder", "sensitivity_to_folder"):
-        monkeypatch.setattr(cli, name, work)
-    monkeypatch.setattr("dampopt.sweep.run_sweep", work)
-
-
 def refused(capsys, argv, *needles):
     """Run the CLI in-process: exit 2, one line on stderr containing needles, nothing on stdout."""
     assert cli.main([str(a) for a in argv]) == 2
