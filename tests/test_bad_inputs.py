@@ -26,7 +26,7 @@ import pytest
 import yaml
 
 from dampopt import cli
-from refusal import WorkStarted, tree
+from refusal import run_cli, tree
 from dampopt.study import load_study
 from dampopt.config.yamlfile import load_yaml
 
@@ -62,14 +62,10 @@ def refused(capsys, argv, *needles: str, seconds: float | None = None) -> str:
     """Run the CLI in-process and check the refusal (optionally within ``seconds``)."""
     t0 = time.perf_counter()
     try:
-        code = cli.main([str(a) for a in argv])
-    except SystemExit as e:  # argparse
-        code = e.code
-    except WorkStarted:
-        raise AssertionError("work started: the input was not refused") from None
-    except Exception as e:
+        code = run_cli(argv)
+    except AssertionError:
         capsys.readouterr()
-        raise AssertionError(f"traceback {type(e).__name__}: {str(e)[:200]}") from e
+        raise
     elapsed = time.perf_counter() - t0
     out, err = capsys.readouterr()
     line = check_refusal(code, out, err, *needles)

@@ -32,7 +32,7 @@ import yaml
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
 from dampopt import cli, output
-from refusal import WorkStarted, tree
+from refusal import run_cli, tree
 from dampopt.study import load_study
 from dampopt.config.yamlfile import load_yaml
 
@@ -75,13 +75,7 @@ class Example:
         os.chdir(self.dir)
         t0 = time.perf_counter()
         try:
-            code = cli.main([str(a) for a in argv])
-        except SystemExit as e:  # argparse
-            code = e.code
-        except WorkStarted:
-            raise AssertionError(f"work started: not refused: {what}") from None
-        except Exception as e:
-            raise AssertionError(f"traceback {type(e).__name__}: {str(e)[:200]}: {what}") from e
+            code = run_cli(argv, what)
         finally:
             elapsed = time.perf_counter() - t0
             os.chdir(cwd)
