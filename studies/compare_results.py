@@ -1,0 +1,76 @@
+"""Compare every committed result.json with the same file at an earlier commit.
+
+A refactoring must not move a number: run the campaigns (or any commands that
+rewrite ``results/``), then
+
+    python studies/compare_results.py --base REV [--rtol 1e-8]
+
+prints, for each result.json present at REV, the relative change of its
+objective value, the largest relative change of its parameters, and whether
+its verdicts (constraints satisfied, exchange converged, passive, fair) are
+the same; exit status 1 if any objective moved by more than ``rtol`` or any
+verdict changed, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def verdicts(r: dict) -> dict[str, object]:
+    ex = r["verification"].get("exchange") or {}
+    return {"satisfied": r["constraints"]["satisfied"], "converged": ex.get("converged"),
+            "passive": r["passive"]["passive"], "fair": r.get("fair")}
+
+
+def relative(a: float, b: float) -> float:
+    return abs(a - b) / max(abs(a), abs(b), 1e-300)
+
+
+def at(rev: str, path: str) -> dict:
+    return json.loads(subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT, check=True,
+                                     capture_output=True, text=True).stdout)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--base", required=True, help="the commit to compare with")
+    ap.add_argument("--rtol", type=float, default=1e-8, help="allowed relative change of an objective")
+    args = ap.parse_args(argv)
+    listed = subprocess.run(["git", "ls-tree", "-r", "--name-only", args.base, "results"], cwd=ROOT,
+                            capture_output=True, text=True)
+    if listed.returncode:
+        print(f"compare_results: --base {args.base}: not a commit of this repository", file=sys.stderr)
+        return 2
+    files = [p for p in listed.stdout.split() if p.endswith("result.json")]
+    worst, bad = 0.0, []
+    print(f"{'result':<58} {'objective':>10} {'params':>10}  verdicts")
+    for path in files:
+        old = at(args.base, path)
+        if not (ROOT / path).exists():
+            bad.append(f"{path}: missing now")
+            print(f"{path:<58} {'missing':>10}")
+            continue
+        new = json.loads((ROOT / path).read_text())
+        d_obj = relative(old["objective"]["value"], new["objective"]["value"])
+        d_par = max((relative(v, new["parameters"].get(k, float("nan"))) for k, v in old["parameters"].items()),
+                    default=0.0)
+        same = verdicts(old) == verdicts(new)
+        worst = max(worst, d_obj)
+        if d_obj > args.rtol or not same:
+            bad.append(f"{path}: objective {d_obj:.1e}" + ("" if same else f", verdicts {verdicts(old)} -> "
+                                                          f"{verdicts(new)}"))
+        print(f"{path:<58} {d_obj:>10.1e} {d_par:>10.1e}  {'same' if same else 'CHANGED'}")
+    print(f"\n{len(files)} result.json files, largest objective change {worst:.1e} (allowed {args.rtol:g}); "
+          f"{len(bad)} differ" + "".join(f"\n  {b}" for b in bad))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
