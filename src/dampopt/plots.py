@@ -5,14 +5,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure  # no pyplot: no backend chosen, saving works headless
 
-matplotlib.use("Agg")  # files only; no display on CI or servers
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .quarter_car import METRICS  # noqa: E402
-from .verify import Verification  # noqa: E402
+from .quarter_car import METRICS
+from .verify import Verification
 
 #: file stem → (y label, thesis figures it mirrors)
 FIGURES = {
@@ -26,8 +23,13 @@ FIGURES = {
 }
 
 
+def _new() -> tuple[Figure, object]:
+    fig = Figure(figsize=(6.4, 4.0), dpi=110)
+    return fig, fig.subplots()
+
+
 def _figure(title: str, ylabel: str):
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+    fig, ax = _new()
     ax.set_title(title, fontsize=10)
     ax.set_xlabel("Frequency (Hz)")
     ax.set_ylabel(ylabel)
@@ -57,7 +59,6 @@ def write_plots(folder: Path, study_name: str, ver: Verification, band_hz: tuple
         ax.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(folder / f"{stem}.png")
-        plt.close(fig)
         written.append(f"{stem}.png")
     if "travel" in ver.modified:
         ylabel, fig_ref = FIGURES["travel"]
@@ -70,7 +71,6 @@ def write_plots(folder: Path, study_name: str, ver: Verification, band_hz: tuple
         ax.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(folder / "travel.png")
-        plt.close(fig)
         written.append("travel.png")
     return written
 
@@ -93,8 +93,7 @@ def write_sensitivity_plots(folder: Path, study_name: str, sens) -> list[str]:
         ax.legend(fontsize=8, ncol=4)
         fig.tight_layout()
         fig.savefig(folder / f"sensitivity_{stem}.png")
-        plt.close(fig)
-        fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+        fig, ax = _new()
         idx = np.arange(len(sens.names))
         ax.plot(idx, values.max(axis=1), "^", color="C0", label="Max sensitivity")
         ax.plot(idx, values.min(axis=1), "v", color="C3", label="Min sensitivity")
@@ -106,7 +105,6 @@ def write_sensitivity_plots(folder: Path, study_name: str, sens) -> list[str]:
         ax.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(folder / f"summary_{stem}.png")
-        plt.close(fig)
         written += [f"sensitivity_{stem}.png", f"summary_{stem}.png"]
     return written
 
@@ -131,7 +129,6 @@ def write_fv_plot(folder: Path, study_name: str, rows: list[dict], b12: float) -
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(folder / "force_velocity.png")
-    plt.close(fig)
     return "force_velocity.png"
 
 
@@ -158,7 +155,6 @@ def write_nonlinear_plots(folder: Path, study_name: str, rows: list[dict]) -> li
         ax.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(folder / f"{stem}.png")
-        plt.close(fig)
         written.append(f"{stem}.png")
     fig, ax = _figure(f"{study_name}: orifice control signal (cf. thesis Fig. 5-10)",
                       "Control signal (larger = more open)")
@@ -166,5 +162,4 @@ def write_nonlinear_plots(folder: Path, study_name: str, rows: list[dict]) -> li
     ax.plot(vv, both("control_compression", "control_rebound"), color="C3", lw=1.5)
     fig.tight_layout()
     fig.savefig(folder / "control_signal.png")
-    plt.close(fig)
     return written + ["control_signal.png"]
