@@ -1,13 +1,13 @@
 """Physical sizing reproduces the thesis' numbers to the digits it prints
 (Sections 4.4.8 and 4.5.8), from the Table 4-1 and 4-6 optima."""
 
-from dampopt import evaluate, load_study, result_dict
+from dampopt import evaluate, load_study, summarise
 from dampopt.sizing import sizing
 
 
 def test_model_a_sizing_section_4_4_8(root):
     study = load_study(root / "configs/modelA.yaml")
-    sz = result_dict(evaluate(study, study.reference["optimum"]))["sizing"]
+    sz = summarise(evaluate(study, study.reference["optimum"])).sizing
     assert round(sz["bore_diameter_m"], 4) == 0.0552
     assert round(sz["rod_diameter_m"], 4) == 0.0357
     bands = {b["gap_m"]: b for b in sz["decoupler_band"]}
@@ -19,7 +19,7 @@ def test_model_a_sizing_section_4_4_8(root):
 
 def test_model_b_sizing_section_4_5_8(root):
     study = load_study(root / "configs/modelB_published.yaml")
-    sz = result_dict(evaluate(study, study.reference["optimum"]))["sizing"]
+    sz = summarise(evaluate(study, study.reference["optimum"])).sizing
     assert round(sz["bore_diameter_m"], 4) == 0.0573
     assert round(sz["rod_diameter_m"], 4) == 0.0050
     assert round(sz["decoupler_plate"]["diameter_m"], 4) == 0.0482

@@ -1,18 +1,25 @@
 """dampopt: design optimisation of frequency-dependent shock absorbers.
 
 Implements Urbaniak (2006), "A shock absorber with an integrated hydraulic-
-mount decoupler". Public API:
+mount decoupler". The Python API:
 
-* ``load_study(path)`` → ``Study`` (validated YAML config)
-* ``optimise(study)`` / ``evaluate(study, values)`` → ``Outcome``
-* ``result_dict(outcome)`` → the ``result.json`` contract
-* ``MODELS``: the absorber models by config name
+* ``Study.from_yaml(path)`` / ``Study.from_dict(config)`` / ``study.with_overrides({...})``
+* ``study.optimise(workers=…, starts=…, progress=…)`` and ``study.evaluate(params)`` → ``Result``
+* ``Result``: typed result.json sections, ``.to_dict()``, ``.save(folder)``, ``.plot(kind, ax)``,
+  ``.starts`` and ``.basins_table``; ``Result.load(folder)``
+* ``MODELS``: the absorber models by config name; ``ConfigError``: bad input, one line
+
+Lower level: ``load_study`` (the typed study the optimiser sees),
+``optimise``/``evaluate`` (an ``Outcome``), ``summarise`` (Outcome → Result).
 """
 
+from .api import Study
+from .config.errors import ConfigError
 from .models import MODELS, Model, Ports
-from .report import result_dict
-from .runner import Outcome, evaluate, optimise
-from .study import ConfigError, Study, load_study
+from .postprocess import summarise
+from .result import Result
+from .runner import NoFeasibleStart, Outcome, evaluate, optimise
+from .study import load_study
 
-__all__ = ["MODELS", "Model", "Ports", "ConfigError", "Study", "load_study", "Outcome",
-           "optimise", "evaluate", "result_dict"]
+__all__ = ["Study", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
+           "summarise", "Outcome", "NoFeasibleStart"]

@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     except runner.NoFeasibleStart as err:
         print(f"dampopt: {study.path}: {err}", file=sys.stderr)
         return 1
-    print(report.summary(result, str(out)))
+    print(result.summary(str(out)))
     return 0
 
 

@@ -3,49 +3,33 @@ the campaign scripts in ``studies/`` share."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from . import report, runner
-from .multistart import StartRecord
 from .output import CsvAppender, staged_folder, write_json
-from .plots import write_plots
+from .api import planned_starts, progress_printer
+from .postprocess import summarise
+from .result import Result
 from .study import Study
 
 
-def _progress(quiet: bool, total: int):
-    """A line per finished start; ``total`` counts the multistart's starts,
-    tunnelling rounds (run only when a round finds a better design) come on top."""
-    done = [0]
-
-    def show(r: StartRecord) -> None:
-        done[0] += 1
-        if not quiet:
-            print(f"[{done[0]:>3}/{total}] {r.origin.value:<10} start {r.index:>3}: {r.status:<28} "
-                  f"objective {r.objective:.6g}  ({r.iterations} it, {r.time_s:.2f} s)", file=sys.stderr, flush=True)
-    return show
-
-
 def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = None,
-                  workers: int | None = None, starts: int | None = None, quiet: bool = True) -> dict:
+                  workers: int | None = None, starts: int | None = None, quiet: bool = True) -> Result:
     """Optimise the study (or evaluate ``params``) and write ``out`` atomically:
     result.json, starts.csv (appended as starts finish) and the plots."""
     with staged_folder(out) as stage:
         if params is None:
             csv = CsvAppender(stage / "starts.csv", report.starts_header([t.name for t in study.tuned]))
-            show = _progress(quiet, (starts or study.starts) + study.unscreened_starts + len(study.initial_points)
-                             + (study.tunnel_starts if study.objective.aggregate == "max" else 0))
+            show = None if quiet else progress_printer(planned_starts(study, starts))
             try:
                 outcome = runner.optimise(study, workers, starts=starts,
-                                          on_record=lambda r: (csv.append(report.starts_row(r)), show(r)))
+                                          on_record=lambda r: (csv.append(report.starts_row(r)), show and show(r)))
             finally:
                 csv.close()
         else:
             outcome = runner.evaluate(study, params)
-        result = report.result_dict(outcome)
-        result["plots"] = write_plots(stage, study.name, outcome.verification, study.objective.band_hz,
-                                      study.travel_limit, study.metrics())
-        write_json(stage / "result.json", result)
+        result = summarise(outcome)
+        result.write(stage, starts_csv=False)
     return result
 
 
@@ -109,15 +93,19 @@ def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
                   "baseline_force_N": float(values["b12"] * vi),
                   "relative_difference": float(abs(ft - ff) / max(abs(ff), 1e-300))}
                  for f, vi, ff, ft in zip(freqs, v, F_freq, F_time)]
-    nonlinear = []
+    nonlinear, nonlinear_unstable = [], None
     if getattr(study.model, "orifice_term", None) is not None and unstable is None:
         # Chapter 5: the four-zone orifice, passive and with a speed-opened valve
         passive = study.orifice
         semi = replace(passive, opening_velocity=passive.opening_velocity or 0.6)
         a = amplitudes_m[0]
         f_nl = np.linspace(1.0, 48.0, nonlinear_points)  # up to ≈1.5 m/s at 5 mm, as Fig. 5-2
-        v, Fc, Fr = Dyno(study.model, values, passive).force_at_peak_velocity(a, f_nl, rebound=True)
-        _, Sc, Sr = Dyno(study.model, values, semi).force_at_peak_velocity(a, f_nl, rebound=True)
+        try:
+            v, Fc, Fr = Dyno(study.model, values, passive).force_at_peak_velocity(a, f_nl, rebound=True)
+            _, Sc, Sr = Dyno(study.model, values, semi).force_at_peak_velocity(a, f_nl, rebound=True)
+        except NoSteadyState as err:  # recorded, never a traceback: the linear results stand
+            nonlinear_unstable = str(err)
+            f_nl = v = Fc = Fr = Sc = Sr = []
         nonlinear = [{"amplitude_m": a, "frequency_hz": float(f), "velocity_m_s": float(vi),
                       "baseline_compression_N": float(passive.passive_force(vi)),
                       "baseline_rebound_N": float(passive.passive_force(-vi)),
@@ -126,10 +114,9 @@ def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
                       "control_compression": float(semi.control(vi)), "control_rebound": float(semi.control(-vi))}
                      for f, vi, c, r_, sc, sr in zip(f_nl, v, Fc, Fr, Sc, Sr)]
     with staged_folder(out) as stage:
-        outcome = runner.evaluate(study, params)
-        result = report.result_dict(outcome)
-        result["plots"] = write_plots(stage, study.name, outcome.verification, study.objective.band_hz,
-                                      study.travel_limit, study.metrics())
+        res = summarise(runner.evaluate(study, params))
+        res.write(stage)
+        result = res.to_dict()
         csv = CsvAppender(stage / "fv.csv", list(rows[0]))
         for r in rows:
             csv.append([f"{x:.10g}" for x in r.values()])
@@ -150,6 +137,6 @@ def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
             "amplitudes_m": list(amplitudes_m), "frequency_range_hz": list(freq_range_hz), "points": points,
             "method": "time domain: BDF2 on the root equations, 400 steps a period, to periodic steady state",
             "max_relative_difference_time_vs_frequency": None if unstable else max(r["relative_difference"] for r in rows),
-            "time_domain_unstable": unstable}
+            "time_domain_unstable": unstable, "nonlinear_orifice_unstable": nonlinear_unstable}
         write_json(stage / "result.json", result)
     return result

@@ -28,50 +28,65 @@ def _new() -> tuple[Figure, object]:
     return fig, fig.subplots()
 
 
-def _figure(title: str, ylabel: str):
-    fig, ax = _new()
+def _style(ax, title: str, ylabel: str) -> None:
     ax.set_title(title, fontsize=10)
     ax.set_xlabel("Frequency (Hz)")
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
+
+
+def _figure(title: str, ylabel: str):
+    fig, ax = _new()
+    _style(ax, title, ylabel)
     return fig, ax
+
+
+def kinds(ver: Verification, metrics: tuple[str, ...]) -> list[str]:
+    """The response plots a verification has: the metrics, D and D/s, the travel."""
+    return [*metrics, "dynamic_stiffness", "dynamic_damping"] + (["travel"] if "travel" in ver.modified else [])
+
+
+def draw(ax, ver: Verification, kind: str, study_name: str, band_hz: tuple[float, float],
+         travel_limit: float | None) -> object:
+    """One response plot onto ``ax``: baseline and modified over the
+    verification grid (the objective band shaded), or the decoupler travel
+    against its limit. Returns ``ax``."""
+    f = ver.freqs_hz
+    ylabel, fig_ref = FIGURES[kind]
+    if kind == "travel":
+        _style(ax, f"{study_name}: decoupler travel (cf. thesis {fig_ref})", ylabel)
+        ax.plot(f, ver.modified["travel"], color="C0", lw=1.6, label="Decoupler")
+        if travel_limit is not None:
+            ax.axhline(travel_limit, color="C3", ls="--", lw=1.2, label="Max allowed")
+        ax.set_ylim(bottom=0)
+    else:
+        if kind in METRICS:
+            base, mod = ver.baseline[kind], ver.modified[kind]
+        else:
+            scale = 2 * np.pi * f if kind == "dynamic_damping" else 1.0
+            # D = F2/δ, the absorber's dynamic stiffness: Z22 of its port matrix
+            base, mod = np.abs(ver.baseline["Z"][1, 1]) / scale, np.abs(ver.modified["Z"][1, 1]) / scale
+        what = METRICS.get(kind, kind.replace("_", " "))
+        _style(ax, f"{study_name}: {what.split(' |')[0]} (cf. thesis {fig_ref})", ylabel)
+        ax.plot(f, base, color="0.35", lw=1.4, label="Baseline")
+        ax.plot(f, mod, color="C0", lw=1.6, label="Modified")
+        if kind in METRICS:
+            ax.axvspan(*band_hz, color="C1", alpha=0.15, label="Objective band")
+    ax.set_xlim(f[0], f[-1])
+    ax.legend(fontsize=8)
+    return ax
 
 
 def write_plots(folder: Path, study_name: str, ver: Verification, band_hz: tuple[float, float],
                 travel_limit: float | None, metrics: tuple[str, ...]) -> list[str]:
-    """Write every figure that applies; return the file names."""
-    f = ver.freqs_hz
-    w = 2 * np.pi * f
-    curves = {m: (ver.baseline[m], ver.modified[m]) for m in metrics}
-    D_mod, D_base = ver.modified["Z"][1, 1], ver.baseline["Z"][1, 1]
-    curves["dynamic_stiffness"] = (np.abs(D_base), np.abs(D_mod))
-    curves["dynamic_damping"] = (np.abs(D_base) / w, np.abs(D_mod) / w)
+    """Write every response plot that applies (``kinds``); return the file names."""
     written = []
-    for stem, (base, mod) in curves.items():
-        ylabel, fig_ref = FIGURES[stem]
-        what = METRICS.get(stem, stem.replace("_", " "))
-        fig, ax = _figure(f"{study_name}: {what.split(' |')[0]} (cf. thesis {fig_ref})", ylabel)
-        ax.plot(f, base, color="0.35", lw=1.4, label="Baseline")
-        ax.plot(f, mod, color="C0", lw=1.6, label="Modified")
-        if stem in METRICS:
-            ax.axvspan(*band_hz, color="C1", alpha=0.15, label="Objective band")
-        ax.set_xlim(f[0], f[-1])
-        ax.legend(fontsize=8)
+    for kind in kinds(ver, metrics):
+        fig, ax = _new()
+        draw(ax, ver, kind, study_name, band_hz, travel_limit)
         fig.tight_layout()
-        fig.savefig(folder / f"{stem}.png")
-        written.append(f"{stem}.png")
-    if "travel" in ver.modified:
-        ylabel, fig_ref = FIGURES["travel"]
-        fig, ax = _figure(f"{study_name}: decoupler travel (cf. thesis {fig_ref})", ylabel)
-        ax.plot(f, ver.modified["travel"], color="C0", lw=1.6, label="Decoupler")
-        if travel_limit is not None:
-            ax.axhline(travel_limit, color="C3", ls="--", lw=1.2, label="Max allowed")
-        ax.set_xlim(f[0], f[-1])
-        ax.set_ylim(bottom=0)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(folder / "travel.png")
-        written.append("travel.png")
+        fig.savefig(folder / f"{kind}.png")
+        written.append(f"{kind}.png")
     return written
 
 

@@ -13,13 +13,12 @@ import numpy as np
 from . import kkt
 from .multistart import Origin, StartRecord
 from .runner import Outcome
-from .models import Baseline
-from .road import frequency_rms
-from .sizing import sizing
 from .verify import FEASIBILITY_RTOL, VALIDITY_ATOL
 
 #: the fairness rules hold when measured within this (relative)
 FAIR_RTOL = 1e-6
+#: result.json's schema: bumped when a key's meaning changes (keys are added, never renamed)
+RESULT_SCHEMA_VERSION = 1
 
 
 def versions() -> dict[str, str]:
@@ -33,17 +32,26 @@ def versions() -> dict[str, str]:
             "ipopt_linear_solver": kkt.resolve()}
 
 
-def result_dict(o: Outcome) -> dict:
+def design_values(o: Outcome) -> tuple[dict[str, float], dict[str, str]]:
+    """Every parameter of the reported design (the tuned values, the
+    normalised resistance and the coil spring the fairness rules set) and its unit."""
     s, v = o.study, o.verification
-    params = s.parameters
     values = dict(s.values)
     values.update({name: float(x) for name, x in zip((t.name for t in s.tuned), o.x)})
-    units = {name: q.unit for name, q in params.items()}
+    units = {name: q.unit for name, q in s.parameters.items()}
     if s.model.normalised:
         name = s.model.normalised.name
         values[name] = v.derived[name]
         units[name] = s.model.normalised.unit
     values["k12"] = v.derived["coil_spring"]  # the coil spring the design runs with (fairness rule)
+    return values, units
+
+
+def result_dict(o: Outcome, road: dict, sizing: dict) -> dict:
+    """The result.json document of an outcome whose post-processing (``road``,
+    ``sizing``: see :mod:`dampopt.postprocess`) is done: arrangement only, no physics."""
+    s, v = o.study, o.verification
+    values, units = design_values(o)
     ok = v.feasible
     fair = fairness(s, v.derived)
     constraints = {
@@ -80,6 +88,7 @@ def result_dict(o: Outcome) -> dict:
         reference["ours_minus_thesis_pct_points"] = {
             m: round(v.improvement_pct[m] - x, 3) for m, x in reference["improvement_pct"].items()}
     return {
+        "schema_version": RESULT_SCHEMA_VERSION,
         "study": s.name,
         "model": s.model.name,
         "variant": s.model.variant,
@@ -105,8 +114,8 @@ def result_dict(o: Outcome) -> dict:
         "quasi_static_damping_Ns_per_m": v.derived["quasi_static_damping"],
         "fairness": fair,
         "fair": fair["fair"],
-        "sizing": sizing(values, s.model.decoupler_layout),
-        "road": _road(s, values, v.passive["passive"]),
+        "sizing": sizing,
+        "road": road,
         "verification": {
             "grid_points": int(len(v.freqs_hz)),
             "grid_range_hz": list(s.grid_range_hz),
@@ -159,17 +168,6 @@ def outside_bounds(tuned, values: dict) -> list[str]:
         tol = 1e-9 * max(abs(t.lower), abs(t.upper))
         return not t.lower - tol <= values[t.name] <= t.upper + tol
     return [t.name for t in tuned if out(t)]
-
-
-def _road(s, values: dict, passive: bool) -> dict:
-    """ISO 8608 RMS metrics on the free 2-DOF quarter car, modified and baseline.
-    They assume a stable vehicle, which a passive absorber guarantees; for a
-    non-passive one they are flagged as not valid."""
-    mod = frequency_rms(s.model, values, s.road)
-    base = frequency_rms(Baseline(), s.values, s.road)
-    return {"class": s.road.road_class, "speed_m_s": s.road.speed_m_s, "band_hz": list(s.road.band_hz),
-            "vehicle": "free 2-DOF quarter car", "valid": passive, "modified": mod, "baseline": base,
-            "improvement_pct": {k: 100 * (1 - mod[k] / base[k]) for k in mod}}
 
 
 def starts_header(tuned: list[str]) -> list[str]:

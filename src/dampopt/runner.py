@@ -13,14 +13,15 @@ import numpy as np
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, group, rank
 from .exchange import Exchange, ExchangeResult
 from .multistart import Origin, StartRecord, default_workers, solve_starts, tunnel
+from .problem import NLP, SAME_OPTIMUM_RTOL, BaselineResponse, StudyFunctions, band_grid
+from .study import Study
+from .verify import Verification, verify
 
 #: tunnelling looks for designs this much better than the best found (relative) …
 TUNNEL_MARGIN = 0.01
 #: … in at most this many rounds (a round that finds one starts another below it)
 MAX_TUNNEL_ROUNDS = 3
-from .problem import NLP, SAME_OPTIMUM_RTOL, BaselineResponse, StudyFunctions, band_grid
-from .study import Study
-from .verify import Verification, verify
+
 
 class NoFeasibleStart(RuntimeError):
     """No start reached a feasible point."""

@@ -41,39 +41,13 @@ from typing import Any
 
 import numpy as np
 
-from .config.errors import ConfigError, short, validate
+from .config.errors import ConfigError, validate
+from .config.overrides import merge, set_key
 from .config.schema import Axis, SweepConfig
 from .config.yamlfile import read_yaml_file
 from .output import check_target, write_json, write_manifest
 from .study import parse_study
 from .tuned_values import load_params
-
-
-def _set(cfg: dict, dotted: str, value: Any, path: Path, key: str) -> None:
-    """Set one dotted key of a config; a key that passes through a value
-    (``fixed.m2.x``) is a ConfigError naming the axis."""
-    keys = dotted.split(".")
-    node = cfg
-    for depth, k in enumerate(keys[:-1]):
-        child = node.get(k)
-        if isinstance(child, list) and len(child) == 2 and keys[-1] in ("lower", "upper"):
-            child = {"lower": child[0], "upper": child[1]}  # [lo, hi] shorthand of a tuned bound
-        if child is None:
-            child = {}
-        if not isinstance(child, dict):
-            raise ConfigError(path, key, f"{dotted!r} passes through {'.'.join(keys[:depth + 1])}, which is a "
-                              f"value ({short(child)}), not a section")
-        node[k] = child = dict(child)
-        node = child
-    node[keys[-1]] = value
-
-
-def _merge(cfg: dict, overrides: dict) -> None:
-    for k, v in overrides.items():
-        if isinstance(v, dict) and isinstance(cfg.get(k), dict):
-            _merge(cfg[k], v)
-        else:
-            cfg[k] = v
 
 
 def _axis_values(axis: Axis) -> list:
@@ -111,11 +85,11 @@ def load_sweep(path: str | Path) -> dict:
     cases = []
     for combo in itertools.product(*[vals for _, vals in axes]):
         cfg = copy.deepcopy(base)
-        _merge(cfg, copy.deepcopy(spec.set or {}))
+        merge(cfg, spec.set or {})
         label = {}
         for (k, _), v in zip(axes, combo):
             for sub, value in zip(keys_of[k], v if isinstance(v, tuple) else (v,)):
-                _set(cfg, sub, value, path, where[sub])
+                set_key(cfg, sub, value, path, where[sub])
                 label[sub] = value
         cfg["study"] = f"{name}_{len(cases)}"
         try:
@@ -158,7 +132,8 @@ def _plain(v):
 def run_case(job: tuple[int, dict, str, str, Any]) -> tuple[int, dict | None, str | None, float]:
     """One case, from plain data (so any executor can ship it): the worker
     parses the study and builds its CasADi graph once, for all its starts."""
-    from . import report, runner
+    from . import runner
+    from .postprocess import summarise
 
     case_id, config, base_path, mode, params = job
     t0 = time.perf_counter()
@@ -168,7 +143,7 @@ def run_case(job: tuple[int, dict, str, str, Any]) -> tuple[int, dict | None, st
             outcome = runner.evaluate(study, load_params(params, study))
         else:
             outcome = runner.optimise(study, workers=1)
-        return case_id, report.result_dict(outcome), None, time.perf_counter() - t0
+        return case_id, summarise(outcome).to_dict(), None, time.perf_counter() - t0
     except Exception as err:  # a failed case is recorded, the sweep goes on
         return case_id, None, f"{type(err).__name__}: {err}", time.perf_counter() - t0
 

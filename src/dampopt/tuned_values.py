@@ -5,6 +5,8 @@ outside the study's tuned bounds are allowed (result.json flags them)."""
 
 from __future__ import annotations
 
+from typing import Mapping
+
 from .config.errors import ConfigError, validate
 from .config.schema import Params
 from .config.yamlfile import read_json_file
@@ -15,11 +17,19 @@ class ParamsError(ConfigError):
     pass
 
 
-def load_params(spec: str, study: Study) -> dict[str, float]:
-    """Tuned values for ``evaluate``, validated like the config (the schema's
-    ``Params``: finite numbers by name), then against the study."""
+def load_params(spec: "str | Mapping[str, float]", study: Study) -> dict[str, float]:
+    """Tuned values for ``evaluate``: ``thesis`` (the config's reference
+    optimum), a JSON file (a flat mapping or a result.json) or a mapping,
+    validated like the config (the schema's ``Params``: finite numbers by
+    name), then against the study."""
     names = [t.name for t in study.tuned]
-    if spec == "thesis":
+    if isinstance(spec, Mapping):
+        source, where = "<params>", ""
+        values = validate(Params, dict(spec), source).root
+        for k in values:
+            if k not in names:
+                raise ParamsError(source, k, f"not a tuned parameter of {study.name} (tuned: {', '.join(names)})")
+    elif spec == "thesis":
         opt = study.reference.get("optimum")
         if not opt:
             raise ParamsError(study.path, "reference.optimum", "missing: --params thesis needs the thesis optimum")

@@ -28,6 +28,16 @@ def json_schema(kind: str) -> dict[str, Any]:
     return out
 
 
+def result_json_schema() -> dict[str, Any]:
+    """The JSON Schema of result.json (published beside the inputs')."""
+    from ..result import Result  # the results layer: only this generator needs it
+
+    out = Result.model_json_schema(by_alias=True, mode="serialization")
+    out["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    out["title"] = "dampopt result.json"
+    return out
+
+
 def _type(prop: dict[str, Any]) -> str:
     """A short human form of a JSON Schema property's type."""
     if "$ref" in prop:
@@ -129,7 +139,9 @@ def write(docs: Path) -> list[Path]:
         path = docs / "schema" / f"{kind}.schema.json"
         path.write_text(json.dumps(json_schema(kind), indent=1, ensure_ascii=False) + "\n")
         paths.append(path)
-    return paths
+    path = docs / "schema" / "result.schema.json"
+    path.write_text(json.dumps(result_json_schema(), indent=1, ensure_ascii=False) + "\n")
+    return paths + [path]
 
 
 if __name__ == "__main__":  # pragma: no cover

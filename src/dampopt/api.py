@@ -1,0 +1,141 @@
+"""The Python API: a study read from YAML or a dict, optimised or evaluated
+into a :class:`~dampopt.result.Result` that saves and plots itself.
+
+    from dampopt import Study
+
+    study = Study.from_yaml("configs/modelA.yaml")
+    result = study.with_overrides({"multistart.starts": 8}).optimise(workers=2)
+    result.objective.value, result.improvement_pct, result.fair
+    result.plot("relative_position")          # a matplotlib Axes
+    result.save("results/modelA_notebook")    # the folder `dampopt run` writes
+
+The command line (``dampopt run`` and the rest) is a thin layer over these.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+from . import runner
+from .config.errors import ConfigError
+from .config.overrides import overridden
+from .config.yamlfile import read_yaml_file
+from .multistart import StartRecord
+from .postprocess import summarise
+from .result import Result
+from .study import Study as StudySpec
+from .study import canonical_study, parse_study
+from .tuned_values import load_params
+
+Progress = Callable[[StartRecord], None] | bool | None
+
+
+def progress_printer(total: int) -> Callable[[StartRecord], None]:
+    """A progress line on stderr per finished start (``total``: the starts
+    planned; tunnelling rounds come on top when a round finds a better design)."""
+    done = [0]
+
+    def show(r: StartRecord) -> None:
+        done[0] += 1
+        print(f"[{done[0]:>3}/{total}] {r.origin.value:<10} start {r.index:>3}: {r.status:<28} "
+              f"objective {r.objective:.6g}  ({r.iterations} it, {r.time_s:.2f} s)", file=sys.stderr, flush=True)
+    return show
+
+
+def planned_starts(spec: StudySpec, starts: int | None = None) -> int:
+    """The starts a multistart plans (tunnelling rounds after the first come on top)."""
+    return ((starts or spec.starts) + spec.unscreened_starts + len(spec.initial_points)
+            + (spec.tunnel_starts if spec.objective.aggregate == "max" else 0))
+
+
+class Study:
+    """A validated study (model, fixed and tuned parameters, objective,
+    constraints, grid, multistart), ready to optimise or evaluate.
+
+    Parameters
+    ----------
+    config : mapping
+        The study config, as its YAML file holds it (see docs/config.md).
+    path : str or Path
+        Where it came from: relative model files and initial points resolve
+        against its folder, and errors name it.
+
+    Raises
+    ------
+    ConfigError
+        The first problem, as one line naming the file and the key.
+    """
+
+    def __init__(self, config: Mapping[str, Any], path: str | Path = "<config>"):
+        self._config = dict(config)
+        self.path = Path(path)
+        #: the typed, validated study the optimiser sees
+        self.spec: StudySpec = parse_study(self._config, self.path)
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> "Study":
+        """Read and validate a study config file."""
+        return cls(read_yaml_file(path), path)
+
+    @classmethod
+    def from_dict(cls, config: Mapping[str, Any], base_dir: str | Path = ".") -> "Study":
+        """Validate a config given as a mapping; relative files resolve against ``base_dir``."""
+        name = config.get("study", "study") if isinstance(config, Mapping) else "study"
+        return cls(config, Path(base_dir) / f"{name if isinstance(name, str) else 'study'}.yaml")
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> "Study":
+        """A new study with ``overrides`` applied: dotted keys
+        (``{"tuned.mL.upper": 1.0}``) or nested mappings, validated like the YAML."""
+        return Study(overridden(self._config, overrides, self.path), self.path)
+
+    # ------------------------------------------------------------------ what it is
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The config as given (a copy)."""
+        return overridden(self._config, {})
+
+    def canonical(self) -> dict[str, Any]:
+        """The canonical form: defaults filled, files inlined (what a sweep hashes)."""
+        return canonical_study(self._config, self.path)
+
+    @property
+    def tuned(self) -> dict[str, tuple[float, float]]:
+        """Tuned parameter → (lower, upper), SI units."""
+        return {t.name: (t.lower, t.upper) for t in self.spec.tuned}
+
+    def __repr__(self) -> str:
+        return f"Study({self.name!r}, model={self.spec.model.name!r}, tuned={list(self.tuned)})"
+
+    # ------------------------------------------------------------------ running it
+    def optimise(self, workers: int | None = None, starts: int | None = None, progress: Progress = None) -> Result:
+        """Multistart IPOPT, tunnelling, the exchange on the continuous
+        frequency and the verification; ``progress`` is a callable given each
+        finished start, or True for a line per start on stderr.
+
+        Raises
+        ------
+        dampopt.runner.NoFeasibleStart
+            No start reached a feasible design.
+        """
+        s = self.spec
+        if progress is True:
+            progress = progress_printer(planned_starts(s, starts))
+        return summarise(runner.optimise(s, workers, on_record=progress or None, starts=starts))
+
+    def evaluate(self, params: str | Mapping[str, float] = "thesis") -> Result:
+        """Verify given tuned values: ``"thesis"`` (the config's
+        ``reference.optimum``), a JSON file, or a mapping name → value (SI)."""
+        return summarise(runner.evaluate(self.spec, self.params(params)))
+
+    def params(self, params: str | Mapping[str, float] = "thesis") -> dict[str, float]:
+        """Validated tuned values (every tuned parameter, finite, physical)."""
+        return load_params(params, self.spec)
+
+
+__all__ = ["Study", "Result", "ConfigError", "progress_printer", "planned_starts"]

@@ -1,0 +1,32 @@
+"""Post-processing of an outcome, run before anything is serialised: the
+quantities a report shows that are computed from the design rather than by
+the optimiser (the ISO 8608 road metrics on the free quarter car, the sizing
+of the hardware), and the typed :class:`~dampopt.result.Result` they end in."""
+
+from __future__ import annotations
+
+from .models import Baseline
+from .report import design_values, result_dict
+from .result import Result
+from .road import frequency_rms
+from .runner import Outcome
+from .sizing import sizing
+
+
+def road_metrics(o: Outcome, values: dict[str, float]) -> dict:
+    """ISO 8608 RMS metrics on the free 2-DOF quarter car, modified and baseline.
+    They assume a stable vehicle, which a passive absorber guarantees; for a
+    non-passive one they are flagged as not valid."""
+    s = o.study
+    mod = frequency_rms(s.model, values, s.road)
+    base = frequency_rms(Baseline(), s.values, s.road)
+    return {"class": s.road.road_class, "speed_m_s": s.road.speed_m_s, "band_hz": list(s.road.band_hz),
+            "vehicle": "free 2-DOF quarter car", "valid": o.verification.passive["passive"], "modified": mod,
+            "baseline": base, "improvement_pct": {k: 100 * (1 - mod[k] / base[k]) for k in mod}}
+
+
+def summarise(o: Outcome) -> Result:
+    """The Result of an outcome: post-processing done, every section typed."""
+    values, _ = design_values(o)
+    doc = result_dict(o, road=road_metrics(o, values), sizing=sizing(values, o.study.model.decoupler_layout))
+    return Result.of(doc, o)
