@@ -18,7 +18,7 @@ def set_key(cfg: dict, dotted: str, value: Any, path: str | Path, key: str) -> N
     node = cfg
     for depth, k in enumerate(keys[:-1]):
         child = node.get(k)
-        if isinstance(child, list) and len(child) == 2 and keys[-1] in ("lower", "upper"):
+        if isinstance(child, list) and len(child) == 2 and keys[0] == "tuned" and depth == 1:
             child = {"lower": child[0], "upper": child[1]}  # [lo, hi] shorthand of a tuned bound
         if child is None:
             child = {}
