@@ -2,6 +2,38 @@
  * column NLPs, behind the HSL MA27 interface that IPOPT loads at run time
  * (options linear_solver=ma27, hsllib=<this library>).
  *
+ * The interface. IPOPT's Ma27TSolverInterface (IpMa27TSolverInterface.cpp)
+ * loads four symbols from hsllib by name (its LibraryLoader appends the
+ * Fortran name mangling of its build: a trailing underscore here) and calls
+ * them with every argument by pointer, Fortran style: ints are IPOPT's
+ * ipindex (32-bit; an IPOPT built with 64-bit indices is not supported) and
+ * reals its ipnumber (double; IPOPT_SINGLE is not supported), indices 1-based.
+ * Implemented, with HSL MA27's argument lists:
+ *   ma27id_(ICNTL[30], CNTL[5])        defaults; CNTL(1) = u = 0.1 (IPOPT then
+ *                                       sets CNTL(1) = ma27_pivtol before each ma27bd_)
+ *   ma27ad_(N, NZ, IRN, ICN, IW, LIW, IKEEP[3N], IW1[2N], NSTEPS, IFLAG, ICNTL, CNTL, INFO[20], OPS)
+ *       analysis: the partition into IKEEP; INFO(5), INFO(6): LA and LIW needed
+ *       (IPOPT allocates ma27_la_init_factor and ma27_liw_init_factor times these)
+ *   ma27bd_(N, NZ, IRN, ICN, A, LA, IW, LIW, IKEEP, NSTEPS, MAXFRT, IW1[2N], ICNTL, CNTL, INFO[20])
+ *       factorization of the NZ entries in A (duplicates summed; any of the
+ *       two triangles); INFO(1) = 0, or 3 (singular: INFO(2) = the rank;
+ *       IPOPT then perturbs), -3 / -4 (LIW / LA too small: INFO(2) = the
+ *       size needed; IPOPT enlarges, refills A and calls again), -1 (an index
+ *       out of range or a non-finite value); INFO(15) = negative eigenvalues,
+ *       the inertia IPOPT's correction needs; MAXFRT = the length of W for ma27cd_
+ *   ma27cd_(N, A, LA, IW, LIW, W[MAXFRT], MAXFRT, RHS, IW1[NSTEPS], NSTEPS, ICNTL, last)
+ *       one solve in place in RHS. HSL's last argument is INFO; IPOPT 3.14.0
+ *       to 3.14.13 passed its CNTL[5] there instead (fixed in 3.14.14, IPOPT
+ *       issue 738), so ma27cd_ never writes it: 20 ints written into 5
+ *       doubles would overwrite the fields after IPOPT's cntl_.
+ * ICNTL and IFLAG are ignored (no printing, no user pivot order); all the
+ * state lives in IKEEP, IW and A, as with MA27. Nothing else of MA27 is
+ * here (IPOPT calls only these four).
+ * Tested against IPOPT 3.14.19 (CasADi 3.8.2's; dampopt.kkt.TESTED_IPOPT,
+ * checked at run time by tests/test_kkt.py), the argument lists read in
+ * IPOPT's source up to 3.14.15; another IPOPT version: re-read its
+ * IpMa27TSolverInterface and extend TESTED_IPOPT.
+ *
  * Why: dampopt's NLPs have a handful of variables and one row per frequency,
  * so IPOPT's augmented system is an "arrowhead": every constraint's
  * multiplier y_i and slack s_i couple only to each other and to the few
@@ -29,6 +61,13 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* the four entry points are this library's only exported symbols */
+#ifdef _WIN32
+#define MA27_EXPORT __declspec(dllexport)
+#else
+#define MA27_EXPORT
+#endif
 
 #define COMPONENT_MAX 32 /* a larger component moves its highest-degree nodes to D */
 #define DENSE_MAX 400    /* beyond this many dense nodes, factorize all of A densely */
@@ -256,14 +295,14 @@ static int component_starts(int n, int nc, const int *comp, int *start)
 
 /* ---- the MA27 entry points ---- */
 
-void ma27id_(int *icntl, double *cntl)
+MA27_EXPORT void ma27id_(int *icntl, double *cntl)
 {
     memset(icntl, 0, 30 * sizeof(int));
     memset(cntl, 0, 5 * sizeof(double));
     cntl[0] = 0.1;
 }
 
-void ma27ad_(int *N, int *NZ, const int *irn, const int *icn, int *iw, int *liw, int *ikeep, int *iw1,
+MA27_EXPORT void ma27ad_(int *N, int *NZ, const int *irn, const int *icn, int *iw, int *liw, int *ikeep, int *iw1,
              int *nsteps, int *iflag, int *icntl, double *cntl, int *info, double *ops)
 {
     (void)iw; (void)liw; (void)iw1; (void)icntl; (void)cntl; (void)iflag;
@@ -293,7 +332,7 @@ void ma27ad_(int *N, int *NZ, const int *irn, const int *icn, int *iw, int *liw,
     *ops = flops;
 }
 
-void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double *a, int *la, int *iw, int *liw, int *ikeep,
+MA27_EXPORT void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double *a, int *la, int *iw, int *liw, int *ikeep,
              int *nsteps, int *maxfrt, int *iw1, int *icntl, double *cntl, int *info)
 {
     (void)nsteps; (void)iw1; (void)icntl;
@@ -405,11 +444,11 @@ void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double *a, int *la
     info[9] = need_iw;
 }
 
-void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *w, int *maxfrt, double *rhs, int *iw1,
-             int *nsteps, int *icntl, int *info)
+/* last: HSL's INFO, or IPOPT's CNTL before 3.14.14 (see the header): never written */
+MA27_EXPORT void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *w, int *maxfrt, double *rhs,
+                         int *iw1, int *nsteps, int *icntl, void *last)
 {
-    (void)N; (void)la; (void)liw; (void)maxfrt; (void)iw1; (void)nsteps; (void)icntl;
-    memset(info, 0, 20 * sizeof(int));
+    (void)N; (void)la; (void)liw; (void)maxfrt; (void)iw1; (void)nsteps; (void)icntl; (void)last;
     int n = iw[0];
     if (n <= 0) return;
     int nc = iw[1], nd = iw[2], ns = iw[4];

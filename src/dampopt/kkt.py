@@ -2,40 +2,66 @@
 
 dampopt's NLPs have a few variables and one constraint row per frequency, so
 IPOPT's augmented system is an arrowhead: each row's multiplier and slack
-couple only to each other and to the variables. ``arrow_ldl.c`` (compiled with
-the package as ``dampopt._arrow_ldl``) factorizes it through the dense
-Schur complement on the variables, behind the HSL MA27 interface that IPOPT
-loads from a library at run time. Against MUMPS, IPOPT's general sparse
-solver, it takes 15–74 % off the multistarts measured, with the same optima
+couple only to each other and to the variables. ``arrow_ldl.c``, compiled at
+install into the plain shared library ``LIBRARY`` beside this module (by
+``setup.py``'s ``build_ext``), factorizes it through the dense Schur complement
+on the variables, behind the HSL MA27 interface that IPOPT loads from a
+library at run time. Against MUMPS, IPOPT's general sparse solver, it takes
+15–74 % off the multistarts measured, with the same optima
 (``benchmarks/linear_solver.py``). Where the library was not built (no C
-compiler at install), IPOPT uses MUMPS.
+compiler at install), ``auto`` falls back to MUMPS, saying so once per process
+on stderr, and ``arrow`` is refused.
 """
 
 from __future__ import annotations
 
-import importlib.util
+import sys
 from functools import cache
+from pathlib import Path
 
 #: ``auto``: the arrowhead solver where built, else MUMPS
 LINEAR_SOLVERS = ("auto", "arrow", "mumps")
+
+#: the compiled arrowhead solver's file name, in the package directory
+LIBRARY = "libdampopt_arrow" + {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+
+#: the IPOPT versions whose MA27 calling sequence (IpMa27TSolverInterface) the
+#: arrowhead solver was checked against, as stated in ``arrow_ldl.c``'s header;
+#: tests/test_kkt.py fails on any other, bundled with a newer CasADi
+TESTED_IPOPT = ("3.14.19",)
+
+NOT_BUILT = "the arrowhead KKT solver was not built (no C compiler at install)"
+#: the one line ``auto`` prints when it falls back (the speed-up of benchmarks/linear_solver.py, README)
+FALLBACK_NOTICE = f"dampopt: {NOT_BUILT}; IPOPT uses MUMPS, 1.2–3.8× slower"
+_noticed = False  # FALLBACK_NOTICE printed in this process
+
+
+class NotBuilt(RuntimeError):
+    """``arrow`` asked for where the library was not built."""
 
 
 @cache
 def library() -> str | None:
     """Path of the compiled arrowhead solver, or None where it was not built."""
-    spec = importlib.util.find_spec("dampopt._arrow_ldl")
-    return spec.origin if spec and spec.origin else None
+    path = Path(__file__).with_name(LIBRARY)
+    return str(path) if path.is_file() else None
 
 
 def resolve(linear_solver: str = "auto") -> str:
-    """``arrow`` or ``mumps`` for a choice in ``LINEAR_SOLVERS``."""
+    """``arrow`` or ``mumps`` for a choice in ``LINEAR_SOLVERS`` (``NotBuilt``
+    for ``arrow`` without the library)."""
+    global _noticed
     if linear_solver not in LINEAR_SOLVERS:
         raise ValueError(f"linear solver {linear_solver!r}: expected one of {', '.join(LINEAR_SOLVERS)}")
     if linear_solver == "auto":
-        return "arrow" if library() else "mumps"
+        if library():
+            return "arrow"
+        if not _noticed:
+            _noticed = True
+            print(FALLBACK_NOTICE, file=sys.stderr)
+        return "mumps"
     if linear_solver == "arrow" and not library():
-        raise RuntimeError("the arrowhead KKT solver (dampopt._arrow_ldl) was not built; "
-                           "reinstall dampopt with a C compiler, or use mumps")
+        raise NotBuilt(f"{NOT_BUILT}: reinstall dampopt where a C compiler is found, or use auto or mumps")
     return linear_solver
 
 
