@@ -9,12 +9,13 @@ DIR``; a target dampopt did not write is refused before any work.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shlex
 import sys
 from pathlib import Path
 
-from . import output, report, runner
+from . import kkt, output, report, runner
 from .jobs import characterise_to_folder, run_to_folder, sensitivity_to_folder
 from .multistart import default_workers
 from .study import ConfigError, load_study
@@ -35,6 +36,10 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--out", metavar="DIR", help=f"results folder (default: results/<study>{SUFFIX[command]}); "
                        "replaced only if dampopt wrote it or it is empty")
         p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+        p.add_argument("--linear-solver", choices=kkt.LINEAR_SOLVERS, default=None,
+                       help="IPOPT's KKT solver, overriding the config's linear_solver: auto (the arrowhead "
+                       "solver where it was built at install, else MUMPS), arrow or mumps; recorded in the "
+                       "results (only run solves NLPs)")
 
     run = sub.add_parser("run", help="optimise a study: multistart IPOPT, dense-grid verification, plots")
     common(run, "run")
@@ -130,6 +135,13 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     try:
         study = load_study(args.config)
+        if args.linear_solver is not None:
+            study = dataclasses.replace(study, linear_solver=args.linear_solver)
+        try:
+            kkt.resolve(study.linear_solver)
+        except kkt.NotBuilt as err:
+            where = ("--linear-solver", "") if args.linear_solver else (study.path, "linear_solver")
+            raise ConfigError(*where, f"{study.linear_solver}: {err}") from None
         params = load_params(args.params, study) if args.command != "run" else None
         if args.command == "run":
             _check_workers(args)

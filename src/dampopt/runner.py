@@ -77,13 +77,13 @@ def _baseline_peak(study: Study, freqs: np.ndarray) -> float:
     return float(BaselineResponse(study).evaluate(freqs)[study.objective.metric].max())
 
 
-def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str = "auto") -> NLP:
+def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = None) -> NLP:
     """The NLP ``optimise`` solves: the study's objective, travel and harshness
     grids, normalised by the baseline's peak over the band; IPOPT factorizing
-    with ``linear_solver`` (``kkt.LINEAR_SOLVERS``)."""
+    with ``linear_solver`` (``kkt.LINEAR_SOLVERS``; default: the study's)."""
     study = fns.study
     return NLP(fns, grids.band, grids.travel, _baseline_peak(study, grids.band), study.screen_iterations,
-               grids.harshness, linear_solver)
+               grids.harshness, linear_solver or study.linear_solver)
 
 
 def optimise(study: Study, workers: int | None = None,

@@ -91,6 +91,8 @@ class Study:
     unscreened_starts: int
     #: starts of each tunnelling round below the best found (0: none)
     tunnel_starts: int
+    #: IPOPT's KKT solver as asked for (``kkt.LINEAR_SOLVERS``: auto, arrow, mumps); ``kkt.resolve`` says which runs
+    linear_solver: str
 
     @property
     def parameters(self) -> dict[str, Parameter]:
@@ -277,7 +279,8 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
                  harshness_band_hz=harshness.band_hz, harshness_epsilon=harshness.epsilon if on else None,
                  harshness_points=harshness.points, orifice=orifice, road=road, reference=reference,
                  description=cfg.description, static_stiffness=cfg.fairness.static_stiffness,
-                 initial_points=initial_points, unscreened_starts=ms.unscreened, tunnel_starts=ms.tunnelling)
+                 initial_points=initial_points, unscreened_starts=ms.unscreened, tunnel_starts=ms.tunnelling,
+                 linear_solver=cfg.linear_solver)
 
 
 def _initial_point(item: str | dict, key: str, tuned: list[Tuned], path: str | Path) -> dict[str, float]:

@@ -18,6 +18,7 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Di
                       Strict, StringConstraints, Tag, model_validator)
 from pydantic_core import PydanticCustomError
 
+from ..kkt import LINEAR_SOLVERS
 from ..orifice import Orifice
 from ..quarter_car import METRICS, VEHICLES
 from ..road import CLASSES, Road
@@ -358,6 +359,10 @@ class StudyConfig(Section):
     fairness: Fairness = Fairness.model_construct()
     grid: Grid = Grid.model_construct()
     multistart: Multistart = Multistart.model_construct()
+    linear_solver: Literal[LINEAR_SOLVERS] = Field(
+        "auto", description="IPOPT's KKT solver: auto (the arrowhead solver where it was built at install, "
+        "else MUMPS, with one line on stderr), arrow (an error where it was not built) or mumps; "
+        "the --linear-solver option overrides it")
     orifice: OrificeSpec = OrificeSpec.model_construct()
     road: RoadSpec = RoadSpec.model_construct()
     reference: Reference | None = Field(None, description="the thesis' numbers to compare with")
