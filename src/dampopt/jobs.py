@@ -65,7 +65,7 @@ def sensitivity_to_folder(study: Study, out: Path, params: dict[str, float]) -> 
                "frequency_range_hz": list(study.grid_range_hz), "points": len(freqs),
                "definition": "% change of |D| (F), |D|/ω (F/s) and |XL/δ| (XL) per 1 % change of each "
                              "parameter, exact derivatives, Rh re-derived (thesis Eq. 2.5)",
-               "summary": sens.summary(), "versions": report.versions()}
+               "summary": sens.summary(), "versions": report.versions(study.linear_solver)}
     with staged_folder(out) as stage:
         csv = CsvAppender(stage / "sensitivity.csv",
                           ["frequency_hz"] + [f"{q}:{n}" for q in sens.values for n in sens.names])

@@ -22,7 +22,10 @@ from .verify import FEASIBILITY_RTOL, VALIDITY_ATOL
 FAIR_RTOL = 1e-6
 
 
-def versions() -> dict[str, str]:
+def versions(linear_solver: str = "auto") -> dict[str, str]:
+    """Versions of what ran, and ``ipopt_linear_solver``: the KKT solver IPOPT
+    factorizes with for the choice ``linear_solver`` (a study's, after
+    ``--linear-solver``): ``arrow`` or ``mumps``."""
     def ver(pkg: str) -> str:
         try:
             return metadata.version(pkg)
@@ -30,7 +33,7 @@ def versions() -> dict[str, str]:
             return "not installed"
     return {"dampopt": ver("dampopt"), "casadi": casadi.__version__, "numpy": np.__version__,
             "python": sys.version.split()[0], "platform": platform.platform(),
-            "ipopt_linear_solver": kkt.resolve()}
+            "ipopt_linear_solver": kkt.resolve(linear_solver)}
 
 
 def result_dict(o: Outcome) -> dict:
@@ -120,7 +123,7 @@ def result_dict(o: Outcome) -> dict:
         "basins": [_basin(b, s) for b in o.basins],
         "search": None if o.evidence is None else {**o.evidence.to_dict(), "tunnelling": o.tunnelling},
         "reference": reference,
-        "versions": versions(),
+        "versions": versions(o.linear_solver or s.linear_solver),
     }
 
 
@@ -243,7 +246,8 @@ def summary(result: dict, folder: str) -> str:
         lines.append(f"  multistart: {ms['at_best']}/{ms['starts']} starts at the best optimum "
                      f"({ms['candidates_screened']} screened, {ms['unscreened_starts']} unscreened, "
                      f"{ms['initial_points']} given, {ms['tunnelling_starts']} tunnelling), "
-                     f"{ms['wall_s']:.1f} s on {ms['workers']} workers")
+                     f"{ms['wall_s']:.1f} s on {ms['workers']} workers, IPOPT linear solver "
+                     f"{result['versions']['ipopt_linear_solver']}")
     basins = result["basins"]
     if basins:
         shown = "; ".join(f"{b['converged_objective'] if b['converged_objective'] is not None else b['objective']:.6g}"

@@ -45,6 +45,8 @@ class Outcome:
     exchange: ExchangeResult | None = None
     #: tunnelling rounds: the level searched below, starts, how many found a better design
     tunnelling: list[dict] = field(default_factory=list)
+    #: the KKT solver IPOPT factorized with (``arrow`` or ``mumps``; None: no NLP was solved)
+    linear_solver: str | None = None
 
 
 class Grids:
@@ -142,7 +144,7 @@ def optimise(study: Study, workers: int | None = None,
     at_best = sum(1 for r in records if r.feasible and r.objective <= best.objective * (1 + SAME_OPTIMUM_RTOL))
     return Outcome(study, "optimise", np.asarray(x), ver, records, time.perf_counter() - t_start,
                    workers, grids.describe(), at_best, candidates, basins,
-                   SearchEvidence.of(basins, Origin.UNSCREENED), result, tunnelling)
+                   SearchEvidence.of(basins, Origin.UNSCREENED), result, tunnelling, nlp.linear_solver)
 
 
 def evaluate(study: Study, values: dict[str, float]) -> Outcome:
