@@ -1,8 +1,13 @@
 """The arrowhead KKT solver (``arrow_ldl.c``) against NumPy, through the MA27
 calling sequence IPOPT uses (analysis, factorization, solve), and inside IPOPT
-against MUMPS."""
+against MUMPS; the IPOPT loaded is one the calling sequence was checked
+against; ``linear_solver`` from the config and ``--linear-solver`` reach the
+NLP and the results, and ``arrow`` without the library is refused."""
 
 import ctypes
+import json
+import re
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -11,6 +16,7 @@ import pytest
 from dampopt import kkt, load_study
 from dampopt.problem import StudyFunctions
 from dampopt.runner import Grids, study_nlp
+from refusal import run_cli
 
 INT, DBL = ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_double)
 
@@ -170,12 +176,129 @@ def test_unknown_linear_solver():
         kkt.resolve("ma57")
 
 
-def test_mumps_where_the_library_was_not_built(monkeypatch):
+def test_mumps_where_the_library_was_not_built(monkeypatch, capsys):
+    """``auto`` falls back to MUMPS saying so on stderr once per process; ``arrow`` is refused."""
     monkeypatch.setattr(kkt, "library", lambda: None)
+    monkeypatch.setattr(kkt, "_noticed", False)
     assert kkt.resolve() == "mumps"
     assert kkt.ipopt_options()["ipopt.linear_solver"] == "mumps"
-    with pytest.raises(RuntimeError, match="was not built"):
+    assert capsys.readouterr().err == kkt.FALLBACK_NOTICE + "\n"
+    assert "1.2–3.8× slower" in kkt.FALLBACK_NOTICE  # README's benchmarks/linear_solver.py table
+    with pytest.raises(kkt.NotBuilt, match="was not built"):
         kkt.resolve("arrow")
+    assert kkt.resolve("mumps") == "mumps" and capsys.readouterr().err == ""
+
+
+def test_library_is_a_shared_library_exporting_the_ma27_entry_points():
+    """Built by setup.py's build_ext as a plain C library beside kkt.py (no
+    Python extension: nothing to import, no PyInit)."""
+    path = kkt.library()
+    assert path is not None, "the arrowhead solver was not built: python setup.py build_ext --inplace"
+    assert Path(path) == Path(kkt.__file__).with_name(kkt.LIBRARY) and Path(path).is_file()
+    lib = ctypes.CDLL(path)
+    for name in ("ma27id_", "ma27ad_", "ma27bd_", "ma27cd_"):
+        assert getattr(lib, name) is not None
+    assert not hasattr(lib, "PyInit_libdampopt_arrow")
+
+
+def _ipopt_banner(capfd, linear_solver: str) -> str:
+    """IPOPT's "This is Ipopt version …, running with linear solver …" line, from a tiny solve."""
+    x = ca.SX.sym("x", 2)
+    solver = ca.nlpsol("s", "ipopt", {"x": x, "f": ca.sumsqr(x - 1), "g": x[0] + x[1]},
+                       {"ipopt.print_level": 5, "print_time": False, **kkt.ipopt_options(linear_solver)})
+    capfd.readouterr()
+    solver(x0=[0, 0], lbg=-1, ubg=1)
+    assert solver.stats()["success"]
+    lines = [ln for ln in capfd.readouterr().out.splitlines() if ln.startswith("This is Ipopt version")]
+    assert lines, "IPOPT printed no version line"
+    return lines[0]
+
+
+def test_loaded_ipopt_is_a_tested_version(capfd):
+    """The arrowhead solver implements MA27's calling sequence as IPOPT's
+    Ma27TSolverInterface uses it, which has changed within 3.14 (the last
+    argument of MA27C, 3.14.14): the IPOPT that CasADi loads must be one it was
+    checked against, and must run with it (ma27 from hsllib)."""
+    banner = _ipopt_banner(capfd, "arrow")
+    version = re.match(r"This is Ipopt version ([0-9.]+)", banner).group(1)
+    assert version in kkt.TESTED_IPOPT, (
+        f"CasADi {ca.__version__} loads IPOPT {version}, not one the arrowhead KKT solver was tested against "
+        f"({', '.join(kkt.TESTED_IPOPT)}): re-verify the MA27 calling convention in that IPOPT's "
+        "IpMa27TSolverInterface.{hpp,cpp} against arrow_ldl.c's header, then extend kkt.TESTED_IPOPT and "
+        "the header's list")
+    assert "running with linear solver ma27" in banner, banner
+    assert "running with linear solver MUMPS" in _ipopt_banner(capfd, "mumps")
+
+
+def test_same_optimum_through_either_solver_to_1e8():
+    """A small dampopt NLP (Model C, 10 iterations) solved through the arrowhead
+    solver and through MUMPS: the same iterations and optimum, as long as the
+    loaded IPOPT calls the MA27 routines the way arrow_ldl.c expects."""
+    study = load_study("configs/embodiments/modelC.yaml")
+    fns, grids = StudyFunctions(study), Grids(study)
+    z0 = np.full(len(study.tuned), 0.5)
+    arrow, mumps = (study_nlp(fns, grids, ls).solve(z0) for ls in ("arrow", "mumps"))
+    assert arrow["success"] and mumps["success"], (arrow["status"], mumps["status"])
+    assert arrow["iterations"] == mumps["iterations"]
+    assert arrow["objective"] == pytest.approx(mumps["objective"], rel=1e-8)
+    assert np.allclose(arrow["z"], mumps["z"], rtol=0, atol=1e-6)
+
+
+def test_config_linear_solver_reaches_the_nlp(tmp_path):
+    text = Path("configs/embodiments/modelC.yaml").read_text()
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text.replace("model: ", "linear_solver: mumps\nmodel: ", 1))
+    study = load_study(cfg)
+    assert study.linear_solver == "mumps" and load_study("configs/embodiments/modelC.yaml").linear_solver == "auto"
+    assert study_nlp(StudyFunctions(study), Grids(study)).linear_solver == "mumps"
+
+
+SMALL = """
+model: modelA
+tuned:
+  AL: [0.001, 0.1]
+  mL: [0, 0.5]
+objective: {metric: relative_position, band_hz: [12, 16]}
+constraints: {travel_ratio: {limit: 2}, rod_area: {k: 0.625}}
+multistart: {starts: 1, seed: 3, screen_factor: 1, unscreened: 0, tunnelling: 0}
+reference: {optimum: {AL: 0.01, mL: 0.2}}
+"""
+
+
+def test_cli_linear_solver_overrides_the_config_into_the_results(tmp_path, monkeypatch, capsys):
+    """The config says mumps, --linear-solver arrow: IPOPT runs with the
+    arrowhead solver and result.json and the summary say so."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.yaml").write_text(SMALL + "linear_solver: mumps\n")
+    assert run_cli(["run", "s.yaml", "--quiet", "--workers", "1", "--linear-solver", "arrow"]) == 0
+    result = json.loads((tmp_path / "results" / "s" / "result.json").read_text())
+    assert result["versions"]["ipopt_linear_solver"] == "arrow"
+    assert "IPOPT linear solver arrow" in capsys.readouterr().out
+    assert run_cli(["evaluate", "s.yaml", "--params", "thesis"]) == 0  # the config's, recorded
+    assert json.loads((tmp_path / "results" / "s_evaluate" / "result.json").read_text())[
+        "versions"]["ipopt_linear_solver"] == "mumps"
+
+
+def test_arrow_where_not_built_is_refused_before_any_work(tmp_path, monkeypatch, capsys, no_work):
+    monkeypatch.setattr(kkt, "library", lambda: None)
+    monkeypatch.setattr(kkt, "_noticed", False)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.yaml").write_text(SMALL)
+    (tmp_path / "a.yaml").write_text(SMALL + "linear_solver: arrow\n")
+    for cmd in (["run"], ["evaluate", "--params", "thesis"], ["characterise"], ["sensitivity"]):
+        for cfg, extra, where in (("s.yaml", ["--linear-solver", "arrow"], "--linear-solver: arrow: "),
+                                  ("a.yaml", [], "a.yaml: linear_solver: arrow: ")):
+            assert run_cli([cmd[0], cfg, *cmd[1:], *extra]) == 2
+            err = capsys.readouterr().err.splitlines()
+            assert len(err) == 1 and err[0].startswith(f"dampopt: {where}the arrowhead KKT solver was not built")
+    assert not (tmp_path / "results").exists()
+
+
+def test_unknown_linear_solver_in_the_config(tmp_path, capsys, no_work):
+    (tmp_path / "s.yaml").write_text(SMALL + "linear_solver: ma57\n")
+    assert run_cli(["run", tmp_path / "s.yaml"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and ": linear_solver: " in err[0] and "mumps" in err[0], err
 
 
 def test_ipopt_with_equality_constraints():
