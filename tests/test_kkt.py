@@ -66,8 +66,11 @@ def ma27_solve(A: np.ndarray, b: np.ndarray, duplicate: bool = False, pivtol: fl
         LA = ctypes.c_int(len(a))
     negative, flag = int(info[14]), int(info[0])
     x, w = b.astype(float).copy(), np.zeros(maxfrt.value)
+    # the last argument: INFO in HSL, IPOPT's CNTL[5] before 3.14.14 (passed here), so never written
+    last = np.arange(1.0, 6.0)
     lib.ma27cd_(ctypes.byref(N), _ptr(a), ctypes.byref(LA), _ptr(iw), ctypes.byref(LIW), _ptr(w),
-                ctypes.byref(maxfrt), _ptr(x), _ptr(iw1), ctypes.byref(nsteps), _ptr(icntl), _ptr(info))
+                ctypes.byref(maxfrt), _ptr(x), _ptr(iw1), ctypes.byref(nsteps), _ptr(icntl), _ptr(last))
+    assert np.array_equal(last, np.arange(1.0, 6.0)), "ma27cd_ wrote its last argument"
     return x, negative, flag
 
 

@@ -25,14 +25,17 @@
  *       one solve in place in RHS. HSL's last argument is INFO; IPOPT 3.14.0
  *       to 3.14.13 passed its CNTL[5] there instead (fixed in 3.14.14, IPOPT
  *       issue 738), so ma27cd_ never writes it: 20 ints written into 5
- *       doubles would overwrite the fields after IPOPT's cntl_.
+ *       doubles overwrote the fields after IPOPT's cntl_ (its iw_, ikeep_
+ *       pointers), which crashed IPOPT 3.14.11 (CasADi 3.6) mid-multistart.
  * ICNTL and IFLAG are ignored (no printing, no user pivot order); all the
  * state lives in IKEEP, IW and A, as with MA27. Nothing else of MA27 is
  * here (IPOPT calls only these four).
- * Tested against IPOPT 3.14.19 (CasADi 3.8.2's; dampopt.kkt.TESTED_IPOPT,
- * checked at run time by tests/test_kkt.py), the argument lists read in
- * IPOPT's source up to 3.14.15; another IPOPT version: re-read its
- * IpMa27TSolverInterface and extend TESTED_IPOPT.
+ * Tested against IPOPT 3.14.11 (CasADi 3.6.7, CNTL last) and 3.14.19
+ * (CasADi 3.8.2, INFO last): dampopt.kkt.TESTED_IPOPT, which
+ * tests/test_kkt.py checks the loaded IPOPT against. The argument lists
+ * were read in IpMa27TSolverInterface.{hpp,cpp} of IPOPT 3.14.0 to 3.14.15
+ * (the same but for MA27C's last argument). For another IPOPT version:
+ * re-read its IpMa27TSolverInterface, then extend TESTED_IPOPT and this list.
  *
  * Why: dampopt's NLPs have a handful of variables and one row per frequency,
  * so IPOPT's augmented system is an "arrowhead": every constraint's
