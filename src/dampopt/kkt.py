@@ -27,7 +27,7 @@ LIBRARY = "libdampopt_arrow" + {"win32": ".dll", "darwin": ".dylib"}.get(sys.pla
 
 #: the IPOPT versions whose MA27 calling sequence (IpMa27TSolverInterface) the
 #: arrowhead solver was checked against, as stated in ``arrow_ldl.c``'s header;
-#: tests/test_kkt.py fails on any other, bundled with a newer CasADi
+#: tests/test_kkt.py fails on any other (another CasADi's IPOPT)
 TESTED_IPOPT = ("3.14.11", "3.14.19")  # CasADi 3.6.7, 3.8.2
 
 NOT_BUILT = "the arrowhead KKT solver was not built (no C compiler at install)"
