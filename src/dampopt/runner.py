@@ -46,6 +46,8 @@ class Outcome:
     exchange: ExchangeResult | None = None
     #: tunnelling rounds: the level searched below, starts, how many found a better design
     tunnelling: list[dict] = field(default_factory=list)
+    #: the KKT solver IPOPT factorized with (``arrow`` or ``mumps``; None: no NLP was solved)
+    linear_solver: str | None = None
 
 
 class Grids:
@@ -78,13 +80,13 @@ def _baseline_peak(study: Study, freqs: np.ndarray) -> float:
     return float(BaselineResponse(study).evaluate(freqs)[study.objective.metric].max())
 
 
-def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str = "auto") -> NLP:
+def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = None) -> NLP:
     """The NLP ``optimise`` solves: the study's objective, travel and harshness
     grids, normalised by the baseline's peak over the band; IPOPT factorizing
-    with ``linear_solver`` (``kkt.LINEAR_SOLVERS``)."""
+    with ``linear_solver`` (``kkt.LINEAR_SOLVERS``; default: the study's)."""
     study = fns.study
     return NLP(fns, grids.band, grids.travel, _baseline_peak(study, grids.band), study.screen_iterations,
-               grids.harshness, linear_solver)
+               grids.harshness, linear_solver or study.linear_solver)
 
 
 def optimise(study: Study, workers: int | None = None,
@@ -143,7 +145,7 @@ def optimise(study: Study, workers: int | None = None,
     at_best = sum(1 for r in records if r.feasible and r.objective <= best.objective * (1 + SAME_OPTIMUM_RTOL))
     return Outcome(study, "optimise", np.asarray(x), ver, records, time.perf_counter() - t_start,
                    workers, grids.describe(), at_best, candidates, basins,
-                   SearchEvidence.of(basins, Origin.UNSCREENED), result, tunnelling)
+                   SearchEvidence.of(basins, Origin.UNSCREENED), result, tunnelling, nlp.linear_solver)
 
 
 def evaluate(study: Study, values: dict[str, float]) -> Outcome:
