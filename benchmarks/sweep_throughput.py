@@ -51,7 +51,7 @@ def sweep_file(folder: Path, name: str, mL: list, travel: list, starts: int) -> 
 def table(db: Path) -> list:
     with sqlite3.connect(db) as c:
         return [(i, json.loads(r)["objective"]["value"], json.loads(r)["parameters"])
-                for i, r in c.execute("SELECT id, result FROM cases ORDER BY id")]
+                for i, r in c.execute("SELECT key, result FROM cases WHERE status = 'done' ORDER BY key")]
 
 
 def main() -> None:
@@ -82,7 +82,7 @@ def main() -> None:
         nlp = study_nlp(StudyFunctions(study), Grids(study))
         best = min((o for o, v, _, _ in (slsqp(nlp, z) for z in latin_hypercube(16, nlp.n, study.seed)) if v <= 1e-6),
                    default=np.inf)
-        found += best <= ref[case["id"]] * (1 + 1e-3)  # dense-grid value vs optimiser-grid: 0.1 %
+        found += best <= ref[case["key"]] * (1 + 1e-3)  # dense-grid value vs optimiser-grid: 0.1 %
     rows["SciPy SLSQP-FD loop, serial"] = time.perf_counter() - t0
     print(f"{'executor':<32}{'wall s':>8}{'starts/s':>10}")
     for label, wall in rows.items():
@@ -107,7 +107,7 @@ def main() -> None:
         time.sleep(0.2)
         try:
             with sqlite3.connect(db) as c:
-                n = c.execute("SELECT COUNT(*) FROM cases").fetchone()[0]
+                n = c.execute("SELECT COUNT(*) FROM cases WHERE status = 'done'").fetchone()[0]
         except sqlite3.Error:
             n = 0
         if n >= side * side * 2 // 5:

@@ -51,7 +51,8 @@ def _parser() -> argparse.ArgumentParser:
     common(ch, "characterise")
     ch.add_argument("--params", default="thesis", metavar="thesis|FILE.json",
                     help="where to evaluate (default: thesis, the config's reference.optimum)")
-    sw = sub.add_parser("sweep", help="run a sweep of cases (resumable): a base study and axes of overrides")
+    sw = sub.add_parser("sweep", help="run a sweep of cases (resumable, shareable): a base study and axes of "
+                        "overrides; cases are keyed by content in DIR/sweep.db")
     sw.add_argument("config", help="sweep file (YAML), e.g. configs/sweeps/modelA_mass_travel.yaml")
     sw.add_argument("--out", metavar="DIR", help="results folder (default: results/sweeps/<sweep>); "
                     "resumed only if dampopt wrote it, else it must be empty or absent")
@@ -59,9 +60,12 @@ def _parser() -> argparse.ArgumentParser:
                     "more needs --oversubscribe)")
     sw.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
     sw.add_argument("--quiet", action="store_true", help="no progress line on stderr")
-    sw.add_argument("--executor", choices=("local", "dask"), default="local",
-                    help="local process pool (default) or a Dask distributed cluster")
-    sw.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
+    sw.add_argument("--no-retry", action="store_true", help="keep the stored failed cases as they are "
+                    "(default: a rerun computes them again)")
+    sw.add_argument("--executor", choices=("local", "dask"), default=None,
+                    help="local process pool (default) or a Dask distributed cluster (the default with --scheduler)")
+    sw.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786; "
+                    "the workers need dampopt installed, not the sweep's files")
     rp = sub.add_parser("report", help="render a sweep folder to report.md with tables and plots")
     rp.add_argument("folder", help="a sweep results folder (with sweep.db)")
     se = sub.add_parser("sensitivity", help="%% change of F, F/s and XL per 1 %% change of each tuned parameter")
@@ -83,34 +87,57 @@ def _check_workers(args) -> None:
 
 
 def _sweep_commands(args) -> int:
-    from .sweep import load_sweep, run_sweep, write_report
+    from .sweep import check_folder, check_report_folder, connect_scheduler, load_sweep, run_sweep, write_report
 
     if args.command == "report":
-        folder = Path(args.folder)
-        if not (folder / "sweep.db").exists() or not (folder / "sweep.json").exists():
-            print(f"dampopt: {folder}: not a sweep folder (no sweep.db and sweep.json)", file=sys.stderr)
+        try:
+            check_report_folder(Path(args.folder))
+            print(f"wrote {write_report(Path(args.folder))}")
+        except ConfigError as err:
+            print(f"dampopt: {err}", file=sys.stderr)
             return EXIT_BAD_INPUT
-        print(f"wrote {write_report(folder)}")
         return 0
+    client = None
     try:
         sweep = load_sweep(args.config)
         _check_workers(args)
-        if args.executor == "dask" and not args.scheduler:
+        executor = args.executor or ("dask" if args.scheduler else "local")
+        if executor == "dask" and not args.scheduler:
             raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
+        if executor == "local" and args.scheduler:
+            raise ConfigError("--scheduler", "", "a scheduler is for --executor dask, not the local pool")
         out = output.check_target(args.out if args.out is not None else Path("results") / "sweeps" / sweep["name"])
+        check_folder(out)  # a broken store is refused before anything is written
+        if executor == "dask":
+            client = connect_scheduler(args.scheduler)  # so is a scheduler that cannot be reached
     except ConfigError as err:
         print(f"dampopt: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        rows = run_sweep(sweep, out, args.workers or default_workers(), args.quiet,
-                         args.scheduler if args.executor == "dask" else None)
+        summary = run_sweep(sweep, out, args.workers or default_workers(), args.quiet, client=client,
+                            retry=not args.no_retry)
+        write_report(out, if_changed=True)
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; finished cases are kept in {out}/sweep.db, rerun to resume",
               file=sys.stderr)
         return 130
-    write_report(out)
-    failed = sum(1 for r in rows if r["error"])
-    print(f"{sweep['name']}: {len(rows)} cases in {out}/ ({failed} failed); report {out}/report.md")
+    except ConfigError as err:  # the folder changed under us (another writer, a user)
+        print(f"dampopt: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    finally:
+        if client is not None:
+            client.close()
+    name, total, failed = sweep["name"], summary["total"], summary["failed"]
+    if failed and failed == total:
+        why = " ".join(str(summary["first_error"]).split())[:150]
+        print(f"dampopt: {name}: all {total} cases failed (first: {why}); see {out}/report.md", file=sys.stderr)
+        return 1
+    kept = f" ({failed} failed, kept: --no-retry)" if failed else ""
+    if summary["nothing_to_compute"]:
+        print(f"{name}: all {total} cases already in the store{kept}; nothing to compute; report {out}/report.md")
+    else:
+        print(f"{name}: {total} cases in {out}/ ({summary['computed']} computed now, {failed} failed); "
+              f"report {out}/report.md")
     return 0
 
 

@@ -1,12 +1,12 @@
 """Batch sweeps: a base study and axes of overrides, run case by case into a
-resumable SQLite store.
+resumable SQLite store keyed by each case's content.
 
 A sweep file:
 
     sweep: modelA_mass_travel
     base: ../modelA.yaml                 # a study config, relative to this file
     mode: optimise                       # optimise | evaluate
-    params: thesis                       # evaluate mode: thesis | FILE.json
+    params: thesis                       # evaluate mode: thesis | FILE.json (relative to this file)
     set: {multistart: {starts: 8}}       # overrides for every case (optional)
     axes:                                # the cases are the product of the axes
       - {key: tuned.mL.upper, values: [0.25, 0.5, 1.0]}
@@ -20,35 +20,117 @@ Each axis sets one dotted key of the base config (``fixed.m2``,
 ``values`` list, a ``grid`` (linear or ``scale: log``), or a ``range``: the
 range axes are sampled together by a seeded Latin hypercube of ``samples``
 points, and that set is crossed with the other axes. Every case config is
-validated before anything runs. Cases run in a process pool (one case per
-worker, each case single-process, so parallelism never exceeds the cores);
-each finished case is committed to ``sweep.db`` at once, and rerunning the
-sweep on the same folder skips finished cases. SQLite: one file, atomic
-transactions, readable by anything; a case's result is its result.json.
+validated before anything runs.
+
+**A case is its content.** The client resolves every path: each case is its
+canonical study (:func:`dampopt.study.canonical_study`: every default filled
+in, the model file and initial-point files inlined), plus, in evaluate mode,
+the parameter values themselves. A case's ``key`` is the SHA-256 of that
+(JSON, sorted keys, compact; the per-case name ``NAME_3`` left out), the mode
+and :data:`dampopt.versioning.RESULTS_VERSION`. So a rerun after editing the
+axes recomputes only the cases that are new, a case that moved position keeps
+its result, and a change of numerics (a bumped RESULTS_VERSION) recomputes
+everything. Workers get plain data and never read the client's files, which
+is what lets a Dask cluster without a shared filesystem run a sweep.
+
+**The store** is one SQLite file, ``sweep.db`` (one file, atomic
+transactions, readable by anything):
+
+* ``meta(name, value)``: ``format`` (:data:`FORMAT`), the dampopt and
+  results versions that created it;
+* ``cases``, keyed by ``key TEXT PRIMARY KEY``: ``label`` (the axis values,
+  JSON), ``config`` (the canonical case, JSON), ``status`` (``claimed``,
+  ``done`` or ``failed``), ``result`` (its whole result.json, JSON),
+  ``error``, ``seconds``, the owner ``host`` and ``pid``, ``lease_until``,
+  ``attempts`` (claims) and ``computed`` (results recorded), and times.
+
+``sweep.json`` beside it lists the current sweep's cases and their keys; the
+report shows exactly those. Rows of cases no longer in the sweep (edited
+axes) stay in the store and are counted, not shown.
+
+**Resume, retry, sharing.** A run computes the cases of its sweep whose key
+is not ``done``; ``failed`` ones are retried unless ``retry=False``
+(``--no-retry``). A case is claimed in a ``BEGIN IMMEDIATE`` transaction with
+a lease of :data:`LEASE_S` seconds, which a thread of the claiming process
+renews while its pool (or cluster) works on it; so several processes on one
+machine (or clients on several) may share a folder and together compute each
+case once. A claimed case is reclaimed when its owner is a dead process on
+this host (no need to wait for the lease: a dead process renews nothing), or
+when its lease expired more than :data:`STALE_S` seconds ago (an owner on
+another host, or one that hangs). A process whose remaining cases are all
+claimed by live others waits for them, so every run ends with the whole
+sweep settled. Setting up the folder (manifest, store, sweep.json) and
+writing the report take an exclusive ``flock`` on the folder itself.
+
+**Refused stores.** A missing, empty, non-SQLite or corrupt ``sweep.db``, a
+``sweep.json`` that is not JSON, and a store of another format are one line
+(:class:`StoreError`) before anything is written. A store written before
+format 2 (``cases(id INTEGER PRIMARY KEY, label, result, error, seconds)``,
+no ``meta``) is refused, not migrated: its rows are keyed by position, and
+the content a row was computed from (the base config, the model file, the
+code at the time) is not recorded, so its keys cannot be recomputed honestly
+from its labels; the message says to move it away and rerun to recompute.
 """
 
 from __future__ import annotations
 
 import copy
+import fcntl
+import hashlib
 import itertools
 import json
 import multiprocessing as mp
+import os
+import socket
 import sqlite3
 import sys
+import threading
 import time
+from concurrent import futures as cf
+from contextlib import contextmanager
+from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
 from .config.errors import ConfigError, short, validate
 from .config.schema import Axis, SweepConfig
 from .config.yamlfile import read_yaml_file
-from .output import check_target, write_json, write_manifest
-from .study import parse_study
+from .output import BOOKKEEPING, _alive, _listed, check_target, write_manifest
+from .study import canonical_study, parse_study
 from .tuned_values import load_params
+from .versioning import RESULTS_VERSION
+
+#: the store's format: bump on any change of the tables
+FORMAT = 2
+#: seconds a claim holds without renewal; renewed every RENEW_S by the owner
+LEASE_S = 60.0
+RENEW_S = 15.0
+#: a lease expired this long ago is reclaimed whoever its owner is
+STALE_S = 600.0
+#: how long a writer waits for SQLite's lock before it gives up
+BUSY_S = 120.0
+#: how often a waiting process looks at the store again
+POLL_S = 0.5
+#: how long the client tries to reach a Dask scheduler
+CONNECT_S = 5.0
+HOST = socket.gethostname()
+#: the names a sweep writes into its folder (the manifest lists them)
+FILES = ["sweep.json", "sweep.json.tmp", "sweep.db", "sweep.db-journal", "sweep.db.new",
+         "sweep.db.new-journal"]
+_SETUP_LEFTOVERS = {"sweep.json.tmp", "sweep.db.new", "sweep.db.new-journal"}
+_MOVE_AWAY = "move it away or delete it, then rerun to recompute"
 
 
+class StoreError(ConfigError):
+    """A sweep folder whose store or listing cannot be used: the one line shown."""
+
+    def __init__(self, folder: str | Path, message: str):
+        super().__init__(folder, "", message)
+
+
+# ----------------------------------------------------------------------------- cases
 def _set(cfg: dict, dotted: str, value: Any, path: Path, key: str) -> None:
     """Set one dotted key of a config; a key that passes through a value
     (``fixed.m2.x``) is a ConfigError naming the axis."""
@@ -84,10 +166,20 @@ def _axis_values(axis: Axis) -> list:
                                else np.linspace(g.start, g.to, g.points))]
 
 
+def case_key(canonical: dict, mode: str, params: dict | None) -> str:
+    """A case's identity: SHA-256 of its canonical study without its name, its
+    mode, its parameter values (evaluate mode) and the results version."""
+    blob = {"study": {k: v for k, v in canonical.items() if k != "study"}, "mode": mode,
+            "params": params if mode == "evaluate" else None, "results_version": RESULTS_VERSION}
+    text = json.dumps(blob, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def load_sweep(path: str | Path) -> dict:
     """Read and validate a sweep file and every case; returns name, mode,
-    params spec and the case configs. The number of cases is capped by the
-    schema before any is built."""
+    params spec and the cases, each as plain data: its key, label, canonical
+    study and (evaluate mode) resolved parameter values. The number of cases
+    is capped by the schema before any is built."""
     path = Path(path)
     spec = validate(SweepConfig, read_yaml_file(path), path)
     base_path = path.parent / spec.base
@@ -95,6 +187,7 @@ def load_sweep(path: str | Path) -> dict:
         raise ConfigError(path, "base", f"no such study config {base_path}")
     base = read_yaml_file(base_path)  # a malformed base is named by its own path
     parse_study(base, base_path)      # so is a base that is not a valid study
+    params_spec = spec.params if spec.params == "thesis" else str(path.parent / spec.params)
     axes = [(a.key, _axis_values(a)) for a in spec.axes if a.range is None]
     sampled = [a for a in spec.axes if a.range is not None]
     if sampled:
@@ -118,114 +211,556 @@ def load_sweep(path: str | Path) -> dict:
                 _set(cfg, sub, value, path, where[sub])
                 label[sub] = value
         cfg["study"] = f"{name}_{len(cases)}"
-        try:
-            parse_study(cfg, base_path)  # every case is valid before anything runs
+        try:  # every case is valid before anything runs
+            canonical = canonical_study(cfg, base_path)
         except ConfigError as err:
             raise ConfigError(path, f"case {len(cases)} {label}", str(err).split(": ", 1)[-1]) from None
-        cases.append({"id": len(cases), "label": label, "config": cfg})
+        params = None
+        if spec.mode == "evaluate":
+            try:
+                params = load_params(params_spec, parse_study(canonical, base_path))
+            except ConfigError as err:
+                raise ConfigError(path, "params", str(err)) from None
+        cases.append({"id": len(cases), "key": case_key(canonical, spec.mode, params), "label": label,
+                      "config": canonical, "params": params})
     return {"name": name, "mode": spec.mode, "params": spec.params,
             "axes": [sub for k, _ in axes for sub in keys_of[k]], "cases": cases, "path": str(path),
             "base": str(base_path)}
 
 
+# ----------------------------------------------------------------------------- the store
+SCHEMA = """
+CREATE TABLE meta (name TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE cases (
+    key TEXT PRIMARY KEY,
+    label TEXT NOT NULL,
+    config TEXT NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ('claimed', 'done', 'failed')),
+    result TEXT,
+    error TEXT,
+    seconds REAL,
+    host TEXT,
+    pid INTEGER,
+    lease_until REAL,
+    attempts INTEGER NOT NULL DEFAULT 0,
+    computed INTEGER NOT NULL DEFAULT 0,
+    claimed_at REAL,
+    finished_at REAL
+);
+"""
+_COLUMNS = ("key", "label", "config", "status", "result", "error", "seconds", "host", "pid", "lease_until",
+            "attempts", "computed", "claimed_at", "finished_at")
+
+
+def inspect_store(db: Path, folder: Path) -> None:
+    """Refuse (StoreError, one line) a sweep.db that is empty, not SQLite,
+    corrupt, of an older dampopt or of another format. Reads only."""
+    try:
+        size = db.stat().st_size
+        with db.open("rb") as f:
+            header = f.read(16)
+    except OSError as err:
+        raise StoreError(folder, f"sweep.db cannot be read ({err.strerror or err})") from None
+    if size == 0:
+        raise StoreError(folder, f"sweep.db is empty (0 bytes), not a sweep store; {_MOVE_AWAY}")
+    if header != b"SQLite format 3\x00":
+        raise StoreError(folder, f"sweep.db is not an SQLite database (corrupt, or another file); {_MOVE_AWAY}")
+    try:
+        con = sqlite3.connect(db.resolve().as_uri() + "?mode=ro", uri=True, timeout=BUSY_S)
+        try:
+            check = con.execute("PRAGMA quick_check").fetchone()[0]
+            if check != "ok":
+                raise sqlite3.DatabaseError(check)
+            tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            columns = {r[1] for r in con.execute("PRAGMA table_info(cases)")}
+            fmt = (con.execute("SELECT value FROM meta WHERE name = 'format'").fetchone()
+                   if "meta" in tables else None)
+        finally:
+            con.close()
+    except sqlite3.Error as err:
+        raise StoreError(folder, f"sweep.db is corrupt (SQLite: {err}); {_MOVE_AWAY}") from None
+    if "meta" not in tables and "id" in columns:
+        raise StoreError(folder, f"sweep.db was written by an older dampopt (cases keyed by number); {_MOVE_AWAY}")
+    if fmt is None or "key" not in columns:
+        raise StoreError(folder, f"sweep.db is an SQLite file but not a dampopt sweep store; {_MOVE_AWAY}")
+    if fmt[0] != str(FORMAT):
+        raise StoreError(folder, f"sweep.db has store format {fmt[0]}, this dampopt reads format {FORMAT} "
+                                 "(written by a newer dampopt?): use that version, or move it away")
+
+
+def _version() -> str:
+    try:
+        return metadata.version("dampopt")
+    except metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def _create_store(db: Path) -> None:
+    """A new, empty store at ``db``, built beside it and linked into place, so
+    no reader ever sees a half-made store and an existing one is never
+    replaced."""
+    new = db.with_name("sweep.db.new")
+    for p in (new, new.with_name("sweep.db.new-journal")):
+        p.unlink(missing_ok=True)
+    con = sqlite3.connect(new)
+    with con:
+        con.executescript(SCHEMA)
+        con.executemany("INSERT INTO meta VALUES (?, ?)", [
+            ("format", str(FORMAT)), ("created_by", f"dampopt {_version()}"),
+            ("results_version", RESULTS_VERSION), ("created", time.strftime("%Y-%m-%dT%H:%M:%S%z"))])
+    con.close()
+    try:
+        os.link(new, db)
+    except FileExistsError:
+        pass  # another process made it first: theirs is the store
+    new.unlink()
+
+
 class Store:
-    """sweep.db: one row per case, committed as each case finishes."""
+    """sweep.db: one row per case key; claims, results and leases, each in
+    its own short transaction (so several processes can share it)."""
 
-    def __init__(self, path: Path):
-        self.db = sqlite3.connect(path)
-        self.db.execute("CREATE TABLE IF NOT EXISTS cases (id INTEGER PRIMARY KEY, label TEXT, result TEXT, "
-                        "error TEXT, seconds REAL)")
-        self.db.commit()
+    def __init__(self, path: Path, readonly: bool = False):
+        self.path = Path(path)
+        target = self.path.resolve().as_uri() + "?mode=ro" if readonly else str(self.path)
+        self.db = sqlite3.connect(target, uri=readonly, timeout=BUSY_S, isolation_level=None,
+                                  check_same_thread=False)
+        self.owner = (HOST, os.getpid())
 
-    def done(self) -> set[int]:
-        return {row[0] for row in self.db.execute("SELECT id FROM cases")}
+    def close(self) -> None:
+        self.db.close()
 
-    def put(self, case_id: int, label: dict, result: dict | None, error: str | None, seconds: float) -> None:
-        self.db.execute("INSERT OR REPLACE INTO cases VALUES (?, ?, ?, ?, ?)",
-                        (case_id, json.dumps(label), json.dumps(result, default=_plain) if result else None,
-                         error, seconds))
-        self.db.commit()
+    @contextmanager
+    def _transaction(self) -> Iterator[sqlite3.Connection]:
+        self.db.execute("BEGIN IMMEDIATE")  # the write lock first: no two claimers read the same state
+        try:
+            yield self.db
+        except BaseException:
+            self.db.execute("ROLLBACK")
+            raise
+        self.db.execute("COMMIT")
 
-    def rows(self) -> list[dict]:
-        return [{"id": i, "label": json.loads(lab), "result": json.loads(res) if res else None, "error": err,
-                 "seconds": sec} for i, lab, res, err, sec in self.db.execute("SELECT * FROM cases ORDER BY id")]
+    def rows(self, keys: list[str] | None = None) -> dict[str, dict]:
+        """The rows (parsed) of ``keys`` (every row without)."""
+        sql = f"SELECT {', '.join(_COLUMNS)} FROM cases"
+        out = {}
+        for values in self.db.execute(sql):
+            row = dict(zip(_COLUMNS, values))
+            if keys is None or row["key"] in keys:
+                row["label"] = json.loads(row["label"])
+                row["result"] = json.loads(row["result"]) if row["result"] else None
+                out[row["key"]] = row
+        return out
+
+    def statuses(self) -> dict[str, str]:
+        return dict(self.db.execute("SELECT key, status FROM cases"))
+
+    def claim(self, pending: list[str], n: int, since: float, retry: bool,
+              cases: dict[str, dict]) -> tuple[list[str], dict[str, str]]:
+        """Claim up to ``n`` of ``pending`` (in order) in one transaction: a key
+        not in the store, a ``failed`` one that failed before ``since`` (when
+        retrying), or a ``claimed`` one whose owner is gone. Returns the keys
+        claimed and the keys found settled (done, or failed and kept) with
+        their status; the rest are being computed by others."""
+        now = time.time()
+        picked: list[str] = []
+        settled: dict[str, str] = {}
+        host, pid = self.owner
+        with self._transaction() as db:
+            for key in pending:
+                if len(picked) >= n:
+                    break
+                row = db.execute("SELECT status, host, pid, lease_until, finished_at FROM cases WHERE key = ?",
+                                 (key,)).fetchone()
+                if row is None:
+                    c = cases[key]
+                    db.execute("INSERT INTO cases (key, label, config, status, host, pid, lease_until, attempts, "
+                               "claimed_at) VALUES (?, ?, ?, 'claimed', ?, ?, ?, 1, ?)",
+                               (key, json.dumps(c["label"]), json.dumps(c["config"], sort_keys=True), host, pid,
+                                now + LEASE_S, now))
+                    picked.append(key)
+                    continue
+                status, owner_host, owner_pid, lease, finished = row
+                if status == "done" or (status == "failed" and (not retry or (finished or 0.0) >= since)):
+                    settled[key] = status
+                    continue
+                if status == "claimed" and not _reclaimable(owner_host, owner_pid, lease, now):
+                    continue
+                db.execute("UPDATE cases SET status = 'claimed', host = ?, pid = ?, lease_until = ?, "
+                           "attempts = attempts + 1, claimed_at = ? WHERE key = ?",
+                           (host, pid, now + LEASE_S, now, key))
+                picked.append(key)
+        return picked, settled
+
+    def finish(self, key: str, result: dict | None, error: str | None, seconds: float) -> None:
+        """Record a case's outcome (a ``done`` row is never replaced)."""
+        host, pid = self.owner
+        with self._transaction() as db:
+            row = db.execute("SELECT status FROM cases WHERE key = ?", (key,)).fetchone()
+            if row is None or row[0] == "done":
+                return
+            db.execute("UPDATE cases SET status = ?, result = ?, error = ?, seconds = ?, host = ?, pid = ?, "
+                       "lease_until = NULL, computed = computed + 1, finished_at = ? WHERE key = ?",
+                       ("failed" if error is not None else "done",
+                        json.dumps(result, default=_plain) if result is not None else None,
+                        error, seconds, host, pid, time.time(), key))
+
+    def renew(self) -> None:
+        """Extend the leases of every case this process holds."""
+        self.db.execute("UPDATE cases SET lease_until = ? WHERE status = 'claimed' AND host = ? AND pid = ?",
+                        (time.time() + LEASE_S, *self.owner))
+
+    def release(self) -> None:
+        """Give up this process's claims: any process may take them at once."""
+        self.db.execute("UPDATE cases SET lease_until = 0 WHERE status = 'claimed' AND host = ? AND pid = ?",
+                        self.owner)
+
+
+def _reclaimable(host: str | None, pid: int | None, lease: float | None, now: float) -> bool:
+    if host == HOST and pid is not None and not _alive(int(pid)):
+        return True  # its owner, on this host, is gone
+    return lease is None or lease < now - STALE_S
 
 
 def _plain(v):
     return v.tolist() if hasattr(v, "tolist") else float(v)
 
 
-def run_case(job: tuple[int, dict, str, str, Any]) -> tuple[int, dict | None, str | None, float]:
-    """One case, from plain data (so any executor can ship it): the worker
-    parses the study and builds its CasADi graph once, for all its starts."""
-    from . import report, runner
-
-    case_id, config, base_path, mode, params = job
-    t0 = time.perf_counter()
+# ----------------------------------------------------------------------------- the folder
+@contextmanager
+def folder_lock(folder: Path) -> Iterator[None]:
+    """An exclusive flock on the folder itself (no extra file): setting a
+    sweep folder up and writing its report are one process at a time."""
+    fd = os.open(folder, os.O_RDONLY)
     try:
-        study = parse_study(config, base_path)
-        if mode == "evaluate":
-            outcome = runner.evaluate(study, load_params(params, study))
-        else:
-            outcome = runner.optimise(study, workers=1)
-        return case_id, report.result_dict(outcome), None, time.perf_counter() - t0
-    except Exception as err:  # a failed case is recorded, the sweep goes on
-        return case_id, None, f"{type(err).__name__}: {err}", time.perf_counter() - t0
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
 
 
-def _local(jobs: list, workers: int):
-    if workers <= 1 or len(jobs) <= 1:
-        yield from map(run_case, jobs)
+def check_folder(out: Path) -> None:
+    """Refuse (StoreError) an existing sweep --out whose store is broken; an
+    absent, empty or new folder (a start killed before its store) passes.
+    Run after ``check_target``, before anything is written."""
+    out = Path(out)
+    if not out.is_dir():
         return
-    with mp.get_context("fork").Pool(min(workers, len(jobs))) as pool:
-        yield from pool.imap_unordered(run_case, jobs)
+    names = {p.name for p in out.iterdir()} - set(BOOKKEEPING) - _SETUP_LEFTOVERS
+    if not names:
+        return
+    db, listing = out / "sweep.db", out / "sweep.json"
+    if not db.exists():
+        if listing.exists() or "sweep.db" in (_listed(out) or ()) and "report.md" in names:
+            raise StoreError(out, f"sweep.db is missing (sweep.json lists cases whose store is gone); {_MOVE_AWAY}")
+        raise StoreError(out, "holds no sweep.db: a dampopt folder, but not a sweep's; choose another --out")
+    inspect_store(db, out)
+    if listing.exists():
+        _read_listing(out)
 
 
-def _dask(jobs: list, scheduler: str):
-    from distributed import Client, as_completed  # only needed for this executor
+def _read_listing(folder: Path) -> dict:
+    """sweep.json, checked: the current cases and their keys."""
+    try:
+        data = json.loads((folder / "sweep.json").read_text())
+    except FileNotFoundError:
+        raise StoreError(folder, "sweep.json is missing, so the sweep's cases are unknown; rerun dampopt sweep "
+                                 f"with --out {folder} to write it") from None
+    except (OSError, ValueError) as err:
+        raise StoreError(folder, f"sweep.json is not JSON ({type(err).__name__}); rerun dampopt sweep with "
+                                 f"--out {folder} to rewrite it") from None
+    try:
+        ok = (all(isinstance(data[k], str) for k in ("name", "mode", "path", "base"))
+              and all(isinstance(a, str) for a in data["axes"])
+              and all(isinstance(c["key"], str) and isinstance(c["label"], dict) and isinstance(c["id"], int)
+                      for c in data["cases"]))
+    except (KeyError, TypeError):
+        ok = False
+    if not ok:
+        raise StoreError(folder, "sweep.json does not list a sweep's cases with their keys (an older dampopt's?); "
+                                 f"rerun dampopt sweep with --out {folder} to rewrite it")
+    return data
 
-    with Client(scheduler) as client:
-        futures = client.map(run_case, jobs, pure=False)
-        for fut in as_completed(futures):
-            yield fut.result()
+
+def check_report_folder(folder: Path) -> None:
+    """Refuse (StoreError) a folder ``dampopt report`` cannot render."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise StoreError(folder, "not a sweep folder (no such folder with sweep.db and sweep.json)")
+    if not (folder / "sweep.db").exists():
+        raise StoreError(folder, "sweep.db is missing: not a sweep folder, or its store was moved away")
+    inspect_store(folder / "sweep.db", folder)
+    _read_listing(folder)
 
 
-def run_sweep(sweep: dict, out: Path, workers: int, quiet: bool = False,
-              scheduler: str | None = None) -> list[dict]:
-    """Run the cases not yet in out/sweep.db on the local pool (or on the Dask
-    cluster at ``scheduler``); returns every row."""
+def _listing(sweep: dict) -> dict:
+    return ({k: sweep[k] for k in ("name", "mode", "axes", "path", "base")}
+            | {"results_version": RESULTS_VERSION,
+               "cases": [{"id": c["id"], "key": c["key"], "label": c["label"]} for c in sweep["cases"]]})
+
+
+def _write_listing(out: Path, sweep: dict) -> None:
+    """sweep.json, replaced atomically, and only when it changes."""
+    text = json.dumps(_listing(sweep), indent=2, allow_nan=False) + "\n"
+    path = out / "sweep.json"
+    if path.exists() and path.read_text() == text:
+        return
+    tmp = out / "sweep.json.tmp"
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def _prepare(out: Path, sweep: dict) -> None:
+    """The folder, its manifest, store and listing, under the folder lock.
+    The store comes before sweep.json: a killed start leaves a folder that
+    resumes, and sweep.json without sweep.db is only ever a broken folder."""
     check_target(out)
     out.mkdir(parents=True, exist_ok=True)
-    # first, so a sweep killed at any point leaves a folder dampopt may resume (the journal included)
-    write_manifest(out, ["sweep.json", "sweep.db", "sweep.db-journal"])
-    store = Store(out / "sweep.db")
-    finished = store.done()
-    todo = [c["id"] for c in sweep["cases"] if c["id"] not in finished]
-    write_json(out / "sweep.json", {k: sweep[k] for k in ("name", "mode", "axes", "path", "base")}
-               | {"cases": [{"id": c["id"], "label": c["label"]} for c in sweep["cases"]]})
-    t0, done, failed = time.perf_counter(), len(sweep["cases"]) - len(todo), 0
-    total = len(sweep["cases"])
+    with folder_lock(out):
+        check_folder(out)
+        if not set(FILES) <= (_listed(out) or set()):  # an unchanged folder stays byte for byte
+            write_manifest(out, FILES)
+        if not (out / "sweep.db").exists():
+            _create_store(out / "sweep.db")
+        _write_listing(out, sweep)
 
-    def progress():
+
+# ----------------------------------------------------------------------------- running cases
+def run_case(job: tuple[str, dict, str, str, dict | None]) -> tuple[str, dict | None, str | None, float]:
+    """One case, from plain data only (so any executor can ship it, and a
+    worker never reads the client's files): its key, canonical study (model
+    inlined), a label for its path, the mode and the parameter values. The
+    worker parses the study and builds its CasADi graph once, for all its
+    starts."""
+    from . import report, runner
+
+    key, config, label_path, mode, params = job
+    t0 = time.perf_counter()
+    try:
+        study = parse_study(config, label_path)
+        if mode == "evaluate":
+            outcome = runner.evaluate(study, dict(params))
+        else:
+            outcome = runner.optimise(study, workers=1)
+        return key, report.result_dict(outcome), None, time.perf_counter() - t0
+    except Exception as err:  # a failed case is recorded, the sweep goes on
+        return key, None, f"{type(err).__name__}: {err}", time.perf_counter() - t0
+
+
+class _Local:
+    """A process pool (fork), one case per worker process."""
+
+    def __init__(self, workers: int):
+        self.workers, self.pool = workers, None
+
+    def capacity(self) -> int:
+        return self.workers
+
+    def submit(self, job: tuple):
+        if self.pool is None:
+            self.pool = cf.ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+        return self.pool.submit(run_case, job)
+
+    def wait(self, pending, timeout: float) -> list:
+        done, _ = cf.wait(pending, timeout, return_when=cf.FIRST_COMPLETED)
+        out = []
+        for fut in done:
+            try:
+                out.append((fut, fut.result(), None))
+            except cf.process.BrokenProcessPool:
+                out.append((fut, None, "a worker process died while this case ran (killed, or out of memory)"))
+                self.close()
+        return out
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool = None
+
+
+class _Dask:
+    """A Dask distributed cluster: as many cases in flight as it has threads;
+    a case lost with a worker is rerun by Dask on another."""
+
+    def __init__(self, client):
+        self.client, self._threads, self._asked = client, 1, 0.0
+
+    def capacity(self) -> int:
+        if time.monotonic() - self._asked > 2.0:
+            self._threads = max(1, sum(self.client.nthreads().values()))
+            self._asked = time.monotonic()
+        return self._threads
+
+    def submit(self, job: tuple):
+        return self.client.submit(run_case, job, pure=False)
+
+    def wait(self, pending, timeout: float) -> list:
+        from distributed import wait
+
+        try:
+            done, _ = wait(list(pending), timeout=timeout, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            return []
+        out = []
+        for fut in done:
+            try:
+                out.append((fut, fut.result(), None))
+            except Exception as err:  # e.g. KilledWorker: the case took workers down with it
+                out.append((fut, None, f"{type(err).__name__}: {err}"))
+        return out
+
+    def close(self) -> None:
+        pass
+
+
+def connect_scheduler(address: str, timeout: float = CONNECT_S):
+    """A Dask client of the scheduler at ``address``, or a ConfigError (one
+    line) within ``timeout`` seconds; distributed's own log lines are kept
+    off stderr meanwhile."""
+    import logging
+
+    try:
+        from distributed import Client
+        from distributed.comm import get_address_host_port
+    except ImportError:
+        raise ConfigError("--executor", "", "dask needs the distributed package: pip install -e '.[dask]'") from None
+    try:  # a malformed address is refused before a Client exists (a failed one lingers until exit)
+        get_address_host_port(address)
+    except ValueError as err:
+        raise ConfigError("--scheduler", "", f"{address!r} is not a scheduler address ({err}); expected e.g. "
+                          "tcp://HOST:8786") from None
+    loggers = [logging.getLogger(n) for n in ("distributed", "tornado", "asyncio")]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        return Client(address, timeout=timeout, set_as_default=False)
+    except Exception as err:
+        why = " ".join(str(err).split())[:120] or type(err).__name__
+        raise ConfigError("--scheduler", "", f"cannot reach a Dask scheduler at {address!r} within {timeout:g} s "
+                          f"({why}); start one (dask scheduler) or give its address, e.g. tcp://HOST:8786") from None
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+
+
+class _Renewer(threading.Thread):
+    """Renews this process's leases every RENEW_S seconds, on its own connection."""
+
+    def __init__(self, path: Path):
+        super().__init__(daemon=True, name="dampopt-lease")
+        self.path, self.stop = path, threading.Event()
+
+    def run(self) -> None:
+        store = Store(self.path)
+        try:
+            while not self.stop.wait(RENEW_S):
+                try:
+                    store.renew()
+                except sqlite3.Error:
+                    pass  # busy past BUSY_S: the next round tries again
+        finally:
+            store.close()
+
+
+def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, scheduler: str | None = None,
+              client=None, retry: bool = True) -> dict:
+    """Compute the cases of ``sweep`` not yet ``done`` in out/sweep.db (and
+    the failed ones, when ``retry``) on the local pool of ``workers``
+    processes, or on the Dask cluster of ``client`` (or at ``scheduler``),
+    sharing the store with any other process working on the same folder.
+    Returns a summary: total (distinct cases), computed (by this process),
+    done, failed, the first error, and whether there was nothing to do."""
+    out = Path(out)
+    check_target(out)
+    own_client = client is None and scheduler is not None
+    if own_client:
+        client = connect_scheduler(scheduler)  # before anything is written
+    try:
+        _prepare(out, sweep)
+        return _compute(sweep, out, workers, quiet, _Dask(client) if client is not None else None, retry)
+    finally:
+        if own_client:
+            client.close()
+
+
+def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | None, retry: bool) -> dict:
+    cases: dict[str, dict] = {}
+    for c in sweep["cases"]:
+        cases.setdefault(c["key"], c)  # two cases of the same content are computed once
+    keys = list(cases)
+    total = len(keys)
+    store = Store(out / "sweep.db")
+    since = time.time()
+    at_start = store.statuses()
+    state = {k: at_start[k] for k in keys if at_start.get(k) == "done"
+             or (at_start.get(k) == "failed" and not retry)}  # settled: key -> done | failed
+    pending = [k for k in keys if k not in state]
+    summary = {"total": total, "cases": len(sweep["cases"]), "computed": 0, "nothing_to_compute": not pending}
+    t0, settled_at_start, shown, others = time.perf_counter(), len(state), [None], [0]
+
+    def progress(final: bool = False) -> None:
         if quiet:
             return
-        rate = (done - (total - len(todo))) / max(time.perf_counter() - t0, 1e-9)
-        left = total - done
-        eta = f"{left / rate:.0f} s" if rate > 0 else "?"
-        print(f"\r[{done}/{total}] cases, {failed} failed, ETA {eta}   ", end="", file=sys.stderr, flush=True)
+        failed = sum(1 for s in state.values() if s == "failed")
+        line = f"[{len(state)}/{total}] cases, {failed} failed"
+        rate = (len(state) - settled_at_start) / max(time.perf_counter() - t0, 1e-9)
+        if rate > 0 and len(state) < total:
+            line += f", ETA {(total - len(state)) / rate:.0f} s"
+        if others[0] and not in_flight and not final:
+            line += f", waiting for {others[0]} cases other processes are computing"
+        if line != shown[0]:
+            print(f"\r{line}   ", end="", file=sys.stderr, flush=True)
+            shown[0] = line
 
-    jobs = [(i, sweep["cases"][i]["config"], sweep["base"], sweep["mode"], sweep["params"]) for i in todo]
+    executor = dask or _Local(min(workers, max(len(pending), 1)))
+    renewer: _Renewer | None = None
+    in_flight: dict[Any, str] = {}
     try:
-        progress()
-        for case_id, result, error, seconds in (_dask(jobs, scheduler) if scheduler else _local(jobs, workers)):
-            store.put(case_id, sweep["cases"][case_id]["label"], result, error, seconds)
-            done += 1
-            failed += error is not None
+        if pending:
             progress()
+        while pending or in_flight:
+            room = executor.capacity() - len(in_flight)
+            if room > 0 and pending:
+                picked, settled = store.claim(pending, room, since, retry, cases)
+                state.update(settled)
+                pending = [k for k in pending if k not in settled and k not in picked]
+                others[0] = len(pending) if len(picked) < room else 0  # the rest: claimed by live others
+                for key in picked:
+                    c = cases[key]
+                    in_flight[executor.submit((key, c["config"], sweep["base"], sweep["mode"], c["params"]))] = key
+                if picked and renewer is None:  # after the pool forked its workers
+                    renewer = _Renewer(out / "sweep.db")
+                    renewer.start()
+            if not in_flight:
+                if not pending:
+                    break
+                progress()
+                time.sleep(POLL_S)  # the rest are others' to compute: wait for them
+                continue
+            for fut, outcome, died in executor.wait(in_flight, POLL_S):
+                key = in_flight.pop(fut)
+                _, result, error, seconds = outcome if outcome else (key, None, died, float("nan"))
+                store.finish(key, result, error, seconds)
+                state[key] = "failed" if error is not None else "done"
+                summary["computed"] += 1
+            progress()
+    except BaseException:
+        store.release()  # an interrupted process's cases are free for the next one at once
+        raise
     finally:
-        if not quiet:
+        if renewer is not None:
+            renewer.stop.set()
+        executor.close()
+        if not quiet and not summary["nothing_to_compute"]:
+            progress(final=True)
             print(file=sys.stderr)
-    return store.rows()
+        rows = {k: (status, error) for k, status, error in store.db.execute("SELECT key, status, error FROM cases")}
+        store.close()
+    failed = [rows[k][1] for k in keys if rows.get(k, ("",))[0] == "failed"]
+    summary.update(done=sum(1 for k in keys if rows.get(k, ("",))[0] == "done"), failed=len(failed),
+                   first_error=failed[0] if failed else None)
+    return summary
 
 
 def _pareto_plot(path: Path, cost: np.ndarray, gain: np.ndarray, xlabel: str, ylabel: str, title: str, plt) -> None:
@@ -246,22 +781,57 @@ def _pareto_plot(path: Path, cost: np.ndarray, gain: np.ndarray, xlabel: str, yl
     plt.close(fig)
 
 
-def write_report(folder: Path) -> Path:
-    """report.md with the case table, an improvement surface (two axes) and a
-    Pareto front of improvement against harshness, from sweep.db."""
+def write_report(folder: Path, if_changed: bool = False) -> Path:
+    """report.md with the case table of the CURRENT sweep (the cases sweep.json
+    lists, looked up by key), an improvement surface (two axes) and a Pareto
+    front of improvement against harshness. Stored cases no longer in the
+    sweep are counted, not shown. With ``if_changed``, a report.md already
+    rendered from the same listing and rows is left as it is (a rerun that
+    computed nothing changes no file). StoreError on a broken folder,
+    before anything is written."""
+    folder = Path(folder)
+    check_report_folder(folder)
+    with folder_lock(folder):
+        check_report_folder(folder)
+        meta = _read_listing(folder)
+        store = Store(folder / "sweep.db", readonly=True)
+        try:
+            stored = store.rows()
+        finally:
+            store.close()
+        keys = {c["key"] for c in meta["cases"]}
+        others = sum(1 for k in stored if k not in keys)
+        digest = hashlib.sha256(json.dumps(
+            [meta, others, sorted((k, r["status"], r["finished_at"], r["computed"]) for k, r in stored.items()
+                                  if k in keys)], sort_keys=True, default=str).encode()).hexdigest()[:16]
+        stamp = f"<!-- dampopt report of store state {digest} -->"
+        report = folder / "report.md"
+        if if_changed and report.is_file() and stamp in report.read_text(errors="replace"):
+            return report
+        return _render(folder, meta, stored, others, stamp)
+
+
+def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stamp: str) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    meta = json.loads((folder / "sweep.json").read_text())
-    rows = Store(folder / "sweep.db").rows()
+    rows = []
+    for c in meta["cases"]:
+        row = stored.get(c["key"]) or {"status": None, "result": None, "error": None, "seconds": None}
+        rows.append({"id": c["id"], "label": c["label"], "status": row["status"], "error": row["error"],
+                     "result": row["result"] if row["status"] == "done" else None, "seconds": row["seconds"]})
     axes = meta["axes"]
     ok = [r for r in rows if r["result"]]
     metric = ok[0]["result"]["objective"]["metric"] if ok else "relative_position"
+    finished = sum(1 for r in rows if r["status"] in ("done", "failed"))
+    failed = sum(1 for r in rows if r["status"] == "failed")
+    note = (f" {others} stored case{'s are' if others != 1 else ' is'} not in this sweep (edited axes); kept in "
+            "`sweep.db`." if others else "")
     lines = [f"# Sweep {meta['name']} ({meta['mode']})", "",
-             f"Base study `{meta['base']}`, sweep file `{meta['path']}`; {len(rows)} of {len(meta['cases'])} cases "
-             f"finished, {sum(1 for r in rows if r['error'])} failed. Regenerate with `dampopt report {folder}`.", "",
+             f"Base study `{meta['base']}`, sweep file `{meta['path']}`; {finished} of {len(meta['cases'])} cases "
+             f"finished, {failed} failed.{note} Regenerate with `dampopt report {folder}`.", "",
              "| case | " + " | ".join(axes) + f" | {metric.replace('_', ' ')} improvement (%) | harshness | "
              "travel max | passive | fair | verified | s |", "|---" * (len(axes) + 8) + "|"]
     for r in rows:
@@ -273,8 +843,11 @@ def write_report(folder: Path) -> Path:
             cells += [f"{res['improvement_pct'][metric]:.2f}", f"{res['harshness']['value']:.3f}",
                       "–" if tr is None else f"{tr:.3f}", "yes" if res["passive"]["passive"] else "no",
                       "yes" if res.get("fair") else "**no**", _verified(res), f"{r['seconds']:.1f}"]
+        elif r["status"] == "failed":
+            why = " ".join(str(r["error"]).split()).replace("|", "\\|")
+            cells += [f"failed: {why}", "", "", "", "", "", f"{r['seconds']:.1f}"]
         else:
-            cells += [f"failed: {r['error']}", "", "", "", "", "", f"{r['seconds']:.1f}"]
+            cells += ["being computed" if r["status"] == "claimed" else "not computed yet", "", "", "", "", "", ""]
         lines.append("| " + " | ".join(cells) + " |")
     figures = []
     numeric = [a for a in axes if all(isinstance(r["label"][a], (int, float)) for r in ok)]
@@ -311,7 +884,7 @@ def write_report(folder: Path) -> Path:
             _pareto_plot(folder / f"pareto_{stem}.png", cost, imp, xlabel, ylabel,
                          f"{meta['name']}: improvement against {xlabel.split(' (')[0].split(' max')[0]}", plt)
             figures.append((f"Pareto front: improvement against {stem}", f"pareto_{stem}.png"))
-    lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures]
+    lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures] + [stamp]
     (folder / "report.md").write_text("\n".join(lines) + "\n")
     write_manifest(folder, ["report.md"] + [png for _, png in figures])
     return folder / "report.md"
