@@ -1,5 +1,9 @@
-"""Sweeps: cases from axes, validated up front; a sweep killed with SIGKILL
-part-way resumes to the same final table; dampopt report renders it."""
+"""Sweeps: cases from axes, validated up front; a store keyed by each case's
+content: a sweep killed with SIGKILL part-way resumes to the same final
+table, edited axes recompute only the new cases and never show old ones,
+failed cases are retried (or kept with --no-retry), two processes on one
+folder compute every case once, an old or broken store is refused;
+dampopt report renders the current sweep."""
 
 import json
 import os
@@ -8,8 +12,14 @@ import sqlite3
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
+
+from dampopt import cli, output, sweep as sweep_mod
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 
 SWEEP = """
 sweep: tiny
@@ -23,14 +33,44 @@ axes:
 
 
 def dampopt(*args, cwd, **kw):
-    return subprocess.Popen([sys.executable, "-m", "dampopt", *map(str, args)], cwd=cwd,
+    return subprocess.Popen([sys.executable, "-m", "dampopt", *map(str, args)], cwd=cwd, env=ENV,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
-def table(folder):
+def rows(folder):
+    """The store's rows by key (done or not), results parsed."""
     with sqlite3.connect(folder / "sweep.db") as db:
-        rows = db.execute("SELECT id, label, result FROM cases ORDER BY id").fetchall()
-    return [(i, lab, json.loads(res)["improvement_pct"], json.loads(res)["parameters"]) for i, lab, res in rows]
+        db.row_factory = sqlite3.Row
+        out = {r["key"]: dict(r) for r in db.execute("SELECT * FROM cases")}
+    for r in out.values():
+        r["result"] = json.loads(r["result"]) if r["result"] else None
+        r["label"] = json.loads(r["label"])
+    return out
+
+
+def table(folder):
+    """What a finished case is: its label, improvements and parameters, by key."""
+    return {k: (r["label"], r["result"]["improvement_pct"], r["result"]["parameters"])
+            for k, r in rows(folder).items() if r["status"] == "done"}
+
+
+def tree(folder):
+    return {p.relative_to(folder).as_posix(): p.read_bytes() if p.is_file() else None
+            for p in sorted(folder.rglob("*"))}
+
+
+def evaluate_sweep(folder, m2, name="ev", extra=""):
+    """A fast evaluate-mode sweep (about a second a case) over fixed.m2."""
+    f = folder / f"{name}.yaml"
+    f.write_text(f"sweep: {name}\nbase: {ROOT / 'configs/modelA.yaml'}\nmode: evaluate\nparams: thesis\n{extra}"
+                 f"axes:\n  - {{key: fixed.m2, values: {list(m2)}}}\n")
+    return f
+
+
+def sweep_cli(capsys, *argv):
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
 
 
 def test_sigkill_then_resume_gives_the_same_table(root, tmp_path):
@@ -45,7 +85,7 @@ def test_sigkill_then_resume_gives_the_same_table(root, tmp_path):
         if db.exists():
             with sqlite3.connect(db) as c:
                 try:
-                    n = c.execute("SELECT COUNT(*) FROM cases").fetchone()[0]
+                    n = c.execute("SELECT COUNT(*) FROM cases WHERE status = 'done'").fetchone()[0]
                 except sqlite3.OperationalError:
                     n = 0
             if n >= 1:
@@ -55,14 +95,247 @@ def test_sigkill_then_resume_gives_the_same_table(root, tmp_path):
     p.wait()
     partial = table(tmp_path / "k")
     assert 1 <= len(partial) < 4
+    claimed = [r for r in rows(tmp_path / "k").values() if r["status"] == "claimed"]
+    assert all(r["pid"] == p.pid for r in claimed)  # the killed process's claim is left behind ...
+    t0 = time.perf_counter()
     r = dampopt("sweep", f, "--out", tmp_path / "k", "--workers", "2", "--quiet", cwd=tmp_path)
-    assert r.wait(timeout=300) == 0, r.stderr.read()
-    assert table(tmp_path / "k") == table(tmp_path / "ref")
-    assert partial == table(tmp_path / "k")[:len(partial)] or all(row in table(tmp_path / "k") for row in partial)
-    rep = subprocess.run([sys.executable, "-m", "dampopt", "report", tmp_path / "k"], capture_output=True, text=True)
-    assert rep.returncode == 0
+    out, err = r.communicate(timeout=300)
+    assert r.returncode == 0, err
+    assert time.perf_counter() - t0 < sweep_mod.LEASE_S  # ... and taken back at once: its owner is dead
+    final = table(tmp_path / "k")
+    assert final == table(tmp_path / "ref") and len(final) == 4
+    assert all(final[k] == v for k, v in partial.items())  # finished cases were not recomputed ...
+    assert f"({4 - len(partial)} computed now, 0 failed)" in out
+    assert all(rows(tmp_path / "k")[k]["computed"] == 1 for k in partial)  # ... nor recorded twice
+    rep = subprocess.run([sys.executable, "-m", "dampopt", "report", tmp_path / "k"], capture_output=True, text=True,
+                         env=ENV)
+    assert rep.returncode == 0, rep.stderr
     text = (tmp_path / "k" / "report.md").read_text()
-    assert "| 3 |" in text and (tmp_path / "k" / "surface.png").exists() and (tmp_path / "k" / "pareto_harshness.png").exists()
+    assert "| 3 |" in text and "4 of 4 cases finished, 0 failed" in text
+    assert (tmp_path / "k" / "surface.png").exists() and (tmp_path / "k" / "pareto_harshness.png").exists()
+
+
+def test_case_key_is_content_not_name_or_file(tmp_path, monkeypatch):
+    """The key ignores the per-case name, where the model file lives and its
+    comments; it follows the model's content, the mode, the parameter values
+    and the results version."""
+    from dampopt.study import canonical_study, read_yaml_file
+
+    base = read_yaml_file(ROOT / "configs/modelA_declared.yaml")
+    text = (ROOT / "configs/models/modelA.yaml").read_text()
+    for d, model in (("a", text), ("b", "# another comment\n" + text), ("c", text.replace(
+            "title: Model A (declared in YAML)", "title: Model A (edited)"))):
+        (tmp_path / d / "models").mkdir(parents=True)
+        (tmp_path / d / "models" / "modelA.yaml").write_text(model)
+
+    def key(d, mode="evaluate", params=None, **override):
+        return sweep_mod.case_key(canonical_study({**base, **override}, tmp_path / d / "s.yaml"), mode,
+                                  {"AL": 0.0015} if params is None and mode == "evaluate" else params)
+
+    assert key("a") == key("b", study="sweep_3") == key("a", study="other")
+    assert key("c") != key("a")
+    assert key("a", params={"AL": 0.0016}) != key("a")
+    assert key("a", "optimise") != key("a")
+    assert key("a", fixed={"m2": 30.0}) != key("a") and key("a", fixed={"m2": 30}) == key("a", fixed={"m2": 30.0})
+    before = key("a")
+    monkeypatch.setattr(sweep_mod, "RESULTS_VERSION", sweep_mod.RESULTS_VERSION + ".1")
+    assert key("a") != before
+
+
+def test_edited_axes_resume_by_key_and_never_show_old_values(tmp_path, capsys):
+    out = tmp_path / "out"
+    code, so, _ = sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [24.0, 30.0]), "--out", out, "--workers", "1",
+                            "--quiet")
+    assert code == 0 and "(2 computed now, 0 failed)" in so
+    first = table(out)
+    # new values, one old one, in another order: only 36 is computed; 24 stays in the store, unseen
+    code, so, _ = sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [36.0, 30.0]), "--out", out, "--workers", "1",
+                            "--quiet")
+    assert code == 0 and "(1 computed now, 0 failed)" in so, so
+    stored = rows(out)
+    assert sorted(r["label"]["fixed.m2"] for r in stored.values()) == [24.0, 30.0, 36.0]
+    assert all(r["attempts"] == 1 and r["computed"] == 1 for r in stored.values())
+    kept = next(k for k, v in first.items() if v[0]["fixed.m2"] == 30.0)
+    assert table(out)[kept] == first[kept]
+    listing = json.loads((out / "sweep.json").read_text())
+    assert [c["label"]["fixed.m2"] for c in listing["cases"]] == [36.0, 30.0]
+    assert listing["cases"][1]["key"] == kept
+    text = (out / "report.md").read_text()
+    assert "2 of 2 cases finished, 0 failed. 1 stored case is not in this sweep (edited axes); kept in " \
+           "`sweep.db`." in text
+    table_lines = [line for line in text.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert [line.split(" | ")[1] for line in table_lines] == ["36", "30"]  # 24 is not shown
+    # back to the first axis: nothing to compute, the report follows
+    code, so, err = sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [24.0, 30.0]), "--out", out)
+    assert code == 0 and "all 2 cases already in the store; nothing to compute" in so and "ETA" not in err
+    assert "| 0 | 24 |" in (out / "report.md").read_text() and "36" not in (out / "report.md").read_text()
+
+
+def test_rerun_of_a_finished_sweep_changes_nothing(tmp_path):
+    f = evaluate_sweep(tmp_path, [24.0, 36.0])
+    first = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", "out", "--workers", "2"],
+                           cwd=tmp_path, env=ENV, capture_output=True, text=True)
+    assert first.returncode == 0, first.stderr
+    assert "ETA" in first.stderr and "[2/2] cases, 0 failed" in first.stderr
+    before = tree(tmp_path / "out")
+    again = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", "out"], cwd=tmp_path, env=ENV,
+                           capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.startswith("ev: all 2 cases already in the store; nothing to compute")
+    assert again.stderr == ""  # no progress line, no "ETA ?"
+    assert tree(tmp_path / "out") == before  # byte for byte: store, listing, report, manifest
+
+
+@pytest.fixture
+def failing_m2(monkeypatch):
+    """runner.evaluate raises for the cases whose m2 is in the returned set
+    (the pool forks, so its workers see the patch)."""
+    from dampopt import runner
+
+    bad: set[float] = set()
+    real = runner.evaluate
+
+    def evaluate(study, values):
+        if study.values["m2"] in bad:
+            raise RuntimeError(f"made to fail at m2 = {study.values['m2']}")
+        return real(study, values)
+
+    monkeypatch.setattr(runner, "evaluate", evaluate)
+    return bad
+
+
+def test_failed_cases_are_retried_unless_no_retry(tmp_path, capsys, failing_m2):
+    out = tmp_path / "out"
+    f = evaluate_sweep(tmp_path, [24.0, 30.0])
+    failing_m2.add(30.0)
+    code, so, err = sweep_cli(capsys, "sweep", f, "--out", out, "--workers", "2", "--quiet")
+    assert code == 0 and "(2 computed now, 1 failed)" in so, (so, err)  # a partial failure exits 0, says so
+    bad = next(r for r in rows(out).values() if r["label"]["fixed.m2"] == 30.0)
+    assert bad["status"] == "failed" and "made to fail at m2 = 30" in bad["error"]
+    assert "failed: RuntimeError: made to fail at m2 = 30" in (out / "report.md").read_text()
+    failing_m2.clear()
+    code, so, _ = sweep_cli(capsys, "sweep", f, "--out", out, "--no-retry", "--quiet")
+    assert code == 0, so
+    assert "all 2 cases already in the store (1 failed, kept: --no-retry); nothing to compute" in so
+    assert rows(out)[bad["key"]]["status"] == "failed" and rows(out)[bad["key"]]["attempts"] == 1
+    code, so, _ = sweep_cli(capsys, "sweep", f, "--out", out, "--quiet")
+    assert code == 0 and "(1 computed now, 0 failed)" in so, so
+    again = rows(out)[bad["key"]]
+    assert again["status"] == "done" and again["error"] is None and again["attempts"] == 2
+    assert all(r["status"] == "done" for r in rows(out).values())
+    assert "2 of 2 cases finished, 0 failed" in (out / "report.md").read_text()
+
+
+def test_a_sweep_whose_every_case_fails_exits_1(tmp_path, capsys, failing_m2):
+    failing_m2.update({24.0, 30.0})
+    out = tmp_path / "out"
+    code, so, err = sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [24.0, 30.0]), "--out", out, "--quiet")
+    assert code == 1 and so == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dampopt: ev: all 2 cases failed (first: RuntimeError: made "
+                                                   "to fail at m2 = "), err
+    assert "0 of 2" not in (out / "report.md").read_text() and "2 failed" in (out / "report.md").read_text()
+
+
+def test_two_processes_on_one_folder_compute_every_case_once(tmp_path):
+    """Two real dampopt sweep processes started together on one (absent)
+    folder: every case done, each claimed and computed exactly once, both
+    exit 0, and the last report is the whole sweep."""
+    m2 = [22.0 + 2 * i for i in range(8)]
+    f = evaluate_sweep(tmp_path, m2)
+    procs = [dampopt("sweep", f, "--out", "shared", "--workers", "1", "--quiet", cwd=tmp_path) for _ in range(2)]
+    outs = [p.communicate(timeout=240) for p in procs]
+    for p, (so, err) in zip(procs, outs):
+        assert p.returncode == 0, err
+    stored = rows(tmp_path / "shared")
+    assert len(stored) == 8 and all(r["status"] == "done" for r in stored.values())
+    assert all(r["attempts"] == 1 and r["computed"] == 1 for r in stored.values()), \
+        [(r["attempts"], r["computed"]) for r in stored.values()]
+    by = {p.pid: sum(1 for r in stored.values() if r["pid"] == p.pid) for p in procs}
+    assert sum(by.values()) == 8, by
+    now = [int(so.split("(")[1].split(" computed now")[0]) if "computed now" in so else 0 for so, _ in outs]
+    assert sorted(now) == sorted(by.values()), (now, by)
+    print(f"two processes divided 8 cases as {sorted(by.values())}")
+    assert "8 of 8 cases finished, 0 failed" in (tmp_path / "shared" / "report.md").read_text()
+
+
+def test_claims_of_dead_or_stale_owners_are_taken_back(tmp_path):
+    """Store.claim takes a case whose owner is a dead process on this host, or
+    whose lease expired long ago (any host); not one a live process (here, or
+    elsewhere with a fresh lease) holds; a case that failed before this run
+    began is retried, one that failed during it (by a peer) is not."""
+    out = tmp_path / "out"
+    out.mkdir()
+    sweep_mod._create_store(out / "sweep.db")
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    now = time.time()
+    owners = {"dead here": (sweep_mod.HOST, dead.pid, now + 50, None, "claimed"),
+              "live here, lease over": (sweep_mod.HOST, live.pid, now - 100, None, "claimed"),
+              "elsewhere, lease fresh": ("elsewhere", 1, now + 50, None, "claimed"),
+              "elsewhere, lease over a while": ("elsewhere", 1, now - 100, None, "claimed"),
+              "elsewhere, lease over long ago": ("elsewhere", 1, now - sweep_mod.STALE_S - 1, None, "claimed"),
+              "failed before": ("elsewhere", 1, None, now - 10, "failed"),
+              "failed during": ("elsewhere", 1, None, now + 5, "failed"),
+              "done": ("elsewhere", 1, None, now - 10, "done")}
+    try:
+        store = sweep_mod.Store(out / "sweep.db")
+        for key, (host, pid, lease, finished, status) in owners.items():
+            store.db.execute("INSERT INTO cases (key, label, config, status, host, pid, lease_until, attempts, "
+                             "finished_at) VALUES (?, '{}', '{}', ?, ?, ?, ?, 1, ?)",
+                             (key, status, host, pid, lease, finished))
+        cases = {k: {"label": {}, "config": {}} for k in owners}
+        picked, settled = store.claim(list(owners), 100, now, True, cases)
+        assert picked == ["dead here", "elsewhere, lease over long ago", "failed before"]
+        assert settled == {"failed during": "failed", "done": "done"}
+        assert {k: r["attempts"] for k, r in store.rows(picked).items()} == {k: 2 for k in picked}
+        assert all(r["pid"] == os.getpid() and r["status"] == "claimed" for r in store.rows(picked).values())
+        # no retry: a failed case is settled however old; a second claim finds nothing new
+        picked2, settled2 = store.claim(["failed before", "failed during", "live here, lease over"], 100, now,
+                                        False, cases)
+        assert picked2 == [] and settled2 == {"failed during": "failed"}
+        store.release()
+        picked3, _ = sweep_mod.Store(out / "sweep.db").claim(["dead here"], 1, now, True, cases)
+        assert picked3 == ["dead here"]  # released (lease 0): free at once, even though its owner lives
+        store.close()
+    finally:
+        live.kill()
+        live.wait()
+
+
+def test_old_format_store_is_refused_in_one_line(tmp_path, capsys):
+    """A store of the dampopt before keys (cases by number, no meta table) is
+    refused by sweep and report alike, and left as it was."""
+    out = tmp_path / "old"
+    out.mkdir()
+    with sqlite3.connect(out / "sweep.db") as db:
+        db.execute("CREATE TABLE cases (id INTEGER PRIMARY KEY, label TEXT, result TEXT, error TEXT, seconds REAL)")
+        db.execute("INSERT INTO cases VALUES (0, '{\"fixed.m2\": 24.0}', '{}', NULL, 1.0)")
+    (out / "sweep.json").write_text(json.dumps({"name": "ev", "cases": [{"id": 0, "label": {"fixed.m2": 24.0}}]}))
+    (out / "report.md").write_text("# old\n")
+    output.write_manifest(out)
+    before = tree(out)
+    for argv in (["sweep", evaluate_sweep(tmp_path, [24.0]), "--out", out], ["report", out]):
+        code, so, err = sweep_cli(capsys, *argv)
+        assert code == 2 and so == ""
+        assert err == (f"dampopt: {out}: sweep.db was written by an older dampopt (cases keyed by number); "
+                       "move it away or delete it, then rerun to recompute\n")
+    assert tree(out) == before
+
+
+def test_report_refuses_a_listing_that_is_missing_or_not_json(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [24.0]), "--out", out, "--quiet")[0] == 0
+    for broken, needle in ((lambda p: p.unlink(), "sweep.json is missing"),
+                           (lambda p: p.write_text("{not json"), "sweep.json is not JSON")):
+        broken(out / "sweep.json")
+        before = tree(out)
+        code, so, err = sweep_cli(capsys, "report", out)
+        assert code == 2 and so == "" and len(err.strip().splitlines()) == 1 and needle in err, err
+        assert tree(out) == before
+    code, so, err = sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [24.0]), "--out", out)
+    assert code == 2 and "sweep.json is not JSON" in err
 
 
 @pytest.mark.parametrize("change,key,message", [
@@ -74,13 +347,14 @@ def test_sigkill_then_resume_gives_the_same_table(root, tmp_path):
     (lambda s: s.replace("values: [2, 3]", "grid: {{from: 0, to: 3, scale: log}}"), "axes[1].grid.scale",
      "log needs from and to > 0"),
     (lambda s: s.replace("base: {base}", "base: broken.yaml"), "broken.yaml", "malformed YAML"),
+    (lambda s: s.replace("mode: optimise", "mode: evaluate\nparams: nowhere.json"), "params", "nowhere.json"),
 ])
 def test_bad_sweep_file(root, tmp_path, change, key, message):
     f = tmp_path / "bad.yaml"
     (tmp_path / "broken.yaml").write_text("tuned: [unclosed\n")
     f.write_text(change(SWEEP).format(base=root / "configs/modelA.yaml"))
     r = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", tmp_path / "o"], cwd=tmp_path,
-                       capture_output=True, text=True)
+                       capture_output=True, text=True, env=ENV)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0] and message in lines[0] and "Traceback" not in r.stderr, r.stderr
@@ -102,7 +376,8 @@ def test_dask_executor_matches_local(root, tmp_path):
                     cluster.scheduler_address, "--quiet", cwd=tmp_path)
         assert r.wait(timeout=300) == 0, r.stderr.read()
     a, b = table(tmp_path / "local"), table(tmp_path / "dask")
-    assert [row[:2] for row in a] == [row[:2] for row in b]
-    for (_, _, ia, _), (_, _, ib, _) in zip(a, b):
-        for m in ia:
-            assert ib[m] == pytest.approx(ia[m], rel=1e-8, abs=1e-10)
+    assert sorted(a) == sorted(b) and len(a) == 4
+    for k in a:
+        assert a[k][0] == b[k][0]
+        for m in a[k][1]:
+            assert b[k][1][m] == pytest.approx(a[k][1][m], rel=1e-8, abs=1e-10)
