@@ -634,7 +634,7 @@ def connect_scheduler(address: str, timeout: float = CONNECT_S):
     for lg in loggers:
         lg.setLevel(logging.CRITICAL + 1)
     try:
-        return Client(address, timeout=timeout, set_as_default=False)
+        return Client(address, timeout=timeout)
     except Exception as err:
         why = " ".join(str(err).split())[:120] or type(err).__name__
         raise ConfigError("--scheduler", "", f"cannot reach a Dask scheduler at {address!r} within {timeout:g} s "

@@ -1,0 +1,153 @@
+"""Dask without a shared filesystem: a real scheduler and two worker
+processes on 127.0.0.1, started here with their working folder elsewhere
+than the sweep's, so a relative path that leaked to a worker would not
+resolve. A sweep whose model file is given by a relative path runs on them;
+a worker killed mid-sweep costs nothing (Dask reruns its case on the other,
+the store records each case once); a scheduler that cannot be reached is one
+line and exit 2 before anything is written. Evaluate mode, a few cases."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+
+pytest.importorskip("distributed")
+
+
+def wait_for(predicate, timeout: float, what: str):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """A scheduler and two single-threaded workers (no nanny, so killing the
+    worker's process kills the worker), each in a folder of its own."""
+    from distributed import Client
+
+    home = tmp_path_factory.mktemp("cluster")
+    info = home / "scheduler.json"
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                               "--port", "0", "--no-dashboard", "--scheduler-file", str(info)],
+                              cwd=home, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        wait_for(lambda: info.exists() and info.stat().st_size > 0 and json.loads(info.read_text()), 60,
+                 "the scheduler")
+        address = json.loads(info.read_text())["address"]
+        workers = {}
+        for name in ("victim", "survivor"):
+            (home / name).mkdir()
+            workers[name] = subprocess.Popen(
+                [sys.executable, "-m", "distributed.cli.dask_worker", address, "--name", name, "--nthreads", "1",
+                 "--nworkers", "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"],
+                cwd=home / name, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            procs.append(workers[name])
+        client = Client(address, timeout=30)
+        client.wait_for_workers(2, timeout=60)
+        yield {"address": address, "client": client, "workers": workers, "home": home}
+        client.close()
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+
+
+def evaluate_sweep(folder: Path, m2: list[float], base: str) -> Path:
+    f = folder / "sweeps" / "s.yaml"
+    f.parent.mkdir(parents=True, exist_ok=True)
+    f.write_text(f"sweep: s\nbase: {base}\nmode: evaluate\nparams: thesis\n"
+                 f"axes:\n  - {{key: fixed.m2, values: {m2}}}\n")
+    return f
+
+
+def stored(folder: Path) -> dict:
+    with sqlite3.connect(folder / "sweep.db") as db:
+        db.row_factory = sqlite3.Row
+        return {r["key"]: dict(r) for r in db.execute("SELECT * FROM cases")}
+
+
+def test_unreachable_or_malformed_scheduler_refused_before_anything_is_written(tmp_path):
+    f = evaluate_sweep(tmp_path, [24.0, 30.0], str(ROOT / "configs/modelA.yaml"))
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    for address in ("nonsense", "tcp://127.0.0.1:1"):
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", "out", "--executor", "dask",
+                            "--scheduler", address], cwd=tmp_path, env=ENV, capture_output=True, text=True,
+                           timeout=60)
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and len(lines) == 1 and r.stdout == "", r.stderr
+        assert lines[0].startswith("dampopt: --scheduler: ") and address in lines[0]
+        assert time.perf_counter() - t0 < 30
+        assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # no out, no sweep.db
+
+
+def test_relative_model_file_runs_on_workers_that_cannot_see_it(cluster, tmp_path):
+    """The base config names its model by a path relative to itself; the
+    client inlines it, the workers (whose folders hold no such file) run
+    every case, with the numbers of a local evaluation."""
+    (tmp_path / "models").mkdir()
+    shutil.copy(ROOT / "configs/models/modelA.yaml", tmp_path / "models" / "modelA.yaml")
+    shutil.copy(ROOT / "configs/modelA_declared.yaml", tmp_path / "study.yaml")
+    evaluate_sweep(tmp_path, [24.0, 30.0, 36.0], "../study.yaml")
+    r = subprocess.run([sys.executable, "-m", "dampopt", "sweep", "sweeps/s.yaml", "--out", "out", "--scheduler",
+                        cluster["address"], "--quiet"], cwd=tmp_path, env=ENV, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "3 cases in out/ (3 computed now, 0 failed)" in r.stdout
+    rows = stored(tmp_path / "out")
+    assert len(rows) == 3 and all(row["status"] == "done" and row["attempts"] == 1 for row in rows.values())
+    for name in ("victim", "survivor"):  # the workers' folders hold no model file, relative or not
+        assert not list((cluster["home"] / name).rglob("*.yaml"))
+    from dampopt import report, runner
+    from dampopt.study import parse_study
+    from dampopt.tuned_values import load_params
+
+    row = next(iter(rows.values()))
+    study = parse_study(json.loads(row["config"]), "local")
+    local = report.result_dict(runner.evaluate(study, load_params("thesis", study)))
+    remote = json.loads(row["result"])
+    assert remote["model"] == "modelA_declared"
+    for m, v in local["improvement_pct"].items():
+        assert remote["improvement_pct"][m] == pytest.approx(v, rel=1e-9)
+
+
+def test_a_worker_killed_mid_sweep_costs_nothing(cluster, tmp_path):
+    client, victim = cluster["client"], cluster["workers"]["victim"]
+    f = evaluate_sweep(tmp_path, [22.0, 25.0, 28.0, 31.0, 34.0, 37.0], str(ROOT / "configs/modelA.yaml"))
+    p = subprocess.Popen([sys.executable, "-m", "dampopt", "sweep", f, "--out", tmp_path / "out", "--scheduler",
+                          cluster["address"], "--quiet"], cwd=tmp_path, env=ENV, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+
+    def victim_busy():
+        info = client.scheduler_info()["workers"]
+        addr = next((a for a, w in info.items() if w["name"] == "victim"), None)
+        return addr is not None and client.processing(workers=[addr]).get(addr)
+
+    wait_for(victim_busy, 60, "a case on the victim worker")
+    victim.send_signal(signal.SIGKILL)  # mid-case: the scheduler hands it to the survivor
+    victim.wait()
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 0, err
+    assert "6 cases in" in out and "(6 computed now, 0 failed)" in out, out
+    rows = stored(tmp_path / "out")
+    assert len(rows) == 6
+    assert all(r["status"] == "done" and r["attempts"] == 1 and r["computed"] == 1 for r in rows.values()), \
+        [(r["status"], r["attempts"], r["computed"]) for r in rows.values()]
+    assert [w["name"] for w in client.scheduler_info()["workers"].values()] == ["survivor"]
