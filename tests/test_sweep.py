@@ -259,6 +259,31 @@ def test_two_processes_on_one_folder_compute_every_case_once(tmp_path):
     assert "8 of 8 cases finished, 0 failed" in (tmp_path / "shared" / "report.md").read_text()
 
 
+def test_the_owner_renews_its_leases_while_cases_run(tmp_path, capsys, monkeypatch):
+    """With a lease of 0.5 s renewed every 0.1 s, a case that runs 1.5 s
+    still holds a live lease at its end (the worker itself checks)."""
+    from dampopt import runner
+
+    monkeypatch.setattr(sweep_mod, "LEASE_S", 0.5)
+    monkeypatch.setattr(sweep_mod, "RENEW_S", 0.1)
+    out = tmp_path / "out"
+    real = runner.evaluate
+
+    def slow(study, values):
+        t0 = time.time()
+        time.sleep(1.5)
+        with sqlite3.connect(out / "sweep.db") as db:
+            leases = [r[0] for r in db.execute("SELECT lease_until FROM cases WHERE status = 'claimed'")]
+        if not leases or min(leases) < time.time() or min(leases) < t0 + 1.0:
+            raise RuntimeError(f"lease not renewed: {leases} at {time.time()}")
+        return real(study, values)
+
+    monkeypatch.setattr(runner, "evaluate", slow)
+    code, so, err = sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [24.0, 30.0]), "--out", out, "--workers",
+                              "2", "--quiet")
+    assert code == 0 and "(2 computed now, 0 failed)" in so, (so, err, [r["error"] for r in rows(out).values()])
+
+
 def test_claims_of_dead_or_stale_owners_are_taken_back(tmp_path):
     """Store.claim takes a case whose owner is a dead process on this host, or
     whose lease expired long ago (any host); not one a live process (here, or

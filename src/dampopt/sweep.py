@@ -313,6 +313,10 @@ def _create_store(db: Path) -> None:
         os.link(new, db)
     except FileExistsError:
         pass  # another process made it first: theirs is the store
+    except OSError:  # no hard links here: a rename, safe under the folder lock
+        if not db.exists():
+            new.replace(db)
+            return
     new.unlink()
 
 
@@ -451,7 +455,7 @@ def check_folder(out: Path) -> None:
         return
     db, listing = out / "sweep.db", out / "sweep.json"
     if not db.exists():
-        if listing.exists() or "sweep.db" in (_listed(out) or ()) and "report.md" in names:
+        if listing.exists():
             raise StoreError(out, f"sweep.db is missing (sweep.json lists cases whose store is gone); {_MOVE_AWAY}")
         raise StoreError(out, "holds no sweep.db: a dampopt folder, but not a sweep's; choose another --out")
     inspect_store(db, out)
