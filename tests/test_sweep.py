@@ -67,6 +67,18 @@ def evaluate_sweep(folder, m2, name="ev", extra=""):
     return f
 
 
+def children(pid):
+    """The pids of ``pid``'s child processes (Linux /proc; none elsewhere)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(stat.parent.name))
+        except (OSError, ValueError, IndexError):
+            pass
+    return out
+
+
 def sweep_cli(capsys, *argv):
     code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
@@ -91,8 +103,14 @@ def test_sigkill_then_resume_gives_the_same_table(root, tmp_path):
             if n >= 1:
                 break
         time.sleep(0.05)
+    workers = children(p.pid)
+    assert workers or not sys.platform.startswith("linux")  # its pool is running a case
     os.kill(p.pid, signal.SIGKILL)
     p.wait()
+    deadline = time.time() + 15  # its pool workers notice and end, rather than wait on its queue forever
+    while any(Path(f"/proc/{w}").exists() for w in workers) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not [w for w in workers if Path(f"/proc/{w}").exists()], "orphaned pool workers left running"
     partial = table(tmp_path / "k")
     assert 1 <= len(partial) < 4
     claimed = [r for r in rows(tmp_path / "k").values() if r["status"] == "claimed"]

@@ -551,6 +551,17 @@ def run_case(job: tuple[str, dict, str, str, dict | None]) -> tuple[str, dict | 
         return key, None, f"{type(err).__name__}: {err}", time.perf_counter() - t0
 
 
+def _exit_with_parent(parent: int) -> None:
+    """In a pool worker: end when the sweep process is gone (killed, even
+    by SIGKILL), instead of waiting on its queue forever."""
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="dampopt-parent-watch").start()
+
+
 class _Local:
     """A process pool (fork), one case per worker process."""
 
@@ -562,7 +573,8 @@ class _Local:
 
     def submit(self, job: tuple):
         if self.pool is None:
-            self.pool = cf.ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+            self.pool = cf.ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"),
+                                               initializer=_exit_with_parent, initargs=(os.getpid(),))
         return self.pool.submit(run_case, job)
 
     def wait(self, pending, timeout: float) -> list:
