@@ -1,0 +1,15 @@
+"""The README is a user's guide of bounded size (issue 13, item 6): at most
+15 KB, and every document it points at exists."""
+
+import re
+
+
+def test_readme_is_at_most_15_kb_and_its_links_exist(root):
+    text = (root / "README.md").read_text()
+    assert len(text.encode()) <= 15_000, f"README.md is {len(text.encode())} bytes: move detail to docs/"
+    links = re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text)
+    assert links, "no links found"
+    missing = [link for link in links if not (root / link).exists()]
+    assert not missing, missing
+    for path in re.findall(r"`((?:configs|docs|examples|studies)/[\w./-]+\.(?:yaml|md|py|json))`", text):
+        assert (root / path).exists(), path
