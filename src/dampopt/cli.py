@@ -191,6 +191,8 @@ def main(argv: list[str] | None = None) -> int:
                                        if dyn["time_domain_unstable"] else
                                        f"time vs frequency domain F-v agree to "
                                        f"{dyn['max_relative_difference_time_vs_frequency']:.1e} (relative)"))
+            if dyn.get("nonlinear_orifice_unstable"):
+                print(f"  nonlinear orifice (Chapter 5): not computed: {dyn['nonlinear_orifice_unstable']}")
             return 0
         result = run_to_folder(study, out, params=params, workers=getattr(args, "workers", None),
                                starts=getattr(args, "starts", None), quiet=args.quiet)
