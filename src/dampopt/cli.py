@@ -1,4 +1,4 @@
-"""``dampopt`` command line: run (optimise) and evaluate studies.
+"""``dampopt`` command line: a thin layer over the Python API (``dampopt.Study``).
 
 Bad input ends with one line on stderr naming the file and key, exit status 2,
 and nothing written. Results go to ``results/<study>/`` (``_evaluate``,
@@ -9,17 +9,16 @@ DIR``; a target dampopt did not write is refused before any work.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import shlex
 import sys
 from pathlib import Path
 
 from . import kkt, output, report, runner
+from .api import Study
+from .config.errors import ConfigError
 from .jobs import characterise_to_folder, run_to_folder, sensitivity_to_folder
 from .multistart import default_workers
-from .study import ConfigError, load_study
-from .tuned_values import load_params
 
 EXIT_BAD_INPUT = 2
 #: each command's default folder, results/<study><suffix>, so evaluating never replaces a run's results
@@ -161,15 +160,16 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(json_schema(args.kind), indent=1, ensure_ascii=False))
         return 0
     try:
-        study = load_study(args.config)
+        api = Study.from_yaml(args.config)
         if args.linear_solver is not None:
-            study = dataclasses.replace(study, linear_solver=args.linear_solver)
+            api = api.with_overrides({"linear_solver": args.linear_solver})
+        study = api.spec
         try:
             kkt.resolve(study.linear_solver)
         except kkt.NotBuilt as err:
             where = ("--linear-solver", "") if args.linear_solver else (study.path, "linear_solver")
             raise ConfigError(*where, f"{study.linear_solver}: {err}") from None
-        params = load_params(args.params, study) if args.command != "run" else None
+        params = api.params(args.params) if args.command != "run" else None
         if args.command == "run":
             _check_workers(args)
         if args.command == "run" and args.starts is not None and args.starts < 1:
