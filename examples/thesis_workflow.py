@@ -1,6 +1,7 @@
 """The thesis workflow in Python: load Model A's study (thesis Section 4.4),
 evaluate the thesis optimum (Table 4-1), optimise, compare the two with the
-baseline damper, and save the results folder and a figure.
+baseline damper, read the robustness sweep of that optimum (m2 and k2r ±20 %),
+and save the results folder and a figure.
 
     python examples/thesis_workflow.py [OUT] [--quick]
 
@@ -12,7 +13,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from dampopt import Study
+from dampopt import Study, Sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,8 +36,16 @@ def main(out: Path, quick: bool) -> None:
     print(f"  basins found: {len(best.basins)}; chance of an unseen one "
           f"{100 * best.search['unseen_probability']:.1f} %")
 
-    fig = Figure(figsize=(10, 4), dpi=100)
-    left, right = fig.subplots(1, 2)
+    # the committed sweep (`dampopt sweep configs/sweeps/modelA_robustness.yaml` computes it;
+    # Sweep.from_yaml(...).run(out) does the same from Python)
+    sweep = Sweep.load(ROOT / "results" / "sweeps" / "modelA_robustness")
+    gains = [r["improvement_pct"] for r in sweep.table]
+    print(f"  robustness of the thesis optimum: {min(gains):.2f} to {max(gains):.2f} % over "
+          f"{len(gains)} cases of {', '.join(sweep.axes)}")
+
+    fig = Figure(figsize=(15, 4), dpi=100)
+    left, right, third = fig.subplots(1, 3)
+    sweep.plot_improvement("fixed.m2", ax=third)
     best.plot("relative_position", ax=left)   # baseline and dampopt's optimum
     thesis.plot("travel", ax=right)
     best.plot("travel", ax=right)

@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from dampopt import ConfigError, Result, Study
+from dampopt import ConfigError, Result, Study, Sweep
 from dampopt.config.reference import result_json_schema
 
 QUICK = {"multistart.starts": 2, "multistart.unscreened": 2, "multistart.tunnelling": 0}
@@ -94,7 +94,7 @@ def test_every_committed_result_json_satisfies_the_result_schema(root):
 def test_importing_dampopt_chooses_no_matplotlib_backend():
     code = ("import pkgutil, importlib, sys, matplotlib, dampopt\n"
             "for m in pkgutil.walk_packages(dampopt.__path__, 'dampopt.'):\n"
-            "    if not m.name.rsplit('.', 1)[-1].startswith('_'): importlib.import_module(m.name)\n"
+            "    if not m.name.rsplit('.', 1)[-1].startswith(('_', 'lib')): importlib.import_module(m.name)  # lib*: the KKT solver, not Python\n"
             "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'\n"
             "assert matplotlib.rcParams._get_backend_or_none() is None, matplotlib.rcParams['backend']\n")
     env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
@@ -109,3 +109,22 @@ def test_the_example_runs(root, tmp_path):
     assert r.returncode == 0, r.stderr[-800:]
     assert "dampopt" in r.stdout and (tmp_path / "comparison.png").stat().st_size > 10_000
     assert (tmp_path / "modelA" / "result.json").exists()
+
+
+def test_sweep_runs_and_reads_back_from_python(root, tmp_path):
+    import shutil
+
+    shutil.copy(root / "configs" / "modelA.yaml", tmp_path / "modelA.yaml")
+    (tmp_path / "s.yaml").write_text("sweep: small\nbase: modelA.yaml\nmode: evaluate\n"
+                                     "axes:\n  - {key: fixed.m2, values: [27, 30, 33]}\n")
+    sweep = Sweep.from_yaml(tmp_path / "s.yaml")
+    assert sweep.name == "small" and len(sweep) == 3
+    res = sweep.run(tmp_path / "out", workers=1)
+    table = res.table
+    assert [r["fixed.m2"] for r in table] == [27, 30, 33] and all(r["status"] == "done" for r in table)
+    thesis = Study.from_yaml(root / "configs" / "modelA.yaml").evaluate("thesis")
+    assert table[1]["objective"] == pytest.approx(thesis.objective.value, rel=1e-12)  # m2 = 30 is the base
+    assert res.results()[1].parameters["m2"] == 30
+    assert res.plot_improvement("fixed.m2").get_xlabel() == "fixed.m2"
+    again = Sweep.load(tmp_path / "out")
+    assert again.table == table

@@ -7,13 +7,15 @@ mount decoupler". The Python API:
 * ``study.optimise(workers=…, starts=…, progress=…)`` and ``study.evaluate(params)`` → ``Result``
 * ``Result``: typed result.json sections, ``.to_dict()``, ``.save(folder)``, ``.plot(kind, ax)``,
   ``.starts`` and ``.basins_table``; ``Result.load(folder)``
+* ``Sweep.from_yaml(path).run(out, workers=…, scheduler=…)`` and ``Sweep.load(folder)`` → ``SweepResults``
+  (``.table``, ``.to_frame()``, ``.results()``, ``.plot_improvement(ax=…)``)
 * ``MODELS``: the absorber models by config name; ``ConfigError``: bad input, one line
 
 Lower level: ``load_study`` (the typed study the optimiser sees),
 ``optimise``/``evaluate`` (an ``Outcome``), ``summarise`` (Outcome → Result).
 """
 
-from .api import Study
+from .api import Study, Sweep, SweepResults
 from .config.errors import ConfigError
 from .models import MODELS, Model, Ports
 from .postprocess import summarise
@@ -21,5 +23,5 @@ from .result import Result
 from .runner import NoFeasibleStart, Outcome, evaluate, optimise
 from .study import load_study
 
-__all__ = ["Study", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
+__all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
            "summarise", "Outcome", "NoFeasibleStart"]

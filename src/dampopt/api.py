@@ -138,4 +138,138 @@ class Study:
         return load_params(params, self.spec)
 
 
-__all__ = ["Study", "Result", "ConfigError", "progress_printer", "planned_starts"]
+
+
+class SweepResults:
+    """A sweep folder's current cases (those its sweep.json lists), read from
+    its store: one row per case with its axis values and headline numbers, and
+    each finished case's :class:`Result`."""
+
+    def __init__(self, folder: Path, meta: dict, rows: list[dict]):
+        self.folder, self.meta, self._rows = folder, meta, rows
+
+    @classmethod
+    def load(cls, folder: str | Path) -> "SweepResults":
+        """Read a sweep folder; ConfigError (one line) if its store or listing is broken."""
+        from .sweep import Store, _read_listing, check_report_folder
+
+        folder = Path(folder)
+        check_report_folder(folder)
+        meta = _read_listing(folder)
+        store = Store(folder / "sweep.db", readonly=True)
+        try:
+            stored = store.rows([c["key"] for c in meta["cases"]])
+        finally:
+            store.close()
+        rows = [{"id": c["id"], "key": c["key"], "label": c["label"], **stored.get(c["key"], {"status": None})}
+                for c in meta["cases"]]
+        return cls(folder, meta, rows)
+
+    @property
+    def axes(self) -> list[str]:
+        return list(self.meta["axes"])
+
+    def results(self) -> list[Result | None]:
+        """Each case's Result (None where it failed or is not yet computed)."""
+        return [Result.of(r["result"]) if r.get("status") == "done" and r.get("result") else None
+                for r in self._rows]
+
+    @property
+    def table(self) -> "Table":
+        """One row per case: its axis values, status, objective, improvement, verdicts, seconds."""
+        from .result import Table
+
+        columns = ["case", *self.axes, "status", "objective", "improvement_pct", "harshness", "fair",
+                   "verified", "seconds"]
+        rows = []
+        for r, res in zip(self._rows, self.results()):
+            row = {"case": r["id"], **{a: r["label"][a] for a in self.axes}, "status": r.get("status"),
+                   "seconds": r.get("seconds")}
+            if res is not None:
+                row |= {"objective": res.objective.value,
+                        "improvement_pct": res.improvement_pct[res.objective.metric],
+                        "harshness": res.harshness.value, "fair": res.fair, "verified": res.verified}
+            rows.append({c: row.get(c) for c in columns})
+        return Table(rows, columns)
+
+    def to_frame(self):
+        """The table as a pandas DataFrame (pandas is optional)."""
+        return self.table.to_frame()
+
+    def plot_improvement(self, axis: str | None = None, ax=None):
+        """Improvement against one numeric axis (the first by default), one
+        line per value of the next axis; returns the Axes."""
+        if ax is None:
+            from matplotlib.figure import Figure
+
+            ax = Figure(figsize=(6.4, 4.0), dpi=110).subplots()
+        rows = [r for r in self.table if r["improvement_pct"] is not None]
+        numeric = [a for a in self.axes if all(isinstance(r[a], (int, float)) for r in rows)]
+        if not numeric:
+            raise ValueError("no numeric axis to plot against")
+        x = axis or numeric[0]
+        others = [a for a in self.axes if a != x]
+        groups: dict[Any, list[dict]] = {}
+        for r in rows:
+            groups.setdefault(r[others[0]] if others else None, []).append(r)
+        for value, rs in groups.items():
+            rs = sorted(rs, key=lambda r: r[x])
+            ax.plot([r[x] for r in rs], [r["improvement_pct"] for r in rs], "o-",
+                    label=None if value is None else f"{others[0]} = {value:g}"
+                    if isinstance(value, float) else f"{others[0]} = {value}")
+        ax.set_xlabel(x)
+        ax.set_ylabel("improvement (%)")
+        ax.set_title(f"{self.meta['name']}: improvement against {x}", fontsize=10)
+        ax.grid(True, alpha=0.3)
+        if others:
+            ax.legend(fontsize=8)
+        return ax
+
+
+class Sweep:
+    """A sweep: a base study and axes of overrides (see docs/sweeps.md),
+    every case validated when read."""
+
+    def __init__(self, spec: dict):
+        self.spec = spec
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> "Sweep":
+        from .sweep import load_sweep
+
+        return cls(load_sweep(path))
+
+    @property
+    def name(self) -> str:
+        return self.spec["name"]
+
+    def __len__(self) -> int:
+        return len(self.spec["cases"])
+
+    def run(self, out: str | Path | None = None, workers: int | None = None, scheduler: str | None = None,
+            retry: bool = True, quiet: bool = True) -> SweepResults:
+        """Compute the cases not yet in ``out``'s store (default
+        results/sweeps/<name>), on a local pool of ``workers`` or on the Dask
+        cluster at ``scheduler``, write the report, and read the folder back."""
+        from .multistart import default_workers
+        from .output import check_target
+        from .sweep import check_folder, connect_scheduler, run_sweep, write_report
+
+        out = check_target(out if out is not None else Path("results") / "sweeps" / self.name)
+        check_folder(out)
+        client = connect_scheduler(scheduler) if scheduler else None
+        try:
+            run_sweep(self.spec, out, workers or default_workers(), quiet, client=client, retry=retry)
+        finally:
+            if client is not None:
+                client.close()
+        write_report(out, if_changed=True)
+        return SweepResults.load(out)
+
+    @staticmethod
+    def load(folder: str | Path) -> SweepResults:
+        """A sweep folder's results."""
+        return SweepResults.load(folder)
+
+
+__all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "progress_printer", "planned_starts"]
