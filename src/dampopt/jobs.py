@@ -94,7 +94,7 @@ def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
                   "relative_difference": float(abs(ft - ff) / max(abs(ff), 1e-300))}
                  for f, vi, ff, ft in zip(freqs, v, F_freq, F_time)]
     nonlinear, nonlinear_unstable = [], None
-    if getattr(study.model, "orifice_term", None) is not None and unstable is None:
+    if study.model.orifice_term is not None and unstable is None:
         # Chapter 5: the four-zone orifice, passive and with a speed-opened valve
         passive = study.orifice
         semi = replace(passive, opening_velocity=passive.opening_velocity or 0.6)

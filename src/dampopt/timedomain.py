@@ -98,7 +98,7 @@ class Dyno:
         self.m, self.outputs = _matrices(self.model, self.values)
         self.nonlinear = None
         if self.orifice is not None:
-            term = getattr(self.model, "orifice_term", None)
+            term = self.model.orifice_term
             if term is None:
                 raise ValueError(f"{self.model.name} does not declare its orifice term; a nonlinear orifice "
                                  f"needs one (Model A and embodiments C-I have it)")

@@ -83,6 +83,12 @@ class Model:
     decoupler_layout: ClassVar[str | None] = None
     #: named variants of the equations (the first is the default)
     variants: ClassVar[tuple[str, ...]] = ()
+    #: (residual row, unknown) of the orifice term Rh·s·Vh, for the nonlinear
+    #: orifices of the time domain (Chapter 5); None: the model has no such term
+    orifice_term: ClassVar[tuple[int, str] | None] = None
+    #: the model is meant to be passive (a declared model may say it is not);
+    #: checked when a model file is read
+    expect_passive: ClassVar[bool] = True
 
     def __init__(self, variant: str | None = None):
         if variant is not None and variant not in self.variants:

@@ -258,7 +258,7 @@ def _check_samples(model: Model, samples: int, seed: int) -> None:
         Z, _ = model.numeric(p, f)
         if not np.all(np.isfinite(Z)):
             raise ModelFileError("equations", "the responses are not finite: det A(jω) vanishes")
-        if getattr(model, "expect_passive", True):
+        if model.expect_passive:
             passive, worst_hz = worst_sample(Z, f)  # the test every result gets
             if not passive:
                 raise ModelFileError("equations", f"not passive at {'the defaults' if k == 0 else 'a sample point'}: "
