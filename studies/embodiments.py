@@ -78,7 +78,7 @@ def main() -> None:
     rows = []
     for cfg in CONFIGS:
         study = load_study(cfg)
-        res = run_to_folder(study, out / study.name)
+        res = run_to_folder(study, out / study.name).to_dict()
         values = res["parameters"]
         defaults = {**study.values, **{q.name: q.default for q in study.model.parameters}}
         defaults = {k: float(v) for k, v in study.resolved(defaults).items()}

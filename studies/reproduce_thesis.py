@@ -141,8 +141,8 @@ def main() -> None:
     for tab in TABLES:
         study = load_study(ROOT / "configs" / f"{tab.config}.yaml")
         ref = study.reference.get("improvement_pct", {})
-        at = (run_to_folder(study, out / f"{tab.config}_thesis_parameters", params=study.reference["optimum"])
-              if tab.params_table else None)
+        at = (run_to_folder(study, out / f"{tab.config}_thesis_parameters",
+                            params=study.reference["optimum"]).to_dict() if tab.params_table else None)
         opt = results[tab.config]
         print(f"Table {tab.number}: done", flush=True)
         suffix = {"c": " (corrected equations)", "f": " (fair damping)"}.get(tab.number[3:], "")
@@ -197,7 +197,7 @@ def run_related(names: list[str], relations, out: Path) -> dict[str, dict]:
     """Every study optimised into OUT/<name>, seeded by its related studies
     (``dampopt.related.optimise_related``); their result.json contents by name."""
     def run(study):
-        res = run_to_folder(study, out / Path(study.path).stem)
+        res = run_to_folder(study, out / Path(study.path).stem).to_dict()
         return res["objective"]["value"], {t: res["parameters"][t] for t in res["tuned"]}, res
 
     studies = {n: load_study(ROOT / "configs" / f"{n}.yaml") for n in names}

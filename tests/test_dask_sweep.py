@@ -115,13 +115,13 @@ def test_relative_model_file_runs_on_workers_that_cannot_see_it(cluster, tmp_pat
     assert len(rows) == 3 and all(row["status"] == "done" and row["attempts"] == 1 for row in rows.values())
     for name in ("victim", "survivor"):  # the workers' folders hold no model file, relative or not
         assert not list((cluster["home"] / name).rglob("*.yaml"))
-    from dampopt import report, runner
+    from dampopt import runner, summarise
     from dampopt.study import parse_study
     from dampopt.tuned_values import load_params
 
     row = next(iter(rows.values()))
     study = parse_study(json.loads(row["config"]), "local")
-    local = report.result_dict(runner.evaluate(study, load_params("thesis", study)))
+    local = summarise(runner.evaluate(study, load_params("thesis", study))).to_dict()
     remote = json.loads(row["result"])
     assert remote["model"] == "modelA_declared"
     for m, v in local["improvement_pct"].items():

@@ -26,11 +26,11 @@ RERECORD = "PYTHONPATH=src python3 tests/test_results_version.py --record"
 def fingerprint() -> dict[str, float]:
     """configs/modelA.yaml evaluated at the thesis optimum (no optimisation,
     a fraction of a second): the numbers a sweep case reports."""
-    from dampopt import load_study, report, runner
+    from dampopt import load_study, runner, summarise
     from dampopt.tuned_values import load_params
 
     study = load_study(STUDY)
-    r = report.result_dict(runner.evaluate(study, load_params("thesis", study)))
+    r = summarise(runner.evaluate(study, load_params("thesis", study))).to_dict()
     numbers = {"objective.value": r["objective"]["value"],
                "objective.baseline_value": r["objective"]["baseline_value"],
                **{f"improvement_pct.{m}": v for m, v in r["improvement_pct"].items()},
