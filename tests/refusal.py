@@ -27,3 +27,12 @@ def run_cli(argv: list, what: str = "") -> int:
         raise AssertionError(f"work started: the input was not refused {what}") from None
     except Exception as e:
         raise AssertionError(f"traceback {type(e).__name__}: {str(e)[:200]} {what}") from e
+
+
+def small_study(multistart: str) -> str:
+    """A small Model A study config (two tuned parameters, the Table 4-1
+    constraints) with the given ``multistart`` mapping, for command-line tests."""
+    return ("model: modelA\ntuned:\n  AL: [0.001, 0.1]\n  mL: [0, 0.5]\n"
+            "objective: {metric: relative_position, band_hz: [12, 16]}\n"
+            "constraints: {travel_ratio: {limit: 2}, rod_area: {k: 0.625}}\n"
+            f"multistart: {multistart}\n")

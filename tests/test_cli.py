@@ -7,16 +7,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from refusal import small_study
 
-GOOD = """
-model: modelA
-tuned:
-  AL: [0.001, 0.1]
-  mL: [0, 0.5]
-objective: {metric: relative_position, band_hz: [12, 16]}
-constraints: {travel_ratio: {limit: 2}, rod_area: {k: 0.625}}
-multistart: {starts: 2, seed: 3, screen_factor: 1, unscreened: 3, tunnelling: 4}
-"""
+GOOD = small_study("{starts: 2, seed: 3, screen_factor: 1, unscreened: 3, tunnelling: 4}")
 
 
 def dampopt(*args, cwd):

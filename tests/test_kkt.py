@@ -12,6 +12,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from refusal import small_study
 
 from dampopt import kkt, load_study
 from dampopt.problem import StudyFunctions
@@ -256,16 +257,8 @@ def test_config_linear_solver_reaches_the_nlp(tmp_path):
     assert study_nlp(StudyFunctions(study), Grids(study)).linear_solver == "mumps"
 
 
-SMALL = """
-model: modelA
-tuned:
-  AL: [0.001, 0.1]
-  mL: [0, 0.5]
-objective: {metric: relative_position, band_hz: [12, 16]}
-constraints: {travel_ratio: {limit: 2}, rod_area: {k: 0.625}}
-multistart: {starts: 1, seed: 3, screen_factor: 1, unscreened: 0, tunnelling: 0}
-reference: {optimum: {AL: 0.01, mL: 0.2}}
-"""
+SMALL = (small_study("{starts: 1, seed: 3, screen_factor: 1, unscreened: 0, tunnelling: 0}")
+         + "reference: {optimum: {AL: 0.01, mL: 0.2}}\n")
 
 
 def test_cli_linear_solver_overrides_the_config_into_the_results(tmp_path, monkeypatch, capsys):
