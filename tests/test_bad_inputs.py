@@ -27,7 +27,7 @@ import yaml
 
 from dampopt import cli
 from refusal import run_cli, tree
-from dampopt.study import load_study
+from dampopt.config.reader import load_study
 from dampopt.config.yamlfile import load_yaml
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -116,7 +116,7 @@ def test_relative_model_file_runs_on_workers_that_cannot_see_it(cluster, tmp_pat
     for name in ("victim", "survivor"):  # the workers' folders hold no model file, relative or not
         assert not list((cluster["home"] / name).rglob("*.yaml"))
     from dampopt import runner, summarise
-    from dampopt.study import parse_study
+    from dampopt.config.reader import parse_study
     from dampopt.tuned_values import load_params
 
     row = next(iter(rows.values()))

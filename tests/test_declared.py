@@ -13,7 +13,7 @@ from independent import random_model_a, random_model_b
 
 from dampopt import load_study, optimise
 from dampopt.models import ModelA, ModelB, ModelC
-from dampopt.study import load_model_file
+from dampopt.config.reader import load_model_file
 
 FREQS = np.geomspace(0.01, 1000.0, 300)
 CASES = [("modelA", ModelA, random_model_a), ("modelB_corrected", lambda: ModelB("corrected"), random_model_b),

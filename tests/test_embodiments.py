@@ -8,7 +8,7 @@ from independent import model_a_solve, monotube_solve, random_model_a
 
 from dampopt import optimise
 from dampopt.models import MODELS
-from dampopt.study import parse_study
+from dampopt.config.reader import parse_study
 
 FREQS = np.geomspace(0.01, 1e4, 300)
 BOTTOM = ("bottom", "AL", "mL", "RL", "CL", None)

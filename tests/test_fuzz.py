@@ -33,7 +33,7 @@ from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
 from dampopt import cli, output
 from refusal import run_cli, tree
-from dampopt.study import load_study
+from dampopt.config.reader import load_study
 from dampopt.config.yamlfile import load_yaml
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,7 +12,7 @@ import pytest
 from dampopt import cli
 from dampopt.config import read_yaml_file
 from dampopt.config.reference import json_schema, markdown
-from dampopt.study import canonical_study, load_study, parse_study
+from dampopt.config.reader import canonical_study, load_study, parse_study
 
 
 def test_committed_reference_is_what_the_schema_generates(root):

@@ -137,7 +137,8 @@ def test_case_key_is_content_not_name_or_file(tmp_path, monkeypatch):
     """The key ignores the per-case name, where the model file lives and its
     comments; it follows the model's content, the mode, the parameter values
     and the results version."""
-    from dampopt.study import canonical_study, read_yaml_file
+    from dampopt.config import read_yaml_file
+from dampopt.config.reader import canonical_study
 
     base = read_yaml_file(ROOT / "configs/modelA_declared.yaml")
     text = (ROOT / "configs/models/modelA.yaml").read_text()

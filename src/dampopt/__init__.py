@@ -21,7 +21,7 @@ from .models import MODELS, Model, Ports
 from .postprocess import summarise
 from .result import Result
 from .runner import NoFeasibleStart, Outcome, evaluate, optimise
-from .study import load_study
+from .config.reader import load_study
 
 __all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
            "summarise", "Outcome", "NoFeasibleStart"]

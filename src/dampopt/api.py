@@ -14,40 +14,22 @@ The command line (``dampopt run`` and the rest) is a thin layer over these.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from . import runner
 from .config.errors import ConfigError
 from .config.overrides import overridden
+from .config.reader import canonical_study, parse_study
 from .config.yamlfile import read_yaml_file
+from .jobs import progress_printer
 from .multistart import StartRecord
 from .postprocess import summarise
 from .result import Result
 from .study import Study as StudySpec
-from .study import canonical_study, parse_study
 from .tuned_values import load_params
 
 Progress = Callable[[StartRecord], None] | bool | None
-
-
-def progress_printer(total: int) -> Callable[[StartRecord], None]:
-    """A progress line on stderr per finished start (``total``: the starts
-    planned; tunnelling rounds come on top when a round finds a better design)."""
-    done = [0]
-
-    def show(r: StartRecord) -> None:
-        done[0] += 1
-        print(f"[{done[0]:>3}/{total}] {r.origin.value:<10} start {r.index:>3}: {r.status:<28} "
-              f"objective {r.objective:.6g}  ({r.iterations} it, {r.time_s:.2f} s)", file=sys.stderr, flush=True)
-    return show
-
-
-def planned_starts(spec: StudySpec, starts: int | None = None) -> int:
-    """The starts a multistart plans (tunnelling rounds after the first come on top)."""
-    return ((starts or spec.starts) + spec.unscreened_starts + len(spec.initial_points)
-            + (spec.tunnel_starts if spec.objective.aggregate == "max" else 0))
 
 
 class Study:
@@ -125,7 +107,7 @@ class Study:
         """
         s = self.spec
         if progress is True:
-            progress = progress_printer(planned_starts(s, starts))
+            progress = progress_printer(s.planned_starts(starts))
         return summarise(runner.optimise(s, workers, on_record=progress or None, starts=starts))
 
     def evaluate(self, params: str | Mapping[str, float] = "thesis") -> Result:
@@ -151,11 +133,11 @@ class SweepResults:
     @classmethod
     def load(cls, folder: str | Path) -> "SweepResults":
         """Read a sweep folder; ConfigError (one line) if its store or listing is broken."""
-        from .sweep import Store, _read_listing, check_report_folder
+        from .sweep import Store, read_listing, check_report_folder
 
         folder = Path(folder)
         check_report_folder(folder)
-        meta = _read_listing(folder)
+        meta = read_listing(folder)
         store = Store(folder / "sweep.db", readonly=True)
         try:
             stored = store.rows([c["key"] for c in meta["cases"]])
@@ -272,4 +254,4 @@ class Sweep:
         return SweepResults.load(folder)
 
 
-__all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "progress_printer", "planned_starts"]
+__all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError"]

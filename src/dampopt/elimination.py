@@ -30,7 +30,7 @@ Poly = list  # coefficients [c0, c1, ...] of Σ c_k s^k, CasADi SX scalars; [] i
 MAX_DEGREE = 6
 
 
-def _is_zero(e: ca.SX) -> bool:
+def is_zero(e: ca.SX) -> bool:
     return e.is_zero() if isinstance(e, ca.SX) else e == 0
 
 
@@ -45,12 +45,12 @@ def poly_coeffs(expr: ca.SX, s: ca.SX) -> Poly:
         d = ca.jacobian(d, s)
     else:
         raise ValueError(f"not a polynomial of degree <= {MAX_DEGREE} in s")
-    while coeffs and _is_zero(coeffs[-1]):
+    while coeffs and is_zero(coeffs[-1]):
         coeffs.pop()
     return coeffs
 
 
-def _pmul(a: Poly, b: Poly) -> Poly:
+def pmul(a: Poly, b: Poly) -> Poly:
     if not a or not b:
         return []
     out = [ca.SX(0)] * (len(a) + len(b) - 1)
@@ -60,7 +60,7 @@ def _pmul(a: Poly, b: Poly) -> Poly:
     return out
 
 
-def _padd(a: Poly, b: Poly, sign: float = 1.0) -> Poly:
+def padd(a: Poly, b: Poly, sign: float = 1.0) -> Poly:
     n = max(len(a), len(b))
     a = a + [ca.SX(0)] * (n - len(a))
     b = b + [ca.SX(0)] * (n - len(b))
@@ -131,8 +131,8 @@ class RootEquations:
                     if not c:
                         continue
                     sign = (-1.0) ** (n + j)
-                    det_b = _padd(det_b, _pmul(c, minors[full - {j}]), sign)
-                numerators[(yname, xname)] = _padd(_pmul(self.Dy[iy][k], M), det_b, -1.0)
+                    det_b = padd(det_b, pmul(c, minors[full - {j}]), sign)
+                numerators[(yname, xname)] = padd(pmul(self.Dy[iy][k], M), det_b, -1.0)
         return M, numerators
 
 
@@ -161,7 +161,7 @@ def _row_minors(cols: list[list[Poly]], n_rows: int) -> dict[frozenset, Poly]:
                     sub = minors.get(T - {jj})
                     if not entry or not sub:
                         continue
-                    acc = _padd(acc, _pmul(entry, sub), (-1.0) ** (r + pos))
+                    acc = padd(acc, pmul(entry, sub), (-1.0) ** (r + pos))
                 nxt[T] = acc
         minors.update(nxt)
         layer = list(nxt)

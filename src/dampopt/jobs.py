@@ -3,14 +3,28 @@ the campaign scripts in ``studies/`` share."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
+from typing import Callable
 
 from . import report, runner
+from .multistart import StartRecord
 from .output import CsvAppender, staged_folder, write_json
-from .api import planned_starts, progress_printer
 from .postprocess import summarise
 from .result import Result
 from .study import Study
+
+
+def progress_printer(total: int) -> Callable[[StartRecord], None]:
+    """A progress line on stderr per finished start (``total``: the starts
+    planned; tunnelling rounds come on top when a round finds a better design)."""
+    done = [0]
+
+    def show(r: StartRecord) -> None:
+        done[0] += 1
+        print(f"[{done[0]:>3}/{total}] {r.origin.value:<10} start {r.index:>3}: {r.status:<28} "
+              f"objective {r.objective:.6g}  ({r.iterations} it, {r.time_s:.2f} s)", file=sys.stderr, flush=True)
+    return show
 
 
 def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = None,
@@ -20,7 +34,7 @@ def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = Non
     with staged_folder(out) as stage:
         if params is None:
             csv = CsvAppender(stage / "starts.csv", report.starts_header([t.name for t in study.tuned]))
-            show = None if quiet else progress_printer(planned_starts(study, starts))
+            show = None if quiet else progress_printer(study.planned_starts(starts))
             try:
                 outcome = runner.optimise(study, workers, starts=starts,
                                           on_record=lambda r: (csv.append(report.starts_row(r)), show and show(r)))

@@ -30,7 +30,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .elimination import Poly, _is_zero, _padd, _pmul
+from .elimination import Poly, is_zero, padd, pmul
 
 Factors = dict[int, tuple[Poly, int]]  # id(poly) → (poly, power)
 
@@ -42,7 +42,7 @@ class Rational:
 
     def __init__(self, num: Poly, den: Factors | None = None):
         num = list(num)
-        while num and _is_zero(num[-1]):  # structural zeros (s·0, …) would only add degree
+        while num and is_zero(num[-1]):  # structural zeros (s·0, …) would only add degree
             num.pop()
         self.num = num
         self.den: Factors = den or {}
@@ -61,7 +61,7 @@ class Rational:
         out = self.num
         for key, (poly, power) in factors.items():
             for _ in range(power - self.den.get(key, (poly, 0))[1]):
-                out = _pmul(out, poly)
+                out = pmul(out, poly)
         return out
 
     def __add__(self, other: "Rational | Any") -> "Rational":
@@ -70,7 +70,7 @@ class Rational:
         for key, (poly, power) in o.den.items():
             if power > lcm.get(key, (poly, 0))[1]:
                 lcm[key] = (poly, power)
-        return Rational(_padd(self._over(lcm), o._over(lcm)), lcm)
+        return Rational(padd(self._over(lcm), o._over(lcm)), lcm)
 
     __radd__ = __add__
 
@@ -89,7 +89,7 @@ class Rational:
         den = dict(self.den)
         for key, (poly, power) in other.den.items():
             den[key] = (poly, den.get(key, (poly, 0))[1] + power)
-        return Rational(_pmul(self.num, other.num), den)
+        return Rational(pmul(self.num, other.num), den)
 
     __rmul__ = __mul__
 
@@ -106,7 +106,7 @@ class Rational:
             else:
                 den.pop(key, None)
             for _ in range(power - cancel):
-                num = _pmul(num, poly)
+                num = pmul(num, poly)
         key = id(other.num)
         den[key] = (other.num, den.get(key, (other.num, 0))[1] + 1)
         return Rational(num, den)
@@ -119,7 +119,7 @@ class Rational:
         den: Poly = [ca.SX(1)]
         for poly, power in self.den.values():
             for _ in range(power):
-                den = _pmul(den, poly)
+                den = pmul(den, poly)
         return self.num, den
 
 

@@ -23,7 +23,7 @@ points, and that set is crossed with the other axes. Every case config is
 validated before anything runs.
 
 **A case is its content.** The client resolves every path: each case is its
-canonical study (:func:`dampopt.study.canonical_study`: every default filled
+canonical study (:func:`dampopt.config.reader.canonical_study`: every default filled
 in, the model file and initial-point files inlined), plus, in evaluate mode,
 the parameter values themselves. A case's ``key`` is the SHA-256 of that
 (JSON, sorted keys, compact; the per-case name ``NAME_3`` left out), the mode
@@ -99,8 +99,8 @@ from .config.errors import ConfigError, validate
 from .config.overrides import merge, set_key
 from .config.schema import Axis, SweepConfig
 from .config.yamlfile import read_yaml_file
-from .output import BOOKKEEPING, _alive, _listed, check_target, write_manifest
-from .study import canonical_study, parse_study
+from .output import BOOKKEEPING, alive, listed, check_target, write_manifest
+from .config.reader import canonical_study, parse_study
 from .tuned_values import load_params
 from .versioning import RESULTS_VERSION
 
@@ -396,7 +396,7 @@ class Store:
 
 
 def _reclaimable(host: str | None, pid: int | None, lease: float | None, now: float) -> bool:
-    if host == HOST and pid is not None and not _alive(int(pid)):
+    if host == HOST and pid is not None and not alive(int(pid)):
         return True  # its owner, on this host, is gone
     return lease is None or lease < now - STALE_S
 
@@ -435,10 +435,10 @@ def check_folder(out: Path) -> None:
         raise StoreError(out, "holds no sweep.db: a dampopt folder, but not a sweep's; choose another --out")
     inspect_store(db, out)
     if listing.exists():
-        _read_listing(out)
+        read_listing(out)
 
 
-def _read_listing(folder: Path) -> dict:
+def read_listing(folder: Path) -> dict:
     """sweep.json, checked: the current cases and their keys."""
     try:
         data = json.loads((folder / "sweep.json").read_text())
@@ -469,7 +469,7 @@ def check_report_folder(folder: Path) -> None:
     if not (folder / "sweep.db").exists():
         raise StoreError(folder, "sweep.db is missing: not a sweep folder, or its store was moved away")
     inspect_store(folder / "sweep.db", folder)
-    _read_listing(folder)
+    read_listing(folder)
 
 
 def _listing(sweep: dict) -> dict:
@@ -497,7 +497,7 @@ def _prepare(out: Path, sweep: dict) -> None:
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):
         check_folder(out)
-        if not set(FILES) <= (_listed(out) or set()):  # an unchanged folder stays byte for byte
+        if not set(FILES) <= (listed(out) or set()):  # an unchanged folder stays byte for byte
             write_manifest(out, FILES)
         if not (out / "sweep.db").exists():
             _create_store(out / "sweep.db")
@@ -785,7 +785,7 @@ def write_report(folder: Path, if_changed: bool = False) -> Path:
     check_report_folder(folder)
     with folder_lock(folder):
         check_report_folder(folder)
-        meta = _read_listing(folder)
+        meta = read_listing(folder)
         store = Store(folder / "sweep.db", readonly=True)
         try:
             stored = store.rows()

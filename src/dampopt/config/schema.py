@@ -4,7 +4,7 @@
 Validation, defaults, the caps on sizes, ``docs/config.md`` and the published
 JSON Schema (``dampopt schema``) all come from these classes (pydantic v2,
 ``extra="forbid"``). The checks that need a model (parameter names, physical
-validity, bands inside the grid) follow in :mod:`dampopt.study`, on the
+validity, bands inside the grid) follow in :mod:`dampopt.config.reader`, on the
 validated object. Every optional constraint is switched off by ``off``; an
 empty or null section is an error, never a silent default.
 """

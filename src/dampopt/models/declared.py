@@ -33,7 +33,7 @@ import ast
 import difflib
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Mapping
 
 import casadi as ca
 import numpy as np
@@ -41,9 +41,6 @@ import numpy as np
 from ..parameters import VEHICLE, Parameter
 from ..passivity import worst_sample
 from .base import Model
-
-if TYPE_CHECKING:
-    from ..config.schema import ModelFile
 
 #: the largest expression tree (nodes) and nesting depth a model file may hold
 MAX_NODES, MAX_DEPTH = 2_000, 100
@@ -170,7 +167,7 @@ def _probe(eqs: list, params: tuple[Parameter, ...], normalised: Parameter | Non
                 raise ModelFileError(f"equations[{i}]", f"{_clip(side.text)} overflows at the defaults") from None
 
 
-def declared_model(spec: "ModelFile", path: str | Path) -> type[Model]:
+def declared_model(spec: Any, path: str | Path) -> type[Model]:
     """Build a Model class from a model file validated by the schema
     (:class:`dampopt.config.schema.ModelFile`); raises ModelFileError."""
     params = tuple(_parameter(n, v, f"parameters.{n}") for n, v in spec.parameters.items())
