@@ -138,7 +138,7 @@ def test_case_key_is_content_not_name_or_file(tmp_path, monkeypatch):
     comments; it follows the model's content, the mode, the parameter values
     and the results version."""
     from dampopt.config import read_yaml_file
-from dampopt.config.reader import canonical_study
+    from dampopt.config.reader import canonical_study
 
     base = read_yaml_file(ROOT / "configs/modelA_declared.yaml")
     text = (ROOT / "configs/models/modelA.yaml").read_text()
