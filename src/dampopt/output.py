@@ -49,7 +49,7 @@ def write_manifest(folder: Path, names: Iterable[str] | None = None, command: st
     staging folder, whose files dampopt just wrote). Sub-folders with their
     own manifest answer for themselves and are not listed."""
     folder = Path(folder)
-    files = set(_walk(folder, folder)) if names is None else (listed(folder) or set()) | set(names)
+    files = set(_walk(folder, folder)) if names is None else (manifest_listing(folder) or set()) | set(names)
     try:
         version = metadata.version("dampopt")
     except metadata.PackageNotFoundError:
@@ -64,13 +64,13 @@ def write_manifest(folder: Path, names: Iterable[str] | None = None, command: st
 def _walk(folder: Path, sub: Path) -> Iterator[str]:
     for p in sub.iterdir():
         if p.is_dir() and not p.is_symlink():
-            if listed(p) is None and not (p / OWNER).is_file():
+            if manifest_listing(p) is None and not (p / OWNER).is_file():
                 yield from _walk(folder, p)
         elif p.is_file() and not p.is_symlink() and not (sub == folder and p.name in BOOKKEEPING):
             yield p.relative_to(folder).as_posix()
 
 
-def listed(folder: Path) -> set[str] | None:
+def manifest_listing(folder: Path) -> set[str] | None:
     """The files ``folder``'s manifest names, or None without a dampopt manifest."""
     try:
         data = json.loads((folder / MANIFEST).read_text())
@@ -88,7 +88,7 @@ def _foreign(folder: Path, listed: set[str], sub: Path | None = None) -> Path | 
     sub = sub or folder
     for p in sorted(sub.iterdir()):
         if p.is_dir() and not p.is_symlink():
-            own = listed(p)
+            own = manifest_listing(p)
             if own is not None:
                 bad = _foreign(p, own)
             elif (p / OWNER).is_file():  # a staging folder beside a sub-folder target
@@ -120,7 +120,7 @@ def check_target(path: str | Path) -> Path:
     if p.is_dir():
         try:
             empty = not any(p.iterdir())
-            listed = None if empty else listed(p)
+            listed = None if empty else manifest_listing(p)
             bad = None if empty or listed is None else _foreign(p, listed)
         except OSError as err:
             raise TargetError(p, f"cannot be read ({err.strerror})") from None
@@ -183,7 +183,7 @@ def _settle(stage: Path, final: Path) -> None:
 
 
 def _removable(folder: Path) -> bool:
-    listed = listed(folder)
+    listed = manifest_listing(folder)
     return not any(folder.iterdir()) or (listed is not None and _foreign(folder, listed) is None)
 
 

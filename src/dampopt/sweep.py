@@ -99,7 +99,7 @@ from .config.errors import ConfigError, validate
 from .config.overrides import merge, set_key
 from .config.schema import Axis, SweepConfig
 from .config.yamlfile import read_yaml_file
-from .output import BOOKKEEPING, alive, listed, check_target, write_manifest
+from .output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
 from .config.reader import canonical_study, parse_study
 from .tuned_values import load_params
 from .versioning import RESULTS_VERSION
@@ -497,7 +497,7 @@ def _prepare(out: Path, sweep: dict) -> None:
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):
         check_folder(out)
-        if not set(FILES) <= (listed(out) or set()):  # an unchanged folder stays byte for byte
+        if not set(FILES) <= (manifest_listing(out) or set()):  # an unchanged folder stays byte for byte
             write_manifest(out, FILES)
         if not (out / "sweep.db").exists():
             _create_store(out / "sweep.db")
