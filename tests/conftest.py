@@ -1,3 +1,4 @@
+import os
 import sys
 from pathlib import Path
 
@@ -5,6 +6,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).parent))
+# subprocesses (python -m dampopt, examples, Dask workers) import this checkout's
+# src whatever their working directory: a relative PYTHONPATH=src would otherwise
+# miss it there and fall back to whichever dampopt is installed
+os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"),
+                                           *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))])
 
 
 @pytest.fixture

@@ -41,9 +41,16 @@ def modules():
         yield name[:-len(".__init__")] if name.endswith(".__init__") else name, path
 
 
+def is_module(name: str) -> bool:
+    path = SRC.joinpath(*name.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
+
+
 def imports(path: Path):
     """(imported dampopt module, names) for every import in the file, lazy ones
-    included; ``from . import report`` gives the modules it names."""
+    included; ``from . import report`` (or ``from ..results import report``)
+    gives the modules it names, and a name imported from the top-level package
+    counts as an import of ``__init__``."""
     package = list(path.relative_to(SRC).parent.parts)
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom):
@@ -55,11 +62,12 @@ def imports(path: Path):
             else:
                 continue
             names = [a.name for a in node.names]
-            if target == "":
-                for n in names:
-                    yield n, []
-            else:
-                yield target, names
+            for n in names:
+                if is_module(f"{target}.{n}" if target else n):
+                    yield f"{target}.{n}" if target else n, []
+            attributes = [n for n in names if not is_module(f"{target}.{n}" if target else n)]
+            if attributes:
+                yield target or "__init__", attributes
         elif isinstance(node, ast.Import):
             for a in node.names:
                 if a.name.startswith("dampopt."):
