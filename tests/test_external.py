@@ -6,8 +6,8 @@ import pytest
 from independent import EXTERNAL, VEHICLE, external_quarter_car
 
 from dampopt import evaluate, load_study
-from dampopt.problem import StudyFunctions
 from dampopt.config.reader import parse_study
+from dampopt.problem import StudyFunctions
 
 FREQS = np.linspace(0.1, 30, 600)
 
@@ -30,7 +30,7 @@ def test_external_matches_numpy_equations_of_motion(vehicle):
 
 def test_external_two_port_is_passive():
     from dampopt.models import External
-    from dampopt.passivity import worst_sample
+    from dampopt.models.passivity import worst_sample
 
     rng = np.random.default_rng(5)
     f = np.geomspace(0.01, 1000, 800)

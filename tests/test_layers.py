@@ -13,8 +13,7 @@ SRC = Path(dampopt.__file__).parent
 #: lowest first; a module may import its own layer and those below
 LAYERS = [
     ("errors", ["config.errors"]),
-    ("models and their arithmetic", ["cplx", "rational", "elimination", "parameters", "passivity", "peaks",
-                                     "models", "models.*"]),
+    ("models and their arithmetic", ["models", "models.*"]),
     ("physics", ["quarter_car", "road", "orifice", "timedomain", "sizing"]),
     ("the study (domain)", ["study"]),
     ("optimise", ["problem", "kkt", "multistart", "basins", "exchange", "verify", "runner", "sensitivity"]),

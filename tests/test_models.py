@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from independent import VEHICLE, grounded_metrics, model_a_solve, random_model_a, rh_quasi_static
 
-from dampopt.cplx import C
 from dampopt.models import Baseline, ModelA
+from dampopt.models.cplx import C
 
 FREQS = np.geomspace(0.01, 1000.0, 400)
 

@@ -23,10 +23,10 @@ import casadi as ca
 import numpy as np
 
 from . import kkt
-from .cplx import jw
 from .models import Baseline, Ports
+from .models.cplx import jw
+from .models.rational import Rational, abs2_on_axis
 from .quarter_car import responses
-from .rational import Rational, abs2_on_axis
 from .study import Study
 
 #: relative step that counts as "the same optimum" across starts

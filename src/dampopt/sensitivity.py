@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .cplx import jw
+from .models.cplx import jw
 from .study import Study
 
 QUANTITIES = ("F", "F/s", "XL")

@@ -11,8 +11,8 @@ from dataclasses import dataclass, replace
 from typing import Any, Mapping
 
 from .models import Model
+from .models.parameters import VEHICLE, Parameter
 from .orifice import Orifice
-from .parameters import VEHICLE, Parameter
 from .quarter_car import metrics_available
 from .road import Road
 

@@ -12,8 +12,8 @@ from typing import Any
 
 from ..models import MODELS, Model
 from ..models.declared import ModelFileError, declared_model
+from ..models.parameters import VEHICLE, Parameter
 from ..orifice import Orifice
-from ..parameters import VEHICLE, Parameter
 from ..quarter_car import METRICS, metrics_available
 from ..road import Road
 from ..study import Objective, Study, Tuned

@@ -1,4 +1,7 @@
-"""Absorber models, by the name a study config uses."""
+"""Absorber models, by the name a study config uses, and the arithmetic they
+are written in: the vehicle parameters (Table 3-2), complex numbers and
+fractions in s on CasADi expressions, the elimination of root equations into
+rational transfers, the two-port passivity check and peak refinement."""
 
 from .base import Model, Ports
 from .baseline import Baseline

@@ -30,9 +30,9 @@ from typing import ClassVar, Mapping
 
 import casadi as ca
 
-from ..cplx import C, horner, jw
-from ..elimination import Poly, RootEquations
-from ..parameters import VEHICLE, Parameter
+from .cplx import C, horner, jw
+from .elimination import Poly, RootEquations
+from .parameters import VEHICLE, Parameter
 
 INPUTS = ("x1", "x2")
 

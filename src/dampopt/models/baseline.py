@@ -6,8 +6,8 @@ from typing import Mapping
 
 import casadi as ca
 
-from ..cplx import C
 from .base import Model, Ports
+from .cplx import C
 
 
 class Baseline(Model):

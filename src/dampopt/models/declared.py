@@ -38,9 +38,9 @@ from typing import Any, Mapping
 import casadi as ca
 import numpy as np
 
-from ..parameters import VEHICLE, Parameter
-from ..passivity import worst_sample
 from .base import Model
+from .parameters import VEHICLE, Parameter
+from .passivity import worst_sample
 
 #: the largest expression tree (nodes) and nesting depth a model file may hold
 MAX_NODES, MAX_DEPTH = 2_000, 100

@@ -26,8 +26,8 @@ from typing import Mapping
 
 import casadi as ca
 
-from ..parameters import Parameter
 from .base import Model
+from .parameters import Parameter
 
 
 class ModelB(Model):

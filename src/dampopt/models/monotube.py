@@ -32,9 +32,9 @@ from typing import ClassVar, Mapping
 
 import casadi as ca
 
-from ..cplx import C
-from ..parameters import Parameter
 from .base import Model, Ports
+from .cplx import C
+from .parameters import Parameter
 
 
 @dataclass(frozen=True)
