@@ -14,9 +14,11 @@ SRC = Path(dampopt.__file__).parent
 LAYERS = [
     ("errors", ["config.errors"]),
     ("models and their arithmetic", ["models", "models.*"]),
-    ("physics", ["quarter_car", "road", "orifice", "timedomain", "sizing"]),
+    ("physics", ["physics", "physics.quarter_car", "physics.road", "physics.orifice", "physics.timedomain",
+                 "physics.sizing"]),
     ("the study (domain)", ["study"]),
-    ("optimise", ["problem", "kkt", "multistart", "basins", "exchange", "verify", "runner", "sensitivity"]),
+    ("optimise", ["problem", "kkt", "multistart", "basins", "exchange", "verify", "runner",
+                  "physics.sensitivity"]),
     ("results", ["report", "plots", "output", "result", "postprocess", "jobs"]),
     ("config (reading input)", ["config", "config.*", "tuned_values"]),
     ("campaigns", ["sweep", "related", "versioning"]),

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from dampopt import load_study
-from dampopt.orifice import Orifice
-from dampopt.timedomain import Dyno
+from dampopt.physics.orifice import Orifice
+from dampopt.physics.timedomain import Dyno
 
 
 def test_baseline_zones_have_the_configured_slopes():

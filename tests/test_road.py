@@ -10,7 +10,7 @@ import pytest
 
 from dampopt import load_study
 from dampopt.models import Baseline
-from dampopt.road import Road, frequency_rms, time_domain_rms
+from dampopt.physics.road import Road, frequency_rms, time_domain_rms
 
 
 def test_psd_class_means():

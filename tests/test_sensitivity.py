@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from dampopt import load_study
-from dampopt.sensitivity import SensitivityFunctions
+from dampopt.physics.sensitivity import SensitivityFunctions
 
 
 @pytest.mark.parametrize("config", ["modelA", "modelB", "embodiments/modelH"])

@@ -2,7 +2,7 @@
 (Sections 4.4.8 and 4.5.8), from the Table 4-1 and 4-6 optima."""
 
 from dampopt import evaluate, load_study, summarise
-from dampopt.sizing import sizing
+from dampopt.physics.sizing import sizing
 
 
 def test_model_a_sizing_section_4_4_8(root):

@@ -7,7 +7,7 @@ import pytest
 
 from dampopt import load_study
 from dampopt.jobs import characterise_to_folder
-from dampopt.timedomain import Dyno, NoSteadyState, frequency_domain_fv
+from dampopt.physics.timedomain import Dyno, NoSteadyState, frequency_domain_fv
 
 FREQS = np.array([1.0, 6.0, 12.7, 20.0, 32.0])
 

@@ -53,7 +53,7 @@ def sensitivity_to_folder(study: Study, out: Path, params: dict[str, float]) -> 
     import numpy as np
 
     from .plots import write_sensitivity_plots
-    from .sensitivity import SensitivityFunctions
+    from .physics.sensitivity import SensitivityFunctions
 
     fns = SensitivityFunctions(study)
     freqs = np.linspace(*study.grid_range_hz, 1000)
@@ -89,7 +89,7 @@ def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
     from dataclasses import replace
 
     from .plots import write_fv_plot, write_nonlinear_plots
-    from .timedomain import Dyno, NoSteadyState, frequency_domain_fv
+    from .physics.timedomain import Dyno, NoSteadyState, frequency_domain_fv
 
     freqs = np.linspace(*freq_range_hz, points)
     values = {**study.values, **params}

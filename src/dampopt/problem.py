@@ -26,7 +26,7 @@ from . import kkt
 from .models import Baseline, Ports
 from .models.cplx import jw
 from .models.rational import Rational, abs2_on_axis
-from .quarter_car import responses
+from .physics.quarter_car import responses
 from .study import Study
 
 #: relative step that counts as "the same optimum" across starts

@@ -12,9 +12,9 @@ from typing import Any, Mapping
 
 from .models import Model
 from .models.parameters import VEHICLE, Parameter
-from .orifice import Orifice
-from .quarter_car import metrics_available
-from .road import Road
+from .physics.orifice import Orifice
+from .physics.quarter_car import metrics_available
+from .physics.road import Road
 
 __all__ = ["Study", "Tuned", "Objective"]
 

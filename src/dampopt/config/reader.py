@@ -13,9 +13,9 @@ from typing import Any
 from ..models import MODELS, Model
 from ..models.declared import ModelFileError, declared_model
 from ..models.parameters import VEHICLE, Parameter
-from ..orifice import Orifice
-from ..quarter_car import METRICS, metrics_available
-from ..road import Road
+from ..physics.orifice import Orifice
+from ..physics.quarter_car import METRICS, metrics_available
+from ..physics.road import Road
 from ..study import Objective, Study, Tuned
 from .errors import ConfigError, suggest, validate
 from .schema import Constraints, Harshness, ModelFile, Params, StudyConfig

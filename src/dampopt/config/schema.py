@@ -19,9 +19,9 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Di
 from pydantic_core import PydanticCustomError
 
 from ..kkt import LINEAR_SOLVERS
-from ..orifice import Orifice
-from ..quarter_car import METRICS, VEHICLES
-from ..road import CLASSES, Road
+from ..physics.orifice import Orifice
+from ..physics.quarter_car import METRICS, VEHICLES
+from ..physics.road import CLASSES, Road
 from .errors import short, suggest
 
 # ----------------------------------------------------------------------------- caps

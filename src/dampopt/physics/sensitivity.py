@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .models.cplx import jw
-from .study import Study
+from ..models.cplx import jw
+from ..study import Study
 
 QUANTITIES = ("F", "F/s", "XL")
 

@@ -24,7 +24,7 @@ from typing import Mapping
 import casadi as ca
 import numpy as np
 
-from .models.base import Model
+from ..models.base import Model
 from .orifice import Orifice
 
 

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from typing import Mapping
 
-from .models.base import Ports
-from .models.cplx import C
+from ..models.base import Ports
+from ..models.cplx import C
 
 VEHICLES = ("grounded", "free")
 
