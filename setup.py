@@ -1,11 +1,11 @@
 """The one compiled part: the arrowhead KKT solver that IPOPT loads at run time
-(``dampopt.kkt``). It is a plain C shared library with no Python API,
+(``dampopt.optimise.kkt``). It is a plain C shared library with no Python API,
 ``libdampopt_arrow.so`` (``.dylib``, ``.dll``) inside the installed package,
 built by ``build_ext`` (so by ``pip install .`` and ``pip install -e .``) with
 the C compiler pip uses for any package with C code. Without a working one the
 install still succeeds, with one warning, and IPOPT uses MUMPS.
 
-In a checkout: ``python setup.py build_ext --inplace`` puts it in src/dampopt/."""
+In a checkout: ``python setup.py build_ext --inplace`` puts it in src/dampopt/optimise/."""
 
 import sys
 
@@ -17,8 +17,8 @@ try:
 except ImportError:  # setuptools < 59
     from distutils.errors import CCompilerError, DistutilsPlatformError as PlatformError
 
-#: dampopt.kkt.LIBRARY, which finds it next to kkt.py
-NAME = "dampopt.libdampopt_arrow"
+#: dampopt.optimise.kkt.LIBRARY, which finds it next to kkt.py
+NAME = "dampopt.optimise.libdampopt_arrow"
 SUFFIX = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
 
 
@@ -51,5 +51,5 @@ class BuildExt(build_ext):
 
 
 # optional: a library that was not built is not copied into the package (build_ext --inplace, pip install -e)
-setup(ext_modules=[SharedLibrary(NAME, ["src/dampopt/arrow_ldl.c"], optional=True)],
+setup(ext_modules=[SharedLibrary(NAME, ["src/dampopt/optimise/arrow_ldl.c"], optional=True)],
       cmdclass={"build_ext": BuildExt})

@@ -22,7 +22,7 @@ from dataclasses import replace
 
 from _studies import load_studies
 
-from dampopt import runner
+from dampopt.optimise import runner
 
 
 def main() -> None:

@@ -1,4 +1,4 @@
-"""IPOPT's KKT solver: the arrowhead solver (``dampopt.kkt``) against MUMPS,
+"""IPOPT's KKT solver: the arrowhead solver (``dampopt.optimise.kkt``) against MUMPS,
 side by side on the same multistarts, in one run.
 
     python benchmarks/linear_solver.py [CONFIG ...] [--seeds 4]
@@ -19,9 +19,9 @@ import numpy as np
 
 from _studies import load_studies
 
-from dampopt.multistart import solve_starts
-from dampopt.problem import SAME_OPTIMUM_RTOL, StudyFunctions
-from dampopt.runner import Grids, study_nlp
+from dampopt.optimise.multistart import solve_starts
+from dampopt.optimise.problem import SAME_OPTIMUM_RTOL, StudyFunctions
+from dampopt.optimise.runner import Grids, study_nlp
 
 SOLVERS = ("mumps", "arrow")
 

@@ -29,9 +29,9 @@ from scipy.optimize import minimize
 
 from _studies import load_studies
 
-from dampopt.multistart import default_workers, latin_hypercube, solve_starts
-from dampopt.problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions
-from dampopt.runner import Grids, study_nlp
+from dampopt.optimise.multistart import default_workers, latin_hypercube, solve_starts
+from dampopt.optimise.problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions
+from dampopt.optimise.runner import Grids, study_nlp
 
 
 def slsqp(nlp: NLP, z0: np.ndarray) -> tuple[float, float, float, int]:

@@ -7,7 +7,7 @@ seeds seed, seed+1, …: the count of each IPOPT status over all final starts,
 the best feasible optimum of each seed and the wall time. Run it from a
 checkout of another commit (its own ``src`` first on ``PYTHONPATH``) to
 compare versions on the same studies, or with ``--linear-solver`` to compare
-IPOPT's KKT solvers (``dampopt.kkt``).
+IPOPT's KKT solvers (``dampopt.optimise.kkt``).
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ import time
 
 from _studies import load_studies
 
-from dampopt import kkt
-from dampopt.multistart import default_workers, solve_starts
-from dampopt.problem import StudyFunctions
-from dampopt.runner import Grids, study_nlp
+from dampopt.optimise import kkt
+from dampopt.optimise.multistart import default_workers, solve_starts
+from dampopt.optimise.problem import StudyFunctions
+from dampopt.optimise.runner import Grids, study_nlp
 
 
 def main() -> None:

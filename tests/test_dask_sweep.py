@@ -115,7 +115,8 @@ def test_relative_model_file_runs_on_workers_that_cannot_see_it(cluster, tmp_pat
     assert len(rows) == 3 and all(row["status"] == "done" and row["attempts"] == 1 for row in rows.values())
     for name in ("victim", "survivor"):  # the workers' folders hold no model file, relative or not
         assert not list((cluster["home"] / name).rglob("*.yaml"))
-    from dampopt import runner, summarise
+    from dampopt.optimise import runner
+    from dampopt import summarise
     from dampopt.config.reader import parse_study
     from dampopt.tuned_values import load_params
 

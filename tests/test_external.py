@@ -7,7 +7,7 @@ from independent import EXTERNAL, VEHICLE, external_quarter_car
 
 from dampopt import evaluate, load_study
 from dampopt.config.reader import parse_study
-from dampopt.problem import StudyFunctions
+from dampopt.optimise.problem import StudyFunctions
 
 FREQS = np.linspace(0.1, 30, 600)
 

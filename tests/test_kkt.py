@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 from refusal import small_study
 
-from dampopt import kkt, load_study
-from dampopt.problem import StudyFunctions
-from dampopt.runner import Grids, study_nlp
+from dampopt import load_study
+from dampopt.optimise import kkt
+from dampopt.optimise.problem import StudyFunctions
+from dampopt.optimise.runner import Grids, study_nlp
 from refusal import run_cli
 
 INT, DBL = ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_double)

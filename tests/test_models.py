@@ -76,7 +76,7 @@ def test_baseline_is_a_linear_damper():
 def test_grounded_metrics_match_quarter_car_module(params, rule):
     """Under the static-stiffness rule "hold" the coil spring is k12 − D(0),
     so the wheel sees k12 + D(s) − D(0); under "free", k12 + D(s)."""
-    from dampopt.problem import StudyFunctions
+    from dampopt.optimise.problem import StudyFunctions
     from dampopt.config.reader import parse_study
 
     study = parse_study({"model": "modelA", "tuned": {"AL": [1e-3, 0.1]}, "fairness": {"static_stiffness": rule},

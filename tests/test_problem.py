@@ -6,10 +6,11 @@ import time
 import numpy as np
 import pytest
 
-from dampopt import load_study, multistart
-from dampopt.multistart import latin_hypercube
-from dampopt.problem import NLP, StudyFunctions
-from dampopt.runner import Grids, study_nlp
+from dampopt import load_study
+from dampopt.optimise import multistart
+from dampopt.optimise.multistart import latin_hypercube
+from dampopt.optimise.problem import NLP, StudyFunctions
+from dampopt.optimise.runner import Grids, study_nlp
 
 
 _SCREEN = multistart._screen

@@ -10,8 +10,8 @@ import pytest
 from dampopt import load_study
 from dampopt.models.cplx import C, horner, jw
 from dampopt.models.rational import Rational, abs2_on_axis
-from dampopt.multistart import latin_hypercube
-from dampopt.problem import StudyFunctions
+from dampopt.optimise.multistart import latin_hypercube
+from dampopt.optimise.problem import StudyFunctions
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted(p.relative_to(ROOT).as_posix() for p in [*ROOT.glob("configs/*.yaml"),

@@ -26,7 +26,8 @@ RERECORD = "PYTHONPATH=src python3 tests/test_results_version.py --record"
 def fingerprint() -> dict[str, float]:
     """configs/modelA.yaml evaluated at the thesis optimum (no optimisation,
     a fraction of a second): the numbers a sweep case reports."""
-    from dampopt import load_study, runner, summarise
+    from dampopt import load_study, summarise
+    from dampopt.optimise import runner
     from dampopt.tuned_values import load_params
 
     study = load_study(STUDY)

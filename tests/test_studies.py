@@ -6,7 +6,7 @@ import pytest
 from independent import grounded_metrics, model_a_solve, rh_quasi_static
 
 from dampopt import evaluate, load_study, optimise
-from dampopt.multistart import Origin
+from dampopt.optimise.multistart import Origin
 
 DENSE = np.linspace(0.1, 30.0, 30_001)  # 3× the package's own verification grid
 

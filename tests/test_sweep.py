@@ -209,7 +209,7 @@ def test_rerun_of_a_finished_sweep_changes_nothing(tmp_path):
 def failing_m2(monkeypatch):
     """runner.evaluate raises for the cases whose m2 is in the returned set
     (the pool forks, so its workers see the patch)."""
-    from dampopt import runner
+    from dampopt.optimise import runner
 
     bad: set[float] = set()
     real = runner.evaluate
@@ -281,7 +281,7 @@ def test_two_processes_on_one_folder_compute_every_case_once(tmp_path):
 def test_the_owner_renews_its_leases_while_cases_run(tmp_path, capsys, monkeypatch):
     """With a lease of 0.5 s renewed every 0.1 s, a case that runs 1.5 s
     still holds a live lease at its end (the worker itself checks)."""
-    from dampopt import runner
+    from dampopt.optimise import runner
 
     monkeypatch.setattr(sweep_mod, "LEASE_S", 0.5)
     monkeypatch.setattr(sweep_mod, "RENEW_S", 0.1)

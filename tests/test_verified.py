@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from dampopt import evaluate, load_study, optimise
-from dampopt.basins import SearchEvidence
 from dampopt.config.errors import ConfigError
 from dampopt.config.reader import parse_study
 from dampopt.models.peaks import refine
-from dampopt.verify import FEASIBILITY_RTOL, Violation
+from dampopt.optimise.basins import SearchEvidence
+from dampopt.optimise.verify import FEASIBILITY_RTOL, Violation
 
 ROOT = Path(__file__).resolve().parents[1]
 

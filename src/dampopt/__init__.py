@@ -17,11 +17,13 @@ Lower level: ``load_study`` (the typed study the optimiser sees),
 
 from .api import Study, Sweep, SweepResults
 from .config.errors import ConfigError
+from .config.reader import load_study
 from .models import MODELS, Model, Ports
+# the function optimise: as an attribute of dampopt it hides the subpackage of that name, whose
+# modules are imported by name (from dampopt.optimise import runner)
+from .optimise.runner import NoFeasibleStart, Outcome, evaluate, optimise
 from .postprocess import summarise
 from .result import Result
-from .runner import NoFeasibleStart, Outcome, evaluate, optimise
-from .config.reader import load_study
 
 __all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
            "summarise", "Outcome", "NoFeasibleStart"]

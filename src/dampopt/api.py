@@ -17,13 +17,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from . import runner
 from .config.errors import ConfigError
 from .config.overrides import overridden
 from .config.reader import canonical_study, parse_study
 from .config.yamlfile import read_yaml_file
 from .jobs import progress_printer
-from .multistart import StartRecord
+from .optimise import runner
+from .optimise.multistart import StartRecord
 from .postprocess import summarise
 from .result import Result
 from .study import Study as StudySpec
@@ -102,7 +102,7 @@ class Study:
 
         Raises
         ------
-        dampopt.runner.NoFeasibleStart
+        dampopt.optimise.runner.NoFeasibleStart
             No start reached a feasible design.
         """
         s = self.spec
@@ -233,7 +233,7 @@ class Sweep:
         """Compute the cases not yet in ``out``'s store (default
         results/sweeps/<name>), on a local pool of ``workers`` or on the Dask
         cluster at ``scheduler``, write the report, and read the folder back."""
-        from .multistart import default_workers
+        from .optimise.multistart import default_workers
         from .output import check_target
         from .sweep import check_folder, connect_scheduler, run_sweep, write_report
 

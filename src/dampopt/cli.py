@@ -14,11 +14,12 @@ import shlex
 import sys
 from pathlib import Path
 
-from . import kkt, output, report, runner
+from . import output, report
 from .api import Study
 from .config.errors import ConfigError
 from .jobs import characterise_to_folder, run_to_folder, sensitivity_to_folder
-from .multistart import default_workers
+from .optimise import kkt, runner
+from .optimise.multistart import default_workers
 
 EXIT_BAD_INPUT = 2
 #: each command's default folder, results/<study><suffix>, so evaluating never replaces a run's results

@@ -7,8 +7,9 @@ import sys
 from pathlib import Path
 from typing import Callable
 
-from . import report, runner
-from .multistart import StartRecord
+from . import report
+from .optimise import runner
+from .optimise.multistart import StartRecord
 from .output import CsvAppender, staged_folder, write_json
 from .postprocess import summarise
 from .result import Result

@@ -6,11 +6,11 @@ of the hardware), and the typed :class:`~dampopt.result.Result` they end in."""
 from __future__ import annotations
 
 from .models import Baseline
+from .optimise.runner import Outcome
 from .physics.road import frequency_rms
 from .physics.sizing import sizing
 from .report import design_values, result_dict
 from .result import Result
-from .runner import Outcome
 
 
 def road_metrics(o: Outcome, values: dict[str, float]) -> dict:

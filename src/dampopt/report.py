@@ -10,10 +10,10 @@ from importlib import metadata
 import casadi
 import numpy as np
 
-from . import kkt
-from .multistart import Origin, StartRecord
-from .runner import Outcome
-from .verify import FEASIBILITY_RTOL, VALIDITY_ATOL
+from .optimise import kkt
+from .optimise.multistart import Origin, StartRecord
+from .optimise.runner import Outcome
+from .optimise.verify import FEASIBILITY_RTOL, VALIDITY_ATOL
 
 #: the fairness rules hold when measured within this (relative)
 FAIR_RTOL = 1e-6

@@ -97,10 +97,10 @@ from matplotlib.figure import Figure  # no pyplot: no backend chosen
 
 from .config.errors import ConfigError, validate
 from .config.overrides import merge, set_key
+from .config.reader import canonical_study, parse_study
 from .config.schema import Axis, SweepConfig
 from .config.yamlfile import read_yaml_file
 from .output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
-from .config.reader import canonical_study, parse_study
 from .tuned_values import load_params
 from .versioning import RESULTS_VERSION
 
@@ -166,7 +166,7 @@ def load_sweep(path: str | Path) -> dict:
     axes = [(a.key, _axis_values(a)) for a in spec.axes if a.range is None]
     sampled = [a for a in spec.axes if a.range is not None]
     if sampled:
-        from .multistart import latin_hypercube
+        from .optimise.multistart import latin_hypercube
 
         u = latin_hypercube(spec.samples, len(sampled), spec.seed)
         points = [tuple(float(a.range.start * (a.range.to / a.range.start) ** x if a.range.scale == "log"
@@ -511,7 +511,7 @@ def run_case(job: tuple[str, dict, str, str, dict | None]) -> tuple[str, dict | 
     inlined), a label for its path, the mode and the parameter values. The
     worker parses the study and builds its CasADi graph once, for all its
     starts."""
-    from . import runner
+    from .optimise import runner
     from .postprocess import summarise
 
     key, config, label_path, mode, params = job

@@ -18,7 +18,7 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Di
                       Strict, StringConstraints, Tag, model_validator)
 from pydantic_core import PydanticCustomError
 
-from ..kkt import LINEAR_SOLVERS
+from ..optimise.kkt import LINEAR_SOLVERS
 from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, VEHICLES
 from ..physics.road import CLASSES, Road

@@ -10,11 +10,11 @@ from typing import Callable
 
 import numpy as np
 
+from ..study import Study
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, group, rank
 from .exchange import Exchange, ExchangeResult
 from .multistart import Origin, StartRecord, default_workers, solve_starts, tunnel
 from .problem import NLP, SAME_OPTIMUM_RTOL, BaselineResponse, StudyFunctions, band_grid
-from .study import Study
 from .verify import Verification, verify
 
 #: tunnelling looks for designs this much better than the best found (relative) …

@@ -24,8 +24,8 @@ from typing import Callable
 
 import numpy as np
 
-from .models.passivity import PASSIVITY_RTOL, passivity
-from .models.peaks import Peaks, refine
+from ..models.passivity import PASSIVITY_RTOL, passivity
+from ..models.peaks import Peaks, refine
 from .problem import StudyFunctions, band_grid, mean_weights, road_weights
 
 MIN_DENSE_POINTS = 10_000

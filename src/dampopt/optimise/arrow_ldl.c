@@ -31,7 +31,7 @@
  * state lives in IKEEP, IW and A, as with MA27. Nothing else of MA27 is
  * here (IPOPT calls only these four).
  * Tested against IPOPT 3.14.11 (CasADi 3.6.7, CNTL last) and 3.14.19
- * (CasADi 3.8.2, INFO last): dampopt.kkt.TESTED_IPOPT, which
+ * (CasADi 3.8.2, INFO last): dampopt.optimise.kkt.TESTED_IPOPT, which
  * tests/test_kkt.py checks the loaded IPOPT against. The argument lists
  * were read in IpMa27TSolverInterface.{hpp,cpp} of IPOPT 3.14.0 to 3.14.15
  * (the same but for MA27C's last argument). For another IPOPT version:

@@ -23,11 +23,11 @@ import casadi as ca
 import numpy as np
 
 from . import kkt
-from .models import Baseline, Ports
-from .models.cplx import jw
-from .models.rational import Rational, abs2_on_axis
-from .physics.quarter_car import responses
-from .study import Study
+from ..models import Baseline, Ports
+from ..models.cplx import jw
+from ..models.rational import Rational, abs2_on_axis
+from ..physics.quarter_car import responses
+from ..study import Study
 
 #: relative step that counts as "the same optimum" across starts
 SAME_OPTIMUM_RTOL = 1e-4
