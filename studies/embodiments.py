@@ -20,8 +20,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from dampopt import load_study  # noqa: E402
-from dampopt.jobs import run_to_folder  # noqa: E402
-from dampopt.output import check_target, write_manifest  # noqa: E402
+from dampopt.results.jobs import run_to_folder  # noqa: E402
+from dampopt.results.output import check_target, write_manifest  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = [ROOT / "configs/modelA.yaml"] + sorted((ROOT / "configs/embodiments").glob("*.yaml"))

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dampopt import load_study
-from dampopt.jobs import run_to_folder
-from dampopt.output import check_target, write_manifest
 from dampopt.related import load_relations, optimise_related, violations
+from dampopt.results.jobs import run_to_folder
+from dampopt.results.output import check_target, write_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 AGREE_PCT_POINTS = 0.1  # "reproduced" means within 0.1 percentage point

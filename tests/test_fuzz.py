@@ -31,7 +31,8 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
-from dampopt import cli, output
+from dampopt import cli
+from dampopt.results import output
 from refusal import run_cli, tree
 from dampopt.config.reader import load_study
 from dampopt.config.yamlfile import load_yaml

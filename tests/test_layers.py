@@ -18,7 +18,7 @@ LAYERS = [
                  "physics.sizing"]),
     ("the study (domain)", ["study"]),
     ("optimise", ["optimise", "optimise.*", "physics.sensitivity"]),
-    ("results", ["report", "plots", "output", "result", "postprocess", "jobs"]),
+    ("results", ["results", "results.*"]),
     ("config (reading input)", ["config", "config.*", "tuned_values"]),
     ("campaigns", ["sweep", "related", "versioning"]),
     ("Python API", ["api"]),

@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from dampopt import cli, output
-from dampopt.output import MANIFEST, OWNER, TargetError, check_target, staged_folder, write_json
+from dampopt import cli
+from dampopt.results import output
+from dampopt.results.output import MANIFEST, OWNER, TargetError, check_target, staged_folder, write_json
 
 COMMANDS = ["run", "evaluate", "characterise", "sensitivity"]
 

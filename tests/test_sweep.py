@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from dampopt import cli, output, sweep as sweep_mod
+from dampopt import cli, sweep as sweep_mod
+from dampopt.results import output
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}

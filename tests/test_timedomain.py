@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from dampopt import load_study
-from dampopt.jobs import characterise_to_folder
 from dampopt.physics.timedomain import Dyno, NoSteadyState, frequency_domain_fv
+from dampopt.results.jobs import characterise_to_folder
 
 FREQS = np.array([1.0, 6.0, 12.7, 20.0, 32.0])
 

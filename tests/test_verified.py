@@ -134,7 +134,7 @@ def test_static_stiffness_loophole_is_closed(root):
 
 
 def test_published_variants_are_flagged_not_fair(root):
-    from dampopt.report import fairness
+    from dampopt.results.report import fairness
 
     for config in ("modelB_published", "external"):
         study = load_study(root / f"configs/{config}.yaml")

@@ -22,8 +22,8 @@ from .models import MODELS, Model, Ports
 # the function optimise: as an attribute of dampopt it hides the subpackage of that name, whose
 # modules are imported by name (from dampopt.optimise import runner)
 from .optimise.runner import NoFeasibleStart, Outcome, evaluate, optimise
-from .postprocess import summarise
-from .result import Result
+from .results.postprocess import summarise
+from .results.result import Result
 
 __all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
            "summarise", "Outcome", "NoFeasibleStart"]

@@ -1,5 +1,5 @@
 """The Python API: a study read from YAML or a dict, optimised or evaluated
-into a :class:`~dampopt.result.Result` that saves and plots itself.
+into a :class:`~dampopt.results.result.Result` that saves and plots itself.
 
     from dampopt import Study
 
@@ -21,11 +21,11 @@ from .config.errors import ConfigError
 from .config.overrides import overridden
 from .config.reader import canonical_study, parse_study
 from .config.yamlfile import read_yaml_file
-from .jobs import progress_printer
 from .optimise import runner
 from .optimise.multistart import StartRecord
-from .postprocess import summarise
-from .result import Result
+from .results.jobs import progress_printer
+from .results.postprocess import summarise
+from .results.result import Result
 from .study import Study as StudySpec
 from .tuned_values import load_params
 
@@ -159,7 +159,7 @@ class SweepResults:
     @property
     def table(self) -> "Table":
         """One row per case: its axis values, status, objective, improvement, verdicts, seconds."""
-        from .result import Table
+        from .results.result import Table
 
         columns = ["case", *self.axes, "status", "objective", "improvement_pct", "harshness", "fair",
                    "verified", "seconds"]
@@ -234,7 +234,7 @@ class Sweep:
         results/sweeps/<name>), on a local pool of ``workers`` or on the Dask
         cluster at ``scheduler``, write the report, and read the folder back."""
         from .optimise.multistart import default_workers
-        from .output import check_target
+        from .results.output import check_target
         from .sweep import check_folder, connect_scheduler, run_sweep, write_report
 
         out = check_target(out if out is not None else Path("results") / "sweeps" / self.name)

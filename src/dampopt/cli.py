@@ -14,12 +14,12 @@ import shlex
 import sys
 from pathlib import Path
 
-from . import output, report
 from .api import Study
 from .config.errors import ConfigError
-from .jobs import characterise_to_folder, run_to_folder, sensitivity_to_folder
 from .optimise import kkt, runner
 from .optimise.multistart import default_workers
+from .results import output, report
+from .results.jobs import characterise_to_folder, run_to_folder, sensitivity_to_folder
 
 EXIT_BAD_INPUT = 2
 #: each command's default folder, results/<study><suffix>, so evaluating never replaces a run's results

@@ -100,7 +100,7 @@ from .config.overrides import merge, set_key
 from .config.reader import canonical_study, parse_study
 from .config.schema import Axis, SweepConfig
 from .config.yamlfile import read_yaml_file
-from .output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
+from .results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
 from .tuned_values import load_params
 from .versioning import RESULTS_VERSION
 
@@ -512,7 +512,7 @@ def run_case(job: tuple[str, dict, str, str, dict | None]) -> tuple[str, dict | 
     worker parses the study and builds its CasADi graph once, for all its
     starts."""
     from .optimise import runner
-    from .postprocess import summarise
+    from .results.postprocess import summarise
 
     key, config, label_path, mode, params = job
     t0 = time.perf_counter()

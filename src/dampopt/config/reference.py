@@ -30,7 +30,7 @@ def json_schema(kind: str) -> dict[str, Any]:
 
 def result_json_schema() -> dict[str, Any]:
     """The JSON Schema of result.json (published beside the inputs')."""
-    from ..result import Result  # the results layer: only this generator needs it
+    from ..results.result import Result  # the results layer: only this generator needs it
 
     out = Result.model_json_schema(by_alias=True, mode="serialization")
     out["$schema"] = "https://json-schema.org/draft/2020-12/schema"

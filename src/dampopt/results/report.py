@@ -10,10 +10,10 @@ from importlib import metadata
 import casadi
 import numpy as np
 
-from .optimise import kkt
-from .optimise.multistart import Origin, StartRecord
-from .optimise.runner import Outcome
-from .optimise.verify import FEASIBILITY_RTOL, VALIDITY_ATOL
+from ..optimise import kkt
+from ..optimise.multistart import Origin, StartRecord
+from ..optimise.runner import Outcome
+from ..optimise.verify import FEASIBILITY_RTOL, VALIDITY_ATOL
 
 #: the fairness rules hold when measured within this (relative)
 FAIR_RTOL = 1e-6
@@ -52,7 +52,7 @@ def design_values(o: Outcome) -> tuple[dict[str, float], dict[str, str]]:
 
 def result_dict(o: Outcome, road: dict, sizing: dict) -> dict:
     """The result.json document of an outcome whose post-processing (``road``,
-    ``sizing``: see :mod:`dampopt.postprocess`) is done: arrangement only, no physics."""
+    ``sizing``: see :mod:`dampopt.results.postprocess`) is done: arrangement only, no physics."""
     s, v = o.study, o.verification
     values, units = design_values(o)
     ok = v.feasible

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: no backend chosen, saving works headless
 
-from .optimise.verify import Verification
-from .physics.quarter_car import METRICS
+from ..optimise.verify import Verification
+from ..physics.quarter_car import METRICS
 
 #: file stem → (y label, thesis figures it mirrors)
 FIGURES = {

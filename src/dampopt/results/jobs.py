@@ -8,12 +8,12 @@ from pathlib import Path
 from typing import Callable
 
 from . import report
-from .optimise import runner
-from .optimise.multistart import StartRecord
+from ..optimise import runner
+from ..optimise.multistart import StartRecord
+from ..study import Study
 from .output import CsvAppender, staged_folder, write_json
 from .postprocess import summarise
 from .result import Result
-from .study import Study
 
 
 def progress_printer(total: int) -> Callable[[StartRecord], None]:
@@ -54,7 +54,7 @@ def sensitivity_to_folder(study: Study, out: Path, params: dict[str, float]) -> 
     import numpy as np
 
     from .plots import write_sensitivity_plots
-    from .physics.sensitivity import SensitivityFunctions
+    from ..physics.sensitivity import SensitivityFunctions
 
     fns = SensitivityFunctions(study)
     freqs = np.linspace(*study.grid_range_hz, 1000)
@@ -90,7 +90,7 @@ def characterise_to_folder(study: Study, out: Path, params: dict[str, float],
     from dataclasses import replace
 
     from .plots import write_fv_plot, write_nonlinear_plots
-    from .physics.timedomain import Dyno, NoSteadyState, frequency_domain_fv
+    from ..physics.timedomain import Dyno, NoSteadyState, frequency_domain_fv
 
     freqs = np.linspace(*freq_range_hz, points)
     values = {**study.values, **params}

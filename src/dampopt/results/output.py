@@ -25,7 +25,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
-from .config.errors import ConfigError
+from ..config.errors import ConfigError
 
 MANIFEST = ".dampopt-manifest.json"
 #: inside a staging folder: who owns it, so a later run can tell a killed run's leftover from a live one

@@ -102,7 +102,7 @@ class Table(list):
 class Result(BaseModel):
     """One study's result: every result.json section as a typed field.
 
-    Built by :func:`dampopt.postprocess.summarise` (or ``Study.optimise`` /
+    Built by :func:`dampopt.results.postprocess.summarise` (or ``Study.optimise`` /
     ``Study.evaluate``), or read back by :meth:`load`. A result computed in
     this process also holds the response curves and the start records, for
     :meth:`plot` and :attr:`starts`.

@@ -1,14 +1,14 @@
 """Post-processing of an outcome, run before anything is serialised: the
 quantities a report shows that are computed from the design rather than by
 the optimiser (the ISO 8608 road metrics on the free quarter car, the sizing
-of the hardware), and the typed :class:`~dampopt.result.Result` they end in."""
+of the hardware), and the typed :class:`~dampopt.results.result.Result` they end in."""
 
 from __future__ import annotations
 
-from .models import Baseline
-from .optimise.runner import Outcome
-from .physics.road import frequency_rms
-from .physics.sizing import sizing
+from ..models import Baseline
+from ..optimise.runner import Outcome
+from ..physics.road import frequency_rms
+from ..physics.sizing import sizing
 from .report import design_values, result_dict
 from .result import Result
 
