@@ -118,7 +118,7 @@ def test_relative_model_file_runs_on_workers_that_cannot_see_it(cluster, tmp_pat
     from dampopt.optimise import runner
     from dampopt import summarise
     from dampopt.config.reader import parse_study
-    from dampopt.tuned_values import load_params
+    from dampopt.config.params import load_params
 
     row = next(iter(rows.values()))
     study = parse_study(json.loads(row["config"]), "local")

@@ -19,7 +19,7 @@ LAYERS = [
     ("the study (domain)", ["study"]),
     ("optimise", ["optimise", "optimise.*", "physics.sensitivity"]),
     ("results", ["results", "results.*"]),
-    ("config (reading input)", ["config", "config.*", "tuned_values"]),
+    ("config (reading input)", ["config", "config.*"]),
     ("campaigns", ["sweep", "related", "versioning"]),
     ("Python API", ["api"]),
     ("command line", ["cli", "__main__", "__init__"]),

@@ -28,7 +28,7 @@ def fingerprint() -> dict[str, float]:
     a fraction of a second): the numbers a sweep case reports."""
     from dampopt import load_study, summarise
     from dampopt.optimise import runner
-    from dampopt.tuned_values import load_params
+    from dampopt.config.params import load_params
 
     study = load_study(STUDY)
     r = summarise(runner.evaluate(study, load_params("thesis", study))).to_dict()

@@ -19,6 +19,7 @@ from typing import Any, Callable, Mapping
 
 from .config.errors import ConfigError
 from .config.overrides import overridden
+from .config.params import load_params
 from .config.reader import canonical_study, parse_study
 from .config.yamlfile import read_yaml_file
 from .optimise import runner
@@ -27,7 +28,6 @@ from .results.jobs import progress_printer
 from .results.postprocess import summarise
 from .results.result import Result
 from .study import Study as StudySpec
-from .tuned_values import load_params
 
 Progress = Callable[[StartRecord], None] | bool | None
 

@@ -97,11 +97,11 @@ from matplotlib.figure import Figure  # no pyplot: no backend chosen
 
 from .config.errors import ConfigError, validate
 from .config.overrides import merge, set_key
+from .config.params import load_params
 from .config.reader import canonical_study, parse_study
 from .config.schema import Axis, SweepConfig
 from .config.yamlfile import read_yaml_file
 from .results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
-from .tuned_values import load_params
 from .versioning import RESULTS_VERSION
 
 #: the store's format: bump on any change of the tables

@@ -1,5 +1,6 @@
 """Reading user input: the schema of every input file, the defensive YAML and
-JSON readers, and the one-line errors (``file: key: what was expected``)."""
+JSON readers, the one-line errors (``file: key: what was expected``), and the
+tuned parameter values given for a study (``params``)."""
 
 from .errors import ConfigError, validate
 from .schema import SCHEMAS, ModelFile, Params, StudyConfig, SweepConfig

@@ -7,10 +7,10 @@ from __future__ import annotations
 
 from typing import Mapping
 
-from .config.errors import ConfigError, validate
-from .config.schema import Params
-from .config.yamlfile import read_json_file
-from .study import Study
+from ..study import Study
+from .errors import ConfigError, validate
+from .schema import Params
+from .yamlfile import read_json_file
 
 
 class ParamsError(ConfigError):
