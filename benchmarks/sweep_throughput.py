@@ -30,11 +30,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from slsqp_vs_ipopt import slsqp  # noqa: E402
 
+from dampopt.campaign.sweep import load_sweep, run_sweep  # noqa: E402
 from dampopt.config.reader import parse_study  # noqa: E402
 from dampopt.optimise.multistart import latin_hypercube  # noqa: E402
 from dampopt.optimise.problem import StudyFunctions  # noqa: E402
 from dampopt.optimise.runner import Grids, study_nlp  # noqa: E402
-from dampopt.sweep import load_sweep, run_sweep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

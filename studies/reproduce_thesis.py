@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dampopt import load_study
-from dampopt.related import load_relations, optimise_related, violations
+from dampopt.campaign.related import load_relations, optimise_related, violations
 from dampopt.results.jobs import run_to_folder
 from dampopt.results.output import check_target, write_manifest
 
@@ -195,7 +195,7 @@ def main() -> None:
 
 def run_related(names: list[str], relations, out: Path) -> dict[str, dict]:
     """Every study optimised into OUT/<name>, seeded by its related studies
-    (``dampopt.related.optimise_related``); their result.json contents by name."""
+    (``dampopt.campaign.related.optimise_related``); their result.json contents by name."""
     def run(study):
         res = run_to_folder(study, out / Path(study.path).stem).to_dict()
         return res["objective"]["value"], {t: res["parameters"][t] for t in res["tuned"]}, res

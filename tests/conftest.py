@@ -28,4 +28,4 @@ def no_work(monkeypatch):
         raise WorkStarted("work started: the input was not refused")
     for name in ("run_to_folder", "characterise_to_folder", "sensitivity_to_folder"):
         monkeypatch.setattr(cli, name, work)
-    monkeypatch.setattr("dampopt.sweep.run_sweep", work)
+    monkeypatch.setattr("dampopt.campaign.sweep.run_sweep", work)

@@ -20,7 +20,7 @@ LAYERS = [
     ("optimise", ["optimise", "optimise.*", "physics.sensitivity"]),
     ("results", ["results", "results.*"]),
     ("config (reading input)", ["config", "config.*"]),
-    ("campaigns", ["sweep", "related", "versioning"]),
+    ("campaigns", ["campaign", "campaign.*"]),
     ("Python API", ["api"]),
     ("command line", ["cli", "__main__", "__init__"]),
 ]

@@ -1,4 +1,4 @@
-"""The guard of RESULTS_VERSION (src/dampopt/versioning.py), which enters
+"""The guard of RESULTS_VERSION (src/dampopt/campaign/versioning.py), which enters
 every sweep case's key: a small evaluated study's key numbers, recorded to 6
 significant digits in tests/data/results_fingerprint.json with the version
 they were recorded under. Numbers that change while the version stays are a
@@ -45,7 +45,7 @@ def fingerprint() -> dict[str, float]:
 
 
 def record() -> None:
-    from dampopt.versioning import RESULTS_VERSION
+    from dampopt.campaign.versioning import RESULTS_VERSION
 
     RECORD.parent.mkdir(exist_ok=True)
     RECORD.write_text(json.dumps({"results_version": RESULTS_VERSION, "study": STUDY.relative_to(ROOT).as_posix(),
@@ -54,7 +54,7 @@ def record() -> None:
 
 
 def test_numbers_unchanged_or_results_version_bumped():
-    from dampopt.versioning import RESULTS_VERSION
+    from dampopt.campaign.versioning import RESULTS_VERSION
 
     recorded = json.loads(RECORD.read_text())
     if recorded["results_version"] != RESULTS_VERSION:
@@ -65,7 +65,7 @@ def test_numbers_unchanged_or_results_version_bumped():
                if now.get(k) is None or now[k] != pytest.approx(v, rel=1e-5, abs=1e-12)}
     assert not changed, (
         f"the numbers a case produces changed ({', '.join(f'{k}: {a:g} -> {b}' for k, (a, b) in changed.items())}) "
-        f"while RESULTS_VERSION stayed {RESULTS_VERSION}: bump RESULTS_VERSION in src/dampopt/versioning.py "
+        f"while RESULTS_VERSION stayed {RESULTS_VERSION}: bump RESULTS_VERSION in src/dampopt/campaign/versioning.py "
         f"(else sweep stores hand back results computed by the old numerics as current), then re-record with "
         f"`{RERECORD}`")
     assert set(now) == set(recorded["numbers"]), f"the fingerprint's fields changed: re-record with `{RERECORD}`"

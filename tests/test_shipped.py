@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 from dampopt import load_study, optimise
+from dampopt.campaign.related import load_relations, optimise_related, violations
 from dampopt.optimise.verify import FEASIBILITY_RTOL
-from dampopt.related import load_relations, optimise_related, violations
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted(p for p in [*ROOT.glob("configs/*.yaml"), *ROOT.glob("configs/embodiments/*.yaml")]

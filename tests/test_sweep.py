@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from dampopt import cli, sweep as sweep_mod
+from dampopt import cli
+from dampopt.campaign import sweep as sweep_mod
 from dampopt.results import output
 
 ROOT = Path(__file__).resolve().parents[1]

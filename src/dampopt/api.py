@@ -133,7 +133,7 @@ class SweepResults:
     @classmethod
     def load(cls, folder: str | Path) -> "SweepResults":
         """Read a sweep folder; ConfigError (one line) if its store or listing is broken."""
-        from .sweep import Store, read_listing, check_report_folder
+        from .campaign.sweep import Store, read_listing, check_report_folder
 
         folder = Path(folder)
         check_report_folder(folder)
@@ -217,7 +217,7 @@ class Sweep:
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> "Sweep":
-        from .sweep import load_sweep
+        from .campaign.sweep import load_sweep
 
         return cls(load_sweep(path))
 
@@ -235,7 +235,7 @@ class Sweep:
         cluster at ``scheduler``, write the report, and read the folder back."""
         from .optimise.multistart import default_workers
         from .results.output import check_target
-        from .sweep import check_folder, connect_scheduler, run_sweep, write_report
+        from .campaign.sweep import check_folder, connect_scheduler, run_sweep, write_report
 
         out = check_target(out if out is not None else Path("results") / "sweeps" / self.name)
         check_folder(out)

@@ -96,7 +96,8 @@ def _check_workers(args) -> None:
 
 
 def _sweep_commands(args) -> int:
-    from .sweep import check_folder, check_report_folder, connect_scheduler, load_sweep, run_sweep, write_report
+    from .campaign.sweep import (check_folder, check_report_folder, connect_scheduler, load_sweep, run_sweep,
+                                 write_report)
 
     if args.command == "report":
         try:

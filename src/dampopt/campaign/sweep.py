@@ -27,7 +27,7 @@ canonical study (:func:`dampopt.config.reader.canonical_study`: every default fi
 in, the model file and initial-point files inlined), plus, in evaluate mode,
 the parameter values themselves. A case's ``key`` is the SHA-256 of that
 (JSON, sorted keys, compact; the per-case name ``NAME_3`` left out), the mode
-and :data:`dampopt.versioning.RESULTS_VERSION`. So a rerun after editing the
+and :data:`dampopt.campaign.versioning.RESULTS_VERSION`. So a rerun after editing the
 axes recomputes only the cases that are new, a case that moved position keeps
 its result, and a change of numerics (a bumped RESULTS_VERSION) recomputes
 everything. Workers get plain data and never read the client's files, which
@@ -95,13 +95,13 @@ from typing import Any, Iterator
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: no backend chosen
 
-from .config.errors import ConfigError, validate
-from .config.overrides import merge, set_key
-from .config.params import load_params
-from .config.reader import canonical_study, parse_study
-from .config.schema import Axis, SweepConfig
-from .config.yamlfile import read_yaml_file
-from .results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
+from ..config.errors import ConfigError, validate
+from ..config.overrides import merge, set_key
+from ..config.params import load_params
+from ..config.reader import canonical_study, parse_study
+from ..config.schema import Axis, SweepConfig
+from ..config.yamlfile import read_yaml_file
+from ..results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
 from .versioning import RESULTS_VERSION
 
 #: the store's format: bump on any change of the tables
@@ -166,7 +166,7 @@ def load_sweep(path: str | Path) -> dict:
     axes = [(a.key, _axis_values(a)) for a in spec.axes if a.range is None]
     sampled = [a for a in spec.axes if a.range is not None]
     if sampled:
-        from .optimise.multistart import latin_hypercube
+        from ..optimise.multistart import latin_hypercube
 
         u = latin_hypercube(spec.samples, len(sampled), spec.seed)
         points = [tuple(float(a.range.start * (a.range.to / a.range.start) ** x if a.range.scale == "log"
@@ -511,8 +511,8 @@ def run_case(job: tuple[str, dict, str, str, dict | None]) -> tuple[str, dict | 
     inlined), a label for its path, the mode and the parameter values. The
     worker parses the study and builds its CasADi graph once, for all its
     starts."""
-    from .optimise import runner
-    from .results.postprocess import summarise
+    from ..optimise import runner
+    from ..results.postprocess import summarise
 
     key, config, label_path, mode, params = job
     t0 = time.perf_counter()

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from .config.errors import validate
-from .config.schema import RelatedConfig
-from .config.yamlfile import read_yaml_file
-from .study import Study
+from ..config.errors import validate
+from ..config.schema import RelatedConfig
+from ..config.yamlfile import read_yaml_file
+from ..study import Study
 
 #: relaxed may exceed strict by this much (relative) before it is a violation
 MONOTONICITY_RTOL = 1e-6
