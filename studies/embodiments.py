@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 from dampopt import load_study  # noqa: E402
 from dampopt.results.jobs import run_to_folder  # noqa: E402
 from dampopt.results.output import check_target, write_manifest  # noqa: E402
+from dampopt.physics.response import port_response
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = [ROOT / "configs/modelA.yaml"] + sorted((ROOT / "configs/embodiments").glob("*.yaml"))
@@ -82,8 +83,8 @@ def main() -> None:
         values = res["parameters"]
         defaults = {**study.values, **{q.name: q.default for q in study.model.parameters}}
         defaults = {k: float(v) for k, v in study.resolved(defaults).items()}
-        D = np.abs(study.model.numeric(values, FREQS)[0][1, 1])
-        D_def = np.abs(study.model.numeric(defaults, FREQS)[0][1, 1])
+        D = np.abs(port_response(study.model, values, FREQS)[0][1, 1])
+        D_def = np.abs(port_response(study.model, defaults, FREQS)[0][1, 1])
         D_base = np.abs(2j * np.pi * FREQS * values["b12"])
         fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
         ax.loglog(FREQS, D_base, color="0.35", lw=1.4, label="Baseline")

@@ -14,6 +14,7 @@ from independent import random_model_a, random_model_b
 from dampopt import load_study, optimise
 from dampopt.models import ModelA, ModelB, ModelC
 from dampopt.config.reader import load_model_file
+from dampopt.physics.response import port_response
 
 FREQS = np.geomspace(0.01, 1000.0, 300)
 CASES = [("modelA", ModelA, random_model_a), ("modelB_corrected", lambda: ModelB("corrected"), random_model_b),
@@ -30,8 +31,8 @@ def test_declared_equals_builtin(root, file, builtin, sampler):
         p = {k: v for k, v in sampler(rng).items() if k in names and k != "Rh"}
         p = {k: float(v) for k, v in ref.normalise(p).items()}
         assert float(declared.normalise(p)["Rh"]) == pytest.approx(p["Rh"], rel=1e-9)
-        Z, T = declared.numeric(p, FREQS)
-        Zb, Tb = ref.numeric(p, FREQS)
+        Z, T = port_response(declared, p, FREQS)
+        Zb, Tb = port_response(ref, p, FREQS)
         np.testing.assert_allclose(Z, Zb, rtol=1e-9, atol=0)
         np.testing.assert_allclose(T, Tb, rtol=1e-9, atol=0)
 

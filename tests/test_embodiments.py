@@ -9,6 +9,7 @@ from independent import model_a_solve, monotube_solve, random_model_a
 from dampopt import optimise
 from dampopt.models import MODELS
 from dampopt.config.reader import parse_study
+from dampopt.physics.response import port_response
 
 FREQS = np.geomspace(0.01, 1e4, 300)
 BOTTOM = ("bottom", "AL", "mL", "RL", "CL", None)
@@ -53,7 +54,7 @@ def test_matches_independent_solve_is_passive_and_keeps_b12(name):
     rng = np.random.default_rng(sum(map(ord, name)))
     for _ in range(10):
         model, p = random_params(name, rng)
-        Z, T = model.numeric(p, FREQS)
+        Z, T = port_response(model, p, FREQS)
         cols = []
         for k, (x1, x2) in enumerate([(1.0, 0.0), (0.0, 1.0)]):
             F1, F2, XL = independent(name, p, FREQS, x1, x2)
@@ -94,7 +95,7 @@ def test_reduces_to_model_a_in_its_limit(name):
         q = {**p, **change}
         pa = {**{k: v for k, v in p.items() if k in {x.name for x in MODELS["modelA"]().all_parameters}
                  or k in ("m1", "m2", "k12", "b12", "k2r")}, **change_a}
-        Z, _ = model.numeric(q, f)
+        Z, _ = port_response(model, q, f)
         D_a, _ = model_a_solve(pa, f)
         np.testing.assert_allclose(Z[1, 1], D_a, rtol=1e-5)
 

@@ -8,6 +8,7 @@ from independent import EXTERNAL, VEHICLE, external_quarter_car
 from dampopt import evaluate, load_study
 from dampopt.config.reader import parse_study
 from dampopt.optimise.problem import StudyFunctions
+from dampopt.physics.response import port_response
 
 FREQS = np.linspace(0.1, 30, 600)
 
@@ -24,8 +25,9 @@ def test_external_matches_numpy_equations_of_motion(vehicle):
         C1, md = 10 ** rng.uniform(np.log10(3e-11), np.log10(3e-8)), 10 ** rng.uniform(-3, np.log10(0.5))
         got = fns.evaluate(np.array([C1, md]), FREQS)
         want = external_quarter_car({**VEHICLE, **EXTERNAL, "C1": C1, "md": md}, FREQS, vehicle == "grounded")
-        for m in study.metrics() + ("travel",):
-            np.testing.assert_allclose(got[m], want[m], rtol=1e-9, err_msg=m)
+        for m in study.metrics():
+            np.testing.assert_allclose(got.magnitude(m), want[m], rtol=1e-9, err_msg=m)
+        np.testing.assert_allclose(got.travel_max, want["travel"], rtol=1e-9, err_msg="travel")
 
 
 def test_external_two_port_is_passive():
@@ -36,7 +38,7 @@ def test_external_two_port_is_passive():
     f = np.geomspace(0.01, 1000, 800)
     for _ in range(20):
         p = {**VEHICLE, **EXTERNAL, "C1": 10 ** rng.uniform(-10.5, -7.5), "md": rng.uniform(0.001, 0.5)}
-        Z, _ = External().numeric(p, f)
+        Z, _ = port_response(External(), p, f)
         assert worst_sample(Z, f)[0]
 
 
@@ -64,7 +66,7 @@ def test_external_quasi_static_damping_is_reported_not_normalised(root):
     p = {**VEHICLE, **EXTERNAL, **study.reference["optimum"]}
     f = np.array([1e-5])
     from dampopt.models import External
-    Z, _ = External().numeric(p, f)
+    Z, _ = port_response(External(), p, f)
     assert q == pytest.approx(Z[1, 1].imag[0] / (2 * np.pi * 1e-5), rel=1e-5)
     assert q > 4 * p["b12"]
 
@@ -89,5 +91,5 @@ def test_normalised_external_keeps_b12_and_matches_equations_of_motion(root):
     assert coil > VEHICLE["k12"]
     want = external_quarter_car({**VEHICLE, **EXTERNAL, "br": br, "k12": coil, "C1": 5.0098e-10, "md": 0.1264}, f)
     for m in study.metrics():
-        np.testing.assert_allclose(got[m], want[m], rtol=1e-9)
+        np.testing.assert_allclose(got.magnitude(m), want[m], rtol=1e-9)
     assert v.passive["passive"]

@@ -15,7 +15,7 @@ LAYERS = [
     ("errors", ["config.errors"]),
     ("models and their arithmetic", ["models", "models.*"]),
     ("physics", ["physics", "physics.quarter_car", "physics.road", "physics.orifice", "physics.timedomain",
-                 "physics.sizing"]),
+                 "physics.sizing", "physics.response", "physics.modelcheck"]),
     ("the study (domain)", ["study"]),
     ("optimise", ["optimise", "optimise.*", "physics.sensitivity"]),
     ("results", ["results", "results.*"]),

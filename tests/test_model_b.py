@@ -10,6 +10,7 @@ from independent import model_b_solve, random_model_b
 
 from dampopt import evaluate, load_study
 from dampopt.models import ModelB
+from dampopt.physics.response import port_response
 
 FREQS = np.geomspace(0.01, 1000.0, 400)
 
@@ -29,7 +30,7 @@ def test_model_b_matches_numpy_root_equations(params, variant):
     model = ModelB(variant)
     for p in params:
         p = with_rh(model, p)
-        Z, T = model.numeric(p, FREQS)
+        Z, T = port_response(model, p, FREQS)
         F2, F1, travel = model_b_solve(p, FREQS, published=variant == "published")
         np.testing.assert_allclose(Z[1, 1], F2, rtol=1e-9)
         np.testing.assert_allclose(Z[0, 1], F1, rtol=1e-9)

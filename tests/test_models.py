@@ -8,6 +8,7 @@ from independent import VEHICLE, grounded_metrics, model_a_solve, random_model_a
 
 from dampopt.models import Baseline, ModelA
 from dampopt.models.cplx import C
+from dampopt.physics.response import port_response
 
 FREQS = np.geomspace(0.01, 1000.0, 400)
 
@@ -32,7 +33,7 @@ def test_complex_helper_matches_python_complex():
 def test_model_a_closed_form_matches_numpy_root_equations(params):
     model = ModelA()
     for p in params:
-        Z, T = model.numeric(p, FREQS)
+        Z, T = port_response(model, p, FREQS)
         D, XL = model_a_solve(p, FREQS)
         np.testing.assert_allclose(Z[1, 1], D, rtol=1e-9)
         np.testing.assert_allclose(Z[0, 1], D, rtol=1e-9)   # F1 = F2 for Model A
@@ -43,8 +44,8 @@ def test_model_a_closed_form_matches_numpy_root_equations(params):
 def test_model_a_eliminated_root_equations_match_closed_form(params):
     model = ModelA()
     for p in params:
-        Zc, Tc = model.numeric(p, FREQS)
-        Ze, Te = model.numeric(p, FREQS, eliminated=True)
+        Zc, Tc = port_response(model, p, FREQS)
+        Ze, Te = port_response(model, p, FREQS, eliminated=True)
         np.testing.assert_allclose(Ze, Zc, rtol=1e-9, atol=0)
         np.testing.assert_allclose(Te, Tc, rtol=1e-9, atol=0)
 
@@ -67,7 +68,7 @@ def test_rh_rule_gives_baseline_quasi_static_damping(params):
 
 
 def test_baseline_is_a_linear_damper():
-    Z, T = Baseline().numeric(VEHICLE, FREQS)
+    Z, T = port_response(Baseline(), VEHICLE, FREQS)
     np.testing.assert_allclose(Z[1, 1], 2j * np.pi * FREQS * VEHICLE["b12"], rtol=1e-12)
     assert T.size == 0
 
@@ -89,5 +90,5 @@ def test_grounded_metrics_match_quarter_car_module(params, rule):
     D0 = model_a_solve(p, np.array([1e-12]))[0][0].real if rule == "hold" else 0.0
     want = grounded_metrics(D - D0, FREQS[FREQS <= 30])
     for m, v in want.items():
-        np.testing.assert_allclose(got[m], v, rtol=1e-9)
-    np.testing.assert_allclose(got["travel"], np.abs(XL), rtol=1e-9)
+        np.testing.assert_allclose(got.magnitude(m), v, rtol=1e-9)
+    np.testing.assert_allclose(got.travel_max, np.abs(XL), rtol=1e-9)

@@ -64,11 +64,11 @@ def test_nlp_rows_equal_the_complex_path(config):
         for name, got in zip(names, rows(values)):
             got = np.array(got)
             if name == "travel":  # the complex path keeps the worst decoupler
-                want, got = ref["travel"] ** 2, got.max(axis=1)
+                want, got = ref.travel_max ** 2, got.max(axis=1)
             elif name == "stiffness":
-                want = np.abs(ref["Z"][1, 1]) ** 2
+                want = np.abs(ref.stiffness) ** 2
             else:
-                want = ref[name] ** 2
+                want = ref.magnitude(name) ** 2
             np.testing.assert_allclose(got.ravel(), want, rtol=tol, err_msg=f"{config}: {name}")
 
 

@@ -25,7 +25,7 @@ def test_ad_matches_central_differences(root, config):
         up, dn = x.copy(), x.copy()
         up[i] *= 1 + h
         dn[i] *= 1 - h
-        fd = (np.log(fns.numeric_magnitudes(up, f)) - np.log(fns.numeric_magnitudes(dn, f))) / (
+        fd = (np.log(fns.magnitudes(up, f)) - np.log(fns.magnitudes(dn, f))) / (
             np.log(1 + h) - np.log(1 - h))
         np.testing.assert_allclose(sens.values["F"][i], fd[0], rtol=1e-4, atol=1e-7)
         if "XL" in sens.values and fns.n_travel == 1:

@@ -54,6 +54,6 @@ def test_published_model_b_poles_are_unstable_corrected_stable(root):
         study = load_study(root / f"configs/{config}.yaml")
         values = {**study.values, **study.reference["optimum"]}
         values = {k: float(v) for k, v in study.model.normalise(values).items()}
-        M, _ = study.model._transfer_polys(values)
+        M, _ = study.model.transfer_polys(values)
         roots = np.roots([float(c) for c in M][::-1])
         assert (roots.real.max() > 0) == unstable

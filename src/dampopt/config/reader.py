@@ -12,6 +12,7 @@ from typing import Any
 
 from ..models import MODELS, Model
 from ..models.declared import ModelFileError, declared_model
+from ..physics.modelcheck import check_model
 from ..models.parameters import VEHICLE, Parameter
 from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, metrics_available
@@ -39,16 +40,22 @@ def read_model_file(path: str | Path) -> ModelFile:
 def load_model_file(path: str | Path) -> type[Model]:
     """The Model class a model file declares; ConfigError naming the file and key."""
     try:
-        return declared_model(read_model_file(path), path)
+        return _checked(declared_model(read_model_file(path), path))
     except ModelFileError as err:
         raise ConfigError(path, err.key, str(err)) from None
+
+
+def _checked(model: type[Model]) -> type[Model]:
+    """A declared model once its responses pass the sampled checks (``physics.modelcheck``)."""
+    check_model(model())
+    return model
 
 
 def _model_class(ref: str | ModelFile, path: str | Path) -> type[Model]:
     """The model a config names: built-in, a model file relative to it, or inline."""
     if isinstance(ref, ModelFile):
         try:
-            return declared_model(ref, f"{path} (inline)")
+            return _checked(declared_model(ref, f"{path} (inline)"))
         except ModelFileError as err:
             raise ConfigError(path, f"model.{err.key}" if err.key else "model", str(err)) from None
     if ref.endswith((".yaml", ".yml")):

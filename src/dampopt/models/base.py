@@ -121,8 +121,10 @@ class Model:
         return self.parameters + ((self.normalised,) if self.normalised else ())
 
     @cached_property
-    def _symbols(self) -> dict[str, ca.SX]:
-        # vehicle parameters too: the baseline's b12 is also the absorber's
+    def symbols(self) -> dict[str, ca.SX]:
+        """The symbol of every parameter the root equations are written in
+        (``root_equations``' coefficients), vehicle parameters included: the
+        baseline's b12 is also the absorber's."""
         return {q.name: ca.SX.sym(q.name) for q in VEHICLE + self.all_parameters}
 
     @cached_property
@@ -134,13 +136,13 @@ class Model:
         return ca.SX.sym("x2")
 
     def root_equations(self) -> RootEquations:
-        """Polynomial coefficient form in the symbolic parameters (``self._symbols``)."""
+        """Polynomial coefficient form in the symbolic parameters (``self.symbols``)."""
         return self._eliminated[0]
 
     @cached_property
     def _eliminated(self) -> tuple[RootEquations, ca.Function, list[tuple[str, str]], list[int]]:
         s = ca.SX.sym("s")
-        residuals, unknowns, outputs = self.equations(self._symbols, s)
+        residuals, unknowns, outputs = self.equations(self.symbols, s)
         eqs = RootEquations.from_expressions(residuals, unknowns, {"x1": self.x1, "x2": self.x2},
                                              outputs, s)
         M, N = eqs.transfers()
@@ -148,13 +150,14 @@ class Model:
         polys = [M] + [N[k] for k in keys]
         lengths = [len(q) for q in polys]
         flat = [c for q in polys for c in q]
-        pvec = ca.vertcat(*self._symbols.values())
+        pvec = ca.vertcat(*self.symbols.values())
         coeffs = ca.Function(f"{self.name}_coeffs", [pvec], [ca.vertcat(*flat)])
         return eqs, coeffs, keys, lengths
 
-    def _transfer_polys(self, p: Mapping[str, ca.SX]) -> tuple[Poly, dict[tuple[str, str], Poly]]:
+    def transfer_polys(self, p: Mapping[str, ca.SX]) -> tuple[Poly, dict[tuple[str, str], Poly]]:
+        """The eliminated transfers at parameters ``p``: ``(M, {(y, x): N})``, y/x = N(s)/M(s)."""
         _, coeffs, keys, lengths = self._eliminated
-        flat = coeffs(ca.vertcat(*[p[name] for name in self._symbols]))
+        flat = coeffs(ca.vertcat(*[p[name] for name in self.symbols]))
         polys, at = [], 0
         for n in lengths:
             polys.append([flat[at + i] for i in range(n)])
@@ -163,7 +166,7 @@ class Model:
 
     def eliminated_ports(self, p: Mapping[str, ca.SX], s: C) -> Ports:
         """Ports from the eliminated root equations (the generic path)."""
-        M, N = self._transfer_polys(p)
+        M, N = self.transfer_polys(p)
         m = horner(M, s)
         h = {k: horner(v, s) / m for k, v in N.items()}
         Z = tuple(tuple(h[(f, x)] for x in INPUTS) for f in ("F1", "F2"))
@@ -176,7 +179,7 @@ class Model:
 
     def quasi_static_damping(self, p: Mapping[str, ca.SX]) -> ca.SX:
         """lim_{ω→0} Im Z22(jω)/ω = dZ22/ds at s = 0, from the transfer polynomials."""
-        M, N = self._transfer_polys(p)
+        M, N = self.transfer_polys(p)
         n = N[("F2", "x2")] + [0.0, 0.0]
         m = M + [0.0, 0.0]
         return (n[1] * m[0] - n[0] * m[1]) / (m[0] * m[0])
@@ -187,7 +190,7 @@ class Model:
         parameter (a resistance) does not enter it, so it may be absent."""
         if self.normalised is not None and self.normalised.name not in p:
             p = {**p, self.normalised.name: ca.SX(0)}
-        M, N = self._transfer_polys(p)
+        M, N = self.transfer_polys(p)
         return (N[("F2", "x2")] + [ca.SX(0)])[0] / M[0]
 
     def spring_for_static_stiffness(self, p: Mapping[str, ca.SX], target: ca.SX) -> ca.SX:
@@ -197,7 +200,7 @@ class Model:
         (a + b·k)/(c + d·k) = target is solved exactly (slopes by CasADi's
         derivative, as in ``normalise``)."""
         k = ca.SX.sym("k12")
-        M, N = self._transfer_polys({**p, "k12": k, **({} if self.normalised is None or self.normalised.name in p
+        M, N = self.transfer_polys({**p, "k12": k, **({} if self.normalised is None or self.normalised.name in p
                                                        else {self.normalised.name: ca.SX(0)})})
         num, den = (N[("F2", "x2")] + [ca.SX(0)])[0], M[0]
         a, c, b, d = ca.substitute([num, den, ca.jacobian(num, k), ca.jacobian(den, k)], [k], [ca.SX(0)])
@@ -218,22 +221,3 @@ class Model:
         q = self.quasi_static_damping({**p, name: r})
         q0, slope = ca.substitute([q, ca.jacobian(q, r)], [r], [ca.SX(0)])
         return {**p, name: (p["b12"] - q0) / slope}
-
-
-    def numeric(self, values: Mapping[str, float], freqs_hz, eliminated: bool = False):
-        """Port responses for numeric parameter values over frequencies (Hz):
-        ``(Z, T)`` with Z of shape 2×2×N and T of shape k×N (k = 0 or 2).
-        ``values`` must hold every parameter, including the normalised one.
-        ``eliminated`` forces the generic path (to check a closed form)."""
-        import numpy as np
-
-        w = ca.SX.sym("w")
-        s = jw(w)
-        ports = self.eliminated_ports(values, s) if eliminated else self.ports(values, s)
-        flat = [z for row in ports.Z for z in row] + list(ports.T)
-        f = ca.Function("numeric", [w], [ca.vertcat(*[z.re for z in flat], *[z.im for z in flat])])
-        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float).reshape(1, -1)
-        out = np.array(f.map(omega.shape[1])(omega))
-        k = len(flat)
-        c = out[:k] + 1j * out[k:]
-        return c[:4].reshape(2, 2, -1), c[4:]

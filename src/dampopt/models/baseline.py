@@ -24,3 +24,21 @@ class Baseline(Model):
 
     def closed_form(self, p: Mapping[str, ca.SX], s: C) -> Ports:
         return Ports.one_port(s * p["b12"])
+
+
+class BaselineWithSpring(Baseline):
+    """The baseline with the coil spring counted in its ports, D(s) = k12 + b12·s:
+    what a model whose ports include the spring (the external mount) is
+    compared with, so that harshness compares like with like."""
+
+    name = "baseline_with_spring"
+    title = "Baseline linear shock absorber and coil spring"
+    source = "thesis Eq. 2.1, Table 3-2"
+    includes_spring = True
+
+    def equations(self, p: Mapping[str, ca.SX], s: ca.SX):
+        force = (p["k12"] + p["b12"] * s) * (self.x2 - self.x1)
+        return [], {}, {"F1": force, "F2": force}
+
+    def closed_form(self, p: Mapping[str, ca.SX], s: C) -> Ports:
+        return Ports.one_port(s * p["b12"] + p["k12"])

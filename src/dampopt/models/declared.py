@@ -36,11 +36,9 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import casadi as ca
-import numpy as np
 
 from .base import Model
 from .parameters import VEHICLE, Parameter
-from .passivity import worst_sample
 
 #: the largest expression tree (nodes) and nesting depth a model file may hold
 MAX_NODES, MAX_DEPTH = 2_000, 100
@@ -218,46 +216,8 @@ def declared_model(spec: Any, path: str | Path) -> type[Model]:
         "equations": equations_, "validity": validity_, "declared_in": str(path),
         "expect_passive": spec.expect_passive,
     })
-    check_model(cls())
-    return cls
-
-
-def check_model(model: Model, samples: int = 5, seed: int = 0) -> None:
-    """Eliminate once and check: linear, solvable, regular at s = 0, finite
-    and passive at the defaults and at random points around them (×0.5…×2)."""
     try:
-        model.root_equations()
-        _check_samples(model, samples, seed)
+        cls().root_equations()
     except ValueError as err:
         raise ModelFileError("equations", str(err)) from None
-    except (ZeroDivisionError, OverflowError, FloatingPointError):
-        raise ModelFileError("equations", "an expression divides by zero or overflows at the defaults") from None
-
-
-def _check_samples(model: Model, samples: int, seed: int) -> None:
-    rng = np.random.default_rng(seed)
-    base = {q.name: q.default for q in VEHICLE + model.parameters}
-    f = np.geomspace(0.01, 1000, 400)
-    for k in range(samples):
-        p = dict(base) if k == 0 else {n: v * (2.0 ** rng.uniform(-1, 1) if n in {q.name for q in model.parameters}
-                                               else 1.0) for n, v in base.items()}
-        trial = {**p, model.normalised.name: 1.0} if model.normalised else p
-        M, _ = model._transfer_polys(trial)
-        m0 = float(M[0]) if M else 0.0
-        if not np.isfinite(m0) or m0 == 0.0:
-            raise ModelFileError("equations", "the static problem A(0) is singular: write the unknowns as "
-                                 "displacements, volumes and pressures, not rates")
-        p = {n: float(v) for n, v in model.normalise(p).items()}
-        bad = [n for n, v in p.items() if not np.isfinite(v)]
-        if bad:
-            raise ModelFileError("normalised", f"{bad[0]} is not finite at the defaults: an expression divides "
-                                 "by zero")
-        Z, _ = model.numeric(p, f)
-        if not np.all(np.isfinite(Z)):
-            raise ModelFileError("equations", "the responses are not finite: det A(jω) vanishes")
-        if model.expect_passive:
-            passive, worst_hz = worst_sample(Z, f)  # the test every result gets
-            if not passive:
-                raise ModelFileError("equations", f"not passive at {'the defaults' if k == 0 else 'a sample point'}: "
-                                     f"delivers power at {worst_hz:.3g} Hz (set expect_passive: false "
-                                     f"to study such a model anyway)")
+    return cls

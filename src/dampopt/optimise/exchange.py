@@ -128,8 +128,8 @@ class Exchange:
         f = nlp.band_hz if f is None else f
         f2 = cls._doubled(nlp, f)
         study = nlp.fns.study
-        y1 = nlp.fns.evaluate(x, f)[study.objective.metric]
-        y2 = nlp.fns.evaluate(x, f2)[study.objective.metric]
+        y1 = nlp.fns.evaluate(x, f).magnitude(study.objective.metric)
+        y2 = nlp.fns.evaluate(x, f2).magnitude(study.objective.metric)
         a1, a2 = aggregate(y1, f, study), aggregate(y2, f2, study)
         return abs(a2 - a1) / abs(a2)
 

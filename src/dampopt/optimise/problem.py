@@ -16,17 +16,14 @@ derivatives (IPOPT sees the CasADi Hessian of the Lagrangian).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from . import kkt
-from ..models import Baseline, Ports
-from ..models.cplx import jw
 from ..models.rational import Rational, abs2_on_axis
-from ..physics.quarter_car import responses
+from ..physics.response import Response, ResponseFunction
 from ..study import Study
 
 #: relative step that counts as "the same optimum" across starts
@@ -97,31 +94,21 @@ def band_grid(lo: float, hi: float, points: int, edges: tuple[tuple[float, float
 
 
 class StudyFunctions:
-    """Numeric and symbolic responses of a study's model and of the baseline."""
+    """A study's responses (``physics.response``) at tuned values, the
+    baseline's on the same vehicle, the NLP's rows and the design quantities."""
 
     def __init__(self, study: Study):
         self.study = study
         self.model = study.model
         self.names = [t.name for t in study.tuned]
-        x = ca.SX.sym("x", len(self.names))
-        w = ca.SX.sym("w")
-        p = dict(study.values)
-        p.update({name: x[i] for i, name in enumerate(self.names)})
-        p = study.resolved(p)
+        #: the study's responses: what verification evaluates on dense grids
+        self.response = ResponseFunction(study.model, study.values, study.vehicle, self.names, study.resolved)
+        #: the baseline absorber (D = b12·s) on the same vehicle; its Z22 includes
+        #: k12 when the model's ports include the spring, so harshness compares like with like
+        self.baseline = ResponseFunction.of_baseline(study.values, study.vehicle, study.model.includes_spring)
+        x, w, p = self.response.x, self.response.w, self.response.parameters
         self.metrics = study.metrics()
         self.has_travel = bool(self.model.travel_outputs)
-        ports = self.model.ports(p, jw(w))
-        r = responses(study.vehicle, ports, p, jw(w), self.model.includes_spring, self.model.travel_reference)
-        metric_abs2 = ca.vertcat(*[r[m].abs2() for m in self.metrics])
-        Z = [z for row in ports.Z for z in row]
-        out = [metric_abs2]
-        travel2 = ca.vertcat(*[t.abs2() for t in r["travel"]]) if self.has_travel else None
-        if self.has_travel:  # the worst decoupler at each frequency
-            out.append(ca.mmax(travel2))
-        out += [ca.vertcat(*[z.re for z in Z]), ca.vertcat(*[z.im for z in Z])]
-        #: per frequency: |metric|² for each metric, [|travel|²], Re Z (4), Im Z (4)
-        # (complex arithmetic per frequency: what verification evaluates on dense grids)
-        self.pointwise = ca.Function("pointwise", [x, w], [ca.vertcat(*out)])
         # the NLP's rows (``abs2_rows``): on the grounded vehicle the same responses
         # as fractions in s. The free quarter car's determinant contains det A
         # as a factor that its numerators share and the fractions cannot cancel;
@@ -131,20 +118,20 @@ class StudyFunctions:
         self._layout: dict[str, list[tuple[int, int]]] = {}
         self._complex_rows: dict[str, ca.Function] = {}
         if study.vehicle == "grounded":
-            s_r = Rational.s()
-            ports_r = self.model.ports(p, s_r)
-            r_r = responses(study.vehicle, ports_r, p, s_r, self.model.includes_spring,
-                            self.model.travel_reference)
-            fractions = {"stiffness": [ports_r.Z[1][1].fraction()],
-                         "travel": [t.fraction() for t in r_r.get("travel", ())]}
-            fractions.update({m: [r_r[m].fraction()] for m in self.metrics})
+            ports_r, r_r = self.response.expressions(Rational.s())
+            fractions = {"stiffness": [ports_r.Z[1][1].fraction()], "travel": [t.fraction() for t in r_r.travel]}
+            fractions.update({m: [r_r.metrics[m].fraction()] for m in self.metrics})
             self._layout = {k: [(len(num), len(den)) for num, den in v] for k, v in fractions.items()}
             flat = [c for v in fractions.values() for num, den in v for c in num + den]
             self._coefficients = ca.Function("coefficients", [x], [ca.vertcat(*flat)])
         else:
-            rows = {"stiffness": [ports.Z[1][1].abs2()], "travel": [t.abs2() for t in r.get("travel", ())]}
-            rows.update({m: [r[m].abs2()] for m in self.metrics})
+            ports, r = self.response.ports, self.response.vehicle_response
+            rows = {"stiffness": [ports.Z[1][1].abs2()], "travel": [t.abs2() for t in r.travel]}
+            rows.update({m: [r.metrics[m].abs2()] for m in self.metrics})
             self._complex_rows = {k: ca.Function(f"abs2_{k}", [x, w], [ca.vertcat(*v)]) for k, v in rows.items() if v}
+        w_b = self.baseline.w
+        self._baseline_stiffness2 = ca.Function("baseline_stiffness2", [w_b],
+                                                [self.baseline.ports.Z[1][1].abs2()])
         validity = self.model.validity(p)
         if study.static_stiffness == "hold":  # the re-specified coil spring must remain a spring
             validity["coil spring k12 > 0"] = p["k12"] / study.values["k12"]
@@ -156,15 +143,13 @@ class StudyFunctions:
             derived[self.model.normalised.name] = p[self.model.normalised.name]
         self.derived_names = list(derived)
         self.derived = ca.Function("derived", [x], [ca.vertcat(*derived.values(), *validity.values())])
-        self._maps: dict[int, ca.Function] = {}
-        self.baseline = BaselineResponse(study)
-        self._baseline_grids: dict[bytes, dict[str, np.ndarray]] = {}
+        self._baseline_grids: dict[bytes, Response] = {}
 
     def abs2_rows(self, x: ca.SX, response: str, omega: np.ndarray | ca.SX) -> ca.SX:
         """|response(jω)|² at every ω (rad/s) for symbolic tuned values x: a
         column, or a matrix with a column per output (``travel``). ``response``
         is a metric, ``travel`` or ``stiffness`` (Z22). Equal to the complex
-        path (``pointwise``) to rounding; cheaper to differentiate, see ``rational``."""
+        path (``evaluate``) to rounding; cheaper to differentiate, see ``rational``."""
         if self._complex_rows:
             n = omega.numel() if isinstance(omega, ca.SX) else len(omega)
             return self._complex_rows[response].map(n)(x, ca.reshape(omega, 1, n)).T
@@ -178,6 +163,13 @@ class StudyFunctions:
                 at += n_num + n_den
         return ca.horzcat(*cols[response])
 
+    def baseline_stiffness_abs2(self, freqs_hz: np.ndarray | ca.SX) -> np.ndarray | ca.SX:
+        """|Z22(jω)|² of the baseline at numeric or symbolic frequencies (Hz), a column."""
+        n = freqs_hz.numel() if isinstance(freqs_hz, ca.SX) else len(freqs_hz)
+        f = freqs_hz if isinstance(freqs_hz, ca.SX) else ca.DM(np.asarray(freqs_hz, dtype=float))
+        z2 = self._baseline_stiffness2.map(n)(2 * np.pi * ca.reshape(f, 1, n)).T
+        return z2 if isinstance(freqs_hz, ca.SX) else np.array(z2).ravel()
+
     def physical(self, z: ca.SX | np.ndarray):
         """Map unit-scaled variables to physical parameter values."""
         out = []
@@ -188,22 +180,17 @@ class StudyFunctions:
                 out.append(t.lower + (t.upper - t.lower) * z[i])
         return ca.vertcat(*out) if isinstance(z, (ca.SX, ca.MX)) else np.array(out, dtype=float)
 
-    def evaluate(self, x: np.ndarray, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
-        """All pointwise responses at tuned values x over a frequency grid (Hz)."""
-        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float).ravel()
-        n = len(omega)
-        if n not in self._maps:  # peak refinement calls the same sizes many times
-            self._maps[n] = self.pointwise.map(n)
-        vals = np.array(self._maps[n](x, omega.reshape(1, -1)))
-        return _unpack(vals, self.metrics, self.has_travel)
+    def evaluate(self, x: np.ndarray, freqs_hz: np.ndarray) -> Response:
+        """The study's responses at tuned values x over a frequency grid (Hz)."""
+        return self.response(x, freqs_hz)
 
-    def baseline_on(self, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
+    def baseline_on(self, freqs_hz: np.ndarray) -> Response:
         """The baseline's responses on a grid, computed once per grid (every
         verification of a study uses the same dense grids)."""
         f = np.asarray(freqs_hz, dtype=float)
         key = f.tobytes()
         if key not in self._baseline_grids:
-            self._baseline_grids[key] = self.baseline.evaluate(f)
+            self._baseline_grids[key] = self.baseline([], f)
         return self._baseline_grids[key]
 
     def derived_values(self, x: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
@@ -211,55 +198,6 @@ class StudyFunctions:
         v = [float(a) for a in np.array(self.derived(x)).ravel()]
         k = len(self.derived_names)
         return dict(zip(self.derived_names, v[:k])), dict(zip(self.validity_names, v[k:]))
-
-
-@dataclass(frozen=True, eq=False)
-class BaselineResponse:
-    """The baseline absorber (D = b12·s) on the same vehicle, evaluated numerically."""
-
-    study: Study
-
-    def evaluate(self, freqs_hz: np.ndarray) -> dict[str, np.ndarray]:
-        """Baseline responses; its Z22 includes k12 when the study's model
-        includes the spring, so that harshness compares like with like."""
-        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float).ravel()
-        vals = np.array(self._function.map(len(omega))(omega.reshape(1, -1)))
-        return _unpack(vals, self.study.metrics(), False)
-
-    def stiffness_abs2(self, freqs_hz: np.ndarray | ca.SX) -> np.ndarray | ca.SX:
-        """|Z22(jω)|² of the baseline at numeric or symbolic frequencies (Hz), a column."""
-        n = freqs_hz.numel() if isinstance(freqs_hz, ca.SX) else len(freqs_hz)
-        out = self._function.map(n)(2 * np.pi * ca.reshape(ca.SX(freqs_hz) if isinstance(freqs_hz, ca.SX)
-                                                            else ca.DM(np.asarray(freqs_hz, dtype=float)), 1, n))
-        m = len(self.study.metrics())
-        z2 = (out[m + 3, :] ** 2 + out[m + 7, :] ** 2).T
-        return z2 if isinstance(freqs_hz, ca.SX) else np.array(z2).ravel()
-
-    @cached_property
-    def _function(self) -> ca.Function:
-        w = ca.SX.sym("w")
-        base = Baseline()
-        ports = base.ports(self.study.values, jw(w))
-        r = responses(self.study.vehicle, ports, self.study.values, jw(w))
-        if self.study.model.includes_spring:
-            k = self.study.values["k12"]
-            ports = Ports(tuple(tuple(z + k * sgn for z, sgn in zip(row, (-1.0, 1.0))) for row in ports.Z), ())
-        metrics = self.study.metrics()
-        Z = [z for row in ports.Z for z in row]
-        return ca.Function("baseline", [w], [ca.vertcat(*[r[m].abs2() for m in metrics],
-                                                       *[z.re for z in Z], *[z.im for z in Z])])
-
-
-def _unpack(vals: np.ndarray, metrics: tuple[str, ...] | list[str], has_travel: bool) -> dict[str, np.ndarray]:
-    out: dict[str, np.ndarray] = {}
-    row = 0
-    for m in metrics:
-        out[m] = np.sqrt(vals[row]); row += 1
-    if has_travel:
-        out["travel"] = np.sqrt(vals[row]); row += 1
-    re, im = vals[row:row + 4], vals[row + 4:row + 8]
-    out["Z"] = (re + 1j * im).reshape(2, 2, -1)
-    return out
 
 
 class NLP:
@@ -327,7 +265,7 @@ class NLP:
         elif obj.aggregate == "road_rms":  # ∫|H|²·G df on the study's ISO 8608 road, / the baseline's
             self.epigraph = False
             wts = road_weights(self.band_hz, study)
-            hb = BaselineResponse(study).evaluate(self.band_hz)[obj.metric]
+            hb = fns.baseline_on(self.band_hz).magnitude(obj.metric)
             self.road_scale = float(np.sum(wts * hb**2))
             f = baseline_peak**2 * ca.dot(ca.DM(wts), h2) / self.road_scale
         else:  # normalised sum: the trapezoidal mean of |H|^power over the band
@@ -339,10 +277,9 @@ class NLP:
             lim2 = (study.travel_limit * (1 - FEASIBILITY_MARGIN)) ** 2
             add(ca.vec(tr2.T) / lim2, -ca.inf, 1.0, "travel ratio", self.travel_hz)
         if self.harshness_hz is not None and study.harshness_epsilon is not None:
-            base = BaselineResponse(study)
             d2, d2_slots = rows("harshness", "stiffness", self.harshness_hz)
             lim2 = ((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2
-            add(d2 / (lim2 * base.stiffness_abs2(self.harshness_hz)), -ca.inf, 1.0, "harshness", self.harshness_hz)
+            add(d2 / (lim2 * fns.baseline_stiffness_abs2(self.harshness_hz)), -ca.inf, 1.0, "harshness", self.harshness_hz)
         if study.rod_area_k is not None:
             p = dict(study.values); p.update({nm: x[i] for i, nm in enumerate(fns.names)})
             add((p["Ar"] - study.rod_area_k * (1 - FEASIBILITY_MARGIN) * p["Ap"]) / p["Ap"], -ca.inf, 0.0, "rod area")
@@ -358,7 +295,7 @@ class NLP:
                 add(ca.vec(tr2_slots.T) / lim2, -ca.inf, ca.inf, "travel ratio+")
             if "harshness" in self.blocks:
                 lim2 = ((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2
-                add(d2_slots / (lim2 * base.stiffness_abs2(params[-1])), -ca.inf, ca.inf, "harshness+")
+                add(d2_slots / (lim2 * fns.baseline_stiffness_abs2(params[-1])), -ca.inf, ca.inf, "harshness+")
         self.p = ca.vertcat(*params) if params else ca.SX(0, 1)
         self.baseline_peak = baseline_peak
         self.n = n

@@ -14,7 +14,7 @@ from ..study import Study
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, group, rank
 from .exchange import Exchange, ExchangeResult
 from .multistart import Origin, StartRecord, default_workers, solve_starts, tunnel
-from .problem import NLP, SAME_OPTIMUM_RTOL, BaselineResponse, StudyFunctions, band_grid
+from .problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions, band_grid
 from .verify import Verification, verify
 
 #: tunnelling looks for designs this much better than the best found (relative) …
@@ -76,8 +76,8 @@ class Grids:
                 "harshness_points": 0 if self.harshness is None else int(len(self.harshness))}
 
 
-def _baseline_peak(study: Study, freqs: np.ndarray) -> float:
-    return float(BaselineResponse(study).evaluate(freqs)[study.objective.metric].max())
+def _baseline_peak(fns: StudyFunctions, freqs: np.ndarray) -> float:
+    return float(fns.baseline_on(freqs).magnitude(fns.study.objective.metric).max())
 
 
 def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = None) -> NLP:
@@ -85,7 +85,7 @@ def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = Non
     grids, normalised by the baseline's peak over the band; IPOPT factorizing
     with ``linear_solver`` (``kkt.LINEAR_SOLVERS``; default: the study's)."""
     study = fns.study
-    return NLP(fns, grids.band, grids.travel, _baseline_peak(study, grids.band), study.screen_iterations,
+    return NLP(fns, grids.band, grids.travel, _baseline_peak(fns, grids.band), study.screen_iterations,
                grids.harshness, linear_solver or study.linear_solver)
 
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..models.passivity import PASSIVITY_RTOL, passivity
 from ..models.peaks import Peaks, refine
+from ..physics.response import Response
 from .problem import StudyFunctions, band_grid, mean_weights, road_weights
 
 MIN_DENSE_POINTS = 10_000
@@ -67,8 +68,9 @@ class Violation:
 @dataclass
 class Verification:
     freqs_hz: np.ndarray
-    modified: dict[str, np.ndarray]
-    baseline: dict[str, np.ndarray]
+    #: the design's and the baseline's responses on the dense grid
+    modified: Response
+    baseline: Response
     improvement_pct: dict[str, float]
     objective_value: float
     baseline_value: float
@@ -109,11 +111,11 @@ def aggregate(values: np.ndarray, freqs_hz: np.ndarray, study) -> float:
 
 def _passive(fns: StudyFunctions, x: np.ndarray) -> dict:
     fp = np.geomspace(*PASSIVITY_BAND_HZ, PASSIVITY_POINTS)
-    Z = fns.evaluate(x, fp)["Z"]
+    Z = fns.evaluate(x, fp).Z
     _, rel = passivity(Z, fp)
-    worst = refine(lambda f: -passivity(fns.evaluate(x, f)["Z"], f)[1], fp, -rel)
+    worst = refine(lambda f: -passivity(fns.evaluate(x, f).Z, f)[1], fp, -rel)
     f_worst = worst.at_hz
-    lam_worst = float(passivity(fns.evaluate(x, [f_worst])["Z"], [f_worst])[0][0])
+    lam_worst = float(passivity(fns.evaluate(x, [f_worst]).Z, [f_worst])[0][0])
     damping = Z[1, 1].imag / (2 * np.pi * fp)  # what the wheel sees with the chassis grounded
     k = int(np.argmin(damping))
     return {"passive": bool(-worst.max >= -PASSIVITY_RTOL), "band_hz": list(PASSIVITY_BAND_HZ), "points": len(fp),
@@ -135,22 +137,22 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     band = (f >= lo) & (f <= hi)
     fb = f[band]
 
-    def modified(key: str) -> Callable[[np.ndarray], np.ndarray]:
-        return lambda q: fns.evaluate(x, q)[key]
+    def modified(metric: str) -> Callable[[np.ndarray], np.ndarray]:
+        return lambda q: fns.evaluate(x, q).magnitude(metric)
 
-    def baseline(key: str) -> Callable[[np.ndarray], np.ndarray]:
-        return lambda q: base.evaluate(q)[key]
+    def baseline(metric: str) -> Callable[[np.ndarray], np.ndarray]:
+        return lambda q: base([], q).magnitude(metric)
 
     metrics = fns.metrics if physics else (study.objective.metric,)
-    peaks = {m: refine(modified(m), fb, mod[m][band]) for m in metrics}
-    base_peaks = {m: refine(baseline(m), fb, bas[m][band]).max for m in metrics}
+    peaks = {m: refine(modified(m), fb, mod.magnitude(m)[band]) for m in metrics}
+    base_peaks = {m: refine(baseline(m), fb, bas.magnitude(m)[band]).max for m in metrics}
     improvement = {m: 100.0 * (1.0 - peaks[m].max / base_peaks[m]) for m in metrics}
     obj = study.objective
     if obj.aggregate == "max":
         value, base_value = peaks[obj.metric].max, base_peaks[obj.metric]
     else:
-        value = aggregate(mod[obj.metric][band], fb, study)
-        base_value = aggregate(bas[obj.metric][band], fb, study)
+        value = aggregate(mod.magnitude(obj.metric)[band], fb, study)
+        base_value = aggregate(bas.magnitude(obj.metric)[band], fb, study)
     out_peaks = {"objective band": peaks[obj.metric]}
 
     violations: list[Violation] = []
@@ -158,7 +160,7 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     if fns.has_travel:
         rng = study.travel_range_hz or study.grid_range_hz
         sel = (f >= rng[0]) & (f <= rng[1])
-        tp = refine(modified("travel"), f[sel], mod["travel"][sel], study.travel_limit)
+        tp = refine(lambda q: fns.evaluate(x, q).travel_max, f[sel], mod.travel_max[sel], study.travel_limit)
         travel_max, travel_at = tp.max, tp.at_hz
         out_peaks["travel ratio"] = tp
         if study.travel_limit is not None and travel_max > study.travel_limit * (1 + FEASIBILITY_RTOL):
@@ -170,13 +172,13 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
         violations.append(Violation("rod area ratio", rod, study.rod_area_k))
     derived, validity = fns.derived_values(x)
     violations += [Violation(name, v, 0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
-    if not all(np.isfinite(mod[k]).all() for k in (*fns.metrics, *(("travel",) if fns.has_travel else ()))):
+    if not (all(np.isfinite(mod.metrics[m]).all() for m in fns.metrics) and np.isfinite(mod.travel).all()):
         violations.append(Violation("finite response (a parameter makes det A(jω) vanish or Rh infinite)",
                                     float("nan"), 0.0))
 
     fh = np.geomspace(*study.harshness_band_hz, HARSHNESS_POINTS)
     def ratio(q: np.ndarray) -> np.ndarray:
-        return np.abs(fns.evaluate(x, q)["Z"][1, 1]) / np.sqrt(base.stiffness_abs2(q))
+        return np.abs(fns.evaluate(x, q).stiffness) / np.abs(base([], q).stiffness)
     eps = study.harshness_epsilon
     hp = refine(ratio, fh, ratio(fh), None if eps is None else 1 + eps)
     harshness = {"value": hp.max, "at_hz": hp.at_hz, "band_hz": list(study.harshness_band_hz),

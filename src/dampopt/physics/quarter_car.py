@@ -1,4 +1,4 @@
-"""Quarter-car frequency responses for an absorber given by its port matrix.
+"""The quarter car around an absorber: one definition for both domains.
 
 Two vehicles (thesis Table 3-2 parameters):
 
@@ -10,15 +10,21 @@ Two vehicles (thesis Table 3-2 parameters):
       (m1 s² + k12 − Z11)·X1 − (k12 + Z12)·X2 = 0
       (Z21 − k12)·X1 + (m2 s² + k12 + k2r + Z22)·X2 = k2r·Xr
 
+Both are ``(M s² + K)·X − S·F = r·Xr`` with the absorber's port forces
+F = (F1, F2) entering the body row as +F1 and the wheel row as −F2
+(``QuarterCar``). The frequency responses (``responses``, with F = Z·X) and
+the time-domain descriptor system (``timedomain.quarter_car_matrices``,
+with F from the root equations) are built from that one statement.
+
 Metrics are transfers per unit road displacement Xr (accelerations in 1/s²).
 """
 
 from __future__ import annotations
 
-from typing import Mapping
+from dataclasses import dataclass
+from typing import Any, Mapping
 
 from ..models.base import Ports
-from ..models.cplx import C
 
 VEHICLES = ("grounded", "free")
 
@@ -37,33 +43,66 @@ def metrics_available(vehicle: str) -> tuple[str, ...]:
     return names if vehicle == "free" else names[:-1]
 
 
-def responses(vehicle: str, ports: Ports, p: Mapping, s: C, spring_in_ports: bool = False,
-              travel_per: str = "stroke") -> dict:
-    """Complex metric transfers, plus ``travel`` (a tuple, one per travel
-    output) when the model has a decoupler: X_L per unit compression
-    (``travel_per="stroke"``) or per unit road input (``"road"``). ``spring_in_ports``: the ports already hold the spring k12
-    (the external mount design), so it is not added again."""
-    (Z11, Z12), (Z21, Z22) = ports.Z
-    m1, m2, k2r = p["m1"], p["m2"], p["k2r"]
-    k12 = 0.0 if spring_in_ports else p["k12"]
-    s2 = s * s
-    if vehicle == "grounded":  # x1 = 0 (no X1 below)
-        X2 = k2r / (s2 * m2 + (k12 + k2r) + Z22)
-    elif vehicle == "free":
-        a11, a12 = s2 * m1 + k12 - Z11, -(Z12 + k12)
-        a21, a22 = Z21 - k12, s2 * m2 + (k12 + k2r) + Z22
-        det = a11 * a22 - a12 * a21
-        X1 = (-a12 * k2r) / det
-        X2 = (a11 * k2r) / det
-    else:
+@dataclass(frozen=True)
+class QuarterCar:
+    """``(M s² + K)·X − S·F = r·Xr`` in X = (x1, x2), F = (F1, F2) the
+    absorber's port forces: mass M (kg), stiffness K (N/m), the force signs
+    S = diag(1, −1) and the tyre's road input r = (0, k2r) (N/m). The coil
+    spring k12 is left out when the absorber's ports hold it."""
+
+    M: tuple[tuple[Any, Any], tuple[Any, Any]]
+    K: tuple[tuple[Any, Any], tuple[Any, Any]]
+    r: tuple[Any, Any]
+    S: tuple[float, float] = (1.0, -1.0)
+
+    @staticmethod
+    def of(p: Mapping[str, Any], spring_in_ports: bool = False) -> "QuarterCar":
+        m1, m2, k2r = p["m1"], p["m2"], p["k2r"]
+        k12 = 0.0 if spring_in_ports else p["k12"]
+        return QuarterCar(((m1, 0.0), (0.0, m2)), ((k12, -k12), (-k12, k12 + k2r)), (0.0, k2r))
+
+
+@dataclass(frozen=True)
+class VehicleResponse:
+    """Complex transfers per unit road input Xr (in the type of s: ``cplx.C``
+    for s = jω, ``rational.Rational`` for fractions in s)."""
+
+    #: body X1/Xr (0 on the grounded vehicle)
+    X1: Any
+    #: wheel X2/Xr
+    X2: Any
+    #: metric name → its complex transfer (``METRICS``)
+    metrics: dict[str, Any]
+    #: per travel output X_L per unit compression or per unit road input
+    travel: tuple[Any, ...]
+
+
+def responses(vehicle: str, ports: Ports, p: Mapping, s: Any, spring_in_ports: bool = False,
+              travel_per: str = "stroke") -> VehicleResponse:
+    """The vehicle's responses with the absorber given by its ports (F = Z·X).
+    ``travel_per``: X_L per unit compression (``"stroke"``) or per unit road
+    input (``"road"``). ``spring_in_ports``: the ports already hold the spring
+    k12 (the external mount design), so it is not added again."""
+    if vehicle not in VEHICLES:
         raise ValueError(f"unknown vehicle {vehicle!r}")
-    out = {
-        "relative_position": X2 - 1.0,
-        "absolute_position": X2,
-        "absolute_acceleration": s2 * X2,
-    }
+    car = QuarterCar.of(p, spring_in_ports)
+    s2 = s * s
+
+    def a(i: int, j: int):  # entry (i, j) of M s² + K − S·Z
+        mass = car.M[i][j]
+        z = ports.Z[i][j]
+        return (s2 * mass if i == j else 0.0) + car.K[i][j] - (z if car.S[i] > 0 else -z)
+
+    if vehicle == "grounded":  # x1 = 0: the wheel row alone
+        X1, X2 = 0.0, car.r[1] / a(1, 1)
+    else:
+        a11, a12, a21, a22 = a(0, 0), a(0, 1), a(1, 0), a(1, 1)
+        det = a11 * a22 - a12 * a21
+        X1 = (-a12 * car.r[1]) / det
+        X2 = (a11 * car.r[1]) / det
+    metrics = {"relative_position": X2 - 1.0, "absolute_position": X2, "absolute_acceleration": s2 * X2}
     if vehicle == "free":
-        out["body_acceleration"] = s2 * X1
+        metrics["body_acceleration"] = s2 * X1
     travel = []
     for T1, T2 in ports.travels():
         if vehicle == "grounded":  # X1 = 0: the stroke is X2 itself
@@ -71,6 +110,4 @@ def responses(vehicle: str, ports: Ports, p: Mapping, s: C, spring_in_ports: boo
         else:
             XL = T1 * X1 + T2 * X2
             travel.append(XL if travel_per == "road" else XL / (X2 - X1))
-    if travel:
-        out["travel"] = tuple(travel)
-    return out
+    return VehicleResponse(X1, X2, metrics, tuple(travel))

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .response import ResponseFunction
+
 CLASSES = "ABCDEFGH"
 N0 = 0.1  # cycles/m
 
@@ -63,15 +65,11 @@ def rms_metrics(freqs_hz: np.ndarray, X1: np.ndarray, X2: np.ndarray, road: Road
 
 
 def frequency_rms(model, values, road: Road, points: int = 20_000) -> dict[str, float]:
-    """RMS metrics from the frequency responses (free quarter car)."""
-    from .timedomain import quarter_car_matrices
-
-    AA, BB = quarter_car_matrices(model, values)
+    """RMS metrics from the frequency responses (``response``) of the free
+    quarter car, on ``points`` frequencies over the road band."""
     f = np.linspace(*road.band_hz, points)
-    s = 2j * np.pi * f
-    K = AA[0][None] + s[:, None, None] * AA[1][None] + (s**2)[:, None, None] * AA[2][None]
-    X = np.linalg.solve(K, np.broadcast_to(BB[0][:, 0], (len(f), AA.shape[1]))[..., None])[..., 0]
-    return rms_metrics(f, X[:, -2], X[:, -1], road, values["k2r"])
+    r = ResponseFunction(model, values, "free")([], f)
+    return rms_metrics(f, r.X1, r.X2, road, values["k2r"])
 
 
 def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s: float = 10.0,

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..models.cplx import jw
 from ..study import Study
+from .response import ResponseFunction
 
 QUANTITIES = ("F", "F/s", "XL")
 
@@ -47,19 +47,14 @@ class SensitivityFunctions:
     def __init__(self, study: Study):
         self.study = study
         self.names = [t.name for t in study.tuned]
-        x = ca.SX.sym("x", len(self.names))
-        w = ca.SX.sym("w")
-        p = dict(study.values)
-        p.update({n: x[i] for i, n in enumerate(self.names)})
-        p = study.resolved(p)  # Rh (and the coil spring) re-derived from the perturbed parameters
-        ports = study.model.ports(p, jw(w))
-        D2 = ports.Z[1][1].abs2()
-        outs = [D2] + [T2.abs2() for _, T2 in ports.travels()]
+        # Rh (and the coil spring) re-derived from the perturbed parameters
+        self.response = ResponseFunction(study.model, study.values, "grounded", self.names, study.resolved)
+        x, w, ports = self.response.x, self.response.w, self.response.ports
+        outs = [ports.Z[1][1].abs2()] + [T2.abs2() for _, T2 in ports.travels()]
         # elasticity of |y| = x·∂|y|²/∂x / (2|y|²)
         el = [ca.jacobian(y, x).T * x / (2 * y) for y in outs]
         self.n_travel = len(outs) - 1
         self.function = ca.Function("elasticity", [x, w], [ca.horzcat(*el)])
-        self.magnitudes = ca.Function("magnitudes", [x, w], [ca.sqrt(ca.vertcat(*outs))])
 
     def evaluate(self, x: np.ndarray, freqs_hz: np.ndarray) -> Sensitivity:
         omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float).reshape(1, -1)
@@ -69,11 +64,11 @@ class SensitivityFunctions:
         values = {"F": E[:, :, 0], "F/s": E[:, :, 0].copy()}
         if self.n_travel:
             # with several decouplers, the one that moves most at each frequency
-            mags = np.array(self.magnitudes.map(omega.shape[1])(x, omega))[1:]
-            worst = np.argmax(mags, axis=0)
+            worst = np.argmax(self.magnitudes(x, freqs_hz)[1:], axis=0)
             values["XL"] = np.take_along_axis(E[:, :, 1:], worst[None, :, None], axis=2)[:, :, 0]
         return Sensitivity(np.asarray(freqs_hz), self.names, values)
 
-    def numeric_magnitudes(self, x: np.ndarray, freqs_hz: np.ndarray) -> np.ndarray:
-        omega = 2 * np.pi * np.asarray(freqs_hz, dtype=float).reshape(1, -1)
-        return np.array(self.magnitudes.map(omega.shape[1])(x, omega))
+    def magnitudes(self, x: np.ndarray, freqs_hz: np.ndarray) -> np.ndarray:
+        """|D| and each |X_L/δ| (rows) over the frequencies, from ``response``."""
+        r = self.response(x, freqs_hz)
+        return np.abs(np.vstack([r.stiffness[None], r.T[1::2]]))

@@ -26,6 +26,8 @@ import numpy as np
 
 from ..models.base import Model
 from .orifice import Orifice
+from .quarter_car import QuarterCar
+from .response import ResponseFunction
 
 
 class NoSteadyState(RuntimeError):
@@ -40,7 +42,7 @@ def _matrices(model: Model, values: Mapping[str, float]):
     """Numeric coefficient stacks A[k] (n×n), B[k] (n×2), C[k] (m×n), D[k] (m×2),
     k = 0, 1, 2, from one evaluation of all the root-equation coefficients."""
     eqs = model.root_equations()
-    sym = model._symbols
+    sym = model.symbols
     polys = {"A": eqs.A, "B": eqs.B, "C": eqs.Cy, "D": eqs.Dy}
     if any(len(p) > DEGREES for rows in polys.values() for row in rows for p in row):
         raise ValueError("root equations above second order in s are not supported in the time domain")
@@ -186,37 +188,33 @@ def frequency_domain_fv(model: Model, values: Mapping[str, float], amplitude: fl
                         freqs_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The same F–v points from the frequency response: at t = kT the stroke
     a·sin(ωt) is zero with velocity aω, and F2 = a·Im Z22(jω)."""
-    Z, _ = model.numeric(values, freqs_hz)
-    return amplitude * 2 * np.pi * np.asarray(freqs_hz), amplitude * Z[1, 1].imag
+    D = ResponseFunction(model, values)([], freqs_hz).stiffness
+    return amplitude * 2 * np.pi * np.asarray(freqs_hz), amplitude * D.imag
 
 
 def quarter_car_matrices(model: Model, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
-    """The free 2-DOF quarter car around the absorber's root equations, as one
+    """The free quarter car (``quarter_car.QuarterCar``, the statement the
+    frequency responses use) around the absorber's root equations, as one
     descriptor system in unknowns [u, x1, x2] driven by the road xr:
-    A(s)u = B(s)[x1; x2];  m1 s² x1 = k12(x2 − x1) + F1;
-    m2 s² x2 = −k12(x2 − x1) − F2 + k2r(xr − x2). Returns coefficient stacks
-    AA (3 × N × N) and BB (3 × N × 1), k12 left out if the ports hold it."""
+    A(s)u = B(s)[x1; x2] and (M s² + K)[x1; x2] − S·[F1; F2] = r·xr with
+    F = C(s)u + D(s)[x1; x2]. Returns coefficient stacks AA (3 × N × N) and
+    BB (3 × N × 1)."""
     m, outputs = _matrices(model, values)
     A, B, C, D = (m[k] for k in "ABCD")
+    car = QuarterCar.of(values, model.includes_spring)
     n = A.shape[1]
     N = n + 2
-    i1, i2 = outputs.index("F1"), outputs.index("F2")
-    m1, m2, k2r = values["m1"], values["m2"], values["k2r"]
-    k12 = 0.0 if model.includes_spring else values["k12"]
+    forces = [outputs.index("F1"), outputs.index("F2")]
     AA = np.zeros((3, N, N))
     BB = np.zeros((3, N, 1))
     AA[:, :n, :n], AA[:, :n, n:] = A, -B
-    AA[2, n, n] += m1
-    AA[0, n, n] += k12
-    AA[0, n, n + 1] -= k12
-    AA[:, n, :n] -= C[:, i1]
-    AA[:, n, n:] -= D[:, i1]
-    AA[2, n + 1, n + 1] += m2
-    AA[0, n + 1, n + 1] += k12 + k2r
-    AA[0, n + 1, n] -= k12
-    AA[:, n + 1, :n] += C[:, i2]
-    AA[:, n + 1, n:] += D[:, i2]
-    BB[0, n + 1, 0] = k2r
+    for i in range(2):
+        row = n + i
+        AA[2, row, n:] += car.M[i]
+        AA[0, row, n:] += car.K[i]
+        AA[:, row, :n] -= car.S[i] * C[:, forces[i]]
+        AA[:, row, n:] -= car.S[i] * D[:, forces[i]]
+        BB[0, row, 0] = car.r[i]
     return AA, BB
 
 

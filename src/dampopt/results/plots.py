@@ -43,7 +43,7 @@ def _figure(title: str, ylabel: str):
 
 def kinds(ver: Verification, metrics: tuple[str, ...]) -> list[str]:
     """The response plots a verification has: the metrics, D and D/s, the travel."""
-    return [*metrics, "dynamic_stiffness", "dynamic_damping"] + (["travel"] if "travel" in ver.modified else [])
+    return [*metrics, "dynamic_stiffness", "dynamic_damping"] + (["travel"] if ver.modified.travel_max is not None else [])
 
 
 def draw(ax, ver: Verification, kind: str, study_name: str, band_hz: tuple[float, float],
@@ -55,17 +55,17 @@ def draw(ax, ver: Verification, kind: str, study_name: str, band_hz: tuple[float
     ylabel, fig_ref = FIGURES[kind]
     if kind == "travel":
         _style(ax, f"{study_name}: decoupler travel (cf. thesis {fig_ref})", ylabel)
-        ax.plot(f, ver.modified["travel"], color="C0", lw=1.6, label="Decoupler")
+        ax.plot(f, ver.modified.travel_max, color="C0", lw=1.6, label="Decoupler")
         if travel_limit is not None:
             ax.axhline(travel_limit, color="C3", ls="--", lw=1.2, label="Max allowed")
         ax.set_ylim(bottom=0)
     else:
         if kind in METRICS:
-            base, mod = ver.baseline[kind], ver.modified[kind]
+            base, mod = ver.baseline.magnitude(kind), ver.modified.magnitude(kind)
         else:
             scale = 2 * np.pi * f if kind == "dynamic_damping" else 1.0
             # D = F2/δ, the absorber's dynamic stiffness: Z22 of its port matrix
-            base, mod = np.abs(ver.baseline["Z"][1, 1]) / scale, np.abs(ver.modified["Z"][1, 1]) / scale
+            base, mod = np.abs(ver.baseline.stiffness) / scale, np.abs(ver.modified.stiffness) / scale
         what = METRICS.get(kind, kind.replace("_", " "))
         _style(ax, f"{study_name}: {what.split(' |')[0]} (cf. thesis {fig_ref})", ylabel)
         ax.plot(f, base, color="0.35", lw=1.4, label="Baseline")

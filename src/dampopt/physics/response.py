@@ -1,0 +1,149 @@
+"""The frequency response of an absorber on a vehicle: the one path.
+
+Every number over frequency that dampopt reports or checks comes from here:
+the verifier's dense grids and refined peaks, the plots, the sensitivity's
+magnitudes, the road RMS, the dynamometer's frequency-domain F–v points and
+the checks on a declared model. ``ResponseFunction`` builds the responses once
+as a CasADi ``Function`` of (tuned parameter values, ω) from the model's ports
+(``Model.ports``) and the quarter car (``quarter_car.responses``), in complex
+arithmetic (``cplx.C``), and maps it over any grid; ``Response`` holds what
+it gives, typed.
+
+The optimiser's rows are the same expressions: on the free vehicle the
+NLP takes them from ``ResponseFunction.expressions``; on the grounded one it
+takes the same ports and quarter car as fractions in s (``rational``), and
+the tests hold the two to rounding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from ..models import Baseline, BaselineWithSpring, Model, Ports
+from ..models.cplx import C, jw
+from .quarter_car import VEHICLES, VehicleResponse, metrics_available, responses
+
+
+@dataclass(frozen=True)
+class Response:
+    """Complex responses over a frequency grid, per unit road input Xr.
+
+    Attributes
+    ----------
+    freqs_hz : (N,) frequencies, Hz
+    Z : (2, 2, N) the absorber's port matrix [F1; F2] = Z·[X1; X2], N/m
+    T : (2k, N) decoupler travel X_L per unit X1 and per unit X2, for each
+        of the model's k travel outputs in turn (k = 0 without a decoupler)
+    X1, X2 : (N,) body and wheel displacement per unit road input (X1 = 0
+        on the grounded vehicle)
+    metrics : metric name → (N,) complex transfer (``quarter_car.METRICS``)
+    travel : (k, N) X_L per unit compression (or per unit road input, as
+        the model's ``travel_reference`` says) on this vehicle
+    """
+
+    freqs_hz: np.ndarray
+    Z: np.ndarray
+    T: np.ndarray
+    X1: np.ndarray
+    X2: np.ndarray
+    metrics: dict[str, np.ndarray]
+    travel: np.ndarray
+
+    def magnitude(self, metric: str) -> np.ndarray:
+        """|metric| over the grid (units of ``quarter_car.METRICS``)."""
+        return np.abs(self.metrics[metric])
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """Z22, the dynamic stiffness the wheel sees (N/m, complex)."""
+        return self.Z[1, 1]
+
+    @property
+    def travel_max(self) -> np.ndarray | None:
+        """The largest |travel| over the decouplers at each frequency (None without one)."""
+        return np.abs(self.travel).max(axis=0) if len(self.travel) else None
+
+
+class ResponseFunction:
+    """The responses of ``model`` on ``vehicle`` as one CasADi function of the
+    tuned values x (``tuned``, in order) and ω, built once.
+
+    Parameters
+    ----------
+    model : the absorber
+    values : every other parameter, numeric (SI units)
+    vehicle : ``"grounded"`` or ``"free"`` (``quarter_car``)
+    tuned : names of the parameters given as x at evaluation
+    resolve : maps the parameters (symbolic in x) to every parameter of the
+        design (the study's fairness rules, ``Study.resolved``); by default
+        the model's quasi-static damping rule (``Model.normalise``)
+    eliminated : evaluate the eliminated root equations even where the model
+        has a closed form (to check one against the other)
+    """
+
+    def __init__(self, model: Model, values: Mapping[str, float], vehicle: str = "grounded",
+                 tuned: Sequence[str] = (), resolve: Callable[[dict], dict] | None = None,
+                 eliminated: bool = False):
+        if vehicle not in VEHICLES:
+            raise ValueError(f"unknown vehicle {vehicle!r}")
+        self.model, self.vehicle, self.tuned = model, vehicle, tuple(tuned)
+        self._eliminated = eliminated
+        self.x = ca.SX.sym("x", len(self.tuned))
+        self.w = ca.SX.sym("w")
+        p = dict(values)
+        p.update({name: self.x[i] for i, name in enumerate(self.tuned)})
+        self.parameters = (resolve or self._normalise)(p)
+        self.ports, self.vehicle_response = self.expressions(jw(self.w))
+        self.metrics = metrics_available(vehicle)
+        r = self.vehicle_response
+        flat = ([z for row in self.ports.Z for z in row] + list(self.ports.T) + [C.lift(r.X1), C.lift(r.X2)]
+                + [r.metrics[m] for m in self.metrics] + list(r.travel))
+        self._k_travel = len(r.travel)
+        self.function = ca.Function("response", [self.x, self.w],
+                                    [ca.vertcat(*[z.re for z in flat], *[z.im for z in flat])])
+        self._maps: dict[int, ca.Function] = {}
+
+    def _normalise(self, p: dict) -> dict:
+        name = self.model.normalised.name if self.model.normalised else None
+        return p if name is None or name in p else self.model.normalise(p)
+
+    def expressions(self, s: Any) -> tuple[Ports, VehicleResponse]:
+        """The ports and the vehicle's responses at s (``cplx.C`` for s = jω,
+        ``rational.Rational`` for fractions in s), symbolic in ``self.x``."""
+        m, p = self.model, self.parameters
+        ports = m.eliminated_ports(p, s) if self._eliminated else m.ports(p, s)
+        return ports, responses(self.vehicle, ports, p, s, m.includes_spring, m.travel_reference)
+
+    @classmethod
+    def of_baseline(cls, values: Mapping[str, float], vehicle: str = "grounded",
+                    spring: bool = False) -> "ResponseFunction":
+        """The baseline shock (thesis Eq. 2.1) on the vehicle; ``spring``: the
+        coil spring k12 counted in its ports, as the baseline of a model whose
+        ports include the spring (harshness then compares k12 + b12·s)."""
+        return cls(BaselineWithSpring() if spring else Baseline(), values, vehicle)
+
+    def __call__(self, x: np.ndarray | Sequence[float], freqs_hz: np.ndarray | Sequence[float]) -> Response:
+        """The responses at tuned values x over frequencies (Hz)."""
+        f = np.asarray(freqs_hz, dtype=float).ravel()
+        n = len(f)
+        if n not in self._maps:  # peak refinement evaluates the same sizes many times
+            self._maps[n] = self.function.map(n)
+        vals = np.array(self._maps[n](np.asarray(x, dtype=float), 2 * np.pi * f.reshape(1, -1)))
+        k = vals.shape[0] // 2
+        c = vals[:k] + 1j * vals[k:]
+        nT, nm = len(self.ports.T), len(self.metrics)
+        at = 4 + nT + 2
+        return Response(f, c[:4].reshape(2, 2, n), c[4:4 + nT], c[4 + nT], c[5 + nT],
+                        dict(zip(self.metrics, c[at:at + nm])), c[at + nm:at + nm + self._k_travel])
+
+
+def port_response(model: Model, values: Mapping[str, float], freqs_hz: np.ndarray | Sequence[float],
+                  eliminated: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """``(Z, T)`` of ``model`` at numeric parameter values over frequencies
+    (Hz): Z of shape 2×2×N (N/m), T of shape 2k×N (``Response``)."""
+    r = ResponseFunction(model, values, eliminated=eliminated)([], freqs_hz)
+    return r.Z, r.T
