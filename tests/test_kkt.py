@@ -172,8 +172,8 @@ def test_ipopt_same_optimum_with_either_solver():
     # from the thesis' optimum (fmincon's local one), which both leave for dampopt's
     z0 = np.array([t.to_unit(study.reference["optimum"][t.name]) for t in study.tuned])
     results = {ls: study_nlp(fns, grids, ls).solve(z0) for ls in ("arrow", "mumps")}
-    assert all(r["success"] for r in results.values())
-    assert results["arrow"]["objective"] == pytest.approx(results["mumps"]["objective"], rel=1e-6)
+    assert all(r.success for r in results.values())
+    assert results["arrow"].objective == pytest.approx(results["mumps"].objective, rel=1e-6)
 
 
 def test_unknown_linear_solver():
@@ -243,10 +243,10 @@ def test_same_optimum_through_either_solver_to_1e8():
     fns, grids = StudyFunctions(study), Grids(study)
     z0 = np.full(len(study.tuned), 0.5)
     arrow, mumps = (study_nlp(fns, grids, ls).solve(z0) for ls in ("arrow", "mumps"))
-    assert arrow["success"] and mumps["success"], (arrow["status"], mumps["status"])
-    assert arrow["iterations"] == mumps["iterations"]
-    assert arrow["objective"] == pytest.approx(mumps["objective"], rel=1e-8)
-    assert np.allclose(arrow["z"], mumps["z"], rtol=0, atol=1e-6)
+    assert arrow.success and mumps.success, (arrow.status, mumps.status)
+    assert arrow.iterations == mumps.iterations
+    assert arrow.objective == pytest.approx(mumps.objective, rel=1e-8)
+    assert np.allclose(arrow.z, mumps.z, rtol=0, atol=1e-6)
 
 
 def test_config_linear_solver_reaches_the_nlp(tmp_path):

@@ -9,7 +9,7 @@ import pytest
 from dampopt import load_study
 from dampopt.optimise import multistart
 from dampopt.optimise.multistart import latin_hypercube
-from dampopt.optimise.problem import NLP, StudyFunctions
+from dampopt.optimise.problem import NLP, Rows, StudyFunctions
 from dampopt.optimise.runner import Grids, study_nlp
 
 
@@ -38,28 +38,27 @@ def test_coarse_constraints_are_the_full_ones_at_shared_points(root, config):
         g_full = np.array(nlp.functions(v)[1]).ravel()
         g_coarse = np.array(coarse.functions(v)[1]).ravel()
         np.testing.assert_allclose(g_full[rows], g_coarse, rtol=1e-12, atol=1e-14)
-    label = "travel ratio"
-    if label in nlp.blocks:  # both grid ends are kept
-        freqs = coarse.blocks[label][2]
-        assert freqs[0] == nlp.blocks[label][2][0] and freqs[-1] == nlp.blocks[label][2][-1]
+    if nlp.block(Rows.TRAVEL):  # both grid ends are kept
+        freqs, full = coarse.block(Rows.TRAVEL).freqs_hz, nlp.block(Rows.TRAVEL).freqs_hz
+        assert freqs[0] == full[0] and freqs[-1] == full[-1]
 
 
 def test_continuation_from_a_screened_start_reaches_the_cold_optimum(root):
     nlp = build(root / "configs/modelA.yaml")
-    band_start, band_rows, _ = nlp.blocks["objective band"]
+    band = nlp.block(Rows.BAND).span
     same = succeeded = 0
     for z0 in latin_hypercube(16, nlp.n, seed=1):
         short = nlp.coarse.solve(z0, stage="screen")
-        short = nlp.coarse.solve(z0, warm=short["warm"], stage="resume")
-        warm = nlp.warm_from(nlp.coarse, short["warm"])
-        g = np.array(nlp.functions(warm["x"])[1]).ravel()
-        assert np.all(g[band_start:band_start + band_rows] <= 1e-12)  # t lifted to the full band's peak
+        short = nlp.coarse.solve(z0, warm=short.warm, stage="resume")
+        warm = nlp.warm_from(nlp.coarse, short.warm)
+        g = np.array(nlp.functions(warm.x)[1]).ravel()
+        assert np.all(g[band] <= 1e-12)  # t lifted to the full band's peak
         cont, cold = nlp.solve(warm=warm), nlp.solve(z0)
-        assert cont["violation"] <= 1e-6  # every continuation ends feasible
-        succeeded += cont["success"]
+        assert cont.violation <= 1e-6  # every continuation ends feasible
+        succeeded += cont.success
         # the optimum is flat along CL (z differs by ~1e-2 at equal peaks), so
         # "the same optimum" is judged by its peak
-        same += cold["success"] and abs(cont["objective"] / cold["objective"] - 1) < 1e-5
+        same += cold.success and abs(cont.objective / cold.objective - 1) < 1e-5
     # IPOPT's restoration phase can give up at the "decoupler off" point (peak
     # 4.533) although it is feasible: 1 of 16 here, 0 of 64 on seed 7, and as
     # often with IPOPT's default refinement (1 of 64 on seed 7)
@@ -94,8 +93,8 @@ def test_a_non_finite_response_is_a_failed_start_never_a_result(root, monkeypatc
     nlp = build(root / "configs/modelA.yaml")
     z0 = np.full(nlp.n, 0.5)
     ok = nlp.solve(z0)
-    assert ok["success"] and np.isfinite(ok["objective"])
+    assert ok.success and np.isfinite(ok.objective)
     monkeypatch.setattr(nlp, "merit", lambda z: (np.nan, 0.0))
     bad = nlp.solve(z0)
-    assert not bad["success"] and bad["status"] == "Non_Finite_Response"
-    assert bad["objective"] == np.inf and bad["violation"] == np.inf
+    assert not bad.success and bad.status == "Non_Finite_Response"
+    assert bad.objective == np.inf and bad.violation == np.inf

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import NLP
+from .problem import GRIDS, NLP, Rows, Solve, WarmState
 from .verify import Verification, aggregate, verify
 
 #: the exchange has converged when gaps and excesses are below this (relative)
@@ -56,19 +56,19 @@ class ExchangeResult:
     #: per constraint: (converged maximum − limit)/limit (≤ 0 holds)
     constraint_excess: dict[str, float]
     #: frequencies (Hz) the exchange added, per grid
-    added_hz: dict[str, list[float]]
+    added_hz: dict[Rows, list[float]]
     #: points per grid at the end (grid + added)
-    grid_points: dict[str, int]
+    grid_points: dict[Rows, int]
     statuses: list[str] = field(default_factory=list)
     #: per iteration, the frequencies (Hz) it added, per grid
-    rounds: list[dict[str, list[float]]] = field(default_factory=list)
+    rounds: list[dict[Rows, list[float]]] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return {"converged": self.converged, "iterations": self.iterations,
                 "objective_gap_relative": self.objective_gap,
-                "constraint_excess_relative": self.constraint_excess,
-                "tolerance_relative": EXCHANGE_RTOL, "added_hz": self.added_hz,
-                "grid_points": self.grid_points, "ipopt_statuses": self.statuses}
+                "constraint_excess_relative": {str(k): v for k, v in self.constraint_excess.items()},
+                "tolerance_relative": EXCHANGE_RTOL, "added_hz": {str(k): v for k, v in self.added_hz.items()},
+                "grid_points": {str(k): n for k, n in self.grid_points.items()}, "ipopt_statuses": self.statuses}
 
 
 class Exchange:
@@ -98,15 +98,15 @@ class Exchange:
             gap = (ver.objective_value - level) / ver.objective_value
         else:
             gap = self._quadrature_change(nlp, x)
-        excess = {}
-        if "travel ratio" in ver.peaks and study.travel_limit is not None:
-            excess["travel ratio"] = ver.peaks["travel ratio"].max / study.travel_limit - 1
-        if "harshness" in ver.peaks:
-            excess["harshness"] = ver.peaks["harshness"].max / (1 + study.harshness_epsilon) - 1
+        excess: dict[str, float] = {}
+        if Rows.TRAVEL in ver.peaks and study.travel_limit is not None:
+            excess[Rows.TRAVEL] = ver.peaks[Rows.TRAVEL].max / study.travel_limit - 1
+        if Rows.HARSHNESS in ver.peaks:
+            excess[Rows.HARSHNESS] = ver.peaks[Rows.HARSHNESS].max / (1 + study.harshness_epsilon) - 1
         if ver.rod_area_ratio is not None and study.rod_area_k is not None:
-            excess["rod area"] = ver.rod_area_ratio / study.rod_area_k - 1
+            excess[Rows.ROD_AREA] = ver.rod_area_ratio / study.rod_area_k - 1
         for name, v in ver.validity.items():
-            excess[f"validity: {name}"] = -v
+            excess[f"{Rows.VALIDITY}: {name}"] = -v
         return gap, excess
 
     @staticmethod
@@ -145,19 +145,18 @@ class Exchange:
                 return None
         return f
 
-    def run(self, result: dict) -> ExchangeResult:
-        """Exchange from a finished solve of the study NLP (``NLP.solve``'s result)."""
+    def run(self, result: Solve) -> ExchangeResult:
+        """Exchange from a finished solve of the study NLP."""
         base = self.nlp
         fns = base.fns
         nlp = self.slot_nlp()
-        state = nlp.warm_from(base, result["warm"])
-        x, z = result["x"], result["z"]
-        t = float(result["warm"]["x"][-1]) if base.epigraph else None
+        state = nlp.warm_from(base, result.warm)
+        x, z = result.x, result.z
+        t = float(result.warm.x[-1]) if base.epigraph else None
         ver = verify(fns, x, self.optimiser_points, physics=False)
-        added: dict[str, list[float]] = {label: [] for label in ("objective band", "travel ratio", "harshness")
-                                         if label in nlp.slot_params}
+        added: dict[Rows, list[float]] = {kind: [] for kind in GRIDS if kind in nlp.slot_params}
         statuses: list[str] = []
-        rounds: list[dict[str, list[float]]] = []
+        rounds: list[dict[Rows, list[float]]] = []
         gap, excess = self._gaps(nlp, ver, t, x)
         iterations = 0
         while iterations < MAX_EXCHANGE_ITERATIONS and not self._converged(gap, ver):
@@ -169,12 +168,12 @@ class Exchange:
                     state = nlp.warm_from(old, state)
                     changed = True
             this_round = {}
-            for label, freqs in self._new_points(nlp, ver, t).items():
-                have = np.asarray(added[label])
+            for kind, freqs in self._new_points(nlp, ver, t).items():
+                have = np.asarray(added[kind])
                 fresh = [q for q in freqs if not np.any(np.abs(have - q) <= 1e-12 * q)]
-                added[label] += fresh
+                added[kind] += fresh
                 if fresh:
-                    this_round[label] = fresh
+                    this_round[kind] = fresh
                 changed |= bool(fresh)
             if not changed:
                 break  # nothing left to add: what gap remains is IPOPT's tolerance, not the grid's
@@ -184,60 +183,54 @@ class Exchange:
                 nlp = self.slot_nlp(nlp.band_hz, slots=2 ** math.ceil(math.log2(need)))
                 state = self._carry(nlp, old, state)
             if nlp.epigraph:  # start feasible for the band rows just added
-                state["x"][-1] = max(state["x"][-1], (ver.objective_value / nlp.baseline_peak) ** 2)
+                state = state.with_t(max(state.x[-1], (ver.objective_value / nlp.baseline_peak) ** 2))
             r = nlp.solve(warm=state, stage="exchange", points={k: np.asarray(v) for k, v in added.items() if v})
             iterations += 1
-            statuses.append(r["status"])
+            statuses.append(r.status)
             rounds.append(this_round)
-            state = r["warm"]
-            x, z = r["x"], r["z"]
-            t = float(state["x"][-1]) if nlp.epigraph else None
+            state = r.warm
+            x, z = r.x, r.z
+            t = float(state.x[-1]) if nlp.epigraph else None
             ver = verify(fns, x, self.optimiser_points, physics=False)
             gap, excess = self._gaps(nlp, ver, t, x)
         converged = self._converged(gap, ver)
         ver = verify(fns, x, self.optimiser_points)
-        sizes = {"objective band": len(nlp.band_hz) + len(added.get("objective band", []))}
+        sizes = {Rows.BAND: len(nlp.band_hz) + len(added.get(Rows.BAND, []))}
         if nlp.travel_hz is not None:
-            sizes["travel ratio"] = len(nlp.travel_hz) + len(added.get("travel ratio", []))
-        if nlp.harshness_hz is not None and "harshness" in nlp.slot_params:
-            sizes["harshness"] = len(nlp.harshness_hz) + len(added.get("harshness", []))
+            sizes[Rows.TRAVEL] = len(nlp.travel_hz) + len(added.get(Rows.TRAVEL, []))
+        if nlp.harshness_hz is not None and Rows.HARSHNESS in nlp.slot_params:
+            sizes[Rows.HARSHNESS] = len(nlp.harshness_hz) + len(added.get(Rows.HARSHNESS, []))
         return ExchangeResult(np.asarray(x), np.asarray(z), ver, converged, iterations, gap, excess,
                               added, sizes, statuses, rounds)
 
-    def _new_points(self, nlp: NLP, ver: Verification, t: float | None) -> dict[str, list[float]]:
+    def _new_points(self, nlp: NLP, ver: Verification, t: float | None) -> dict[Rows, list[float]]:
         """Peaks at or near the NLP's level, each with its two neighbours."""
         study = nlp.fns.study
         levels = {}
         if nlp.epigraph:
-            levels["objective band"] = math.sqrt(max(t, 0.0)) * nlp.baseline_peak
-        if "travel ratio" in nlp.slot_params:
-            levels["travel ratio"] = study.travel_limit
-        if "harshness" in nlp.slot_params:
-            levels["harshness"] = 1 + study.harshness_epsilon
+            levels[Rows.BAND] = math.sqrt(max(t, 0.0)) * nlp.baseline_peak
+        if Rows.TRAVEL in nlp.slot_params:
+            levels[Rows.TRAVEL] = study.travel_limit
+        if Rows.HARSHNESS in nlp.slot_params:
+            levels[Rows.HARSHNESS] = 1 + study.harshness_epsilon
         out = {}
-        for label, level in levels.items():
-            peaks = ver.peaks.get(label)
+        for kind, level in levels.items():
+            peaks = ver.peaks.get(kind)
             if peaks is None:
                 continue
-            lo, hi = self._range(nlp, label)
+            grid = nlp.block(kind).freqs_hz
             centre = peaks.above(level * (1 - ADD_NEAR))
             pts = np.concatenate([centre, centre * (1 - NEIGHBOUR), centre * (1 + NEIGHBOUR)])
-            out[label] = sorted(float(q) for q in np.clip(pts, lo, hi))
+            out[kind] = sorted(float(q) for q in np.clip(pts, grid[0], grid[-1]))
         return out
 
     @staticmethod
-    def _range(nlp: NLP, label: str) -> tuple[float, float]:
-        grid = {"objective band": nlp.band_hz, "travel ratio": nlp.travel_hz, "harshness": nlp.harshness_hz}[label]
-        return float(grid[0]), float(grid[-1])
-
-    @staticmethod
-    def _carry(new: NLP, old: NLP, state: dict) -> dict:
+    def _carry(new: NLP, old: NLP, state: WarmState) -> WarmState:
         """``old``'s primal–dual point on ``new`` (same grids, more slots): grid
         rows map one to one; the slots' multipliers start at zero."""
         lam = np.zeros(len(new.lbg))
-        for label, (start, n_rows, _) in old.blocks.items():
-            if label.endswith("+"):
-                continue
-            mine = new.blocks[label][0]
-            lam[mine:mine + n_rows] = state["lam_g"][start:start + n_rows]
-        return {"x": state["x"].copy(), "lam_x": state["lam_x"], "lam_g": lam}
+        for b in old.blocks:
+            if not b.slot:
+                mine = new.block(b.kind)
+                lam[mine.start:mine.start + b.rows] = state.lam_g[b.span]
+        return WarmState(state.x.copy(), state.lam_x, lam)

@@ -26,12 +26,12 @@ import os
 import queue
 import time
 import enum
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
 
-from .problem import NLP
+from .problem import FEASIBLE_ATOL, NLP, Solve, WarmState
 
 
 def latin_hypercube(n_points: int, dim: int, seed: int) -> np.ndarray:
@@ -68,12 +68,20 @@ class StartRecord:
     time_s: float
     origin: Origin = Origin.SCREENED
     active: tuple[str, ...] = ()
-    result: dict | None = field(default=None, repr=False, compare=False)
+    result: Solve | None = field(default=None, repr=False, compare=False)
+
+    @staticmethod
+    def of(index: int, x0: np.ndarray, result: Solve, time_s: float, origin: Origin,
+           screen_iterations: int = 0) -> "StartRecord":
+        """The record of a start from x0 (physical) that ended in ``result``."""
+        return StartRecord(index, x0, result.x, result.status, result.success,
+                           result.iterations + screen_iterations, result.objective, result.violation, time_s,
+                           origin, result.active, result)
 
     @property
     def feasible(self) -> bool:
         """IPOPT converged, and the design meets its constraints on the NLP's grid."""
-        return self.success and self.violation <= 1e-6
+        return self.success and self.violation <= FEASIBLE_ATOL
 
 
 _NLPS: tuple[NLP, NLP | None] | None = None  # (study NLP, screening NLP), set before forking workers
@@ -81,7 +89,7 @@ _NLPS: tuple[NLP, NLP | None] | None = None  # (study NLP, screening NLP), set b
 #: final starts per screening group: 32 starts screen in two groups of 48 candidates
 GROUP_STARTS = 16
 
-Screened = list[tuple[int, dict, int]]  # (candidate, warm state, screening iterations), best first
+Screened = list[tuple[int, WarmState, int]]  # (candidate, warm state, screening iterations), best first
 
 
 def _screen(job: tuple[int, list[int], np.ndarray, int]) -> tuple[int, Screened, float]:
@@ -94,28 +102,27 @@ def _screen(job: tuple[int, list[int], np.ndarray, int]) -> tuple[int, Screened,
     coarse = _NLPS[1]
     t0 = time.perf_counter()
     results = {i: coarse.solve(z, stage="screen") for i, z in zip(indices, z0s)}
-    iterations = {i: r["iterations"] for i, r in results.items()}
+    iterations = {i: r.iterations for i, r in results.items()}
     field = _ranked(results)[:max(keep, len(indices) // 2)]
     if coarse.screen_split[1] > 0 and len(field) > keep:
-        results = {i: coarse.solve(None, warm=results[i]["warm"], stage="resume") for i in field}
+        results = {i: coarse.solve(None, warm=results[i].warm, stage="resume") for i in field}
         for i, r in results.items():
-            iterations[i] += r["iterations"]
-    chosen = [(i, results[i]["warm"], iterations[i]) for i in _ranked(results)[:keep]]
+            iterations[i] += r.iterations
+    chosen = [(i, results[i].warm, iterations[i]) for i in _ranked(results)[:keep]]
     return first, chosen, time.perf_counter() - t0
 
 
-def _solve(job: tuple[int, np.ndarray, dict | None]) -> tuple[int, dict, float]:
+def _solve(job: tuple[int, np.ndarray, WarmState | None]) -> tuple[int, Solve, float]:
     """The solve to the end on the study's NLP, from z0 or warm from screening."""
     k, z0, warm = job
     assert _NLPS is not None
     nlp, coarse = _NLPS
     t0 = time.perf_counter()
     result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(coarse, warm))
-    result["active"] = nlp.active_set(result["warm"])
-    return k, result, time.perf_counter() - t0
+    return k, replace(result, active=nlp.active_set(result.warm)), time.perf_counter() - t0
 
 
-def _tunnel(job: tuple[int, np.ndarray, float]) -> tuple[int, dict, float]:
+def _tunnel(job: tuple[int, np.ndarray, float]) -> tuple[int, Solve, float]:
     """A feasibility solve with the epigraph bounded by ``level`` (t ≤ level,
     normalised), then, if it found such a design, the solve to its optimum."""
     k, z0, level = job
@@ -123,20 +130,19 @@ def _tunnel(job: tuple[int, np.ndarray, float]) -> tuple[int, dict, float]:
     nlp = _NLPS[0]
     t0 = time.perf_counter()
     result = nlp.solve(z0, stage="tunnel", t_max=level)
-    iterations = result["iterations"]
+    iterations = result.iterations
     # a design below the level: IPOPT solved the bounded problem (so its band
     # rows hold too), within the design constraints
-    if result["success"] and result["violation"] <= 1e-6 and result["warm"]["x"][-1] <= level * (1 + 1e-6):
-        result = nlp.solve(None, warm=result["warm"])
-        result["iterations"] += iterations
-    result["active"] = nlp.active_set(result["warm"])
-    return k, result, time.perf_counter() - t0
+    if result.success and result.violation <= FEASIBLE_ATOL and result.warm.x[-1] <= level * (1 + FEASIBLE_ATOL):
+        result = nlp.solve(None, warm=result.warm)
+        result = replace(result, iterations=result.iterations + iterations)
+    return k, replace(result, active=nlp.active_set(result.warm)), time.perf_counter() - t0
 
 
-def _ranked(results: dict[int, dict]) -> list[int]:
+def _ranked(results: dict[int, Solve]) -> list[int]:
     """Feasible first, then the least excess, then the lowest objective."""
-    return sorted(results, key=lambda i: (results[i]["violation"] > 1e-6, results[i]["violation"],
-                                          results[i]["objective"]))
+    return sorted(results, key=lambda i: (results[i].violation > FEASIBLE_ATOL, results[i].violation,
+                                          results[i].objective))
 
 
 def default_workers() -> int:
@@ -220,9 +226,7 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
                 continue
             k, result, seconds = out
             z0, screen_iterations, screen_cost, origin = plan[k]
-            rec = StartRecord(k, nlp.fns.physical(z0), result["x"], result["status"], result["success"],
-                              result["iterations"] + screen_iterations, result["objective"],
-                              result["violation"], seconds + screen_cost, origin, result["active"], result)
+            rec = StartRecord.of(k, nlp.fns.physical(z0), result, seconds + screen_cost, origin, screen_iterations)
             records.append(rec)
             if on_record:
                 on_record(rec)
@@ -263,7 +267,7 @@ def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbe
     jobs = [(first + i, z, level) for i, z in enumerate(cand)]
     records: list[StartRecord] = []
 
-    def emit(out: tuple[int, dict, float]) -> None:
+    def emit(out: tuple[int, Solve, float]) -> None:
         records.append(_record(nlp, out, cand[out[0] - first]))
         if on_record:
             on_record(records[-1])
@@ -281,8 +285,6 @@ def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbe
     return sorted(records, key=lambda r: r.index)
 
 
-def _record(nlp: NLP, out: tuple[int, dict, float], z0: np.ndarray) -> StartRecord:
+def _record(nlp: NLP, out: tuple[int, Solve, float], z0: np.ndarray) -> StartRecord:
     k, result, seconds = out
-    return StartRecord(k, nlp.fns.physical(z0), result["x"], result["status"], result["success"],
-                       result["iterations"], result["objective"], result["violation"], seconds,
-                       Origin.TUNNELLING, result["active"], result)
+    return StartRecord.of(k, nlp.fns.physical(z0), result, seconds, Origin.TUNNELLING)

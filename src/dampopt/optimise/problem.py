@@ -15,7 +15,9 @@ derivatives (IPOPT sees the CasADi Hessian of the Lagrangian).
 
 from __future__ import annotations
 
+import enum
 import math
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import casadi as ca
@@ -31,6 +33,9 @@ SAME_OPTIMUM_RTOL = 1e-4
 #: the NLP's limits are backed off by this (relative, on magnitudes), so that a
 #: solution within IPOPT's constraint tolerance still meets every limit to 1e-6
 FEASIBILITY_MARGIN = 1e-7
+#: a start is feasible on the NLP's grid when its largest design-constraint
+#: excess (rows are O(1)) is at most this
+FEASIBLE_ATOL = 1e-6
 #: a constraint row within this of its bound is active (rows are O(1))
 ACTIVE_ATOL = 1e-5
 #: a variable bound is active when its multiplier exceeds this
@@ -200,6 +205,76 @@ class StudyFunctions:
         return dict(zip(self.derived_names, v[:k])), dict(zip(self.validity_names, v[k:]))
 
 
+class Rows(enum.StrEnum):
+    """The kinds of constraint rows of the NLP (the value names them in reports)."""
+
+    BAND = "objective band"      # |H(ω)|²/peak² ≤ t over the objective band (epigraph)
+    TRAVEL = "travel ratio"      # |X_L/δ(ω)|² ≤ limit² over the travel range
+    HARSHNESS = "harshness"      # |D(ω)|²/|D_baseline(ω)|² ≤ (1 + ε)² over the harshness band
+    ROD_AREA = "rod area"        # Ar ≤ k·Ap
+    VALIDITY = "validity"        # the model's validity expressions ≥ 0
+
+
+#: the row kinds sampled on a frequency grid (and given exchange slots)
+GRIDS = (Rows.BAND, Rows.TRAVEL, Rows.HARSHNESS)
+
+
+@dataclass(frozen=True)
+class Block:
+    """A block of constraint rows: its kind, first row and row count, its
+    frequencies (Hz; None for rows that are not on a grid), and whether it
+    holds the exchange's parametric slots rather than grid points."""
+
+    kind: Rows
+    start: int
+    rows: int
+    freqs_hz: np.ndarray | None = None
+    slot: bool = False
+
+    @property
+    def span(self) -> slice:
+        return slice(self.start, self.start + self.rows)
+
+
+@dataclass(frozen=True)
+class WarmState:
+    """A primal–dual point of an NLP: its variables (unit-scaled z, then the
+    epigraph t), the bound multipliers and the constraint multipliers."""
+
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+
+    @property
+    def finite(self) -> bool:
+        return all(bool(np.all(np.isfinite(v))) for v in (self.x, self.lam_x, self.lam_g))
+
+    def with_t(self, t: float) -> "WarmState":
+        """The same point with the epigraph variable (the last) set to t."""
+        x = self.x.copy()
+        x[-1] = t
+        return replace(self, x=x)
+
+
+@dataclass(frozen=True)
+class Solve:
+    """One IPOPT run (``NLP.solve``): the design reached, unit-scaled (z) and
+    physical (x), IPOPT's status and iterations, the objective (physical, see
+    ``NLP.denormalise``), the largest design-constraint excess on the NLP's
+    grid, the primal–dual point reached and the constraints active there
+    (``NLP.active_set``, filled in by the multistart)."""
+
+    z: np.ndarray
+    x: np.ndarray
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    violation: float
+    warm: WarmState
+    active: tuple[str, ...] = ()
+
+
 class NLP:
     """The epigraph NLP of a study over given objective, travel and harshness grids.
 
@@ -225,10 +300,10 @@ class NLP:
         self.harshness_hz = None if harshness_hz is None else np.asarray(harshness_hz)
         self.screen_iterations = screen_iterations
         self.slots = slots
-        #: constraint blocks: label → (first row, rows, the block's frequencies or None)
-        self.blocks: dict[str, tuple[int, int, np.ndarray | None]] = {}
-        #: per grid ("objective band", "travel ratio", "harshness"): its parameter indices
-        self.slot_params: dict[str, np.ndarray] = {}
+        #: the constraint blocks, in row order
+        self.blocks: list[Block] = []
+        #: per grid kind (``GRIDS``) with slots: the indices of its slot frequencies in p
+        self.slot_params: dict[Rows, np.ndarray] = {}
         n = len(fns.names)
         z = ca.SX.sym("z", n)
         t = ca.SX.sym("t")
@@ -238,29 +313,29 @@ class NLP:
         excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
         params: list[ca.SX] = []
 
-        def add(expr, lo, hi, label, freqs=None):
+        def add(expr, lo, hi, kind: Rows, freqs=None, slot=False):
             expr = ca.SX(expr)  # a constraint on fixed values only is a constant
-            self.blocks[label] = (len(lbg), expr.numel(), freqs)
+            self.blocks.append(Block(kind, len(lbg), expr.numel(), freqs, slot))
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
-            if label != "objective band" and not label.endswith("+"):  # slot rows: judged by the exchange
+            if kind is not Rows.BAND and not slot:  # slot rows: judged by the exchange
                 excess.append(ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
 
-        def rows(label, response, freqs_hz):
+        def rows(kind: Rows, response, freqs_hz):
             """|response|² on the grid, then on the grid's slots (a column per output)."""
             grid = fns.abs2_rows(x, response, 2 * np.pi * freqs_hz)
             if not slots:
                 return grid, None
-            self.slot_params[label] = slots * len(params) + np.arange(slots)
-            params.append(ca.SX.sym(f"f_{label.split()[0]}", slots))  # Hz
+            self.slot_params[kind] = slots * len(params) + np.arange(slots)
+            params.append(ca.SX.sym(f"f_{kind.name.lower()}", slots))  # Hz
             return grid, fns.abs2_rows(x, response, 2 * np.pi * params[-1])
 
         self.road_scale = None
-        h2, h2_slots = rows("objective band", obj.metric, self.band_hz)
+        h2, h2_slots = rows(Rows.BAND, obj.metric, self.band_hz)
         h2 = h2 / baseline_peak**2
         if obj.aggregate == "max":
             self.epigraph = True
-            add(h2 - t, -ca.inf, 0.0, "objective band", self.band_hz)
+            add(h2 - t, -ca.inf, 0.0, Rows.BAND, self.band_hz)
             f = t
         elif obj.aggregate == "road_rms":  # ∫|H|²·G df on the study's ISO 8608 road, / the baseline's
             self.epigraph = False
@@ -273,29 +348,30 @@ class NLP:
             f = ca.dot(ca.DM(mean_weights(self.band_hz)), h2 ** (obj.power / 2))
         if self.travel_hz is not None and study.travel_limit is not None:
             # each frequency's decouplers together; limits backed off by FEASIBILITY_MARGIN
-            tr2, tr2_slots = rows("travel ratio", "travel", self.travel_hz)
+            tr2, tr2_slots = rows(Rows.TRAVEL, "travel", self.travel_hz)
             lim2 = (study.travel_limit * (1 - FEASIBILITY_MARGIN)) ** 2
-            add(ca.vec(tr2.T) / lim2, -ca.inf, 1.0, "travel ratio", self.travel_hz)
+            add(ca.vec(tr2.T) / lim2, -ca.inf, 1.0, Rows.TRAVEL, self.travel_hz)
         if self.harshness_hz is not None and study.harshness_epsilon is not None:
-            d2, d2_slots = rows("harshness", "stiffness", self.harshness_hz)
+            d2, d2_slots = rows(Rows.HARSHNESS, "stiffness", self.harshness_hz)
             lim2 = ((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2
-            add(d2 / (lim2 * fns.baseline_stiffness_abs2(self.harshness_hz)), -ca.inf, 1.0, "harshness", self.harshness_hz)
+            add(d2 / (lim2 * fns.baseline_stiffness_abs2(self.harshness_hz)), -ca.inf, 1.0, Rows.HARSHNESS, self.harshness_hz)
         if study.rod_area_k is not None:
             p = dict(study.values); p.update({nm: x[i] for i, nm in enumerate(fns.names)})
-            add((p["Ar"] - study.rod_area_k * (1 - FEASIBILITY_MARGIN) * p["Ap"]) / p["Ap"], -ca.inf, 0.0, "rod area")
+            add((p["Ar"] - study.rod_area_k * (1 - FEASIBILITY_MARGIN) * p["Ap"]) / p["Ap"], -ca.inf, 0.0, Rows.ROD_AREA)
         k = len(fns.derived_names)
         validity = fns.derived(x)[k:k + len(fns.validity_names)]
         if validity.numel():
-            add(validity, 0.0, ca.inf, "validity")
+            add(validity, 0.0, ca.inf, Rows.VALIDITY)
         if slots:  # the exchange's rows: free until ``Slots.bounds`` gives them bounds
             if self.epigraph:
-                add(h2_slots / baseline_peak**2 - t, -ca.inf, ca.inf, "objective band+")
-            if "travel ratio" in self.blocks:
+                add(h2_slots / baseline_peak**2 - t, -ca.inf, ca.inf, Rows.BAND, slot=True)
+            if self.block(Rows.TRAVEL):
                 lim2 = (study.travel_limit * (1 - FEASIBILITY_MARGIN)) ** 2
-                add(ca.vec(tr2_slots.T) / lim2, -ca.inf, ca.inf, "travel ratio+")
-            if "harshness" in self.blocks:
+                add(ca.vec(tr2_slots.T) / lim2, -ca.inf, ca.inf, Rows.TRAVEL, slot=True)
+            if self.block(Rows.HARSHNESS):
                 lim2 = ((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2
-                add(d2_slots / (lim2 * fns.baseline_stiffness_abs2(params[-1])), -ca.inf, ca.inf, "harshness+")
+                add(d2_slots / (lim2 * fns.baseline_stiffness_abs2(params[-1])), -ca.inf, ca.inf, Rows.HARSHNESS,
+                    slot=True)
         self.p = ca.vertcat(*params) if params else ca.SX(0, 1)
         self.baseline_peak = baseline_peak
         self.n = n
@@ -332,6 +408,10 @@ class NLP:
     #: multistart stages: screening (a short cold run), its resumption (a
     #: short warm one), and the solve to the end (cold, or warm from screening)
     STAGES = ("screen", "resume", "full", "exchange", "tunnel")
+
+    def block(self, kind: Rows, slot: bool = False) -> Block | None:
+        """The block of rows of a kind (grid points, or the exchange's slots), if the NLP has it."""
+        return next((b for b in self.blocks if b.kind is kind and b.slot == slot), None)
 
     @property
     def screen_split(self) -> tuple[int, int]:
@@ -382,46 +462,47 @@ class NLP:
         """For each constraint row of ``other`` (an NLP on a subset of this
         one's grid points), the row of this NLP that states the same constraint."""
         rows = np.empty(len(other.lbg), dtype=int)
-        for label, (start, n_rows, freqs) in other.blocks.items():
-            mine, _, my_freqs = self.blocks[label]
-            if freqs is None:
-                rows[start:start + n_rows] = mine + np.arange(n_rows)
+        for theirs in other.blocks:
+            mine = self.block(theirs.kind, theirs.slot)
+            if theirs.freqs_hz is None or theirs.slot:
+                rows[theirs.span] = mine.start + np.arange(theirs.rows)
                 continue
-            per = n_rows // len(freqs)  # rows per frequency (several decouplers)
-            at = np.minimum(np.searchsorted(my_freqs, freqs), len(my_freqs) - 1)
-            if not np.allclose(my_freqs[at], freqs, rtol=1e-12, atol=0):
-                raise ValueError(f"{label}: the other NLP's grid is not a subset of this one's")
-            rows[start:start + n_rows] = (mine + per * at[:, None] + np.arange(per)).ravel()
+            freqs = theirs.freqs_hz
+            per = theirs.rows // len(freqs)  # rows per frequency (several decouplers)
+            at = np.minimum(np.searchsorted(mine.freqs_hz, freqs), len(mine.freqs_hz) - 1)
+            if not np.allclose(mine.freqs_hz[at], freqs, rtol=1e-12, atol=0):
+                raise ValueError(f"{theirs.kind}: the other NLP's grid is not a subset of this one's")
+            rows[theirs.span] = (mine.start + per * at[:, None] + np.arange(per)).ravel()
         return rows
 
-    def warm_from(self, other: "NLP", warm: dict) -> dict:
+    def warm_from(self, other: "NLP", warm: WarmState) -> WarmState:
         """``other``'s primal–dual point as a start for this NLP: the same
         variables and bound multipliers, the constraint multipliers of the
         grid points they share (zero at the others), and for the epigraph t
         raised to this grid's peak so that every band constraint holds."""
         lam = np.zeros(len(self.lbg))
-        lam[self.shared_rows(other)] = warm["lam_g"]
-        x = warm["x"].copy()
+        lam[self.shared_rows(other)] = warm.lam_g
+        x = warm.x.copy()
         if self.epigraph:
             x[-1] = max(x[-1], float(self.peak2(np.clip(x[:self.n], 0.0, 1.0))))
-        return {"x": x, "lam_x": warm["lam_x"], "lam_g": lam}
+        return WarmState(x, warm.lam_x, lam)
 
-    def slot_inputs(self, points: dict[str, np.ndarray]) -> dict:
-        """Solver inputs that put ``points`` (Hz, per grid label) into the slots
+    def slot_inputs(self, points: dict[Rows, np.ndarray]) -> dict:
+        """Solver inputs that put ``points`` (Hz, per grid kind) into the slots
         and bound their rows like the grid's; the other slots stay free."""
         p = np.full(self.p.numel(), float(self.band_hz[0]))
         ubg = self.ubg.copy()
-        for label, freqs in points.items():
+        for kind, freqs in points.items():
             if len(freqs) > self.slots:
-                raise ValueError(f"{label}: {len(freqs)} points for {self.slots} slots")
-            p[self.slot_params[label][:len(freqs)]] = freqs
-            start, n_rows, _ = self.blocks[label + "+"]
-            per = n_rows // self.slots
-            ubg[start:start + per * len(freqs)] = 0.0 if label == "objective band" else 1.0
+                raise ValueError(f"{kind}: {len(freqs)} points for {self.slots} slots")
+            p[self.slot_params[kind][:len(freqs)]] = freqs
+            b = self.block(kind, slot=True)
+            per = b.rows // self.slots
+            ubg[b.start:b.start + per * len(freqs)] = 0.0 if kind is Rows.BAND else 1.0
         return {"p": ca.DM(p), "ubg": ca.DM(ubg)}
 
-    def solve(self, z0: np.ndarray | None = None, warm: dict | None = None, stage: str = "full",
-              points: dict[str, np.ndarray] | None = None, t_max: float | None = None) -> dict:
+    def solve(self, z0: np.ndarray | None = None, warm: WarmState | None = None, stage: str = "full",
+              points: dict[Rows, np.ndarray] | None = None, t_max: float | None = None) -> Solve:
         """One IPOPT run of a stage (``STAGES``) from unit-scaled start z0, or
         from a previous run's ``warm`` state (from z0 if that state is not
         finite), with ``points`` in the slots and the epigraph bounded by
@@ -431,44 +512,44 @@ class NLP:
             ubx = np.array(inputs["ubx"]).ravel()
             ubx[-1] = t_max
             inputs["ubx"] = ca.DM(ubx)
-        if warm is not None and all(np.all(np.isfinite(v)) for v in warm.values()):
+        if warm is not None and warm.finite:
             solver = self.solver(stage, warm=True)
-            sol = solver(x0=warm["x"], lam_x0=warm["lam_x"], lam_g0=warm["lam_g"], **inputs)
+            sol = solver(x0=warm.x, lam_x0=warm.lam_x, lam_g0=warm.lam_g, **inputs)
         else:
             solver = self.solver(stage)
             z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
             x0 = np.append(z0, min(float(self.peak2(z0)), t_max or np.inf)) if self.epigraph else z0
             sol = solver(x0=x0, **inputs)
         stats = solver.stats()
-        state = {k: np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")}
-        zopt = np.clip(state["x"][: self.n], 0.0, 1.0)
+        state = WarmState(*(np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")))
+        zopt = np.clip(state.x[: self.n], 0.0, 1.0)
         merit, excess = (float(v) for v in self.merit(zopt))
         x = self.fns.physical(zopt)
         finite = all(math.isfinite(v) for v in (merit, excess)) and bool(np.all(np.isfinite(x)))
         # a non-finite response or metric is never a result: the start is recorded as failed
-        return {"z": zopt, "x": x, "status": stats["return_status"] if finite else "Non_Finite_Response",
-                "success": bool(stats["success"]) and finite, "iterations": int(stats["iter_count"]),
-                "objective": self.denormalise(merit) if finite else math.inf,
-                "violation": max(excess, 0.0) if finite else math.inf, "warm": state}
+        return Solve(zopt, x, stats["return_status"] if finite else "Non_Finite_Response",
+                     bool(stats["success"]) and finite, int(stats["iter_count"]),
+                     self.denormalise(merit) if finite else math.inf, max(excess, 0.0) if finite else math.inf,
+                     state)
 
-    def active_set(self, state: dict) -> tuple[str, ...]:
+    def active_set(self, state: WarmState) -> tuple[str, ...]:
         """The constraints active at a solve's end (``warm`` state): each block
         of rows (travel, harshness, rod area) and each validity row within
         ``ACTIVE_ATOL`` of its bound (rows are O(1)), and each variable bound
         with a multiplier above ``ACTIVE_MULTIPLIER`` (a flat direction, such
         as a locked decoupler's mass, has none, wherever it ends)."""
-        g = np.array(self.functions(state["x"])[1]).ravel()
+        g = np.array(self.functions(state.x)[1]).ravel()
         active = []
-        for label, (start, n_rows, _) in self.blocks.items():
-            if label == "objective band":
+        for b in self.blocks:
+            if b.kind is Rows.BAND or b.slot:
                 continue
-            rows = slice(start, start + n_rows)
+            rows = b.span
             near = (np.abs(g[rows] - self.ubg[rows]) <= ACTIVE_ATOL) | (np.abs(g[rows] - self.lbg[rows]) <= ACTIVE_ATOL)
-            if label == "validity":
-                active += [f"validity: {name}" for name, on in zip(self.fns.validity_names, near) if on]
+            if b.kind is Rows.VALIDITY:
+                active += [f"{Rows.VALIDITY}: {name}" for name, on in zip(self.fns.validity_names, near) if on]
             elif near.any():
-                active.append(label)
-        z, lam = state["x"][:self.n], state["lam_x"][:self.n]
+                active.append(str(b.kind))
+        z, lam = state.x[:self.n], state.lam_x[:self.n]
         for name, zi, li in zip(self.fns.names, z, lam):
             if zi <= ACTIVE_ATOL and li < -ACTIVE_MULTIPLIER:
                 active.append(f"{name} at lower bound")

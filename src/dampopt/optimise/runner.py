@@ -115,7 +115,7 @@ def optimise(study: Study, workers: int | None = None,
     while nlp.epigraph and study.tunnel_starts and len(tunnelling) < MAX_TUNNEL_ROUNDS:
         below = basins[0].objective * (1 - TUNNEL_MARGIN)
         found = tunnel(nlp, below, study.tunnel_starts, study.seed, len(records),
-                       basins[0].representative.result["z"], workers, on_record, len(tunnelling))
+                       basins[0].representative.result.z, workers, on_record, len(tunnelling))
         records += found
         better = sum(1 for r in found if r.feasible and r.objective <= below)
         tunnelling.append({"below": below, "starts": len(found), "found": better})

@@ -26,8 +26,8 @@ import numpy as np
 
 from ..models.passivity import PASSIVITY_RTOL, passivity
 from ..models.peaks import Peaks, refine
-from ..physics.response import Response
-from .problem import StudyFunctions, band_grid, mean_weights, road_weights
+from ..physics.response import Response, magnitude
+from .problem import Rows, StudyFunctions, band_grid, mean_weights, road_weights
 
 MIN_DENSE_POINTS = 10_000
 DENSE_FACTOR = 20
@@ -61,7 +61,7 @@ class Violation:
         return f"{self.constraint} {self.value:.7g} > {self.limit:.7g}{where} (+{100 * self.excess:.2g} %)"
 
     def to_dict(self) -> dict:
-        return {"constraint": self.constraint, "value": self.value, "limit": self.limit, "at_hz": self.at_hz,
+        return {"constraint": str(self.constraint), "value": self.value, "limit": self.limit, "at_hz": self.at_hz,
                 "excess_relative": self.excess}
 
 
@@ -83,8 +83,8 @@ class Verification:
     validity: dict[str, float]
     violations: list[Violation] = field(default_factory=list)
     #: refined local maxima of the objective metric over its band and of every
-    #: grid constraint ("travel ratio", "harshness"), what the exchange adds
-    peaks: dict[str, Peaks] = field(default_factory=dict)
+    #: grid constraint (``problem.GRIDS``), what the exchange adds
+    peaks: dict[Rows, Peaks] = field(default_factory=dict)
 
     @property
     def feasible(self) -> bool:
@@ -153,7 +153,7 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     else:
         value = aggregate(mod.magnitude(obj.metric)[band], fb, study)
         base_value = aggregate(bas.magnitude(obj.metric)[band], fb, study)
-    out_peaks = {"objective band": peaks[obj.metric]}
+    out_peaks = {Rows.BAND: peaks[obj.metric]}
 
     violations: list[Violation] = []
     travel_max = travel_at = None
@@ -162,9 +162,9 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
         sel = (f >= rng[0]) & (f <= rng[1])
         tp = refine(lambda q: fns.evaluate(x, q).travel_max, f[sel], mod.travel_max[sel], study.travel_limit)
         travel_max, travel_at = tp.max, tp.at_hz
-        out_peaks["travel ratio"] = tp
+        out_peaks[Rows.TRAVEL] = tp
         if study.travel_limit is not None and travel_max > study.travel_limit * (1 + FEASIBILITY_RTOL):
-            violations.append(Violation("travel ratio", travel_max, study.travel_limit, travel_at))
+            violations.append(Violation(Rows.TRAVEL, travel_max, study.travel_limit, travel_at))
     values = dict(study.values)
     values.update(dict(zip(fns.names, map(float, x))))
     rod = values["Ar"] / values["Ap"] if {"Ar", "Ap"} <= set(values) else None
@@ -178,14 +178,14 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
 
     fh = np.geomspace(*study.harshness_band_hz, HARSHNESS_POINTS)
     def ratio(q: np.ndarray) -> np.ndarray:
-        return np.abs(fns.evaluate(x, q).stiffness) / np.abs(base([], q).stiffness)
+        return np.abs(fns.evaluate(x, q).stiffness) / magnitude(base([], q).stiffness)
     eps = study.harshness_epsilon
     hp = refine(ratio, fh, ratio(fh), None if eps is None else 1 + eps)
     harshness = {"value": hp.max, "at_hz": hp.at_hz, "band_hz": list(study.harshness_band_hz),
                  "points": len(fh), "refined": True, "limit": None if eps is None else 1 + eps}
     if eps is not None:
-        out_peaks["harshness"] = hp
+        out_peaks[Rows.HARSHNESS] = hp
         if hp.max > (1 + eps) * (1 + FEASIBILITY_RTOL):
-            violations.append(Violation("harshness", hp.max, 1 + eps, hp.at_hz))
+            violations.append(Violation(Rows.HARSHNESS, hp.max, 1 + eps, hp.at_hz))
     return Verification(f, mod, bas, improvement, value, base_value, travel_max, travel_at, rod,
                         harshness, _passive(fns, x) if physics else {}, derived, validity, violations, out_peaks)

@@ -28,6 +28,12 @@ from ..models.cplx import C, jw
 from .quarter_car import VEHICLES, VehicleResponse, metrics_available, responses
 
 
+def magnitude(z: np.ndarray) -> np.ndarray:
+    """|z| as √(re² + im²), the rounding of the NLP's |·|² rows (``cplx.C.abs2``),
+    so that a peak found here and the NLP's value of it agree to the last bit."""
+    return np.sqrt(z.real * z.real + z.imag * z.imag)
+
+
 @dataclass(frozen=True)
 class Response:
     """Complex responses over a frequency grid, per unit road input Xr.
@@ -55,7 +61,7 @@ class Response:
 
     def magnitude(self, metric: str) -> np.ndarray:
         """|metric| over the grid (units of ``quarter_car.METRICS``)."""
-        return np.abs(self.metrics[metric])
+        return magnitude(self.metrics[metric])
 
     @property
     def stiffness(self) -> np.ndarray:
@@ -65,7 +71,7 @@ class Response:
     @property
     def travel_max(self) -> np.ndarray | None:
         """The largest |travel| over the decouplers at each frequency (None without one)."""
-        return np.abs(self.travel).max(axis=0) if len(self.travel) else None
+        return magnitude(self.travel).max(axis=0) if len(self.travel) else None
 
 
 class ResponseFunction:
