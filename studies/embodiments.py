@@ -19,10 +19,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from dampopt import load_study  # noqa: E402
-from dampopt.results.jobs import run_to_folder  # noqa: E402
+from dampopt import Study  # noqa: E402
 from dampopt.results.output import check_target, write_manifest  # noqa: E402
-from dampopt.physics.response import port_response
+from dampopt.physics.response import port_response  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = [ROOT / "configs/modelA.yaml"] + sorted((ROOT / "configs/embodiments").glob("*.yaml"))
@@ -78,8 +77,9 @@ def main() -> None:
     write_manifest(out, ["report.md"])  # first, so a killed campaign leaves a folder it may rerun into
     rows = []
     for cfg in CONFIGS:
-        study = load_study(cfg)
-        res = run_to_folder(study, out / study.name).to_dict()
+        api = Study.from_yaml(cfg)
+        study = api.spec
+        res = api.run(out / study.name).to_dict()
         values = res["parameters"]
         defaults = {**study.values, **{q.name: q.default for q in study.model.parameters}}
         defaults = {k: float(v) for k, v in study.resolved(defaults).items()}

@@ -23,9 +23,8 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
-from dampopt import load_study
+from dampopt import Study
 from dampopt.campaign.related import load_relations, optimise_related, violations
-from dampopt.results.jobs import run_to_folder
 from dampopt.results.output import check_target, write_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -139,10 +138,15 @@ def main() -> None:
     results = run_related(names, relations, out)
     broken = violations(relations, {n: r["objective"]["value"] for n, r in results.items()})
     for tab in TABLES:
-        study = load_study(ROOT / "configs" / f"{tab.config}.yaml")
-        ref = study.reference.get("improvement_pct", {})
-        at = (run_to_folder(study, out / f"{tab.config}_thesis_parameters",
-                            params=study.reference["optimum"]).to_dict() if tab.params_table else None)
+        study = Study.from_yaml(ROOT / "configs" / f"{tab.config}.yaml")
+        reference = study.spec.reference
+        ref = reference.get("improvement_pct", {})
+        if tab.params_table:
+            thesis = study.evaluate("thesis")
+            thesis.save(out / f"{tab.config}_thesis_parameters")
+            at = thesis.to_dict()
+        else:
+            at = None
         opt = results[tab.config]
         print(f"Table {tab.number}: done", flush=True)
         suffix = {"c": " (corrected equations)", "f": " (fair damping)"}.get(tab.number[3:], "")
@@ -157,7 +161,7 @@ def main() -> None:
         if c_opt["travel_ratio_max"] is not None:
             lim = c_opt["travel_ratio_limit"]
             lines.append(f"| travel ratio {cell(c_opt['travel_ratio_definition'].split(';')[0])} (limit {lim:g}) | "
-                         f"{fmt(study.reference.get('travel_ratio_max'), 1)} | "
+                         f"{fmt(reference.get('travel_ratio_max'), 1)} | "
                          f"{fmt(c_at.get('travel_ratio_max'), 3)} | {fmt(c_opt['travel_ratio_max'], 3)} |")
         lines.append(f"| harshness | – | {fmt(at['harshness']['value'], 3) if at else '–'} | "
                      f"{fmt(opt['harshness']['value'], 3)} |")
@@ -170,7 +174,7 @@ def main() -> None:
             lines += ["", f"Parameters (Table {tab.params_table} optimum against ours):", "",
                       "| parameter | thesis | ours optimised | unit |", "|---|---|---|---|"]
             for name in opt["tuned"]:
-                lines.append(f"| {name} | {study.reference['optimum'][name]:.5g} | {opt['parameters'][name]:.5g} | "
+                lines.append(f"| {name} | {reference['optimum'][name]:.5g} | {opt['parameters'][name]:.5g} | "
                              f"{opt['units'][name]} |")
         plots = (f"[at thesis parameters]({tab.config}_thesis_parameters/) · " if at else "") + \
             f"[optimised]({tab.config}/)"
@@ -196,11 +200,11 @@ def main() -> None:
 def run_related(names: list[str], relations, out: Path) -> dict[str, dict]:
     """Every study optimised into OUT/<name>, seeded by its related studies
     (``dampopt.campaign.related.optimise_related``); their result.json contents by name."""
-    def run(study):
-        res = run_to_folder(study, out / Path(study.path).stem).to_dict()
+    def run(study: Study):
+        res = study.run(out / study.path.stem).to_dict()
         return res["objective"]["value"], {t: res["parameters"][t] for t in res["tuned"]}, res
 
-    studies = {n: load_study(ROOT / "configs" / f"{n}.yaml") for n in names}
+    studies = {n: Study.from_yaml(ROOT / "configs" / f"{n}.yaml") for n in names}
     done = optimise_related(studies, relations, run, log=lambda line: print(line, flush=True))
     return {n: r[2] for n, r in done.items()}
 

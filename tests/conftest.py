@@ -21,11 +21,11 @@ def root() -> Path:
 @pytest.fixture
 def no_work(monkeypatch):
     """Any optimisation, evaluation or sweep started fails the test (raises WorkStarted)."""
-    from dampopt import cli
+    from dampopt.api import Study
     from refusal import WorkStarted
 
     def work(*a, **k):
         raise WorkStarted("work started: the input was not refused")
-    for name in ("run_to_folder", "characterise_to_folder", "sensitivity_to_folder"):
-        monkeypatch.setattr(cli, name, work)
+    for name in ("run", "optimise", "evaluate", "characterise", "sensitivity"):
+        monkeypatch.setattr(Study, name, work)
     monkeypatch.setattr("dampopt.campaign.sweep.run_sweep", work)

@@ -43,3 +43,22 @@ def test_model_a_summary_against_section_5_3_2(root, tmp_path):
         size = {n: max(abs(summary[q][n]["min"]), abs(summary[q][n]["max"])) for n in ("AL", "CL", "mL", "RL")}
         assert sorted(size, key=size.get)[-2:] in (["mL", "AL"], ["AL", "mL"])
     assert (tmp_path / "s" / "summary_F.png").exists() and (tmp_path / "s" / "sensitivity.csv").exists()
+
+
+def test_the_api_gives_what_the_command_writes(root, tmp_path):
+    """``Study.sensitivity`` computes first; its summary is the command's
+    summary.json, and it plots onto a given Axes."""
+    from matplotlib.figure import Figure
+
+    from dampopt import Study
+
+    sens = Study.from_yaml(root / "configs/modelA.yaml").sensitivity("thesis", points=50)
+    assert len(sens.table) == 50 and sens.quantities == ["F", "F/s", "XL"]
+    ax = Figure().subplots()
+    assert sens.plot("XL", ax=ax) is ax and len(ax.lines) == len(sens.parameters)
+    with pytest.raises(ValueError, match="no quantity"):
+        sens.plot("G")
+    sens.save(tmp_path / "s")
+    written = json.loads((tmp_path / "s" / "summary.json").read_text())
+    assert written["summary"] == json.loads(json.dumps(sens.to_dict()["summary"]))
+    assert len((tmp_path / "s" / "sensitivity.csv").read_text().splitlines()) == 51

@@ -2,12 +2,13 @@
 equations) agrees with the frequency response for linear models, within 1 %
 (the issue's bound; measured ~1e-4)."""
 
+import json
+
 import numpy as np
 import pytest
 
-from dampopt import load_study
+from dampopt import Study, load_study
 from dampopt.physics.timedomain import Dyno, NoSteadyState, frequency_domain_fv
-from dampopt.results.jobs import characterise_to_folder
 
 FREQS = np.array([1.0, 6.0, 12.7, 20.0, 32.0])
 
@@ -26,9 +27,18 @@ def test_time_domain_fv_matches_frequency_domain(root, config):
 
 
 def test_characterise_writes_table_and_plots(root, tmp_path):
-    study = load_study(root / "configs/modelA.yaml")
-    res = characterise_to_folder(study, tmp_path / "c", study.reference["optimum"], points=4, nonlinear_points=3)
-    assert res["dynamometer"]["max_relative_difference_time_vs_frequency"] < 0.01
+    from matplotlib.figure import Figure
+
+    c = Study.from_yaml(root / "configs/modelA.yaml").characterise("thesis", points=4, nonlinear_points=3)
+    assert c.curves.max_relative_difference < 0.01 and len(c.fv) == 2 * 4 and len(c.fv_nonlinear) == 3
+    ax = Figure().subplots()
+    for kind in c.plot_kinds:  # each F–v plot onto a given Axes
+        assert c.plot(kind, ax=ax) is ax and ax.lines
+        ax.clear()
+    c.save(tmp_path / "c")
+    res = json.loads((tmp_path / "c" / "result.json").read_text())
+    assert res["dynamometer"]["max_relative_difference_time_vs_frequency"] == c.curves.max_relative_difference
+    assert "force_velocity.png" in res["plots"] and res["orifice"]["opening_velocity"] > 0
     rows = (tmp_path / "c" / "fv.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 2 * 4
     assert len((tmp_path / "c" / "fv_nonlinear.csv").read_text().strip().splitlines()) == 1 + 3

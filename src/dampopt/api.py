@@ -24,7 +24,9 @@ from .config.reader import canonical_study, parse_study
 from .config.yamlfile import read_yaml_file
 from .optimise import runner
 from .optimise.multistart import StartRecord
-from .results.jobs import progress_printer
+from .physics.dynamometer import AMPLITUDES_M, FREQ_RANGE_HZ, NONLINEAR_POINTS, POINTS
+from .results.analyses import SENSITIVITY_POINTS, Characterisation, SensitivityResult, characterise, sensitivity
+from .results.jobs import progress_printer, run_to_folder
 from .results.postprocess import summarise
 from .results.result import Result
 from .study import Study as StudySpec
@@ -72,6 +74,14 @@ class Study:
         (``{"tuned.mL.upper": 1.0}``) or nested mappings, validated like the YAML."""
         return Study(overridden(self._config, overrides, self.path), self.path)
 
+    def seeded(self, points: list[Mapping[str, float]]) -> "Study":
+        """A new study with ``points`` (tuned values by name, SI) added to its
+        initial points, each clipped into the tuned bounds (the study's own
+        value where a point lacks one)."""
+        extra = [dict(p) for p in self.spec.seeded(points).initial_points[len(self.spec.initial_points):]]
+        given = (self._config.get("multistart") or {}).get("initial_points", [])
+        return self.with_overrides({"multistart.initial_points": [*given, *extra]})
+
     # ------------------------------------------------------------------ what it is
     @property
     def name(self) -> str:
@@ -114,6 +124,38 @@ class Study:
         """Verify given tuned values: ``"thesis"`` (the config's
         ``reference.optimum``), a JSON file, or a mapping name → value (SI)."""
         return summarise(runner.evaluate(self.spec, self.params(params)))
+
+    def run(self, out: str | Path, workers: int | None = None, starts: int | None = None,
+            progress: bool = False) -> Result:
+        """Optimise into the results folder ``out`` (what ``dampopt run`` does):
+        starts.csv gains a row as each start finishes, and the folder appears
+        whole at the end, so an interrupted run leaves ``out`` as it was.
+
+        Raises
+        ------
+        dampopt.results.output.TargetError
+            ``out`` holds files dampopt did not write (checked before any work).
+        dampopt.optimise.runner.NoFeasibleStart
+            No start reached a feasible design.
+        """
+        return run_to_folder(self.spec, Path(out), workers=workers, starts=starts, quiet=not progress)
+
+    def characterise(self, params: str | Mapping[str, float] = "thesis", amplitudes_m: tuple[float, ...] = AMPLITUDES_M,
+                     freq_range_hz: tuple[float, float] = FREQ_RANGE_HZ, points: int = POINTS,
+                     nonlinear_points: int = NONLINEAR_POINTS) -> Characterisation:
+        """The damper characterisation at ``params`` (thesis Section 4.4.5): the
+        verified result of ``evaluate`` and the dynamometer's F–v curves at each
+        stroke amplitude (m) over ``points`` frequencies (Hz), from the frequency
+        and the time domain, and for a model with an orifice term the nonlinear
+        and semi-active orifices of Chapter 5."""
+        return characterise(self.spec, self.params(params), tuple(amplitudes_m), tuple(freq_range_hz), points,
+                            nonlinear_points)
+
+    def sensitivity(self, params: str | Mapping[str, float] = "thesis",
+                    points: int = SENSITIVITY_POINTS) -> SensitivityResult:
+        """% change of |D|, |D|/ω and |X_L/δ| per 1 % change of each tuned
+        parameter at ``params``, over the study's grid range (thesis Eq. 2.5)."""
+        return sensitivity(self.spec, self.params(params), points)
 
     def params(self, params: str | Mapping[str, float] = "thesis") -> dict[str, float]:
         """Validated tuned values (every tuned parameter, finite, physical)."""

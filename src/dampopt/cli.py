@@ -18,8 +18,7 @@ from .api import Study
 from .config.errors import ConfigError
 from .optimise import kkt, runner
 from .optimise.multistart import default_workers
-from .results import output, report
-from .results.jobs import characterise_to_folder, run_to_folder, sensitivity_to_folder
+from .results import output
 
 EXIT_BAD_INPUT = 2
 #: each command's default folder, results/<study><suffix>, so evaluating never replaces a run's results
@@ -183,21 +182,15 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     try:
         if args.command == "sensitivity":
-            print(sensitivity_summary(sensitivity_to_folder(study, out, params), str(out)))
-            return 0
-        if args.command == "characterise":
-            result = characterise_to_folder(study, out, params)
-            print(report.summary(result, str(out)))
-            dyn = result["dynamometer"]
-            print("  dynamometer: " + (f"time domain has no steady state: {dyn['time_domain_unstable']}"
-                                       if dyn["time_domain_unstable"] else
-                                       f"time vs frequency domain F-v agree to "
-                                       f"{dyn['max_relative_difference_time_vs_frequency']:.1e} (relative)"))
-            if dyn.get("nonlinear_orifice_unstable"):
-                print(f"  nonlinear orifice (Chapter 5): not computed: {dyn['nonlinear_orifice_unstable']}")
-            return 0
-        result = run_to_folder(study, out, params=params, workers=getattr(args, "workers", None),
-                               starts=getattr(args, "starts", None), quiet=args.quiet)
+            done = api.sensitivity(params)
+        elif args.command == "characterise":
+            done = api.characterise(params)
+        elif args.command == "evaluate":
+            done = api.evaluate(params)
+        else:
+            done = api.run(out, workers=args.workers, starts=args.starts, progress=not args.quiet)
+        if args.command != "run":
+            done.save(out)
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
         return 130
@@ -207,16 +200,8 @@ def main(argv: list[str] | None = None) -> int:
     except runner.NoFeasibleStart as err:
         print(f"dampopt: {study.path}: {err}", file=sys.stderr)
         return 1
-    print(result.summary(str(out)))
+    print(done.summary(str(out)))
     return 0
-
-
-def sensitivity_summary(summary: dict, folder: str) -> str:
-    lines = [f"{summary['study']}: sensitivities in {folder}/ (% change per 1 % change, min … max over "
-             f"{summary['frequency_range_hz'][0]:g}-{summary['frequency_range_hz'][1]:g} Hz)"]
-    for q, per in summary["summary"].items():
-        lines.append(f"  {q:<4} " + "  ".join(f"{n} {v['min']:+.2f}…{v['max']:+.2f}" for n, v in per.items()))
-    return "\n".join(lines)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,12 +13,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Protocol, TypeVar
 
 from ..config.errors import validate
 from ..config.schema import RelatedConfig
 from ..config.yamlfile import read_yaml_file
-from ..study import Study
+
+
+class Seedable(Protocol):
+    """A study that can be given extra initial points (``dampopt.Study``, or the domain study)."""
+
+    def seeded(self, points: list[Mapping[str, float]]) -> "Seedable": ...
+
+
+S = TypeVar("S", bound=Seedable)
 
 #: relaxed may exceed strict by this much (relative) before it is a violation
 MONOTONICITY_RTOL = 1e-6
@@ -67,8 +75,8 @@ def violations(relations: list[Relation], objectives: Mapping[str, float]) -> li
             and (v := r.violation(objectives)) is not None]
 
 
-def optimise_related(studies: Mapping[str, Study], relations: list[Relation],
-                     run: Callable[[Study], tuple[float, dict[str, float], Any]],
+def optimise_related(studies: Mapping[str, S], relations: list[Relation],
+                     run: Callable[[S], tuple[float, dict[str, float], Any]],
                      log: Callable[[str], None] = lambda line: None) -> dict[str, tuple[float, dict[str, float], Any]]:
     """Optimise every study, each seeded with the optima its related studies
     have reached so far in this run (``seeds``), pass after pass until no

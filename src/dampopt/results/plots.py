@@ -35,12 +35,6 @@ def _style(ax, title: str, ylabel: str) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def _figure(title: str, ylabel: str):
-    fig, ax = _new()
-    _style(ax, title, ylabel)
-    return fig, ax
-
-
 def kinds(ver: Verification, metrics: tuple[str, ...]) -> list[str]:
     """The response plots a verification has: the metrics, D and D/s, the travel."""
     return [*metrics, "dynamic_stiffness", "dynamic_damping"] + (["travel"] if ver.modified.travel_max is not None else [])
@@ -94,40 +88,50 @@ SENSITIVITY_FIGURES = {"F": ("dynamic stiffness", "Fig. 5-5"), "F/s": ("dynamic 
                        "XL": ("decoupler movement", "Fig. 5-7")}
 
 
-def write_sensitivity_plots(folder: Path, study_name: str, sens) -> list[str]:
-    """Per quantity: % change per 1 % of each parameter over frequency, and the
-    min/max summary per parameter in the style of Figs. 5-5 to 5-7."""
-    written = []
-    for q, values in sens.values.items():
-        what, fig_ref = SENSITIVITY_FIGURES[q]
-        stem = q.replace("/", "_per_")
-        fig, ax = _figure(f"{study_name}: sensitivity of the {what}", f"% change in {what} per 1 %")
+def draw_sensitivity(ax, study_name: str, sens, quantity: str, summary: bool = False):
+    """% change of ``quantity`` (F, F/s or XL) per 1 % of each parameter over
+    frequency onto ``ax``, or with ``summary`` its min and max per parameter
+    (the style of Figs. 5-5 to 5-7). Returns ``ax``."""
+    what, fig_ref = SENSITIVITY_FIGURES[quantity]
+    values = sens.values[quantity]
+    if not summary:
+        _style(ax, f"{study_name}: sensitivity of the {what}", f"% change in {what} per 1 %")
         for i, name in enumerate(sens.names):
             ax.plot(sens.freqs_hz, values[i], lw=1.3, label=name)
         ax.set_xlim(sens.freqs_hz[0], sens.freqs_hz[-1])
         ax.legend(fontsize=8, ncol=4)
-        fig.tight_layout()
-        fig.savefig(folder / f"sensitivity_{stem}.png")
-        fig, ax = _new()
-        idx = np.arange(len(sens.names))
-        ax.plot(idx, values.max(axis=1), "^", color="C0", label="Max sensitivity")
-        ax.plot(idx, values.min(axis=1), "v", color="C3", label="Min sensitivity")
-        ax.set_xticks(idx, sens.names)
-        ax.axhline(0, color="0.5", lw=0.8)
-        ax.set_ylabel(f"% change in {what}")
-        ax.set_title(f"{study_name}: sensitivity summary, {what} (cf. thesis {fig_ref})", fontsize=10)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(folder / f"summary_{stem}.png")
-        written += [f"sensitivity_{stem}.png", f"summary_{stem}.png"]
+        return ax
+    idx = np.arange(len(sens.names))
+    ax.plot(idx, values.max(axis=1), "^", color="C0", label="Max sensitivity")
+    ax.plot(idx, values.min(axis=1), "v", color="C3", label="Min sensitivity")
+    ax.set_xticks(idx, sens.names)
+    ax.axhline(0, color="0.5", lw=0.8)
+    ax.set_ylabel(f"% change in {what}")
+    ax.set_title(f"{study_name}: sensitivity summary, {what} (cf. thesis {fig_ref})", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def write_sensitivity_plots(folder: Path, study_name: str, sens) -> list[str]:
+    """Per quantity, the curves and the summary (``draw_sensitivity``) as PNGs."""
+    written = []
+    for q in sens.values:
+        stem = q.replace("/", "_per_")
+        for summary, name in ((False, f"sensitivity_{stem}.png"), (True, f"summary_{stem}.png")):
+            fig, ax = _new()
+            draw_sensitivity(ax, study_name, sens, q, summary)
+            fig.tight_layout()
+            fig.savefig(folder / name)
+            written.append(name)
     return written
 
 
-def write_fv_plot(folder: Path, study_name: str, rows: list[dict], b12: float) -> str:
+def draw_fv(ax, study_name: str, rows: list[dict], b12: float):
     """Force at peak velocity against peak velocity, both directions (cf. Figs.
-    4-10, 4-11, 4-33): frequency-domain lines, time-domain markers, baseline."""
-    fig, ax = _figure(f"{study_name}: dynamometer F–v (force at peak velocity)", "Force (N)")
+    4-10, 4-11, 4-33): frequency-domain lines, time-domain markers, baseline;
+    onto ``ax``, returned."""
+    _style(ax, f"{study_name}: dynamometer F–v (force at peak velocity)", "Force (N)")
     ax.set_xlabel("Velocity (m/s)")
     amplitudes = sorted({r["amplitude_m"] for r in rows})
     vmax = max(r["velocity_m_s"] for r in rows)
@@ -142,39 +146,48 @@ def write_fv_plot(folder: Path, study_name: str, rows: list[dict], b12: float) -
         ax.plot(np.concatenate([-v, v]), np.concatenate([-Ft, Ft]), "o", ms=3, mfc="none", color=f"C{k}",
                 label=f"time domain, a = {1000 * a:g} mm")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(folder / "force_velocity.png")
-    return "force_velocity.png"
+    return ax
 
 
-def write_nonlinear_plots(folder: Path, study_name: str, rows: list[dict]) -> list[str]:
-    """Nonlinear orifice F–v (cf. Figs. 5-2, 5-3), semi-active F–v (5-8, 5-9)
-    and the valve's control signal (5-10); both stroke directions."""
+#: the nonlinear plots: file stem → (title, curves (label, row key, colour))
+NONLINEAR_FIGURES = {
+    "force_velocity_nonlinear": ("four-zone orifice F–v (cf. thesis Figs. 5-2, 5-3)",
+                                 [("Baseline", "baseline", "0.35"), ("Modified", "modified", "C0")]),
+    "force_velocity_semi_active": ("semi-active valve F–v (cf. thesis Figs. 5-8, 5-9)",
+                                   [("Baseline", "baseline", "0.35"), ("Modified, passive orifice", "modified", "C0"),
+                                    ("Modified, semi-active", "semi_active", "C3")]),
+    "control_signal": ("orifice control signal (cf. thesis Fig. 5-10)", [("", "control", "C3")]),
+}
+
+
+def draw_nonlinear(ax, study_name: str, rows: list[dict], kind: str):
+    """A nonlinear-orifice plot (``NONLINEAR_FIGURES``), both stroke directions, onto ``ax``."""
+    title, curves = NONLINEAR_FIGURES[kind]
     v = np.array([r["velocity_m_s"] for r in rows])
     vv = np.concatenate([-v[::-1], v])
-
-    def both(key_c: str, key_r: str) -> np.ndarray:
-        return np.concatenate([[r[key_r] for r in rows][::-1], [r[key_c] for r in rows]])
-
-    written = []
-    for stem, title, curves in (
-            ("force_velocity_nonlinear", "four-zone orifice F–v (cf. thesis Figs. 5-2, 5-3)",
-             [("Baseline", "baseline", "0.35"), ("Modified", "modified", "C0")]),
-            ("force_velocity_semi_active", "semi-active valve F–v (cf. thesis Figs. 5-8, 5-9)",
-             [("Baseline", "baseline", "0.35"), ("Modified, passive orifice", "modified", "C0"),
-              ("Modified, semi-active", "semi_active", "C3")])):
-        fig, ax = _figure(f"{study_name}: {title}", "Force (N)")
-        ax.set_xlabel("Velocity (m/s)")
-        for label, key, color in curves:
-            ax.plot(vv, both(f"{key}_compression_N", f"{key}_rebound_N"), color=color, lw=1.5, label=label)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(folder / f"{stem}.png")
-        written.append(f"{stem}.png")
-    fig, ax = _figure(f"{study_name}: orifice control signal (cf. thesis Fig. 5-10)",
-                      "Control signal (larger = more open)")
+    _style(ax, f"{study_name}: {title}", "Control signal (larger = more open)" if kind == "control_signal"
+           else "Force (N)")
     ax.set_xlabel("Velocity (m/s)")
-    ax.plot(vv, both("control_compression", "control_rebound"), color="C3", lw=1.5)
-    fig.tight_layout()
-    fig.savefig(folder / "control_signal.png")
-    return written + ["control_signal.png"]
+    for label, key, color in curves:
+        suffix = ("_compression", "_rebound") if key == "control" else ("_compression_N", "_rebound_N")
+        y = np.concatenate([[r[key + suffix[1]] for r in rows][::-1], [r[key + suffix[0]] for r in rows]])
+        ax.plot(vv, y, color=color, lw=1.5, label=label or None)
+    if len(curves) > 1:
+        ax.legend(fontsize=8)
+    return ax
+
+
+def write_fv_plots(folder: Path, study_name: str, rows: list[dict], b12: float,
+                   nonlinear: list[dict]) -> list[str]:
+    """force_velocity.png and, with nonlinear rows, the three nonlinear plots."""
+    written = []
+    for kind in ["force_velocity"] + (list(NONLINEAR_FIGURES) if nonlinear else []):
+        fig, ax = _new()
+        if kind == "force_velocity":
+            draw_fv(ax, study_name, rows, b12)
+        else:
+            draw_nonlinear(ax, study_name, nonlinear, kind)
+        fig.tight_layout()
+        fig.savefig(folder / f"{kind}.png")
+        written.append(f"{kind}.png")
+    return written

@@ -1,0 +1,221 @@
+"""The results of the two analyses at given parameters: the damper
+characterisation (``Characterisation``: a verified ``Result`` and the
+dynamometer's F–v curves) and the parameter sensitivity (``SensitivityResult``).
+Both are computed before anything is written; each saves its folder (the
+files ``dampopt characterise`` and ``dampopt sensitivity`` write) and plots
+itself onto a given Axes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..optimise import runner
+from ..physics import dynamometer
+from ..physics.dynamometer import DynoCurves
+from ..physics.sensitivity import Sensitivity, SensitivityFunctions
+from ..study import Study
+from . import report
+from .postprocess import summarise
+from .output import CsvAppender, check_target, staged_folder, write_json
+from .plots import NONLINEAR_FIGURES, draw_fv, draw_nonlinear, draw_sensitivity, write_fv_plots, \
+    write_sensitivity_plots
+from .result import Result, Table
+
+
+def _axes(ax):
+    if ax is None:
+        from matplotlib.figure import Figure  # no pyplot: no backend chosen
+
+        ax = Figure(figsize=(6.4, 4.0), dpi=110).subplots()
+    return ax
+
+
+def _write_rows(path: Path, rows: list[dict]) -> None:
+    csv = CsvAppender(path, list(rows[0]))
+    for r in rows:
+        csv.append([f"{x:.10g}" for x in r.values()])
+    csv.close()
+
+
+@dataclass
+class Characterisation:
+    """A design's characterisation (thesis Section 4.4.5): its verified
+    ``result`` (everything ``evaluate`` gives) and the dynamometer ``curves``."""
+
+    result: Result
+    curves: DynoCurves
+
+    @property
+    def plot_kinds(self) -> list[str]:
+        """``force_velocity``, and the nonlinear-orifice plots where computed."""
+        return ["force_velocity"] + (list(NONLINEAR_FIGURES) if self.curves.nonlinear else [])
+
+    @property
+    def fv(self) -> Table:
+        """The linear F–v table (fv.csv), one row per amplitude and frequency."""
+        rows = self.curves.linear
+        return Table(rows, list(rows[0]))
+
+    @property
+    def fv_nonlinear(self) -> Table:
+        """The nonlinear-orifice table (fv_nonlinear.csv); empty where not computed."""
+        rows = self.curves.nonlinear
+        return Table(rows, list(rows[0]) if rows else [])
+
+    def plot(self, kind: str = "force_velocity", ax=None):
+        """An F–v plot (``plot_kinds``) onto ``ax`` (a new Figure's when None), or
+        any of the result's response plots (``Result.plot``); returns the Axes."""
+        if kind not in self.plot_kinds:
+            return self.result.plot(kind, ax)
+        ax = _axes(ax)
+        if kind == "force_velocity":
+            return draw_fv(ax, self.result.study, self.curves.linear, self.result.parameters["b12"])
+        return draw_nonlinear(ax, self.result.study, self.curves.nonlinear, kind)
+
+    def to_dict(self) -> dict[str, Any]:
+        """result.json of a characterisation: the result's with ``dynamometer``
+        (and ``orifice`` where the nonlinear rig ran)."""
+        c = self.curves
+        doc = self.result.to_dict()
+        if c.nonlinear:
+            o, semi = c.orifice, c.semi_active
+            doc["orifice"] = {"low_speed_rate": o.low_speed_rate, "high_speed_rate": o.high_speed_rate,
+                              "changeover_velocity": o.changeover_velocity, "rebound_ratio": o.rebound_ratio,
+                              "smoothing": o.eps, "opening_velocity": semi.opening_velocity,
+                              "opening_gain": o.opening_gain}
+        doc["dynamometer"] = {
+            "amplitudes_m": list(c.amplitudes_m), "frequency_range_hz": list(c.freq_range_hz), "points": c.points,
+            "method": "time domain: BDF2 on the root equations, 400 steps a period, to periodic steady state",
+            "max_relative_difference_time_vs_frequency": c.max_relative_difference,
+            "time_domain_unstable": c.time_domain_unstable, "nonlinear_orifice_unstable": c.nonlinear_unstable}
+        return doc
+
+    def write(self, folder: Path) -> None:
+        """Write the folder's files into ``folder`` (no staging: see :meth:`save`)."""
+        self.result.write(folder)
+        plots = write_fv_plots(folder, self.result.study, self.curves.linear, self.result.parameters["b12"],
+                               self.curves.nonlinear)
+        _write_rows(folder / "fv.csv", self.curves.linear)
+        if self.curves.nonlinear:
+            _write_rows(folder / "fv_nonlinear.csv", self.curves.nonlinear)
+        doc = self.to_dict()
+        doc["plots"] = self.result.plots + plots
+        write_json(folder / "result.json", doc)
+
+    def save(self, folder: str | Path) -> Path:
+        """Write the characterisation folder atomically; refused (``TargetError``)
+        if ``folder`` holds anything dampopt did not write."""
+        folder = check_target(folder)
+        with staged_folder(folder) as stage:
+            self.write(stage)
+        return folder
+
+    def summary(self, folder: str = "") -> str:
+        """The lines the command line prints."""
+        c = self.curves
+        lines = [report.summary(self.to_dict(), folder),
+                 "  dynamometer: " + (f"time domain has no steady state: {c.time_domain_unstable}"
+                                      if c.time_domain_unstable else
+                                      f"time vs frequency domain F-v agree to {c.max_relative_difference:.1e} "
+                                      f"(relative)")]
+        if c.nonlinear_unstable:
+            lines.append(f"  nonlinear orifice (Chapter 5): not computed: {c.nonlinear_unstable}")
+        return "\n".join(lines)
+
+
+@dataclass
+class SensitivityResult:
+    """Elasticities of |D|, |D|/ω and |X_L/δ| with respect to each tuned
+    parameter over frequency, at one design (thesis Section 2.5, Eq. 2.5)."""
+
+    study: str
+    model: str
+    parameters: dict[str, float]
+    sensitivity: Sensitivity
+    versions: dict[str, str]
+
+    DEFINITION = ("% change of |D| (F), |D|/ω (F/s) and |XL/δ| (XL) per 1 % change of each parameter, exact "
+                  "derivatives, Rh re-derived (thesis Eq. 2.5)")
+
+    @property
+    def quantities(self) -> list[str]:
+        return list(self.sensitivity.values)
+
+    def to_dict(self) -> dict[str, Any]:
+        """summary.json: the design, the definition and min … max per quantity and parameter."""
+        f = self.sensitivity.freqs_hz
+        return {"study": self.study, "model": self.model, "parameters": self.parameters,
+                "frequency_range_hz": [float(f[0]), float(f[-1])], "points": len(f),
+                "definition": self.DEFINITION, "summary": self.sensitivity.summary(), "versions": self.versions}
+
+    @property
+    def table(self) -> Table:
+        """sensitivity.csv as rows: frequency, then quantity:parameter columns."""
+        s = self.sensitivity
+        columns = ["frequency_hz"] + [f"{q}:{n}" for q in s.values for n in s.names]
+        return Table(({"frequency_hz": float(f), **{f"{q}:{n}": float(s.values[q][i, j]) for q in s.values
+                                                     for i, n in enumerate(s.names)}}
+                      for j, f in enumerate(s.freqs_hz)), columns)
+
+    def plot(self, quantity: str = "F", ax=None, summary: bool = False):
+        """Sensitivity of ``quantity`` (``quantities``) over frequency, or its
+        min/max per parameter with ``summary``, onto ``ax``; returns the Axes."""
+        if quantity not in self.sensitivity.values:
+            raise ValueError(f"no quantity {quantity!r}; this study has: {', '.join(self.quantities)}")
+        return draw_sensitivity(_axes(ax), self.study, self.sensitivity, quantity, summary)
+
+    def write(self, folder: Path) -> None:
+        s = self.sensitivity
+        csv = CsvAppender(folder / "sensitivity.csv",
+                          ["frequency_hz"] + [f"{q}:{n}" for q in s.values for n in s.names])
+        for j, f in enumerate(s.freqs_hz):
+            csv.append([f"{f:.6g}"] + [f"{s.values[q][i, j]:.8g}" for q in s.values for i in range(len(s.names))])
+        csv.close()
+        doc = self.to_dict()
+        doc["plots"] = write_sensitivity_plots(folder, self.study, s)
+        write_json(folder / "summary.json", doc)
+
+    def save(self, folder: str | Path) -> Path:
+        """Write the sensitivity folder atomically (sensitivity.csv, summary.json,
+        the plots); refused (``TargetError``) if ``folder`` holds anything dampopt did not write."""
+        folder = check_target(folder)
+        with staged_folder(folder) as stage:
+            self.write(stage)
+        return folder
+
+    def summary(self, folder: str = "") -> str:
+        """The lines the command line prints."""
+        d = self.to_dict()
+        lines = [f"{self.study}: sensitivities in {folder}/ (% change per 1 % change, min … max over "
+                 f"{d['frequency_range_hz'][0]:g}-{d['frequency_range_hz'][1]:g} Hz)"]
+        for q, per in d["summary"].items():
+            lines.append(f"  {q:<4} " + "  ".join(f"{n} {v['min']:+.2f}…{v['max']:+.2f}" for n, v in per.items()))
+        return "\n".join(lines)
+
+
+#: frequencies of a sensitivity analysis over the study's grid range
+SENSITIVITY_POINTS = 1000
+
+
+def characterise(study: Study, params: dict[str, float], amplitudes_m: tuple[float, ...] = dynamometer.AMPLITUDES_M,
+                 freq_range_hz: tuple[float, float] = dynamometer.FREQ_RANGE_HZ, points: int = dynamometer.POINTS,
+                 nonlinear_points: int = dynamometer.NONLINEAR_POINTS) -> Characterisation:
+    """The characterisation at tuned values ``params``: verified like
+    ``evaluate``, then on the dynamometer (``physics.dynamometer``)."""
+    values = {k: float(v) for k, v in study.resolved({**study.values, **params}).items()}
+    curves = dynamometer.characterise(study.model, values, study.orifice, amplitudes_m, freq_range_hz, points,
+                                      nonlinear_points)
+    return Characterisation(summarise(runner.evaluate(study, params)), curves)
+
+
+def sensitivity(study: Study, params: dict[str, float], points: int = SENSITIVITY_POINTS) -> SensitivityResult:
+    """The sensitivities at tuned values ``params`` on ``points`` frequencies over the study's grid range."""
+    fns = SensitivityFunctions(study)
+    freqs = np.linspace(*study.grid_range_hz, points)
+    x = np.array([params[n] for n in fns.names])
+    return SensitivityResult(study.name, study.model.name, dict(zip(fns.names, x.tolist())), fns.evaluate(x, freqs),
+                             report.versions(study.linear_solver))
