@@ -52,31 +52,30 @@ class Origin(enum.Enum):
 
 @dataclass(frozen=True)
 class StartRecord:
-    """One start: the candidate it began from (physical values), its result,
-    the cost including its share of screening, where it came from, the
-    constraints active at its end (``NLP.active_set``) and its final
-    primal–dual point (for the exchange)."""
+    """One start: the candidate it began from (physical values), where it
+    ended (``result``: the design, IPOPT's status, the objective, the excess,
+    the active constraints and the primal–dual point the exchange continues
+    from), the cost including its share of screening, and where it came from."""
 
     index: int
     x0: np.ndarray
-    x: np.ndarray
-    status: str
-    success: bool
-    iterations: int
-    objective: float
-    violation: float
+    result: Solve = field(repr=False, compare=False)
     time_s: float
     origin: Origin = Origin.SCREENED
-    active: tuple[str, ...] = ()
-    result: Solve | None = field(default=None, repr=False, compare=False)
+    #: screening iterations spent on this start before its solve
+    screen_iterations: int = 0
 
-    @staticmethod
-    def of(index: int, x0: np.ndarray, result: Solve, time_s: float, origin: Origin,
-           screen_iterations: int = 0) -> "StartRecord":
-        """The record of a start from x0 (physical) that ended in ``result``."""
-        return StartRecord(index, x0, result.x, result.status, result.success,
-                           result.iterations + screen_iterations, result.objective, result.violation, time_s,
-                           origin, result.active, result)
+    x = property(lambda self: self.result.x, doc="the design reached (physical values)")
+    status = property(lambda self: self.result.status, doc="IPOPT's return status")
+    success = property(lambda self: self.result.success)
+    objective = property(lambda self: self.result.objective, doc="the objective reached (physical)")
+    violation = property(lambda self: self.result.violation, doc="the largest design-constraint excess on the grid")
+    active = property(lambda self: self.result.active, doc="the constraints active at the end")
+
+    @property
+    def iterations(self) -> int:
+        """IPOPT iterations, screening included."""
+        return self.result.iterations + self.screen_iterations
 
     @property
     def feasible(self) -> bool:
@@ -226,7 +225,7 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
                 continue
             k, result, seconds = out
             z0, screen_iterations, screen_cost, origin = plan[k]
-            rec = StartRecord.of(k, nlp.fns.physical(z0), result, seconds + screen_cost, origin, screen_iterations)
+            rec = StartRecord(k, nlp.fns.physical(z0), result, seconds + screen_cost, origin, screen_iterations)
             records.append(rec)
             if on_record:
                 on_record(rec)
@@ -287,4 +286,4 @@ def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbe
 
 def _record(nlp: NLP, out: tuple[int, Solve, float], z0: np.ndarray) -> StartRecord:
     k, result, seconds = out
-    return StartRecord.of(k, nlp.fns.physical(z0), result, seconds, Origin.TUNNELLING)
+    return StartRecord(k, nlp.fns.physical(z0), result, seconds, Origin.TUNNELLING)
