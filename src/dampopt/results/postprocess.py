@@ -27,6 +27,7 @@ def road_metrics(o: Outcome, values: dict[str, float]) -> dict:
 
 def summarise(o: Outcome) -> Result:
     """The Result of an outcome: post-processing done, every section typed."""
-    values, _ = design_values(o)
-    doc = result_dict(o, road=road_metrics(o, values), sizing=sizing(values, o.study.model.decoupler_layout))
+    design = design_values(o)
+    values = design[0]
+    doc = result_dict(o, design, road=road_metrics(o, values), sizing=sizing(values, o.study.model.decoupler_layout))
     return Result.of(doc, o)

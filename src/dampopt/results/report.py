@@ -50,11 +50,12 @@ def design_values(o: Outcome) -> tuple[dict[str, float], dict[str, str]]:
     return values, units
 
 
-def result_dict(o: Outcome, road: dict, sizing: dict) -> dict:
-    """The result.json document of an outcome whose post-processing (``road``,
-    ``sizing``: see :mod:`dampopt.results.postprocess`) is done: arrangement only, no physics."""
+def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], road: dict, sizing: dict) -> dict:
+    """The result.json document of an outcome whose post-processing (the
+    ``design`` values and units, ``road``, ``sizing``: see
+    :mod:`dampopt.results.postprocess`) is done: arrangement only, no physics."""
     s, v = o.study, o.verification
-    values, units = design_values(o)
+    values, units = design
     ok = v.feasible
     fair = fairness(s, v.derived)
     constraints = {
