@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .response import ResponseFunction
+from .timedomain import quarter_car_matrices, simulate_linear
 
 CLASSES = "ABCDEFGH"
 N0 = 0.1  # cycles/m
@@ -79,8 +80,6 @@ def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s:
     over the band, amplitudes √(2·G(f)·Δf), simulated from rest for
     settle_s + record_s seconds (BDF2, fs_hz samples a second); statistics over
     the last record_s."""
-    from .timedomain import quarter_car_matrices, simulate_linear
-
     AA, BB = quarter_car_matrices(model, values)
     df = 1.0 / record_s
     f = np.arange(np.ceil(road.band_hz[0] / df), np.floor(road.band_hz[1] / df) + 1) * df
