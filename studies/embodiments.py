@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from dampopt import Study  # noqa: E402
-from dampopt.results.output import check_target, write_manifest  # noqa: E402
+from dampopt.results.output import campaign_folder, write_manifest  # noqa: E402
 from dampopt.physics.response import port_response  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,9 +72,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "results/embodiments"))
     args = ap.parse_args()
-    out = check_target(args.out)  # a folder dampopt did not write is refused before the campaign starts
-    out.mkdir(parents=True, exist_ok=True)
-    write_manifest(out, ["report.md"])  # first, so a killed campaign leaves a folder it may rerun into
+    out = campaign_folder(args.out, ["report.md"])  # refused before the campaign starts if not dampopt's
     rows = []
     for cfg in CONFIGS:
         api = Study.from_yaml(cfg)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from dampopt import Study
 from dampopt.campaign.related import load_relations, optimise_related, violations
-from dampopt.results.output import check_target, write_manifest
+from dampopt.results.output import campaign_folder
 
 ROOT = Path(__file__).resolve().parents[1]
 AGREE_PCT_POINTS = 0.1  # "reproduced" means within 0.1 percentage point
@@ -124,9 +124,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "results/thesis"))
     args = ap.parse_args()
-    out = check_target(args.out)  # a folder dampopt did not write is refused before the campaign starts
-    out.mkdir(parents=True, exist_ok=True)
-    write_manifest(out, ["report.md"])  # first, so a killed campaign leaves a folder it may rerun into
+    out = campaign_folder(args.out, ["report.md"])  # refused before the campaign starts if not dampopt's
     lines = ["# dampopt against the thesis, table by table", "",
              "Regenerate with `python studies/reproduce_thesis.py`. Every number below is dampopt's, on the "
              "dense grid (10 002 frequencies over 0.1–30 Hz); 'at thesis parameters' evaluates the thesis' printed "

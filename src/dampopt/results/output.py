@@ -140,6 +140,17 @@ def check_target(path: str | Path) -> Path:
     return p
 
 
+def campaign_folder(path: str | Path, files: Iterable[str]) -> Path:
+    """A campaign's folder (``studies/``), ready before its first study runs:
+    refused (``TargetError``) if dampopt did not write it, created, and its
+    manifest written first listing ``files``, so that a killed campaign leaves
+    a folder it may be rerun into. Each study's folder inside has its own."""
+    out = check_target(path)
+    out.mkdir(parents=True, exist_ok=True)
+    write_manifest(out, list(files))
+    return out
+
+
 @contextmanager
 def staged_folder(final: Path) -> Iterator[Path]:
     """Yield a staging folder; when the body finishes, it replaces ``final``
