@@ -46,20 +46,32 @@ def metrics_available(vehicle: str) -> tuple[str, ...]:
 @dataclass(frozen=True)
 class QuarterCar:
     """``(M s² + K)·X − S·F = r·Xr`` in X = (x1, x2), F = (F1, F2) the
-    absorber's port forces: mass M (kg), stiffness K (N/m), the force signs
-    S = diag(1, −1) and the tyre's road input r = (0, k2r) (N/m). The coil
-    spring k12 is left out when the absorber's ports hold it."""
+    absorber's port forces: body and wheel masses m1, m2 (kg), the coil
+    spring k12 and the tyre k2r (N/m), so M = diag(m1, m2),
+    K = [[k12, −k12], [−k12, k12 + k2r]], S = diag(1, −1), r = (0, k2r).
+    The coil spring is 0 here when the absorber's ports hold it."""
 
-    M: tuple[tuple[Any, Any], tuple[Any, Any]]
-    K: tuple[tuple[Any, Any], tuple[Any, Any]]
-    r: tuple[Any, Any]
+    m1: Any
+    m2: Any
+    k12: Any
+    k2r: Any
     S: tuple[float, float] = (1.0, -1.0)
 
     @staticmethod
     def of(p: Mapping[str, Any], spring_in_ports: bool = False) -> "QuarterCar":
-        m1, m2, k2r = p["m1"], p["m2"], p["k2r"]
-        k12 = 0.0 if spring_in_ports else p["k12"]
-        return QuarterCar(((m1, 0.0), (0.0, m2)), ((k12, -k12), (-k12, k12 + k2r)), (0.0, k2r))
+        return QuarterCar(p["m1"], p["m2"], 0.0 if spring_in_ports else p["k12"], p["k2r"])
+
+    @property
+    def M(self) -> tuple[tuple[Any, Any], tuple[Any, Any]]:
+        return (self.m1, 0.0), (0.0, self.m2)
+
+    @property
+    def K(self) -> tuple[tuple[Any, Any], tuple[Any, Any]]:
+        return (self.k12, -self.k12), (-self.k12, self.k12 + self.k2r)
+
+    @property
+    def r(self) -> tuple[Any, Any]:
+        return 0.0, self.k2r
 
 
 @dataclass(frozen=True)
@@ -86,20 +98,20 @@ def responses(vehicle: str, ports: Ports, p: Mapping, s: Any, spring_in_ports: b
     if vehicle not in VEHICLES:
         raise ValueError(f"unknown vehicle {vehicle!r}")
     car = QuarterCar.of(p, spring_in_ports)
+    (Z11, Z12), (Z21, Z22) = ports.Z
     s2 = s * s
-
-    def a(i: int, j: int):  # entry (i, j) of M s² + K − S·Z
-        mass = car.M[i][j]
-        z = ports.Z[i][j]
-        return (s2 * mass if i == j else 0.0) + car.K[i][j] - (z if car.S[i] > 0 else -z)
-
+    # the rows of (M s² + K)·X − S·Z·X = r·Xr, each entry written in the form
+    # the committed results were computed with: the NLP's exact Hessian
+    # follows the expression graph, and another arrangement of the same sums
+    # moved the road study's optimum by 7.5e-8 (relative)
+    a22 = s2 * car.m2 + (car.k12 + car.k2r) + Z22
     if vehicle == "grounded":  # x1 = 0: the wheel row alone
-        X1, X2 = 0.0, car.r[1] / a(1, 1)
+        X1, X2 = 0.0, car.k2r / a22
     else:
-        a11, a12, a21, a22 = a(0, 0), a(0, 1), a(1, 0), a(1, 1)
+        a11, a12, a21 = s2 * car.m1 + car.k12 - Z11, -(Z12 + car.k12), Z21 - car.k12
         det = a11 * a22 - a12 * a21
-        X1 = (-a12 * car.r[1]) / det
-        X2 = (a11 * car.r[1]) / det
+        X1 = (-a12 * car.k2r) / det
+        X2 = (a11 * car.k2r) / det
     metrics = {"relative_position": X2 - 1.0, "absolute_position": X2, "absolute_acceleration": s2 * X2}
     if vehicle == "free":
         metrics["body_acceleration"] = s2 * X1
