@@ -5,8 +5,8 @@
 checks REV out into a temporary git worktree (which this script creates and
 removes), builds its KKT library, and then times, for each config, the same
 jobs in both trees: ``optimise`` (the multistart, the exchange and the
-verification, one worker) and ``evaluate`` of the config's first reference
-design (verification alone), each in a fresh process pinned to one core with
+verification, one worker) and ``evaluate`` of the config's reference
+optimum, or else of its default values (verification alone), each in a fresh process pinned to one core with
 BLAS threads at 1, the two trees alternating (base, head, base, head, …) so
 that the machine's drift falls on both. It prints the median wall time of
 each and the ratio head/base, with each run's objective, which must agree.
@@ -25,7 +25,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_CONFIGS = ["configs/modelA.yaml", "configs/modelB_relaxed.yaml"]
+DEFAULT_CONFIGS = ["configs/modelA.yaml", "configs/modelB_relaxed.yaml", "configs/modelA_road.yaml", "configs/external.yaml"]
 
 #: the job a child process runs: both trees have load_study, optimise and evaluate at the top level
 CHILD = r"""
@@ -37,8 +37,7 @@ t0 = time.perf_counter()
 if sys.argv[2] == "optimise":
     out = dampopt.optimise(study, workers=1)
 else:
-    ref = study.reference or {}
-    point = ref.get("optimum") or next(iter(v for v in ref.values() if isinstance(v, dict)), None)
+    point = (study.reference or {}).get("optimum") or {t.name: study.values[t.name] for t in study.tuned}
     out = dampopt.evaluate(study, point)
 print(json.dumps({"seconds": time.perf_counter() - t0, "objective": float(out.verification.objective_value)}))
 """

@@ -111,7 +111,8 @@ class ResponseFunction:
         self._k_travel = len(r.travel)
         self.function = ca.Function("response", [self.x, self.w],
                                     [ca.vertcat(*[z.re for z in flat], *[z.im for z in flat])])
-        self._maps: dict[int, ca.Function] = {}
+        self._rows = 2 * len(flat)
+        self._maps: dict[int, tuple[ca.Function, Any, Any]] = {}
 
     def _normalise(self, p: dict) -> dict:
         name = self.model.normalised.name if self.model.normalised else None
@@ -137,8 +138,18 @@ class ResponseFunction:
         f = np.asarray(freqs_hz, dtype=float).ravel()
         n = len(f)
         if n not in self._maps:  # peak refinement evaluates the same sizes many times
-            self._maps[n] = self.function.map(n)
-        vals = np.array(self._maps[n](np.asarray(x, dtype=float), 2 * np.pi * f.reshape(1, -1)))
+            mapped = self.function.map("response_map", "serial", n, [0], [])  # x shared by every ω
+            self._maps[n] = (mapped, *mapped.buffer())
+        _, buffer, run = self._maps[n]
+        # evaluated into NumPy memory (CasADi's FunctionBuffer): converting a
+        # DM result to an array cost more than evaluating it on the dense grids
+        x_in, w_in = np.ascontiguousarray(x, dtype=float), 2 * np.pi * f
+        out = np.empty((n, self._rows))  # column-major (rows × n), as CasADi writes it
+        buffer.set_arg(0, memoryview(x_in))
+        buffer.set_arg(1, memoryview(w_in))
+        buffer.set_res(0, memoryview(out))
+        run()
+        vals = out.T
         k = vals.shape[0] // 2
         c = vals[:k] + 1j * vals[k:]
         nT, nm = len(self.ports.T), len(self.metrics)
