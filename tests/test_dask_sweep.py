@@ -129,6 +129,18 @@ def test_relative_model_file_runs_on_workers_that_cannot_see_it(cluster, tmp_pat
         assert remote["improvement_pct"][m] == pytest.approx(v, rel=1e-9)
 
 
+def test_the_api_runs_a_sweep_on_a_client_it_does_not_own(cluster, tmp_path):
+    """``Sweep.run(executor=client)``: the cases run on the caller's Dask
+    client, which is left open for its owner."""
+    from dampopt import Sweep
+
+    shutil.copy(ROOT / "configs/modelA.yaml", tmp_path / "study.yaml")
+    sweep = Sweep.from_yaml(evaluate_sweep(tmp_path, [27.0, 33.0], "../study.yaml"))
+    res = sweep.run(tmp_path / "out", executor=cluster["client"])
+    assert [r["status"] for r in res.table] == ["done", "done"]
+    assert cluster["client"].status == "running"
+
+
 def test_a_worker_killed_mid_sweep_costs_nothing(cluster, tmp_path):
     client, victim = cluster["client"], cluster["workers"]["victim"]
     f = evaluate_sweep(tmp_path, [22.0, 25.0, 28.0, 31.0, 34.0, 37.0], str(ROOT / "configs/modelA.yaml"))

@@ -7,7 +7,7 @@ mount decoupler". The Python API:
 * ``study.optimise(workers=…, starts=…, progress=…)`` and ``study.evaluate(params)`` → ``Result``
 * ``Result``: typed result.json sections, ``.to_dict()``, ``.save(folder)``, ``.plot(kind, ax)``,
   ``.starts`` and ``.basins_table``; ``Result.load(folder)``
-* ``Sweep.from_yaml(path).run(out, workers=…, scheduler=…)`` and ``Sweep.load(folder)`` → ``SweepResults``
+* ``Sweep.from_yaml(path).run(out, workers=…, executor="local" | "tcp://…" | Client)`` and ``Sweep.load(folder)`` → ``SweepResults``
   (``.table``, ``.to_frame()``, ``.results()``, ``.plot_improvement(ax=…)``)
 * ``MODELS``: the absorber models by config name; ``ConfigError``: bad input, one line
 

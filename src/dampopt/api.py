@@ -27,6 +27,7 @@ from .optimise.multistart import StartRecord
 from .physics.dynamometer import AMPLITUDES_M, FREQ_RANGE_HZ, NONLINEAR_POINTS, POINTS
 from .results.analyses import SENSITIVITY_POINTS, Characterisation, SensitivityResult, characterise, sensitivity
 from .results.jobs import progress_printer, run_to_folder
+from .results.plots import new_axes
 from .results.postprocess import summarise
 from .results.result import Result
 from .study import Study as StudySpec
@@ -224,9 +225,7 @@ class SweepResults:
         """Improvement against one numeric axis (the first by default), one
         line per value of the next axis; returns the Axes."""
         if ax is None:
-            from matplotlib.figure import Figure
-
-            ax = Figure(figsize=(6.4, 4.0), dpi=110).subplots()
+            ax = new_axes()
         rows = [r for r in self.table if r["improvement_pct"] is not None]
         numeric = [a for a in self.axes if all(isinstance(r[a], (int, float)) for r in rows)]
         if not numeric:
@@ -270,22 +269,32 @@ class Sweep:
     def __len__(self) -> int:
         return len(self.spec["cases"])
 
-    def run(self, out: str | Path | None = None, workers: int | None = None, scheduler: str | None = None,
+    def run(self, out: str | Path | None = None, workers: int | None = None, executor: Any = "local",
             retry: bool = True, quiet: bool = True) -> SweepResults:
         """Compute the cases not yet in ``out``'s store (default
-        results/sweeps/<name>), on a local pool of ``workers`` or on the Dask
-        cluster at ``scheduler``, write the report, and read the folder back."""
+        results/sweeps/<name>), write the report, and read the folder back.
+
+        Parameters
+        ----------
+        out : the sweep folder (refused if dampopt did not write it)
+        workers : local processes, one case each (default: every core)
+        executor : ``"local"`` (a process pool of ``workers``), the address of
+            a Dask scheduler (``"tcp://HOST:8786"``, connected and closed
+            here), or a ``distributed.Client`` you own (left open)
+        retry : compute the stored failed cases again
+        """
         from .optimise.multistart import default_workers
         from .results.output import check_target
         from .campaign.sweep import check_folder, connect_scheduler, run_sweep, write_report
 
         out = check_target(out if out is not None else Path("results") / "sweeps" / self.name)
         check_folder(out)
-        client = connect_scheduler(scheduler) if scheduler else None
+        own = isinstance(executor, str) and executor != "local"
+        client = connect_scheduler(executor) if own else (None if executor == "local" else executor)
         try:
             run_sweep(self.spec, out, workers or default_workers(), quiet, client=client, retry=retry)
         finally:
-            if client is not None:
+            if own:
                 client.close()
         write_report(out, if_changed=True)
         return SweepResults.load(out)

@@ -93,7 +93,6 @@ from pathlib import Path
 from typing import Any, Iterator
 
 import numpy as np
-from matplotlib.figure import Figure  # no pyplot: no backend chosen
 
 from ..config.errors import ConfigError, validate
 from ..config.overrides import merge, set_key
@@ -102,6 +101,7 @@ from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
 from ..config.yamlfile import read_yaml_file
 from ..results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
+from ..results.plots import new_axes
 from .versioning import RESULTS_VERSION
 
 #: the store's format: bump on any change of the tables
@@ -760,8 +760,8 @@ def _pareto_plot(path: Path, cost: np.ndarray, gain: np.ndarray, xlabel: str, yl
     front = sorted((i for i in range(len(gain)) if not any(
         gain[j] >= gain[i] and cost[j] <= cost[i] and (gain[j] > gain[i] or cost[j] < cost[i])
         for j in range(len(gain)))), key=lambda i: cost[i])
-    fig = Figure(figsize=(6.4, 4.0), dpi=110)
-    ax = fig.subplots()
+    ax = new_axes()
+    fig = ax.figure
     ax.plot(cost, gain, "o", color="0.6", label="cases")
     ax.plot(cost[front], gain[front], "-o", color="C3", label="Pareto front")
     ax.set_xlabel(xlabel)
@@ -845,8 +845,8 @@ def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stam
         Z = np.full((len(ys), len(xs)), np.nan)
         for r in ok:
             Z[ys.index(r["label"][b]), xs.index(r["label"][a])] = r["result"]["improvement_pct"][metric]
-        fig = Figure(figsize=(6.4, 4.4), dpi=110)
-        ax = fig.subplots()
+        ax = new_axes((6.4, 4.4))
+        fig = ax.figure
         im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis")
         ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
         ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])

@@ -21,16 +21,14 @@ from ..study import Study
 from . import report
 from .postprocess import summarise
 from .output import CsvAppender, check_target, staged_folder, write_json
-from .plots import NONLINEAR_FIGURES, draw_fv, draw_nonlinear, draw_sensitivity, write_fv_plots, \
+from .plots import NONLINEAR_FIGURES, new_axes, draw_fv, draw_nonlinear, draw_sensitivity, write_fv_plots, \
     write_sensitivity_plots
 from .result import Result, Table
 
 
 def _axes(ax):
     if ax is None:
-        from matplotlib.figure import Figure  # no pyplot: no backend chosen
-
-        ax = Figure(figsize=(6.4, 4.0), dpi=110).subplots()
+        ax = new_axes()
     return ax
 
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure  # no pyplot: no backend chosen, saving works headless
 
 from ..optimise.verify import Verification
 from ..physics.quarter_car import METRICS
@@ -23,9 +22,19 @@ FIGURES = {
 }
 
 
-def _new() -> tuple[Figure, object]:
-    fig = Figure(figsize=(6.4, 4.0), dpi=110)
-    return fig, fig.subplots()
+def new_axes(figsize: tuple[float, float] = (6.4, 4.0)):
+    """The Axes of a new ``matplotlib.figure.Figure``: no pyplot, so no backend
+    is chosen and saving works headless. matplotlib is imported here, when a
+    first figure is drawn, so that a command refused on bad input does not
+    pay for importing it (0.6 s)."""
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize, dpi=110).subplots()
+
+
+def _new():
+    ax = new_axes()
+    return ax.figure, ax
 
 
 def _style(ax, title: str, ylabel: str) -> None:

@@ -17,7 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
 from . import report
 from .output import CsvAppender, check_target, staged_folder, write_json
-from .plots import draw, kinds, write_plots
+from .plots import draw, kinds, new_axes, write_plots
 
 Number = float | None
 
@@ -195,9 +195,7 @@ class Result(BaseModel):
         if kind not in self.plot_kinds:
             raise ValueError(f"no plot {kind!r}; this result has: {', '.join(self.plot_kinds)}")
         if ax is None:
-            from matplotlib.figure import Figure
-
-            ax = Figure(figsize=(6.4, 4.0), dpi=110).subplots()
+            ax = new_axes()
         s = o.study
         return draw(ax, o.verification, kind, s.name, s.objective.band_hz, s.travel_limit)
 
