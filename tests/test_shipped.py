@@ -1,10 +1,8 @@
 """Every shipped study, optimised (with a reduced multistart, to keep the
 suite short): the exchange converges, every constraint holds to 1e-6
-relative on the continuous frequency, the search evidence is there; every
-related pair of configs/related.yaml is monotone when the pair seeds each
-other; and the looser Model B problem (no harshness bound) finds, with its
-default multistart and without being handed it, an optimum at least as good
-as the bounded one."""
+relative on the continuous frequency, the search evidence is there; and
+every related pair of configs/related.yaml is monotone when the pair seeds
+each other (the looser Model B problem's unaided search: test_unaided.py)."""
 
 from __future__ import annotations
 
@@ -60,23 +58,3 @@ def test_related_pairs_are_monotone(outcomes):
     objectives = {n: r[0] for n, r in outcomes.items()}
     assert not violations(RELATIONS, objectives)
     assert {r.strict for r in RELATIONS} | {r.relaxed for r in RELATIONS} <= set(objectives)
-
-
-@pytest.fixture(scope="module")
-def model_b_bounded():
-    """modelB_relaxed (harshness ≤ 1.01) with its default multistart."""
-    return Study.from_yaml(ROOT / "configs/modelB_relaxed.yaml").optimise(workers=2).objective.value
-
-
-@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
-def test_looser_model_b_finds_the_bounded_optimum_unaided(model_b_bounded, seed):
-    """With harshness off, modelB_relaxed's default multistart used to stop
-    at a worse basin (0.97 %) than the harshness-bounded optimum, which is
-    feasible for it. Now its default run, with no initial points, reaches an
-    objective at least as good, for seeds 1–5."""
-    bounded = model_b_bounded
-    assert bounded == pytest.approx(4.3743, rel=1e-4)
-    study = Study.from_yaml(ROOT / "configs/modelB_relaxed_no_harshness.yaml")
-    assert study.spec.harshness_epsilon is None and not study.spec.initial_points
-    value = study.with_overrides({"multistart.seed": seed}).optimise(workers=2).objective.value
-    assert value <= bounded * (1 + 1e-6), (value, bounded)
