@@ -20,7 +20,7 @@ from ..physics.sensitivity import Sensitivity, SensitivityFunctions
 from ..study import Study
 from . import report
 from .postprocess import summarise
-from .output import CsvAppender, check_target, staged_folder, write_json
+from .output import CsvAppender, save_folder, write_json
 from .plots import NONLINEAR_FIGURES, new_axes, draw_fv, draw_nonlinear, draw_sensitivity, write_fv_plots, \
     write_sensitivity_plots
 from .result import Result, Table
@@ -94,7 +94,7 @@ class Characterisation:
 
     def write(self, folder: Path) -> None:
         """Write the folder's files into ``folder`` (no staging: see :meth:`save`)."""
-        self.result.write(folder)
+        self.result.write(folder, document=False)
         plots = write_fv_plots(folder, self.result.study, self.curves.linear, self.result.parameters["b12"],
                                self.curves.nonlinear)
         _write_rows(folder / "fv.csv", self.curves.linear)
@@ -107,10 +107,7 @@ class Characterisation:
     def save(self, folder: str | Path) -> Path:
         """Write the characterisation folder atomically; refused (``TargetError``)
         if ``folder`` holds anything dampopt did not write."""
-        folder = check_target(folder)
-        with staged_folder(folder) as stage:
-            self.write(stage)
-        return folder
+        return save_folder(folder, self.write)
 
     def summary(self, folder: str = "") -> str:
         """The lines the command line prints."""
@@ -180,10 +177,7 @@ class SensitivityResult:
     def save(self, folder: str | Path) -> Path:
         """Write the sensitivity folder atomically (sensitivity.csv, summary.json,
         the plots); refused (``TargetError``) if ``folder`` holds anything dampopt did not write."""
-        folder = check_target(folder)
-        with staged_folder(folder) as stage:
-            self.write(stage)
-        return folder
+        return save_folder(folder, self.write)
 
     def summary(self, folder: str = "") -> str:
         """The lines the command line prints."""

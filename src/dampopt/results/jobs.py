@@ -12,7 +12,7 @@ from . import report
 from ..optimise import runner
 from ..optimise.multistart import StartRecord
 from ..study import Study
-from .output import CsvAppender, check_target, staged_folder
+from .output import CsvAppender, staged_folder
 from .postprocess import summarise
 from .result import Result
 
@@ -34,7 +34,6 @@ def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = Non
     """Optimise the study (or evaluate ``params``) and write ``out`` atomically:
     result.json, starts.csv (appended as starts finish) and the plots;
     refused (``TargetError``) if ``out`` holds anything dampopt did not write."""
-    out = check_target(out)
     with staged_folder(out) as stage:
         if params is None:
             csv = CsvAppender(stage / "starts.csv", report.starts_header([t.name for t in study.tuned]))

@@ -23,7 +23,7 @@ import tempfile
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 from ..config.errors import ConfigError
 
@@ -149,6 +149,15 @@ def campaign_folder(path: str | Path, files: Iterable[str]) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     write_manifest(out, list(files))
     return out
+
+
+def save_folder(folder: str | Path, write: Callable[[Path], None]) -> Path:
+    """Write a results folder atomically: ``write`` fills a staging folder
+    (``staged_folder``, which refuses a target dampopt did not write) that
+    then replaces ``folder``."""
+    with staged_folder(Path(folder)) as stage:
+        write(stage)
+    return Path(folder)
 
 
 @contextmanager

@@ -16,7 +16,7 @@ from typing import Any, Iterable, Literal
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
 from . import report
-from .output import CsvAppender, check_target, staged_folder, write_json
+from .output import CsvAppender, save_folder, write_json
 from .plots import draw, kinds, new_axes, write_plots
 
 Number = float | None
@@ -212,8 +212,9 @@ class Result(BaseModel):
         columns = ["objective", "converged_objective", "exchange_converged", "starts", "active"] + self.tuned
         return Table(({**{k: b[k] for k in columns[:5]}, **b["representative"]} for b in self.basins), columns)
 
-    def write(self, folder: Path, starts_csv: bool = True) -> None:
-        """Write the folder's files into ``folder`` (no staging: see :meth:`save`)."""
+    def write(self, folder: Path, starts_csv: bool = True, document: bool = True) -> None:
+        """Write the folder's files into ``folder`` (no staging: see :meth:`save`);
+        ``document=False`` leaves result.json to a caller that extends it."""
         o = self._computed("write()")
         if starts_csv and o.records:
             csv = CsvAppender(folder / "starts.csv", report.starts_header(self.tuned))
@@ -222,16 +223,14 @@ class Result(BaseModel):
             csv.close()
         self.plots = write_plots(folder, o.study.name, o.verification, o.study.objective.band_hz,
                                  o.study.travel_limit, o.study.metrics())
-        write_json(folder / "result.json", self.to_dict())
+        if document:
+            write_json(folder / "result.json", self.to_dict())
 
     def save(self, folder: str | Path) -> Path:
         """Write a results folder (result.json, starts.csv, the plots, the
         manifest) atomically; refused (``TargetError``) if ``folder`` holds
         anything dampopt did not write."""
-        folder = check_target(folder)
-        with staged_folder(folder) as stage:
-            self.write(stage)
-        return folder
+        return save_folder(folder, self.write)
 
     def summary(self, folder: str = "") -> str:
         """The lines the command line prints."""
