@@ -4,6 +4,7 @@ itself; importing dampopt chooses no matplotlib backend; every committed
 result.json satisfies the Result schema (the contract)."""
 
 import json
+import re
 import os
 import subprocess
 import sys
@@ -128,3 +129,21 @@ def test_sweep_runs_and_reads_back_from_python(root, tmp_path):
     assert res.plot_improvement("fixed.m2").get_xlabel() == "fixed.m2"
     again = Sweep.load(tmp_path / "out")
     assert again.table == table
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda s: s.characterise(points=1), "points 1: expected an integer from 2 to 20000"),
+    (lambda s: s.characterise(amplitudes_m=(0.005, -0.01)), "expected stroke amplitudes > 0"),
+    (lambda s: s.characterise(freq_range_hz=(10.0, 1.0)), "0 < low < high"),
+    (lambda s: s.sensitivity(points=10**6), "points 1000000"),
+])
+def test_analyses_refuse_bad_arguments_before_any_work(modelA, call, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        call(modelA)
+
+
+def test_a_sweep_refuses_an_executor_it_cannot_use(root, tmp_path):
+    sweep = Sweep.from_yaml(root / "configs/sweeps/modelA_mass_travel.yaml")
+    with pytest.raises(TypeError, match="executor 5"):
+        sweep.run(tmp_path / "out", executor=5)
+    assert not (tmp_path / "out").exists()

@@ -149,13 +149,19 @@ class Study:
         stroke amplitude (m) over ``points`` frequencies (Hz), from the frequency
         and the time domain, and for a model with an orifice term the nonlinear
         and semi-active orifices of Chapter 5."""
-        return characterise(self.spec, self.params(params), tuple(amplitudes_m), tuple(freq_range_hz), points,
-                            nonlinear_points)
+        amplitudes_m, freq_range_hz = tuple(map(float, amplitudes_m)), tuple(map(float, freq_range_hz))
+        if not amplitudes_m or min(amplitudes_m) <= 0:
+            raise ValueError(f"characterise: amplitudes_m {amplitudes_m}: expected stroke amplitudes > 0 (m)")
+        if len(freq_range_hz) != 2 or not 0 < freq_range_hz[0] < freq_range_hz[1]:
+            raise ValueError(f"characterise: freq_range_hz {freq_range_hz}: expected (low, high), 0 < low < high (Hz)")
+        _check_points("characterise", points=points, nonlinear_points=nonlinear_points)
+        return characterise(self.spec, self.params(params), amplitudes_m, freq_range_hz, points, nonlinear_points)
 
     def sensitivity(self, params: str | Mapping[str, float] = "thesis",
                     points: int = SENSITIVITY_POINTS) -> SensitivityResult:
         """% change of |D|, |D|/ω and |X_L/δ| per 1 % change of each tuned
         parameter at ``params``, over the study's grid range (thesis Eq. 2.5)."""
+        _check_points("sensitivity", points=points)
         return sensitivity(self.spec, self.params(params), points)
 
     def params(self, params: str | Mapping[str, float] = "thesis") -> dict[str, float]:
@@ -163,6 +169,12 @@ class Study:
         return load_params(params, self.spec)
 
 
+
+
+def _check_points(what: str, **counts: int) -> None:
+    for name, n in counts.items():
+        if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= 20_000:
+            raise ValueError(f"{what}: {name} {n!r}: expected an integer from 2 to 20000")
 
 
 class SweepResults:
@@ -283,6 +295,9 @@ class Sweep:
             here), or a ``distributed.Client`` you own (left open)
         retry : compute the stored failed cases again
         """
+        if not (isinstance(executor, str) or hasattr(executor, "submit")):
+            raise TypeError(f"executor {executor!r}: expected 'local', a Dask scheduler address or a "
+                            f"distributed.Client")
         from .optimise.multistart import default_workers
         from .results.output import check_target
         from .campaign.sweep import check_folder, connect_scheduler, run_sweep, write_report
