@@ -122,7 +122,6 @@ def test_run_and_evaluate_write_the_result_contract(tmp_path):
 def test_failed_run_leaves_no_folder(tmp_path, monkeypatch):
     """A run that dies while writing leaves neither the folder nor a staging copy."""
     from dampopt import cli
-    from dampopt.results import jobs
 
     def boom(*a, **k):
         raise KeyboardInterrupt

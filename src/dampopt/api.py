@@ -29,7 +29,7 @@ from .results.analyses import SENSITIVITY_POINTS, Characterisation, SensitivityR
 from .results.jobs import progress_printer, run_to_folder
 from .results.plots import new_axes
 from .results.postprocess import summarise
-from .results.result import Result
+from .results.result import Result, Table
 from .study import Study as StudySpec
 
 Progress = Callable[[StartRecord], None] | bool | None
@@ -212,10 +212,8 @@ class SweepResults:
                 for r in self._rows]
 
     @property
-    def table(self) -> "Table":
+    def table(self) -> Table:
         """One row per case: its axis values, status, objective, improvement, verdicts, seconds."""
-        from .results.result import Table
-
         columns = ["case", *self.axes, "status", "objective", "improvement_pct", "harshness", "fair",
                    "verified", "seconds"]
         rows = []

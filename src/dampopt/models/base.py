@@ -30,7 +30,7 @@ from typing import ClassVar, Mapping
 
 import casadi as ca
 
-from .cplx import C, horner, jw
+from .cplx import C, horner
 from .elimination import Poly, RootEquations
 from .parameters import VEHICLE, Parameter
 
