@@ -189,7 +189,10 @@ def test_edited_axes_resume_by_key_and_never_show_old_values(tmp_path, capsys):
     # back to the first axis: nothing to compute, the report follows
     code, so, err = sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [24.0, 30.0]), "--out", out)
     assert code == 0 and "all 2 cases already in the store; nothing to compute" in so and "ETA" not in err
-    assert "| 0 | 24 |" in (out / "report.md").read_text() and "36" not in (out / "report.md").read_text()
+    text = (out / "report.md").read_text()
+    table_lines = [line for line in text.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    # the case table, not the whole text: the report's store-state hash may hold the digits "36"
+    assert "| 0 | 24 |" in text and [line.split(" | ")[1] for line in table_lines] == ["24", "30"]
 
 
 def test_rerun_of_a_finished_sweep_changes_nothing(tmp_path):
