@@ -21,6 +21,7 @@ from .config.errors import ConfigError
 from .config.overrides import overridden
 from .config.params import load_params
 from .config.reader import canonical_study, parse_study
+from .config.schema import MAX_GRID_POINTS
 from .config.yamlfile import read_yaml_file
 from .optimise import runner
 from .optimise.multistart import StartRecord
@@ -173,8 +174,8 @@ class Study:
 
 def _check_points(what: str, **counts: int) -> None:
     for name, n in counts.items():
-        if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= 20_000:
-            raise ValueError(f"{what}: {name} {n!r}: expected an integer from 2 to 20000")
+        if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= MAX_GRID_POINTS:
+            raise ValueError(f"{what}: {name} {n!r}: expected an integer from 2 to {MAX_GRID_POINTS}")
 
 
 class SweepResults:

@@ -55,7 +55,6 @@ class QuarterCar:
     m2: Any
     k12: Any
     k2r: Any
-    S: tuple[float, float] = (1.0, -1.0)
 
     @staticmethod
     def of(p: Mapping[str, Any], spring_in_ports: bool = False) -> "QuarterCar":
@@ -68,6 +67,11 @@ class QuarterCar:
     @property
     def K(self) -> tuple[tuple[Any, Any], tuple[Any, Any]]:
         return (self.k12, -self.k12), (-self.k12, self.k12 + self.k2r)
+
+    @property
+    def S(self) -> tuple[float, float]:
+        """The signs the port forces enter the body and wheel rows with."""
+        return 1.0, -1.0
 
     @property
     def r(self) -> tuple[Any, Any]:

@@ -164,14 +164,13 @@ class SensitivityResult:
         return draw_sensitivity(_axes(ax), self.study, self.sensitivity, quantity, summary)
 
     def write(self, folder: Path) -> None:
-        s = self.sensitivity
-        csv = CsvAppender(folder / "sensitivity.csv",
-                          ["frequency_hz"] + [f"{q}:{n}" for q in s.values for n in s.names])
-        for j, f in enumerate(s.freqs_hz):
-            csv.append([f"{f:.6g}"] + [f"{s.values[q][i, j]:.8g}" for q in s.values for i in range(len(s.names))])
+        table = self.table
+        csv = CsvAppender(folder / "sensitivity.csv", table.columns)
+        for row in table:
+            csv.append([f"{row['frequency_hz']:.6g}"] + [f"{row[c]:.8g}" for c in table.columns[1:]])
         csv.close()
         doc = self.to_dict()
-        doc["plots"] = write_sensitivity_plots(folder, self.study, s)
+        doc["plots"] = write_sensitivity_plots(folder, self.study, self.sensitivity)
         write_json(folder / "summary.json", doc)
 
     def save(self, folder: str | Path) -> Path:
