@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from dampopt import ConfigError, Result, Study, Sweep
+from dampopt import ConfigError, OutputFolderError, Result, Study, Sweep
 from dampopt.config.reference import result_json_schema
 
 QUICK = {"multistart.starts": 2, "multistart.unscreened": 2, "multistart.tunnelling": 0}
@@ -76,7 +76,7 @@ def test_optimise_save_load_round_trip(modelA, tmp_path):
     with pytest.raises(ValueError, match="read from result.json"):
         back.plot()
     (folder / "mine.txt").write_text("mine")
-    with pytest.raises(ConfigError, match="did not write"):
+    with pytest.raises(OutputFolderError, match="did not write"):
         r.save(folder)  # dampopt never replaces what it did not write
 
 

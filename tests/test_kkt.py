@@ -282,12 +282,15 @@ def test_arrow_where_not_built_is_refused_before_any_work(tmp_path, monkeypatch,
     monkeypatch.chdir(tmp_path)
     (tmp_path / "s.yaml").write_text(SMALL)
     (tmp_path / "a.yaml").write_text(SMALL + "linear_solver: arrow\n")
-    for cmd in (["run"], ["evaluate", "--params", "thesis"], ["characterise"], ["sensitivity"]):
-        for cfg, extra, where in (("s.yaml", ["--linear-solver", "arrow"], "--linear-solver: arrow: "),
-                                  ("a.yaml", [], "a.yaml: linear_solver: arrow: ")):
-            assert run_cli([cmd[0], cfg, *cmd[1:], *extra]) == 2
-            err = capsys.readouterr().err.splitlines()
-            assert len(err) == 1 and err[0].startswith(f"dampopt: {where}the arrowhead KKT solver was not built")
+    # solver unavailable: exit 3 (docs/results.md); only run solves NLPs, so only run has the flag
+    for cfg, extra, where in (("s.yaml", ["--linear-solver", "arrow"], "--linear-solver: arrow: "),
+                              ("a.yaml", [], "a.yaml: linear_solver: arrow: ")):
+        assert run_cli(["run", cfg, *extra]) == 3
+        err = capsys.readouterr().err.splitlines()
+        assert len(err) == 1 and err[0].startswith(f"dampopt: {where}the arrowhead KKT solver was not built")
+    assert run_cli(["evaluate", "s.yaml", "--params", "thesis", "--linear-solver", "arrow"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "unrecognized arguments: --linear-solver" in err[0]
     assert not (tmp_path / "results").exists()
 
 

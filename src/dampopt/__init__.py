@@ -9,7 +9,9 @@ mount decoupler". The Python API:
   ``.starts`` and ``.basins_table``; ``Result.load(folder)``
 * ``Sweep.from_yaml(path).run(out, workers=…, executor="local" | "tcp://…" | Client)`` and ``Sweep.load(folder)`` → ``SweepResults``
   (``.table``, ``.to_frame()``, ``.results()``, ``.plot_improvement(ax=…)``)
-* ``MODELS``: the absorber models by config name; ``ConfigError``: bad input, one line
+* ``MODELS``: the absorber models by config name
+* errors: ``DampoptError`` and its kinds (``InputError``/``ConfigError``, ``OutputFolderError``, ``StoreError``,
+  ``SolverUnavailable``, ``NoFeasibleStart``), each one line
 
 Lower level: ``load_study`` (the typed study the optimiser sees),
 ``optimise``/``evaluate`` (an ``Outcome``), ``summarise`` (Outcome → Result).
@@ -17,13 +19,16 @@ Lower level: ``load_study`` (the typed study the optimiser sees),
 
 from .api import Study, Sweep, SweepResults
 from .config.errors import ConfigError
+from .errors import (DampoptError, InputError, InputTypeError, NoFeasibleStart, OutputFolderError, SolverUnavailable,
+                     StoreError)
 from .config.reader import load_study
 from .models import MODELS, Model, Ports
 # the function optimise: as an attribute of dampopt it hides the subpackage of that name, whose
 # modules are imported by name (from dampopt.optimise import runner)
-from .optimise.runner import NoFeasibleStart, Outcome, evaluate, optimise
+from .optimise.runner import Outcome, evaluate, optimise
 from .results.postprocess import summarise
 from .results.result import Result
 
 __all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
-           "summarise", "Outcome", "NoFeasibleStart"]
+           "summarise", "Outcome", "DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
+           "SolverUnavailable", "NoFeasibleStart"]

@@ -12,36 +12,54 @@ import argparse
 import json
 import shlex
 import sys
+from importlib import metadata
 from pathlib import Path
 
 from .api import Study
 from .config.errors import ConfigError
-from .optimise import kkt, runner
+from .errors import DampoptError, InputError
+from .errors import NoFeasibleStart as NoFeasibleStartError
+from .optimise import kkt
 from .optimise.multistart import default_workers
 from .results import output
 
-EXIT_BAD_INPUT = 2
+EXIT_BAD_INPUT = InputError.exit_code
+EXIT_INTERRUPTED = 130
 #: each command's default folder, results/<study><suffix>, so evaluating never replaces a run's results
 SUFFIX = {"run": "", "evaluate": "_evaluate", "characterise": "_characterise", "sensitivity": "_sensitivity"}
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse whose errors are one line (exit 2 through the one error root), not a usage block."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise InputError(self.prog, "", f"{message} (see {self.prog} --help)")
+
+
+def _version() -> str:
+    try:
+        return metadata.version("dampopt")
+    except metadata.PackageNotFoundError:
+        return "not installed"
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="dampopt", description="Design optimisation of frequency-dependent "
-                                 "shock absorbers (Urbaniak 2006).")
-    sub = ap.add_subparsers(dest="command", required=True)
+    ap = _Parser(prog="dampopt", description="Design optimisation of frequency-dependent "
+                 "shock absorbers (Urbaniak 2006).")
+    ap.add_argument("--version", action="version", version=f"dampopt {_version()}")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def common(p: argparse.ArgumentParser, command: str) -> None:
         p.add_argument("config", help="study config (YAML), e.g. configs/modelA.yaml")
         p.add_argument("--out", metavar="DIR", help=f"results folder (default: results/<study>{SUFFIX[command]}); "
                        "replaced only if dampopt wrote it or it is empty")
         p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-        p.add_argument("--linear-solver", choices=kkt.LINEAR_SOLVERS, default=None,
-                       help="IPOPT's KKT solver, overriding the config's linear_solver: auto (the arrowhead "
-                       "solver where it was built at install, else MUMPS), arrow or mumps; recorded in the "
-                       "results (only run solves NLPs)")
 
     run = sub.add_parser("run", help="optimise a study: multistart IPOPT, dense-grid verification, plots")
     common(run, "run")
+    run.add_argument("--linear-solver", choices=kkt.LINEAR_SOLVERS, default=None,
+                     help="IPOPT's KKT solver, overriding the config's linear_solver: auto (the arrowhead "
+                     "solver where it was built at install, else MUMPS), arrow or mumps; recorded in the results")
     run.add_argument("--workers", type=int, default=None, help=f"processes (default: all cores, {default_workers()}; "
                      "more needs --oversubscribe)")
     run.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
@@ -99,29 +117,21 @@ def _sweep_commands(args) -> int:
                                  write_report)
 
     if args.command == "report":
-        try:
-            check_report_folder(Path(args.folder))
-            print(f"wrote {write_report(Path(args.folder))}")
-        except ConfigError as err:
-            print(f"dampopt: {err}", file=sys.stderr)
-            return EXIT_BAD_INPUT
+        check_report_folder(Path(args.folder))
+        print(f"wrote {write_report(Path(args.folder))}")
         return 0
     client = None
-    try:
-        sweep = load_sweep(args.config)
-        _check_workers(args)
-        executor = args.executor or ("dask" if args.scheduler else "local")
-        if executor == "dask" and not args.scheduler:
-            raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
-        if executor == "local" and args.scheduler:
-            raise ConfigError("--scheduler", "", "a scheduler is for --executor dask, not the local pool")
-        out = output.check_target(args.out if args.out is not None else Path("results") / "sweeps" / sweep["name"])
-        check_folder(out)  # a broken store is refused before anything is written
-        if executor == "dask":
-            client = connect_scheduler(args.scheduler)  # so is a scheduler that cannot be reached
-    except ConfigError as err:
-        print(f"dampopt: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    sweep = load_sweep(args.config)
+    _check_workers(args)
+    executor = args.executor or ("dask" if args.scheduler else "local")
+    if executor == "dask" and not args.scheduler:
+        raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
+    if executor == "local" and args.scheduler:
+        raise ConfigError("--scheduler", "", "a scheduler is for --executor dask, not the local pool")
+    out = output.check_target(args.out if args.out is not None else Path("results") / "sweeps" / sweep["name"])
+    check_folder(out)  # a broken store is refused before anything is written
+    if executor == "dask":
+        client = connect_scheduler(args.scheduler)  # so is a scheduler that cannot be reached
     try:
         summary = run_sweep(sweep, out, args.workers or default_workers(), args.quiet, client=client,
                             retry=not args.no_retry)
@@ -129,10 +139,7 @@ def _sweep_commands(args) -> int:
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; finished cases are kept in {out}/sweep.db, rerun to resume",
               file=sys.stderr)
-        return 130
-    except ConfigError as err:  # the folder changed under us (another writer, a user)
-        print(f"dampopt: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return EXIT_INTERRUPTED
     finally:
         if client is not None:
             client.close()
@@ -151,6 +158,16 @@ def _sweep_commands(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line: every DampoptError is one line on stderr and its kind's
+    exit status (docs/results.md), an interrupt exit 130."""
+    try:
+        return _main(argv)
+    except DampoptError as err:
+        print(f"dampopt: {err}", file=sys.stderr)
+        return err.exit_code
+
+
+def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     output.COMMAND = shlex.join(["dampopt", *(sys.argv[1:] if argv is None else map(str, argv))])
     if args.command in ("sweep", "report"):
@@ -160,26 +177,22 @@ def main(argv: list[str] | None = None) -> int:
 
         print(json.dumps(json_schema(args.kind), indent=1, ensure_ascii=False))
         return 0
-    try:
-        api = Study.from_yaml(args.config)
-        if args.linear_solver is not None:
-            api = api.with_overrides({"linear_solver": args.linear_solver})
-        study = api.spec
+    api = Study.from_yaml(args.config)
+    if args.command == "run" and args.linear_solver is not None:
+        api = api.with_overrides({"linear_solver": args.linear_solver})
+    study = api.spec
+    if args.command == "run":
         try:
             kkt.resolve(study.linear_solver)
         except kkt.NotBuilt as err:
             where = ("--linear-solver", "") if args.linear_solver else (study.path, "linear_solver")
-            raise ConfigError(*where, f"{study.linear_solver}: {err}") from None
-        params = api.params(args.params) if args.command != "run" else None
-        if args.command == "run":
-            _check_workers(args)
-        if args.command == "run" and args.starts is not None and args.starts < 1:
+            raise kkt.NotBuilt(f"{': '.join(w for w in where if w)}: {study.linear_solver}: {err}") from None
+        _check_workers(args)
+        if args.starts is not None and args.starts < 1:
             raise ConfigError("--starts", "", "expected an integer >= 1")
-        out = output.check_target(args.out if args.out is not None
-                                  else Path("results") / f"{study.name}{SUFFIX[args.command]}")
-    except ConfigError as err:
-        print(f"dampopt: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    params = api.params(args.params) if args.command != "run" else None
+    out = output.check_target(args.out if args.out is not None
+                              else Path("results") / f"{study.name}{SUFFIX[args.command]}")
     try:
         if args.command == "sensitivity":
             done = api.sensitivity(params)
@@ -193,13 +206,9 @@ def main(argv: list[str] | None = None) -> int:
             done.save(out)
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
-        return 130
-    except output.TargetError as err:  # the target changed during the run: it is left as it is now
-        print(f"dampopt: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except runner.NoFeasibleStart as err:
-        print(f"dampopt: {study.path}: {err}", file=sys.stderr)
-        return 1
+        return EXIT_INTERRUPTED
+    except NoFeasibleStartError as err:
+        raise type(err)(f"{study.path}: {err}") from None
     print(done.summary(str(out)))
     return 0
 

@@ -99,6 +99,7 @@ from ..config.overrides import merge, set_key
 from ..config.params import load_params
 from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
+from ..errors import StoreError
 from ..config.yamlfile import read_yaml_file
 from ..results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
 from ..results.plots import new_axes
@@ -125,11 +126,6 @@ _SETUP_LEFTOVERS = {"sweep.json.tmp", "sweep.db.new", "sweep.db.new-journal"}
 _MOVE_AWAY = "move it away or delete it, then rerun to recompute"
 
 
-class StoreError(ConfigError):
-    """A sweep folder whose store or listing cannot be used: the one line shown."""
-
-    def __init__(self, folder: str | Path, message: str):
-        super().__init__(folder, "", message)
 
 
 # ----------------------------------------------------------------------------- cases

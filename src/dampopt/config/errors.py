@@ -14,21 +14,16 @@ from typing import Any, Iterable
 
 from pydantic import BaseModel, ValidationError
 
+from ..errors import InputError
+
 #: the longest value echoed in a message: an error is one line of bounded length
 _REPR = reprlib.Repr()
 _REPR.maxstring = _REPR.maxother = 40
 _REPR.maxlist, _REPR.maxdict, _REPR.maxlevel = 4, 3, 2
-MAX_MESSAGE = 280  # the printed line adds "dampopt: "
 
 
-class ConfigError(Exception):
-    """A bad input: ``str(err)`` is the one line shown to the user."""
-
-    def __init__(self, path: str | Path, key: str, message: str):
-        self.path, self.key = str(path), key
-        line = f"{path}: {key}: {message}" if key else f"{path}: {message}"
-        line = " ".join(line.split())  # one line whatever the input held
-        super().__init__(line if len(line) <= MAX_MESSAGE else line[:MAX_MESSAGE - 1] + "…")
+class ConfigError(InputError):
+    """A bad input file or flag: ``str(err)`` is the one line ``file: key: message``."""
 
 
 def short(value: Any) -> str:

@@ -19,6 +19,8 @@ import sys
 from functools import cache
 from pathlib import Path
 
+from ..errors import SolverUnavailable
+
 #: ``auto``: the arrowhead solver where built, else MUMPS
 LINEAR_SOLVERS = ("auto", "arrow", "mumps")
 
@@ -36,7 +38,7 @@ FALLBACK_NOTICE = f"dampopt: {NOT_BUILT}; IPOPT uses MUMPS, 1.2–3.8× slower"
 _noticed = False  # FALLBACK_NOTICE printed in this process
 
 
-class NotBuilt(RuntimeError):
+class NotBuilt(SolverUnavailable):
     """``arrow`` asked for where the library was not built."""
 
 

@@ -10,6 +10,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..errors import NoFeasibleStart
 from ..study import Study
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, group, rank
 from .exchange import Exchange, ExchangeResult
@@ -21,10 +22,6 @@ from .verify import Verification, verify
 TUNNEL_MARGIN = 0.01
 #: … in at most this many rounds (a round that finds one starts another below it)
 MAX_TUNNEL_ROUNDS = 3
-
-
-class NoFeasibleStart(RuntimeError):
-    """No start reached a feasible point."""
 
 
 @dataclass

@@ -25,7 +25,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
 
-from ..config.errors import ConfigError
+from ..errors import OutputFolderError
 
 MANIFEST = ".dampopt-manifest.json"
 #: inside a staging folder: who owns it, so a later run can tell a killed run's leftover from a live one
@@ -36,11 +36,8 @@ BOOKKEEPING = (MANIFEST, f"{MANIFEST}.tmp", OWNER)
 COMMAND = shlex.join(sys.argv)
 
 
-class TargetError(ConfigError):
+class TargetError(OutputFolderError):
     """A results folder dampopt may not write: the one line shown to the user."""
-
-    def __init__(self, path: str | Path, message: str):
-        super().__init__(path, "", message)
 
 
 def write_manifest(folder: Path, names: Iterable[str] | None = None, command: str | None = None) -> None:

@@ -1,0 +1,99 @@
+"""The one error root: every failure dampopt reports on purpose is a
+:class:`DampoptError` of one kind, and each kind has its command-line exit
+status (docs/results.md, "Errors"). ``str(err)`` is the one line shown.
+
+| kind                | class                      | also a        | exit |
+|---------------------|----------------------------|---------------|------|
+| input               | :class:`InputError`        | ValueError    | 2    |
+|  (a wrong type)     | :class:`InputTypeError`    | TypeError     | 2    |
+| output folder       | :class:`OutputFolderError` |               | 2    |
+| sweep store         | :class:`StoreError`        |               | 2    |
+| solver unavailable  | :class:`SolverUnavailable` |               | 3    |
+| no feasible start   | :class:`NoFeasibleStart`   |               | 1    |
+
+An interrupt stays ``KeyboardInterrupt`` (exit 130).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+#: the longest line an error shows (the CLI adds "dampopt: ")
+MAX_MESSAGE = 280
+
+
+def one_line(text: str) -> str:
+    """``text`` on one line of bounded length, control characters shown escaped
+    (an ANSI escape in a key is never sent raw to a terminal)."""
+    text = " ".join(str(text).split())
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE - 1] + "…"
+
+
+class DampoptError(Exception):
+    """A failure dampopt reports in one line; ``exit_code`` is the CLI's status."""
+
+    exit_code = 1
+
+    def __init__(self, message: str):
+        super().__init__(one_line(message))
+
+
+class InputError(DampoptError, ValueError):
+    """Bad input: a config, model, sweep or params file, a command-line flag
+    or an API argument. ``where`` is the file (or the API call), ``key`` the
+    key or argument at fault."""
+
+    exit_code = 2
+
+    def __init__(self, where: str | Path, key: str, message: str):
+        self.path, self.key = str(where), key
+        super().__init__(f"{where}: {key}: {message}" if key else f"{where}: {message}")
+
+
+class InputTypeError(InputError, TypeError):
+    """Bad input of the wrong type (an API argument that is not a number, …)."""
+
+
+def argument_error(call: str, argument: str, message: str, wrong_type: bool = False) -> InputError:
+    """The one exception of an API call given a bad ``argument``:
+    ``Study.optimise: workers: expected an integer >= 1, got -1``."""
+    return (InputTypeError if wrong_type else InputError)(call, argument, message)
+
+
+class OutputFolderError(DampoptError):
+    """A results folder dampopt may not write: not its own, changed since it
+    wrote it, unwritable, or the disk is full."""
+
+    exit_code = 2
+
+    def __init__(self, path: str | Path, message: str):
+        self.path = str(path)
+        super().__init__(f"{path}: {message}")
+
+
+class StoreError(DampoptError):
+    """A sweep store or listing that cannot be used (corrupt, foreign, old format)."""
+
+    exit_code = 2
+
+    def __init__(self, folder: str | Path, message: str):
+        self.path = str(folder)
+        super().__init__(f"{folder}: {message}")
+
+
+class SolverUnavailable(DampoptError):
+    """A solver asked for that this installation cannot give (e.g. the
+    arrowhead KKT solver where it was not built or not verified)."""
+
+    exit_code = 3
+
+
+class NoFeasibleStart(DampoptError):
+    """No start reached a feasible (or fair) design."""
+
+    exit_code = 1
+
+
+__all__ = ["DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
+           "SolverUnavailable", "NoFeasibleStart", "argument_error", "one_line"]
