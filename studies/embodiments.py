@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from dampopt import Study  # noqa: E402
-from dampopt.results.output import campaign_folder, write_manifest  # noqa: E402
+from dampopt.results.output import campaign_folder, replace_files  # noqa: E402
 from dampopt.physics.response import port_response  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,10 +72,10 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "results/embodiments"))
     args = ap.parse_args()
-    out = campaign_folder(args.out, ["report.md"])  # refused before the campaign starts if not dampopt's
+    apis = [Study.from_yaml(cfg) for cfg in CONFIGS]  # every config checked before anything is written
+    out = campaign_folder(args.out, [api.name for api in apis])  # refused unless its own, unchanged
     rows = []
-    for cfg in CONFIGS:
-        api = Study.from_yaml(cfg)
+    for api in apis:
         study = api.spec
         res = api.run(out / study.name).to_dict()
         values = res["parameters"]
@@ -94,9 +94,8 @@ def main() -> None:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()
-        fig.savefig(out / study.name / "stiffness_loglog.png")
+        replace_files(out / study.name, lambda into: fig.savefig(into / "stiffness_loglog.png"))
         plt.close(fig)
-        write_manifest(out / study.name, ["stiffness_loglog.png"])
         words = f"at the optimum, {shape(D / D_base)}; at the model defaults, {shape(D_def / D_base)}"
         if study.name in THESIS:
             text, kind = THESIS[study.name]
@@ -134,9 +133,11 @@ def main() -> None:
               "|D|/|D_baseline|.", ""]
     for study, _, words in rows:
         lines.append(f"* **{study.model.title}** ([plot]({study.name}/stiffness_loglog.png)): {words.rstrip('.')}.")
-    (out / "report.md").write_text("\n".join(lines) + "\n")
+    replace_files(out, lambda into: (into / "report.md").write_text("\n".join(lines) + "\n"))
     print(f"wrote {out / 'report.md'}")
 
 
 if __name__ == "__main__":
-    main()
+    from script import run
+
+    run(main)

@@ -6,7 +6,9 @@ Each folder under results/ that dampopt wrote records its command in its
 manifest (``.dampopt-manifest.json``); this reruns those commands from the
 repository root, one after another, the campaigns first (results/thesis,
 results/embodiments: their scripts), then the single-study folders, then the
-sweeps (which compute only the cases their store lacks). Then compare with
+sweeps (which compute only the cases their store lacks), each given its
+folder explicitly (``--out results/...``): the CLI's own default is the
+uncommitted ``runs/``, so results/ changes only here. Then compare with
 ``python studies/compare_results.py --base REV``. Exit status 1 if a command
 failed.
 """
@@ -26,12 +28,14 @@ CAMPAIGNS = {"thesis": "python studies/reproduce_thesis.py", "embodiments": "pyt
 
 
 def commands() -> list[str]:
-    out = [CAMPAIGNS[name] for name in CAMPAIGNS if (ROOT / "results" / name).is_dir()]
+    out = [f"{CAMPAIGNS[name]} --out results/{name}" for name in CAMPAIGNS if (ROOT / "results" / name).is_dir()]
     for folder in sorted((ROOT / "results").glob("*")) + sorted((ROOT / "results" / "sweeps").glob("*")):
         if folder.name in CAMPAIGNS or folder.name == "sweeps" or not (folder / MANIFEST).is_file():
             continue
-        command = json.loads((folder / MANIFEST).read_text())["written_by"]["command"]
-        out.append(command)
+        argv = shlex.split(json.loads((folder / MANIFEST).read_text())["written_by"]["command"])
+        if "--out" in argv:  # the folder it is regenerated into is this one, wherever it was first written
+            del argv[argv.index("--out"):argv.index("--out") + 2]
+        out.append(shlex.join([*argv, "--out", folder.relative_to(ROOT).as_posix()]))
     return out
 
 

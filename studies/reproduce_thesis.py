@@ -25,7 +25,7 @@ from pathlib import Path
 
 from dampopt import Study
 from dampopt.campaign.related import load_relations, optimise_related, violations
-from dampopt.results.output import campaign_folder
+from dampopt.results.output import campaign_folder, replace_files
 
 ROOT = Path(__file__).resolve().parents[1]
 AGREE_PCT_POINTS = 0.1  # "reproduced" means within 0.1 percentage point
@@ -124,19 +124,22 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "results/thesis"))
     args = ap.parse_args()
-    out = campaign_folder(args.out, ["report.md"])  # refused before the campaign starts if not dampopt's
+    # every input first, so that a bad configs/related.yaml or config is refused before anything is written
+    relations = load_relations(ROOT / "configs" / "related.yaml")
+    names = list(dict.fromkeys([t.config for t in TABLES] + [n for r in relations for n in (r.strict, r.relaxed)]))
+    studies = {n: Study.from_yaml(ROOT / "configs" / f"{n}.yaml") for n in names}
+    folders = names + [f"{t.config}_thesis_parameters" for t in TABLES if t.params_table]
+    out = campaign_folder(args.out, folders)  # refused before the campaign starts unless its own, unchanged
     lines = ["# dampopt against the thesis, table by table", "",
              "Regenerate with `python studies/reproduce_thesis.py`. Every number below is dampopt's, on the "
              "dense grid (10 002 frequencies over 0.1–30 Hz); 'at thesis parameters' evaluates the thesis' printed "
              "optimum (`dampopt evaluate CONFIG --params thesis`), 'optimised' runs the study (`dampopt run "
              "CONFIG`). Harshness is max |D|/|D_baseline| over 30–150 Hz; passive means the absorber never "
              f"delivers power over 0.01–1000 Hz. 'Reproduced' means within {AGREE_PCT_POINTS} percentage point.", ""]
-    relations = load_relations(ROOT / "configs" / "related.yaml")
-    names = list(dict.fromkeys([t.config for t in TABLES] + [n for r in relations for n in (r.strict, r.relaxed)]))
-    results = run_related(names, relations, out)
+    results = run_related(studies, relations, out)
     broken = violations(relations, {n: r["objective"]["value"] for n, r in results.items()})
     for tab in TABLES:
-        study = Study.from_yaml(ROOT / "configs" / f"{tab.config}.yaml")
+        study = studies[tab.config]
         reference = study.spec.reference
         ref = reference.get("improvement_pct", {})
         if tab.params_table:
@@ -189,23 +192,24 @@ def main() -> None:
                      f"{'no' if r.violation({r.strict: s_, r.relaxed: r_}) else 'yes'} |")
     lines += ["", ("**Campaign failed: " + "; ".join(broken) + ".**") if broken else
               "Every pair is monotone.", ""]
-    (out / "report.md").write_text("\n".join(lines))
+    replace_files(out, lambda into: (into / "report.md").write_text("\n".join(lines)))
     print(f"wrote {out / 'report.md'}")
     if broken:
         raise SystemExit("monotonicity violated: " + "; ".join(broken))
 
 
-def run_related(names: list[str], relations, out: Path) -> dict[str, dict]:
+def run_related(studies: dict[str, Study], relations, out: Path) -> dict[str, dict]:
     """Every study optimised into OUT/<name>, seeded by its related studies
     (``dampopt.campaign.related.optimise_related``); their result.json contents by name."""
     def run(study: Study):
         res = study.run(out / study.path.stem).to_dict()
         return res["objective"]["value"], {t: res["parameters"][t] for t in res["tuned"]}, res
 
-    studies = {n: Study.from_yaml(ROOT / "configs" / f"{n}.yaml") for n in names}
     done = optimise_related(studies, relations, run, log=lambda line: print(line, flush=True))
     return {n: r[2] for n, r in done.items()}
 
 
 if __name__ == "__main__":
-    main()
+    from script import run
+
+    run(main)

@@ -4,6 +4,7 @@ everything else with one line and exit 2 before any work, cleans the staging
 leftovers of dead runs only, writes strict JSON and refuses non-finite
 --params; every --help page renders."""
 
+import hashlib
 import json
 import math
 import os
@@ -13,8 +14,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from refusal import tree
 
 from dampopt import cli
+from dampopt.campaign.sweep import check_folder
 from dampopt.results import output
 from dampopt.results.output import MANIFEST, OWNER, TargetError, check_target, staged_folder, write_json
 
@@ -106,22 +109,35 @@ def test_bad_study_names(tmp_path, monkeypatch, capsys, modelA, no_work, name):
 
 
 def test_evaluate_default_folder_then_replaced_only_as_dampopt_s(tmp_path, monkeypatch, capsys, modelA):
-    """evaluate writes results/<study>_evaluate, not run's folder; a rerun
-    replaces it (it carries the manifest, naming every file written)."""
+    """evaluate writes runs/<study>_evaluate (not committed, not run's
+    folder), with the umask's permissions; a rerun replaces it while every
+    file has the checksum its manifest records, and refuses it, untouched,
+    once a file is edited (issue 18: a hand-edited result.json was replaced)."""
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "results" / "modelA").mkdir(parents=True)
-    (tmp_path / "results" / "modelA" / "result.json").write_text("run's")
-    assert cli.main(["evaluate", str(modelA), "--params", "thesis", "--quiet"]) == 0
-    out = tmp_path / "results" / "modelA_evaluate"
-    assert f"results in {Path('results') / 'modelA_evaluate'}/" in capsys.readouterr().out
-    assert (tmp_path / "results" / "modelA" / "result.json").read_text() == "run's"
+    (tmp_path / "runs" / "modelA").mkdir(parents=True)
+    (tmp_path / "runs" / "modelA" / "result.json").write_text("run's")
+    old_mask = os.umask(0o027)
+    try:
+        assert cli.main(["evaluate", str(modelA), "--params", "thesis", "--quiet"]) == 0
+    finally:
+        os.umask(old_mask)
+    out = tmp_path / "runs" / "modelA_evaluate"
+    assert f"results in {Path('runs') / 'modelA_evaluate'}/" in capsys.readouterr().out
+    assert (out.stat().st_mode & 0o777) == 0o750 and not (tmp_path / "results").exists()
+    assert (tmp_path / "runs" / "modelA" / "result.json").read_text() == "run's"
     manifest = json.loads((out / MANIFEST).read_text())
     assert manifest["written_by"]["program"] == "dampopt" and "evaluate" in manifest["written_by"]["command"]
-    assert set(manifest["files"]) == set(snapshot(out)) - {MANIFEST} and "result.json" in manifest["files"]
-    (out / "result.json").write_text("stale")
-    assert cli.main(["evaluate", str(modelA), "--params", "thesis", "--quiet"]) == 0
-    assert json.loads((out / "result.json").read_text())["mode"] == "evaluate"
-    assert not [p for p in (tmp_path / "results").iterdir() if p.name.startswith(".")]
+    assert manifest["kind"] == "study" and set(manifest["files"]) == set(snapshot(out)) - {MANIFEST}
+    assert manifest["files"]["result.json"] == hashlib.sha256((out / "result.json").read_bytes()).hexdigest()
+    first = (out / "result.json").stat().st_ino
+    assert cli.main(["evaluate", str(modelA), "--params", "thesis", "--quiet"]) == 0  # intact: replaced
+    capsys.readouterr()
+    assert (out / "result.json").stat().st_ino != first
+    (out / "result.json").write_text(json.dumps({"mode": "evaluate", "edited": "by hand"}))
+    before = tree(tmp_path)
+    refused(capsys, ["evaluate", modelA, "--params", "thesis", "--quiet"], "runs/modelA_evaluate: result.json "
+            "was changed since dampopt wrote it")
+    assert tree(tmp_path) == before
 
 
 def test_empty_folder_accepted_and_help_names_the_defaults(tmp_path, capsys):
@@ -129,8 +145,9 @@ def test_empty_folder_accepted_and_help_names_the_defaults(tmp_path, capsys):
     assert check_target(tmp_path / "empty") == tmp_path / "empty"
     assert check_target(tmp_path / "new" / "deeper") == tmp_path / "new" / "deeper"
     assert not (tmp_path / "new").exists()  # checking creates nothing
-    for cmd, default in [("evaluate", "results/<study>_evaluate"), ("characterise", "results/<study>_characterise"),
-                         ("sensitivity", "results/<study>_sensitivity"), ("run", "results/<study>)")]:
+    for cmd, default in [("evaluate", "runs/<study>_evaluate"), ("characterise", "runs/<study>_characterise"),
+                         ("sensitivity", "runs/<study>_sensitivity"), ("run", "runs/<study>)"),
+                         ("sweep", "runs/sweeps/<sweep>)")]:
         with pytest.raises(SystemExit) as e:
             cli.main([cmd, "--help"])
         assert e.value.code == 0 and default in " ".join(capsys.readouterr().out.split())
@@ -172,7 +189,7 @@ def test_leftover_stages_removed_only_when_their_owner_is_gone(tmp_path):
         (stage / "result.json").write_text("{}")
     assert not dead.exists()
     assert live.exists() and remote.exists() and ownerless.exists() and other_target.exists()
-    assert json.loads((tmp_path / "res" / MANIFEST).read_text())["files"] == ["result.json"]
+    assert list(json.loads((tmp_path / "res" / MANIFEST).read_text())["files"]) == ["result.json"]
     assert not (tmp_path / "res" / OWNER).exists()
 
 
@@ -243,12 +260,22 @@ def test_write_json_refuses_non_finite(tmp_path):
 
 
 def test_shipped_results_folders_carry_their_manifest(root):
-    """Every shipped results folder names exactly its files, so dampopt may
-    regenerate it and refuses it if anyone adds a file."""
-    folders = {p.parent for pat in ("result.json", "summary.json", "sweep.db", "report.md")
-               for p in (root / "results").rglob(pat)}
-    assert len(folders) > 20
+    """Every shipped results folder carries a manifest of the new format with
+    the checksum of every file it holds (upgraded once by
+    studies/upgrade_manifests.py), so studies/regenerate_results.py may
+    rewrite it, each with the check of its kind; nothing else is a target."""
+    folders = {p.parent for p in (root / "results").rglob("*") if p.is_file()}
+    assert len(folders) > 40
+    kinds = {}
     for folder in folders:
-        assert check_target(folder) == folder and (folder / MANIFEST).is_file()
-    with pytest.raises(TargetError):
-        check_target(root / "results")  # the tree holding them all is not one dampopt replaces
+        manifest = output.read_manifest(folder)
+        assert manifest is not None and manifest["format"] == 2, folder
+        kinds[folder.name] = manifest["kind"]
+        if manifest["kind"] == "sweep":
+            check_folder(folder)
+        else:
+            assert check_target(folder, manifest["kind"]) == folder
+    assert kinds["thesis"] == kinds["embodiments"] == "campaign" and kinds["modelA_robustness"] == "sweep"
+    for folder in (root / "results", root / "results" / "sweeps", root / "results" / "thesis"):
+        with pytest.raises(TargetError):
+            check_target(folder)  # neither the trees holding them nor a campaign is a study's target

@@ -283,7 +283,7 @@ class Sweep:
     def run(self, out: str | Path | None = None, workers: int | None = None, executor: Any = "local",
             retry: bool = True, quiet: bool = True) -> SweepResults:
         """Compute the cases not yet in ``out``'s store (default
-        results/sweeps/<name>), write the report, and read the folder back.
+        runs/sweeps/<name>, ignored by git), write the report, and read the folder back.
 
         Parameters
         ----------
@@ -298,11 +298,10 @@ class Sweep:
             raise TypeError(f"executor {executor!r}: expected 'local', a Dask scheduler address or a "
                             f"distributed.Client")
         from .optimise.multistart import default_workers
-        from .results.output import check_target
         from .campaign.sweep import check_folder, connect_scheduler, run_sweep, write_report
 
-        out = check_target(out if out is not None else Path("results") / "sweeps" / self.name)
-        check_folder(out)
+        out = Path(out) if out is not None else Path("runs") / "sweeps" / self.name
+        check_folder(out)  # a sweep folder of dampopt's (its store intact), or absent or empty
         own = isinstance(executor, str) and executor != "local"
         client = connect_scheduler(executor) if own else (None if executor == "local" else executor)
         try:

@@ -1,9 +1,12 @@
 """``dampopt`` command line: a thin layer over the Python API (``dampopt.Study``).
 
 Bad input ends with one line on stderr naming the file and key, exit status 2,
-and nothing written. Results go to ``results/<study>/`` (``_evaluate``,
-``_characterise``, ``_sensitivity`` appended for those commands) or ``--out
-DIR``; a target dampopt did not write is refused before any work.
+and nothing written. Results go to ``runs/<study>/`` (``_evaluate``,
+``_characterise``, ``_sensitivity`` appended for those commands; a sweep to
+``runs/sweeps/<sweep>/``) or ``--out DIR``: ``runs/`` is ignored by git, so
+trying the quick start leaves the committed ``results/`` (written by
+``studies/regenerate_results.py``) as they are. A target dampopt did not
+write, or changed since, is refused before any work.
 """
 
 from __future__ import annotations
@@ -25,7 +28,9 @@ from .results import output
 
 EXIT_BAD_INPUT = InputError.exit_code
 EXIT_INTERRUPTED = 130
-#: each command's default folder, results/<study><suffix>, so evaluating never replaces a run's results
+#: where results go without --out: not committed, and ignored by git (.gitignore)
+RUNS = Path("runs")
+#: each command's default folder, runs/<study><suffix>, so evaluating never replaces a run's results
 SUFFIX = {"run": "", "evaluate": "_evaluate", "characterise": "_characterise", "sensitivity": "_sensitivity"}
 
 
@@ -51,8 +56,8 @@ def _parser() -> argparse.ArgumentParser:
 
     def common(p: argparse.ArgumentParser, command: str) -> None:
         p.add_argument("config", help="study config (YAML), e.g. configs/modelA.yaml")
-        p.add_argument("--out", metavar="DIR", help=f"results folder (default: results/<study>{SUFFIX[command]}); "
-                       "replaced only if dampopt wrote it or it is empty")
+        p.add_argument("--out", metavar="DIR", help=f"results folder (default: runs/<study>{SUFFIX[command]}); "
+                       "replaced only if empty, or dampopt wrote it and nothing in it changed since")
         p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
     run = sub.add_parser("run", help="optimise a study: multistart IPOPT, dense-grid verification, plots")
@@ -77,8 +82,8 @@ def _parser() -> argparse.ArgumentParser:
     sw = sub.add_parser("sweep", help="run a sweep of cases (resumable, shareable): a base study and axes of "
                         "overrides; cases are keyed by content in DIR/sweep.db")
     sw.add_argument("config", help="sweep file (YAML), e.g. configs/sweeps/modelA_mass_travel.yaml")
-    sw.add_argument("--out", metavar="DIR", help="results folder (default: results/sweeps/<sweep>); "
-                    "resumed only if dampopt wrote it, else it must be empty or absent")
+    sw.add_argument("--out", metavar="DIR", help="results folder (default: runs/sweeps/<sweep>); "
+                    "resumed only if it is a sweep folder dampopt wrote, else it must be empty or absent")
     sw.add_argument("--workers", type=int, default=None, help="processes, one case each (default: all cores; "
                     "more needs --oversubscribe)")
     sw.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
@@ -128,8 +133,8 @@ def _sweep_commands(args) -> int:
         raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
     if executor == "local" and args.scheduler:
         raise ConfigError("--scheduler", "", "a scheduler is for --executor dask, not the local pool")
-    out = output.check_target(args.out if args.out is not None else Path("results") / "sweeps" / sweep["name"])
-    check_folder(out)  # a broken store is refused before anything is written
+    out = Path(args.out) if args.out is not None else RUNS / "sweeps" / sweep["name"]
+    check_folder(out)  # not a sweep folder of dampopt's, or a broken store: refused before anything is written
     if executor == "dask":
         client = connect_scheduler(args.scheduler)  # so is a scheduler that cannot be reached
     try:
@@ -191,8 +196,7 @@ def _main(argv: list[str] | None) -> int:
         if args.starts is not None and args.starts < 1:
             raise ConfigError("--starts", "", "expected an integer >= 1")
     params = api.params(args.params) if args.command != "run" else None
-    out = output.check_target(args.out if args.out is not None
-                              else Path("results") / f"{study.name}{SUFFIX[args.command]}")
+    out = output.check_target(args.out if args.out is not None else RUNS / f"{study.name}{SUFFIX[args.command]}")
     try:
         if args.command == "sensitivity":
             done = api.sensitivity(params)

@@ -101,7 +101,7 @@ from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
 from ..errors import StoreError
 from ..config.yamlfile import read_yaml_file
-from ..results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
+from ..results.output import BOOKKEEPING, alive, check_owned, check_target, read_manifest, replace_files, write_manifest
 from ..results.plots import new_axes
 from .versioning import RESULTS_VERSION
 
@@ -119,9 +119,6 @@ POLL_S = 0.5
 #: how long the client tries to reach a Dask scheduler
 CONNECT_S = 5.0
 HOST = socket.gethostname()
-#: the names a sweep writes into its folder (the manifest lists them)
-FILES = ["sweep.json", "sweep.json.tmp", "sweep.db", "sweep.db-journal", "sweep.db.new",
-         "sweep.db.new-journal"]
 _SETUP_LEFTOVERS = {"sweep.json.tmp", "sweep.db.new", "sweep.db.new-journal"}
 _MOVE_AWAY = "move it away or delete it, then rerun to recompute"
 
@@ -415,10 +412,16 @@ def folder_lock(folder: Path) -> Iterator[None]:
 
 
 def check_folder(out: Path) -> None:
-    """Refuse (StoreError) an existing sweep --out whose store is broken; an
+    """Refuse an existing sweep --out whose store is broken (StoreError), or
+    that is not a sweep folder dampopt wrote and nobody changed but its store
+    (TargetError, ``output.check_target``: the store is identified by its
+    format, not a checksum, so an interrupted sweep resumes in place); an
     absent, empty or new folder (a start killed before its store) passes.
-    Run after ``check_target``, before anything is written."""
+    Before anything is written."""
     out = Path(out)
+    if (out / "sweep.db").is_file():
+        inspect_store(out / "sweep.db", out)
+    check_target(out, "sweep")
     if not out.is_dir():
         return
     names = {p.name for p in out.iterdir()} - set(BOOKKEEPING) - _SETUP_LEFTOVERS
@@ -429,7 +432,6 @@ def check_folder(out: Path) -> None:
         if listing.exists():
             raise StoreError(out, f"sweep.db is missing (sweep.json lists cases whose store is gone); {_MOVE_AWAY}")
         raise StoreError(out, "holds no sweep.db: a dampopt folder, but not a sweep's; choose another --out")
-    inspect_store(db, out)
     if listing.exists():
         read_listing(out)
 
@@ -465,6 +467,7 @@ def check_report_folder(folder: Path) -> None:
     if not (folder / "sweep.db").exists():
         raise StoreError(folder, "sweep.db is missing: not a sweep folder, or its store was moved away")
     inspect_store(folder / "sweep.db", folder)
+    check_owned(folder, "sweep")  # a copied sweep.db beside a user's report.md is not dampopt's to overwrite
     read_listing(folder)
 
 
@@ -489,12 +492,12 @@ def _prepare(out: Path, sweep: dict) -> None:
     """The folder, its manifest, store and listing, under the folder lock.
     The store comes before sweep.json: a killed start leaves a folder that
     resumes, and sweep.json without sweep.db is only ever a broken folder."""
-    check_target(out)
+    check_folder(out)
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):
         check_folder(out)
-        if not set(FILES) <= (manifest_listing(out) or set()):  # an unchanged folder stays byte for byte
-            write_manifest(out, FILES)
+        if read_manifest(out) is None:  # a new folder; an existing one stays byte for byte
+            write_manifest(out, [], kind="sweep")
         if not (out / "sweep.db").exists():
             _create_store(out / "sweep.db")
         _write_listing(out, sweep)
@@ -660,7 +663,7 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
     Returns a summary: total (distinct cases), computed (by this process),
     done, failed, the first error, and whether there was nothing to do."""
     out = Path(out)
-    check_target(out)
+    check_folder(out)
     own_client = client is None and scheduler is not None
     if own_client:
         client = connect_scheduler(scheduler)  # before anything is written
@@ -796,10 +799,12 @@ def write_report(folder: Path, if_changed: bool = False) -> Path:
         report = folder / "report.md"
         if if_changed and report.is_file() and stamp in report.read_text(errors="replace"):
             return report
-        return _render(folder, meta, stored, others, stamp)
+        replace_files(folder, lambda into: _render(folder, into, meta, stored, others, stamp))
+        return report
 
 
-def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stamp: str) -> Path:
+def _render(folder: Path, into: Path, meta: dict, stored: dict[str, dict], others: int, stamp: str) -> None:
+    """Write the report of ``folder`` into ``into`` (``replace_files`` moves it in)."""
 
     rows = []
     for c in meta["cases"]:
@@ -854,7 +859,7 @@ def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stam
         fig.colorbar(im, label=f"{metric.replace('_', ' ')} improvement (%)")
         ax.set_title(f"{meta['name']}: improvement surface", fontsize=10)
         fig.tight_layout()
-        fig.savefig(folder / "surface.png")
+        fig.savefig(into / "surface.png")
         figures.append(("Improvement surface", "surface.png"))
     if ok:
         imp = np.array([r["result"]["improvement_pct"][metric] for r in ok])
@@ -865,13 +870,11 @@ def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stam
             axes_to_plot.append(("mass", "decoupler mass mL at the optimum (kg)",
                                  np.array([r["result"]["parameters"]["mL"] for r in ok])))
         for stem, xlabel, cost in axes_to_plot:
-            _pareto_plot(folder / f"pareto_{stem}.png", cost, imp, xlabel, ylabel,
+            _pareto_plot(into / f"pareto_{stem}.png", cost, imp, xlabel, ylabel,
                          f"{meta['name']}: improvement against {xlabel.split(' (')[0].split(' max')[0]}")
             figures.append((f"Pareto front: improvement against {stem}", f"pareto_{stem}.png"))
     lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures] + [stamp]
-    (folder / "report.md").write_text("\n".join(lines) + "\n")
-    write_manifest(folder, ["report.md"] + [png for _, png in figures])
-    return folder / "report.md"
+    (into / "report.md").write_text("\n".join(lines) + "\n")
 
 
 def _verified(res: dict) -> str:

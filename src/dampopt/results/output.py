@@ -1,20 +1,28 @@
 """Results folders: written atomically, and never over anything dampopt did
-not write.
+not write, judged by content.
 
 A run writes into a hidden staging folder beside the target and renames it
 into place only when everything is written, so an interrupted or failed run
 never leaves a half-written results folder. Every folder dampopt writes
-carries ``.dampopt-manifest.json`` naming the files it wrote; dampopt replaces
-(or, for a sweep, writes into) only an absent or empty folder, or one whose
-every file its manifest names. Anything else is refused before any work.
+carries ``.dampopt-manifest.json``: its kind (``study``: what run, evaluate,
+characterise and sensitivity write; ``sweep``; ``campaign``) and the sha256 of
+every finished file it wrote. dampopt replaces (or, for a sweep, writes into)
+only an absent or empty folder, or one of the kind at hand whose every file
+still has its recorded checksum, with nothing added (an empty folder
+included) and nothing removed. A sweep's store and listing change while it
+runs: they are identified by the store's own identity (``campaign.sweep``
+checks it), not by a checksum. Anything else is refused before any work.
 """
 
 from __future__ import annotations
 
 import csv
+import errno
 import glob
+import hashlib
 import json
 import os
+import re
 import shlex
 import shutil
 import socket
@@ -28,85 +36,184 @@ from typing import Any, Callable, Iterable, Iterator
 from ..errors import OutputFolderError
 
 MANIFEST = ".dampopt-manifest.json"
+#: the manifest's format: 2 records checksums (1, a bare list of names, is upgraded by studies/upgrade_manifests.py)
+MANIFEST_FORMAT = 2
+KINDS = ("study", "sweep", "campaign")
 #: inside a staging folder: who owns it, so a later run can tell a killed run's leftover from a live one
 OWNER = ".dampopt-stage.json"
 #: dampopt's own bookkeeping, never listed: a kill may leave any of them in a folder
 BOOKKEEPING = (MANIFEST, f"{MANIFEST}.tmp", OWNER)
+#: a sweep's store, its SQLite companions and its listing: rewritten while the sweep runs, so not checksummed
+SWEEP_STORE = frozenset({"sweep.db", "sweep.db-wal", "sweep.db-shm", "sweep.db-journal", "sweep.json",
+                         "sweep.json.tmp", "sweep.db.new", "sweep.db.new-journal"})
+#: a staging folder's name: ``.NAME.<mkdtemp's 8 characters>.partial``, or ``.old`` for the folder it replaces
+STAGE = re.compile(r"\.(.+)\.[A-Za-z0-9_]{8}\.(partial|old)")
+#: how much longer a staging folder's name is than its target's
+STAGE_EXTRA = len("..12345678.partial")
+#: the staging folder of ``replace_files`` inside a folder
+FILES_STAGE = "dampopt-files"
+#: write faults that mean the disk (or a quota, or ``ulimit -f``) is full: one line, not a traceback
+FULL = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
 #: what the manifest records as the writer; the CLI sets the command it was given
 COMMAND = shlex.join(sys.argv)
+_MOVE = "choose another --out or move it away"
 
 
 class TargetError(OutputFolderError):
     """A results folder dampopt may not write: the one line shown to the user."""
 
 
-def write_manifest(folder: Path, names: Iterable[str] | None = None, command: str | None = None) -> None:
-    """Write ``folder``'s manifest: with ``names``, those (relative paths) added
-    to the ones already listed; without, every file now in the folder (for a
-    staging folder, whose files dampopt just wrote). Sub-folders with their
-    own manifest answer for themselves and are not listed."""
-    folder = Path(folder)
-    files = set(_walk(folder, folder)) if names is None else (manifest_listing(folder) or set()) | set(names)
+def sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _version() -> str:
     try:
-        version = metadata.version("dampopt")
+        return metadata.version("dampopt")
     except metadata.PackageNotFoundError:
-        version = "not installed"
-    data = {"written_by": {"program": "dampopt", "version": version, "command": command or COMMAND},
-            "files": sorted(files)}
+        return "not installed"
+
+
+def write_manifest(folder: Path, names: Iterable[str] | None = None, command: str | None = None,
+                   kind: str | None = None, studies: Iterable[str] | None = None) -> None:
+    """Write ``folder``'s manifest: with ``names``, those files' (relative
+    paths) checksums added to the ones already recorded; without, every file
+    now under the folder (for a staging folder, whose files dampopt just
+    wrote). ``kind`` defaults to the recorded one, else ``study``; a
+    campaign's manifest also names its ``studies`` (sub-folders)."""
+    folder = Path(folder)
+    old = read_manifest(folder) if names is not None else None
+    files = dict(old["files"]) if old else {}
+    for name in (_files(folder) if names is None else names):
+        files[name] = sha256(folder / name)
+    data = {"format": MANIFEST_FORMAT, "kind": kind or (old or {}).get("kind", "study"),
+            "written_by": {"program": "dampopt", "version": _version(), "command": command or COMMAND},
+            "files": dict(sorted(files.items()))}
+    if data["kind"] == "campaign":
+        data["studies"] = sorted(set(studies if studies is not None else (old or {}).get("studies", ())))
+    _write_manifest_data(folder, data)
+
+
+def _write_manifest_data(folder: Path, data: dict) -> None:
     tmp = folder / f"{MANIFEST}.tmp"
     tmp.write_text(json.dumps(data, indent=1) + "\n")
     tmp.replace(folder / MANIFEST)  # a reader never sees a half-written manifest
 
 
-def _walk(folder: Path, sub: Path) -> Iterator[str]:
-    for p in sub.iterdir():
+def _files(folder: Path, sub: Path | None = None) -> Iterator[str]:
+    """Every file under ``folder`` but its bookkeeping (relative paths)."""
+    for p in sorted((sub or folder).iterdir()):
         if p.is_dir() and not p.is_symlink():
-            if manifest_listing(p) is None and not (p / OWNER).is_file():
-                yield from _walk(folder, p)
-        elif p.is_file() and not p.is_symlink() and not (sub == folder and p.name in BOOKKEEPING):
+            yield from _files(folder, p)
+        elif not (sub is None and p.name in BOOKKEEPING):
             yield p.relative_to(folder).as_posix()
 
 
-def manifest_listing(folder: Path) -> set[str] | None:
-    """The files ``folder``'s manifest names, or None without a dampopt manifest."""
+def _old_format(folder: Path) -> str:
+    return (f"{MANIFEST} is of the old format (file names, no checksums): if the folder is unchanged since "
+            f"dampopt wrote it, upgrade it with `python studies/upgrade_manifests.py {folder}`; else {_MOVE}")
+
+
+def read_manifest(folder: Path) -> dict | None:
+    """``folder``'s manifest (format 2), or None without one of dampopt's;
+    TargetError for an old-format manifest (names without checksums)."""
     try:
-        data = json.loads((folder / MANIFEST).read_text())
-        files = data["files"]
-        if data["written_by"]["program"] == "dampopt" and isinstance(files, list) \
-                and all(isinstance(f, str) for f in files):
-            return set(files)
+        data = json.loads((Path(folder) / MANIFEST).read_text())
+        if data["written_by"]["program"] != "dampopt":
+            return None
     except (OSError, ValueError, TypeError, KeyError):
-        pass
-    return None
+        return None
+    if isinstance(data.get("files"), list):
+        raise TargetError(folder, _old_format(folder))
+    files, studies = data.get("files"), data.get("studies", [])
+    ok = (data.get("format") == MANIFEST_FORMAT and data.get("kind") in KINDS and isinstance(files, dict)
+          and all(isinstance(k, str) and isinstance(v, str) for k, v in files.items())
+          and isinstance(data.get("replacing", {}), dict) and isinstance(studies, list)
+          and all(isinstance(s, str) for s in studies))
+    return data if ok else None
 
 
-def _foreign(folder: Path, listed: set[str], sub: Path | None = None) -> Path | None:
-    """The first file under ``folder`` that dampopt did not write, or None."""
-    sub = sub or folder
-    for p in sorted(sub.iterdir()):
-        if p.is_dir() and not p.is_symlink():
-            own = manifest_listing(p)
-            if own is not None:
-                bad = _foreign(p, own)
-            elif (p / OWNER).is_file():  # a staging folder beside a sub-folder target
+_WHAT = {"study": "a results folder of run, evaluate, characterise or sensitivity",
+         "sweep": "a sweep folder", "campaign": "a campaign folder (studies/*.py)"}
+
+
+def check_owned(folder: Path, kind: str, studies: Iterable[str] = ()) -> None:
+    """Refuse (TargetError, one line naming the file) a non-empty ``folder``
+    that is not a ``kind`` folder dampopt wrote and left unchanged. A sweep
+    store anywhere inside makes it no study target; a campaign's sub-folders
+    must be its ``studies`` (or those its manifest names), each checked the
+    same way. Reads only."""
+    folder = Path(folder)
+    try:
+        if not any(folder.iterdir()):
+            return
+        if kind != "sweep":
+            store = next((p for p in folder.rglob("sweep.db") if p.is_file()), None)
+            if store is not None:
+                raise TargetError(folder, f"holds a sweep store ({store.relative_to(folder)}); run, evaluate, "
+                                          f"characterise, sensitivity and campaigns never write over one: {_MOVE}")
+        data = read_manifest(folder)
+        if data is None:
+            raise TargetError(folder, f"is a folder dampopt did not write (no {MANIFEST}); dampopt replaces only "
+                                      f"its own folders and empty ones: {_MOVE}")
+        if data["kind"] != kind:
+            raise TargetError(folder, f"is {_WHAT[data['kind']]}, not {_WHAT[kind]}; dampopt never writes one "
+                                      f"kind over another: {_MOVE}")
+        bad = _changed(folder, data, set(data.get("studies", ())) | set(studies))
+    except OSError as err:
+        raise TargetError(folder, f"cannot be read ({err.strerror or err})") from None
+    if bad is not None:
+        raise TargetError(folder, bad)
+
+
+def _changed(folder: Path, data: dict, studies: set[str]) -> str | None:
+    """What in ``folder`` differs from its manifest, in words, or None."""
+    files, replacing, kind = data["files"], data.get("replacing", {}), data["kind"]
+    seen: set[str] = set()
+    stack = [folder]
+    while stack:
+        sub = stack.pop()
+        for p in sorted(sub.iterdir()):
+            rel = p.relative_to(folder).as_posix()
+            top = sub == folder
+            if top and p.name in BOOKKEEPING or top and kind == "sweep" and p.name in SWEEP_STORE:
                 continue
+            stage = STAGE.fullmatch(p.name)
+            if p.is_dir() and not p.is_symlink() and stage and (
+                    stage[2] == "partial" or top and kind == "campaign" and stage[1] in studies):
+                continue  # dampopt's staging (or a study moved aside): the next write there settles it
+            if top and kind == "campaign" and p.name in studies and p.is_dir() and not p.is_symlink():
+                check_owned(p, "study")
+                continue
+            if p.is_dir() and not p.is_symlink():
+                if not any(f.startswith(rel + "/") for f in files):
+                    return f"holds the folder {rel}/, which dampopt did not write: {_MOVE}"
+                stack.append(p)
+            elif rel not in files or p.is_symlink() or not p.is_file():
+                return f"holds {rel}, which dampopt did not write: {_MOVE}"
+            elif sha256(p) not in (files[rel], replacing.get(rel)):
+                return f"{rel} was changed since dampopt wrote it (its checksum is not the manifest's): {_MOVE}"
             else:
-                bad = _foreign(folder, listed, p)
-            if bad is not None:
-                return bad
-        elif p.relative_to(folder).as_posix() not in listed and not (sub == folder and p.name in BOOKKEEPING):
-            return p
-    return None
+                seen.add(rel)
+    missing = sorted(set(files) - seen)
+    return f"{missing[0]}, which dampopt wrote there, is missing: {_MOVE}" if missing else None
 
 
-def check_target(path: str | Path) -> Path:
-    """``path`` as a results folder dampopt may replace, or TargetError saying
-    why not. Called before any work, and again by ``staged_folder``."""
+def check_target(path: str | Path, kind: str = "study", studies: Iterable[str] = ()) -> Path:
+    """``path`` as a results folder of ``kind`` dampopt may replace (or, for a
+    sweep, write into), or TargetError saying why not. Called before any
+    work, and again by ``staged_folder``."""
     if not str(path).strip():
         raise TargetError(repr(str(path)), "an empty path is not a results folder")
     p = Path(path)
     if p.name in ("", ".", ".."):
-        raise TargetError(p, "not a folder dampopt can write (name one, e.g. results/NAME, not '.', '..' or '/')")
+        raise TargetError(p, "not a folder dampopt can write (name one, e.g. runs/NAME, not '.', '..' or '/')")
+    where = _existing_parent(p)
+    _check_names(p, where)
     here = Path.cwd().resolve()
     if p.resolve() == here or p.resolve() in here.parents:
         raise TargetError(p, "holds the current folder; dampopt will not replace it")
@@ -115,21 +222,7 @@ def check_target(path: str | Path) -> Path:
     if p.exists() and not p.is_dir():
         raise TargetError(p, "exists and is not a folder; dampopt never replaces a file")
     if p.is_dir():
-        try:
-            empty = not any(p.iterdir())
-            listed = None if empty else manifest_listing(p)
-            bad = None if empty or listed is None else _foreign(p, listed)
-        except OSError as err:
-            raise TargetError(p, f"cannot be read ({err.strerror})") from None
-        if not empty and listed is None:
-            raise TargetError(p, f"is a folder dampopt did not write (no {MANIFEST}); dampopt replaces only "
-                                 "its own folders and empty ones: choose another --out or move it away")
-        if bad is not None:
-            raise TargetError(p, f"holds {bad.relative_to(p)}, which dampopt did not write; dampopt replaces "
-                                 "only its own folders and empty ones: choose another --out or move it away")
-    where = p.absolute().parent
-    while not where.exists():
-        where = where.parent
+        check_owned(p, kind, studies)
     try:  # the staging folder goes beside the target: prove a folder can be made there
         os.rmdir(tempfile.mkdtemp(prefix=".dampopt-probe.", dir=where))
     except OSError as err:
@@ -137,15 +230,75 @@ def check_target(path: str | Path) -> Path:
     return p
 
 
-def campaign_folder(path: str | Path, files: Iterable[str]) -> Path:
+def _existing_parent(p: Path) -> Path:
+    where = p.absolute().parent
+    while True:
+        try:
+            if where.exists():
+                return where
+        except OSError:  # a name too long for the filesystem: _check_names says so
+            pass
+        where = where.parent
+
+
+def _check_names(p: Path, where: Path) -> None:
+    """Refuse, before any work, folder names the filesystem cannot hold
+    (ENAMETOOLONG), the target's counted with its staging folder's longer name."""
+    try:
+        name_max = os.pathconf(where, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    parts = p.absolute().relative_to(where).parts
+    for i, part in enumerate(parts):
+        limit = name_max - (STAGE_EXTRA if i == len(parts) - 1 else 0)
+        if len(os.fsencode(part)) > limit:
+            raise TargetError(p, f"the folder name {part[:24]}… is {len(os.fsencode(part))} bytes long; this "
+                                 f"filesystem allows {limit} for it (dampopt stages a results folder under a "
+                                 "longer name)")
+
+
+def campaign_folder(path: str | Path, studies: Iterable[str]) -> Path:
     """A campaign's folder (``studies/``), ready before its first study runs:
-    refused (``TargetError``) if dampopt did not write it, created, and its
-    manifest written first listing ``files``, so that a killed campaign leaves
-    a folder it may be rerun into. Each study's folder inside has its own."""
-    out = check_target(path)
+    refused (``TargetError``) unless absent, empty or a campaign folder
+    dampopt wrote and nobody changed, whose every sub-folder is one of its
+    studies (``studies``, or those its manifest names) and replaceable;
+    created, its manifest written first naming ``studies``, so that a killed
+    campaign leaves a folder it may be rerun into. Each study's folder is
+    then replaced one at a time by ``staged_folder``, which checks it again."""
+    studies = list(studies)
+    out = check_target(path, "campaign", studies)
     out.mkdir(parents=True, exist_ok=True)
-    write_manifest(out, list(files))
+    old = read_manifest(out)
+    write_manifest(out, [], kind="campaign", studies=set(studies) | set(old["studies"] if old else ()))
     return out
+
+
+@contextmanager
+def write_faults(folder: Path) -> Iterator[None]:
+    """A full disk, quota or file-size limit (``ulimit -f``: EFBIG, Python
+    ignores SIGXFSZ) while writing ``folder``: one line (TargetError)."""
+    try:
+        yield
+    except OSError as err:
+        if err.errno not in FULL:
+            raise
+        raise TargetError(folder, f"could not be written ({os.strerror(err.errno)}); the previous folder is "
+                                  "kept as it was, nothing half-written") from None
+
+
+def _umask() -> int:
+    mask = os.umask(0o22)
+    os.umask(mask)
+    return mask
+
+
+def _new_stage(parent: Path, name: str) -> Path:
+    """A staging folder ``.NAME.<random>.partial`` in ``parent``, with the
+    umask's permissions (mkdtemp's are 0700) and its owner recorded."""
+    stage = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".partial", dir=parent))
+    os.chmod(stage, 0o777 & ~_umask())
+    (stage / OWNER).write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname()}) + "\n")
+    return stage
 
 
 def save_folder(folder: str | Path, write: Callable[[Path], None]) -> Path:
@@ -160,26 +313,59 @@ def save_folder(folder: str | Path, write: Callable[[Path], None]) -> Path:
 @contextmanager
 def staged_folder(final: Path) -> Iterator[Path]:
     """Yield a staging folder; when the body finishes, it replaces ``final``
-    (checked with ``check_target``), manifest written last."""
+    (checked with ``check_target``), manifest written last. A full disk or
+    file-size limit on the way is one TargetError, the previous folder kept."""
     final = Path(final)
     check_target(final)
     final.parent.mkdir(parents=True, exist_ok=True)
     remove_leftovers(final)
-    stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".partial", dir=final.parent))
-    (stage / OWNER).write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname()}) + "\n")
-    try:
-        yield stage
-        write_manifest(stage)
-        check_target(final)  # the target may have changed during a long run
-        old = _old(stage)
-        if final.exists():
-            final.rename(old)
-        stage.rename(final)
-    except BaseException:
-        _settle(stage, final)
-        raise
+    stage = None
+    with write_faults(final):
+        try:
+            stage = _new_stage(final.parent, final.name)
+            yield stage
+            write_manifest(stage)
+            check_target(final)  # the target may have changed during a long run
+            old = _old(stage)
+            if final.exists():
+                final.rename(old)
+            stage.rename(final)
+        except BaseException:
+            if stage is not None:
+                _settle(stage, final)
+            raise
     (final / OWNER).unlink()
     _settle(stage, final)
+
+
+def replace_files(folder: Path, write: Callable[[Path], None]) -> None:
+    """Write files into the dampopt folder ``folder`` (checked by the caller)
+    with no moment where one is half-written or unrecorded: ``write`` fills a
+    staging folder inside, then each file replaces its namesake while the
+    manifest accepts both its old and its new checksum."""
+    folder = Path(folder)
+    remove_leftovers(folder / FILES_STAGE)
+    data = read_manifest(folder)
+    if data is None:
+        raise TargetError(folder, f"has no {MANIFEST}; dampopt writes files only into its own folders")
+    for name, digest in data.pop("replacing", {}).items():  # a killed replacement: keep what is on disk
+        if (folder / name).is_file() and sha256(folder / name) == digest:
+            data["files"][name] = digest
+    with write_faults(folder):
+        stage = _new_stage(folder, FILES_STAGE)
+        try:
+            write(stage)
+            new = {p.name: sha256(p) for p in sorted(stage.iterdir()) if p.name != OWNER and p.is_file()}
+            data["replacing"] = {n: data["files"][n] for n in new if n in data["files"]}
+            data["files"] = dict(sorted({**data["files"], **new}.items()))
+            data["written_by"]["command"] = COMMAND
+            _write_manifest_data(folder, data)
+            for name in new:
+                os.replace(stage / name, folder / name)
+            del data["replacing"]
+            _write_manifest_data(folder, data)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
 
 
 def _old(stage: Path) -> Path:
@@ -200,8 +386,13 @@ def _settle(stage: Path, final: Path) -> None:
 
 
 def _removable(folder: Path) -> bool:
-    listed = manifest_listing(folder)
-    return not any(folder.iterdir()) or (listed is not None and _foreign(folder, listed) is None)
+    """An old folder moved aside may go only if it is empty or dampopt's, unchanged."""
+    try:
+        data = read_manifest(folder)
+        return not any(folder.iterdir()) or (data is not None and _changed(folder, data, set(data.get("studies", ())))
+                                             is None)
+    except (OSError, TargetError):
+        return False
 
 
 def remove_leftovers(final: Path) -> None:
@@ -269,3 +460,37 @@ class CsvAppender:
 
     def close(self) -> None:
         self._file.close()
+
+
+def upgrade_manifest(folder: Path) -> str:
+    """Rewrite ``folder``'s old-format manifest (names, no checksums) in place
+    with the checksums of the files it names, once, for folders dampopt wrote
+    and nobody changed since (the committed results/, unchanged in git).
+    Refused (TargetError) if the folder holds a file the manifest does not
+    name or misses one it names (a sweep's store files aside). Sub-folders
+    with their own manifest (a campaign's studies) are upgraded on their own,
+    first. Returns the folder's kind."""
+    folder = Path(folder)
+    try:
+        data = json.loads((folder / MANIFEST).read_text())
+        listed = set(data["files"]) if isinstance(data["files"], list) else None
+    except (OSError, ValueError, TypeError, KeyError):
+        listed = None
+    if listed is None or data.get("written_by", {}).get("program") != "dampopt":
+        raise TargetError(folder, f"has no old-format {MANIFEST} to upgrade")
+    subs = sorted(p for p in folder.iterdir() if p.is_dir() and (p / MANIFEST).is_file())
+    kind = "sweep" if (folder / "sweep.db").is_file() else "campaign" if subs else "study"
+    present = {f for f in _files(folder) if f.split("/")[0] not in {s.name for s in subs}}
+    checked = present - (SWEEP_STORE if kind == "sweep" else set())
+    extra = sorted(checked - listed)
+    if extra:
+        raise TargetError(folder, f"holds {extra[0]}, which its manifest does not name; not upgraded: move it away")
+    missing = sorted(listed - present - (SWEEP_STORE if kind == "sweep" else set()))
+    if missing:
+        raise TargetError(folder, f"{missing[0]}, which its manifest names, is missing; not upgraded")
+    data.update(format=MANIFEST_FORMAT, kind=kind, files={f: sha256(folder / f) for f in sorted(checked)})
+    if kind == "campaign":
+        data["studies"] = [s.name for s in subs]
+    _write_manifest_data(folder, {k: data[k] for k in ("format", "kind", "written_by", "files", "studies")
+                                  if k in data})
+    return kind
