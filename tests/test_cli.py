@@ -65,13 +65,13 @@ def test_bad_config_one_line_exit_2_nothing_written(tmp_path, case):
         assert (str(cfg) in lines[0] or "nowhere.yaml" in lines[0]) and message in lines[0]
         if key:
             assert f": {key}:" in lines[0]
-        assert not (tmp_path / "results").exists()
+        assert not (tmp_path / "runs").exists()
 
 
 def test_missing_file(tmp_path):
     r = dampopt("run", tmp_path / "nope.yaml", cwd=tmp_path)
     assert r.returncode == 2 and "nope.yaml: no such file" in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "results").exists()
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "runs").exists()
 
 
 def test_bad_params_file(tmp_path):
@@ -95,7 +95,7 @@ def test_run_and_evaluate_write_the_result_contract(tmp_path):
     cfg = write(tmp_path, GOOD)
     r = dampopt("run", cfg, "--quiet", "--workers", "1", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    out = tmp_path / "results" / "study"
+    out = tmp_path / "runs" / "study"
     res = json.loads((out / "result.json").read_text())
     assert CONTRACT <= set(res)
     assert {"metric", "band_hz", "value", "baseline_value"} <= set(res["objective"])
@@ -130,5 +130,5 @@ def test_failed_run_leaves_no_folder(tmp_path, monkeypatch):
     cfg = write(tmp_path, GOOD)
     monkeypatch.chdir(tmp_path)
     assert cli.main(["run", str(cfg), "--quiet", "--workers", "1"]) == 130
-    assert not (tmp_path / "results" / "study").exists()
-    assert not list((tmp_path / "results").glob(".*"))
+    assert not (tmp_path / "runs" / "study").exists()
+    assert not list((tmp_path / "runs").glob(".*"))

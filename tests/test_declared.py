@@ -75,7 +75,7 @@ def test_bad_model_file(tmp_path, case):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in r.stderr
     assert "m.yaml" in lines[0] and f": {key}:" in lines[0] and message in lines[0], lines[0]
-    assert not (tmp_path / "results").exists()
+    assert not (tmp_path / "runs").exists()
 
 
 def test_dashpot_tuned_away_from_b12_is_flagged_not_fair(tmp_path):
@@ -89,7 +89,7 @@ def test_dashpot_tuned_away_from_b12_is_flagged_not_fair(tmp_path):
     r = subprocess.run([sys.executable, "-m", "dampopt", "run", "s.yaml", "--quiet"], cwd=tmp_path,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    res = json.loads((tmp_path / "results" / "s" / "result.json").read_text())
+    res = json.loads((tmp_path / "runs" / "s" / "result.json").read_text())
     c = res["parameters"]["c"]
     assert res["quasi_static_damping_Ns_per_m"] == pytest.approx(c, rel=1e-9)  # the dashpot is the absorber
     assert abs(c - 500.0) > 1.0

@@ -268,11 +268,11 @@ def test_cli_linear_solver_overrides_the_config_into_the_results(tmp_path, monke
     monkeypatch.chdir(tmp_path)
     (tmp_path / "s.yaml").write_text(SMALL + "linear_solver: mumps\n")
     assert run_cli(["run", "s.yaml", "--quiet", "--workers", "1", "--linear-solver", "arrow"]) == 0
-    result = json.loads((tmp_path / "results" / "s" / "result.json").read_text())
+    result = json.loads((tmp_path / "runs" / "s" / "result.json").read_text())
     assert result["versions"]["ipopt_linear_solver"] == "arrow"
     assert "IPOPT linear solver arrow" in capsys.readouterr().out
     assert run_cli(["evaluate", "s.yaml", "--params", "thesis"]) == 0  # the config's, recorded
-    assert json.loads((tmp_path / "results" / "s_evaluate" / "result.json").read_text())[
+    assert json.loads((tmp_path / "runs" / "s_evaluate" / "result.json").read_text())[
         "versions"]["ipopt_linear_solver"] == "mumps"
 
 
@@ -291,7 +291,7 @@ def test_arrow_where_not_built_is_refused_before_any_work(tmp_path, monkeypatch,
     assert run_cli(["evaluate", "s.yaml", "--params", "thesis", "--linear-solver", "arrow"]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and "unrecognized arguments: --linear-solver" in err[0]
-    assert not (tmp_path / "results").exists()
+    assert not (tmp_path / "runs").exists()
 
 
 def test_unknown_linear_solver_in_the_config(tmp_path, capsys, no_work):

@@ -251,10 +251,11 @@ def _check_names(p: Path, where: Path) -> None:
     parts = p.absolute().relative_to(where).parts
     for i, part in enumerate(parts):
         limit = name_max - (STAGE_EXTRA if i == len(parts) - 1 else 0)
-        if len(os.fsencode(part)) > limit:
-            raise TargetError(p, f"the folder name {part[:24]}… is {len(os.fsencode(part))} bytes long; this "
-                                 f"filesystem allows {limit} for it (dampopt stages a results folder under a "
-                                 "longer name)")
+        if len(os.fsencode(part)) > limit:  # the path shortened, or the line would be all name
+            shown = str(p) if len(str(p)) <= 60 else f"{str(p)[:59]}…"
+            raise TargetError(shown, f"the folder name {part[:16]}… is {len(os.fsencode(part))} bytes long; this "
+                                     f"filesystem allows {limit} for it (dampopt stages a results folder under a "
+                                     "longer name)")
 
 
 def campaign_folder(path: str | Path, studies: Iterable[str]) -> Path:
