@@ -92,7 +92,7 @@ STATES = {
     "a campaign folder": (lambda m, o: copy(m, "campaign", o), "is a campaign folder"),
     "a tree of dampopt folders": (lambda m, o: (o.mkdir(), copy(m, "study", o / "x"), copy(m, "study", o / "y")),
                                   "is a folder dampopt did not write"),
-    "copied sweep.db + user report.md": (_user_folder_with_copied_store, "holds a sweep store (sweep.db)"),
+    "copied sweep.db + user report.md": (_user_folder_with_copied_store, "is a folder dampopt did not write"),
     "old-format manifest": (lambda m, o: old_format(copy(m, "study", o)),
                             "is of the old format (file names, no checksums): if the folder is unchanged"),
     "a file symlinked in": (lambda m, o: (copy(m, "study", o) / "link.json").symlink_to(o / "result.json"),

@@ -101,7 +101,8 @@ from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
 from ..errors import StoreError
 from ..config.yamlfile import read_yaml_file
-from ..results.output import BOOKKEEPING, alive, check_owned, check_target, read_manifest, replace_files, write_manifest
+from ..results.output import (BOOKKEEPING, alive, check_owned, check_target, read_manifest, replace_files,
+                              write_faults, write_manifest)
 from ..results.plots import new_axes
 from .versioning import RESULTS_VERSION
 
@@ -494,7 +495,7 @@ def _prepare(out: Path, sweep: dict) -> None:
     resumes, and sweep.json without sweep.db is only ever a broken folder."""
     check_folder(out)
     out.mkdir(parents=True, exist_ok=True)
-    with folder_lock(out):
+    with folder_lock(out), write_faults(out):
         check_folder(out)
         if read_manifest(out) is None:  # a new folder; an existing one stays byte for byte
             write_manifest(out, [], kind="sweep")

@@ -151,15 +151,14 @@ def check_owned(folder: Path, kind: str, studies: Iterable[str] = ()) -> None:
     try:
         if not any(folder.iterdir()):
             return
-        if kind != "sweep":
-            store = next((p for p in folder.rglob("sweep.db") if p.is_file()), None)
-            if store is not None:
-                raise TargetError(folder, f"holds a sweep store ({store.relative_to(folder)}); run, evaluate, "
-                                          f"characterise, sensitivity and campaigns never write over one: {_MOVE}")
         data = read_manifest(folder)
         if data is None:
             raise TargetError(folder, f"is a folder dampopt did not write (no {MANIFEST}); dampopt replaces only "
                                       f"its own folders and empty ones: {_MOVE}")
+        store = None if kind == "sweep" else next(_sweep_stores(folder), None)
+        if store is not None:
+            raise TargetError(folder, f"holds a sweep store ({store}); run, evaluate, characterise, sensitivity "
+                                      f"and campaigns never write over one: {_MOVE}")
         if data["kind"] != kind:
             raise TargetError(folder, f"is {_WHAT[data['kind']]}, not {_WHAT[kind]}; dampopt never writes one "
                                       f"kind over another: {_MOVE}")
@@ -168,6 +167,13 @@ def check_owned(folder: Path, kind: str, studies: Iterable[str] = ()) -> None:
         raise TargetError(folder, f"cannot be read ({err.strerror or err})") from None
     if bad is not None:
         raise TargetError(folder, bad)
+
+
+def _sweep_stores(folder: Path) -> Iterator[str]:
+    """The sweep stores under ``folder`` (relative paths), symbolic links not followed."""
+    for where, _, names in os.walk(folder):
+        if "sweep.db" in names:
+            yield (Path(where) / "sweep.db").relative_to(folder).as_posix()
 
 
 def _changed(folder: Path, data: dict, studies: set[str]) -> str | None:
