@@ -365,7 +365,6 @@ def replace_files(folder: Path, write: Callable[[Path], None]) -> None:
             new = {p.name: sha256(p) for p in sorted(stage.iterdir()) if p.name != OWNER and p.is_file()}
             data["replacing"] = {n: data["files"][n] for n in new if n in data["files"]}
             data["files"] = dict(sorted({**data["files"], **new}.items()))
-            data["written_by"]["command"] = COMMAND
             _write_manifest_data(folder, data)
             for name in new:
                 os.replace(stage / name, folder / name)
