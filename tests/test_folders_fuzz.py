@@ -95,6 +95,10 @@ STATES = {
     "copied sweep.db + user report.md": (_user_folder_with_copied_store, "is a folder dampopt did not write"),
     "old-format manifest": (lambda m, o: old_format(copy(m, "study", o)),
                             "is of the old format (file names, no checksums): if the folder is unchanged"),
+    "a folder named like dampopt's staging": (
+        lambda m, o: ((copy(m, "study", o) / ".dampopt-files.abcdefgh.partial").mkdir(),
+                      (o / ".dampopt-files.abcdefgh.partial" / "mine.txt").write_text("mine")),
+        "holds the folder .dampopt-files.abcdefgh.partial/"),
     "a file symlinked in": (lambda m, o: (copy(m, "study", o) / "link.json").symlink_to(o / "result.json"),
                             "holds link.json, which dampopt did not write"),
 }
@@ -240,6 +244,27 @@ def test_an_interrupted_sweep_resumes_in_place(made, tmp_path, capsys):
     assert (out / "report.md").read_bytes() != report and check_target(out, "sweep") == out
     assert cli.main(["report", str(out)]) == 0
     assert sweep_mod.read_listing(out)["cases"] and not list(out.glob(".*partial"))
+
+
+def test_a_report_killed_while_replacing_files_loses_nothing(made, tmp_path, capsys):
+    """Killed inside replace_files: after the manifest accepted the new
+    checksums and before the files moved in (the old report.md on disk, a
+    dead process's stage beside it), the folder is still the sweep's: the
+    stage is removed and the report rendered again."""
+    out = copy(made, "sweep", tmp_path / "out")
+    data = output.read_manifest(out)
+    data["replacing"] = {"report.md": data["files"]["report.md"]}
+    data["files"]["report.md"] = "0" * 64
+    (out / MANIFEST).write_text(json.dumps(data))
+    stage = out / ".dampopt-files.abcdefgh.partial"
+    stage.mkdir()
+    (stage / "report.md").write_text("half")
+    (stage / output.OWNER).write_text(json.dumps({"pid": 999999999, "host": sweep_mod.HOST}))
+    assert check_target(out, "sweep") == out
+    assert cli.main(["report", str(out)]) == 0
+    data = output.read_manifest(out)
+    assert "replacing" not in data and not stage.exists() and check_target(out, "sweep") == out
+    assert data["files"]["report.md"] == output.sha256(out / "report.md")
 
 
 def test_campaign_refreshes_only_its_own_studies(made, tmp_path):

@@ -188,10 +188,8 @@ def _changed(folder: Path, data: dict, studies: set[str]) -> str | None:
             top = sub == folder
             if top and p.name in BOOKKEEPING or top and kind == "sweep" and p.name in SWEEP_STORE:
                 continue
-            stage = STAGE.fullmatch(p.name)
-            if p.is_dir() and not p.is_symlink() and stage and (
-                    stage[2] == "partial" or top and kind == "campaign" and stage[1] in studies):
-                continue  # dampopt's staging (or a study moved aside): the next write there settles it
+            if _staging(p, studies if top and kind == "campaign" else set()):
+                continue  # the next write there settles it
             if top and kind == "campaign" and p.name in studies and p.is_dir() and not p.is_symlink():
                 check_owned(p, "study")
                 continue
@@ -207,6 +205,17 @@ def _changed(folder: Path, data: dict, studies: set[str]) -> str | None:
                 seen.add(rel)
     missing = sorted(set(files) - seen)
     return f"{missing[0]}, which dampopt wrote there, is missing: {_MOVE}" if missing else None
+
+
+def _staging(p: Path, studies: set[str]) -> bool:
+    """``p`` is dampopt's staging inside a folder: ``replace_files``' (its
+    owner recorded), or in a campaign a study's stage or the study it moved aside."""
+    stage = STAGE.fullmatch(p.name)
+    if stage is None or not p.is_dir() or p.is_symlink():
+        return False
+    if stage[2] == "partial":
+        return (stage[1] == FILES_STAGE or stage[1] in studies) and (p / OWNER).is_file()
+    return stage[1] in studies
 
 
 def check_target(path: str | Path, kind: str = "study", studies: Iterable[str] = ()) -> Path:
