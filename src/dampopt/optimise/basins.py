@@ -47,6 +47,10 @@ UNSEEN_LIMIT = 0.05
 EXCHANGE_WITHIN = 0.01
 
 
+def _by_objective(r: StartRecord) -> tuple[float, int]:
+    return r.objective, r.index
+
+
 @dataclass
 class Basin:
     """A distinct local optimum: its objective, active set and starts."""
@@ -64,7 +68,9 @@ class Basin:
 
     @property
     def representative(self) -> StartRecord:
-        return min(self.records, key=lambda r: r.objective)
+        """The start with the lowest objective, the lowest start index among
+        equals: a function of the records, not of the order they came in."""
+        return min(self.records, key=_by_objective)
 
     @property
     def starts(self) -> int:
@@ -76,10 +82,12 @@ class Basin:
 
 def group(records: Iterable[StartRecord], rtol: float = GRID_RTOL) -> list[Basin]:
     """Basins of the successful, feasible starts, best first. Starts are
-    taken in order of objective; a start joins the basin of its active set
-    whose objective is within ``rtol`` of its own."""
+    taken in order of objective (then start index, so that the basins do not
+    depend on the order the records come in, e.g. the order starts finished
+    in); a start joins the basin of its active set whose objective is within
+    ``rtol`` of its own."""
     basins: list[Basin] = []
-    for r in sorted((r for r in records if r.feasible), key=lambda r: r.objective):
+    for r in sorted((r for r in records if r.feasible), key=_by_objective):
         for b in basins:
             if b.active == r.active and abs(r.objective - b.objective) <= rtol * abs(b.objective):
                 b.records.append(r)

@@ -17,6 +17,13 @@ it selects.
 
 The NLPs (CasADi graphs and IPOPT instances) are built once in the parent and
 inherited by forked worker processes, so no worker rebuilds them.
+
+Determinism: a start's point, screening group and index follow from the seed
+and the candidate order, and an IPOPT instance carries nothing from one solve
+to the next, so each record is a function of its start index alone, whichever
+worker solved it after whichever others; records are returned in start order
+(``on_record`` sees them in the order they finish). tests/test_determinism.py
+holds this on 1 and 2 workers.
 """
 
 from __future__ import annotations

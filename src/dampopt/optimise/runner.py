@@ -30,6 +30,7 @@ class Outcome:
     mode: str  # "optimise" | "evaluate"
     x: np.ndarray  # tuned values
     verification: Verification
+    #: every start, in start order (the tunnelling rounds' after the multistart's)
     records: list[StartRecord] = field(default_factory=list)
     wall_s: float = 0.0
     workers: int = 1
@@ -95,7 +96,11 @@ def optimise(study: Study, workers: int | None = None,
     ``EXCHANGE_WITHIN`` of the best (and of any further basin whose grid
     optimum is below the best converged one), and the best converged one
     reported. ``exchange=False`` verifies the best start's design as it is
-    (for benchmarks)."""
+    (for benchmarks). Every start's point and seed follow from the study
+    and its start index, and every choice from the records in start order,
+    so the outcome does not depend on ``workers`` or on the order starts
+    finish in (docs/results.md, "Determinism"); only ``wall_s``, the
+    starts' times and ``workers`` record the run."""
     t_start = time.perf_counter()
     workers = workers or default_workers()
     fns = StudyFunctions(study)
