@@ -73,23 +73,25 @@ class ExchangeResult:
 
 class Exchange:
     """The exchange for one study's NLP; ``run`` refines one design (a
-    multistart's basin representative). The slot NLP is built on first use
-    and reused for every design."""
+    multistart's basin representative). Each slot NLP (a band and a number
+    of slots) is built on first use and reused; every run starts on the
+    study's band with ``SLOTS`` slots, so that a design's exchange does not
+    depend on which designs were exchanged before it."""
 
     def __init__(self, nlp: NLP, optimiser_points: int):
         self.nlp = nlp
         self.optimiser_points = optimiser_points
-        self._slot_nlp: NLP | None = None
+        self._slot_nlps: dict[tuple[bytes, int], NLP] = {}
 
     def slot_nlp(self, band_hz: np.ndarray | None = None, slots: int = SLOTS) -> NLP:
+        """The NLP on ``band_hz`` (Hz; default the study's band) with ``slots`` slots per grid."""
         base = self.nlp
-        band = base.band_hz if band_hz is None else band_hz
-        nlp = self._slot_nlp
-        if nlp is None or nlp.slots < slots or len(nlp.band_hz) != len(band):
-            nlp = NLP(base.fns, band, base.travel_hz, base.baseline_peak, base.screen_iterations,
-                      base.harshness_hz, base.linear_solver, slots=slots)
-            self._slot_nlp = nlp
-        return nlp
+        band = base.band_hz if band_hz is None else np.asarray(band_hz)
+        key = (band.tobytes(), slots)
+        if key not in self._slot_nlps:
+            self._slot_nlps[key] = NLP(base.fns, band, base.travel_hz, base.baseline_peak, base.screen_iterations,
+                                       base.harshness_hz, base.linear_solver, slots=slots)
+        return self._slot_nlps[key]
 
     def _gaps(self, nlp: NLP, ver: Verification, t: float | None, x: np.ndarray) -> tuple[float, dict[str, float]]:
         study = nlp.fns.study
