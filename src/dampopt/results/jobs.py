@@ -32,7 +32,8 @@ def progress_printer(total: int) -> Callable[[StartRecord], None]:
 def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = None,
                   workers: int | None = None, starts: int | None = None, quiet: bool = True) -> Result:
     """Optimise the study (or evaluate ``params``) and write ``out`` atomically:
-    result.json, starts.csv (appended as starts finish) and the plots;
+    result.json, starts.csv (appended as starts finish, then rewritten in
+    start order) and the plots;
     refused (``TargetError``) if ``out`` holds anything dampopt did not write."""
     with staged_folder(out) as stage:
         if params is None:
@@ -46,5 +47,6 @@ def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = Non
         else:
             outcome = runner.evaluate(study, params)
         result = summarise(outcome)
-        result.write(stage, starts_csv=False)
+        # starts.csv was appended in the order starts finished; the folder's is in start order
+        result.write(stage)
     return result

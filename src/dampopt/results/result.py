@@ -212,11 +212,12 @@ class Result(BaseModel):
         columns = ["objective", "converged_objective", "exchange_converged", "starts", "active"] + self.tuned
         return Table(({**{k: b[k] for k in columns[:5]}, **b["representative"]} for b in self.basins), columns)
 
-    def write(self, folder: Path, starts_csv: bool = True, document: bool = True) -> None:
-        """Write the folder's files into ``folder`` (no staging: see :meth:`save`);
-        ``document=False`` leaves result.json to a caller that extends it."""
+    def write(self, folder: Path, document: bool = True) -> None:
+        """Write the folder's files into ``folder`` (no staging: see :meth:`save`),
+        starts.csv in start order; ``document=False`` leaves result.json to a
+        caller that extends it."""
         o = self._computed("write()")
-        if starts_csv and o.records:
+        if o.records:
             csv = CsvAppender(folder / "starts.csv", report.starts_header(self.tuned))
             for r in o.records:
                 csv.append(report.starts_row(r))
