@@ -1,0 +1,134 @@
+"""Issue 18, item 6: the same config gives the same results on 1 or 2
+workers and run after run, whatever order the starts finish in, except for
+the fields that record the run itself. Those are read from docs/results.md
+("Determinism"), so the documented list is the one the results are held to."""
+
+import copy
+import csv
+import json
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from dampopt import Study
+from dampopt.optimise import multistart
+from dampopt.optimise.basins import group
+from dampopt.optimise.problem import Solve, WarmState
+from dampopt.results import jobs
+
+ROOT = Path(__file__).resolve().parents[1]
+#: 4 basins (one exchanged), two screening groups, unscreened and tunnelling starts; ~3 s a run
+SMALL = {"multistart.starts": 32, "multistart.unscreened": 8, "multistart.tunnelling": 8, "multistart.seed": 3}
+
+_SCREEN, _SOLVE, _TUNNEL = multistart._screen, multistart._solve, multistart._tunnel
+
+
+def recorded() -> tuple[list[list[str]], list[str]]:
+    """(result.json keys as paths, starts.csv columns) that docs/results.md lists as recording the run."""
+    section = (ROOT / "docs/results.md").read_text().split("\n## Determinism\n")[1].split("\n## ")[0]
+
+    def listed(file: str) -> list[str]:
+        line = next(l for l in section.splitlines() if l.startswith(f"* in `{file}`:"))
+        return re.findall(r"`([\w.]+)`", line.split(":", 1)[1])
+    return [k.split(".") for k in listed("result.json")], listed("starts.csv")
+
+
+def without_run(doc: dict) -> dict:
+    doc = copy.deepcopy(doc)
+    for *parents, key in recorded()[0]:
+        at = doc
+        for p in parents:
+            at = at[p]
+        del at[key]  # a listed key that is missing fails here: the list and result.json must agree
+    return doc
+
+
+def starts_rows(folder: Path) -> list[list[str]]:
+    """starts.csv without its run-recording columns."""
+    with (folder / "starts.csv").open(newline="") as f:
+        rows = list(csv.reader(f))
+    assert set(recorded()[1]) <= set(rows[0])  # the documented columns exist
+    keep = [i for i, c in enumerate(rows[0]) if c not in recorded()[1]]
+    return [[row[i] for i in keep] for row in rows]
+
+
+def _held_back(job):
+    """Screening with the first group held back, so that the second ends first."""
+    if job[0] == 0:
+        time.sleep(0.3)
+    return _SCREEN(job)
+
+
+def _late(job) -> None:
+    if job[0] % 2 == 0:  # every other start finishes late
+        time.sleep(0.02)
+
+
+def _late_solve(job):
+    _late(job)
+    return _SOLVE(job)
+
+
+def _late_tunnel(job):
+    _late(job)
+    return _TUNNEL(job)
+
+
+def test_the_same_study_gives_the_same_results_on_1_and_2_workers_in_any_finishing_order(tmp_path, monkeypatch):
+    """One worker, two, and two again with the first screening group held
+    back and every other start finishing late: result.json (without the
+    listed fields), starts.csv (without its time column, in start order) and
+    every plot are the same."""
+    study = Study.from_yaml(ROOT / "configs/modelB_relaxed.yaml").with_overrides(SMALL)
+    finished: list[list[int]] = []  # per run, the starts in the order they finished
+
+    class Appender(jobs.CsvAppender):  # what run_to_folder streams as starts finish
+        def append(self, row):
+            finished[-1].append(int(row[0]))
+            super().append(row)
+
+    monkeypatch.setattr(jobs, "CsvAppender", Appender)
+    runs = {"one": 1, "two": 2, "again": 2}
+    for name, workers in runs.items():
+        if name == "again":
+            monkeypatch.setattr(multistart, "_screen", _held_back)
+            monkeypatch.setattr(multistart, "_solve", _late_solve)
+            monkeypatch.setattr(multistart, "_tunnel", _late_tunnel)
+        finished.append([])
+        study.run(tmp_path / name, workers=workers)
+
+    docs = {name: json.loads((tmp_path / name / "result.json").read_text()) for name in runs}
+    one = docs["one"]
+    assert len(one["basins"]) >= 3 and one["basins"][0]["converged_objective"] is not None
+    assert all(one["multistart"][k] for k in ("unscreened_starts", "tunnelling_starts", "candidates_screened"))
+    assert [d["multistart"]["workers"] for d in docs.values()] == list(runs.values())
+    n = one["multistart"]["starts"]
+    # worth something only if the starts finished in different orders, none in start order
+    assert len({tuple(o) for o in finished}) == 3 and all(sorted(o) == list(range(n)) != o for o in finished)
+    rows = {name: starts_rows(tmp_path / name) for name in runs}
+    assert [int(r[0]) for r in rows["one"][1:]] == list(range(n))  # the finished file: in start order
+    plots = {name: {p.name: p.read_bytes() for p in (tmp_path / name).glob("*.png")} for name in runs}
+    assert len(plots["one"]) == len(one["plots"]) >= 5
+    for name in ("two", "again"):
+        assert without_run(docs[name]) == without_run(one), name
+        assert rows[name] == rows["one"], name
+        assert plots[name] == plots["one"], name
+
+
+def _record(index: int, objective: float, active: tuple[str, ...] = ()) -> multistart.StartRecord:
+    z = np.full(2, index / 10)
+    solve = Solve(z, z, "Solve_Succeeded", True, 10, objective, 0.0, WarmState(z, z, z), active)
+    return multistart.StartRecord(index, z, solve, 0.01)
+
+
+def test_basins_and_representatives_do_not_depend_on_the_order_records_come_in():
+    """Ties in objective (a flat optimum's starts can end at one value) go
+    to the lowest start index, whichever record came first."""
+    records = [_record(0, 2.0), _record(1, 1.0), _record(2, 1.0), _record(3, 1.0 + 1e-6),
+               _record(4, 1.0, ("AL at lower bound",))]
+    for order in (records, records[::-1], records[2:] + records[:2]):
+        basins = group(order)
+        assert [sorted(r.index for r in b.records) for b in basins] == [[1, 2, 3], [4], [0]]
+        assert [b.representative.index for b in basins] == [1, 4, 0]
