@@ -132,10 +132,10 @@ def test_sweep_runs_and_reads_back_from_python(root, tmp_path):
 
 
 @pytest.mark.parametrize("call, message", [
-    (lambda s: s.characterise(points=1), "points 1: expected an integer from 2 to 20000"),
-    (lambda s: s.characterise(amplitudes_m=(0.005, -0.01)), "expected stroke amplitudes > 0"),
-    (lambda s: s.characterise(freq_range_hz=(10.0, 1.0)), "0 < low < high"),
-    (lambda s: s.sensitivity(points=10**6), "points 1000000"),
+    (lambda s: s.characterise(points=1), "points: expected an integer from 2 to 20000, got int 1"),
+    (lambda s: s.characterise(amplitudes_m=(0.005, -0.01)), "amplitudes_m[1]: expected a finite number > 0"),
+    (lambda s: s.characterise(freq_range_hz=(10.0, 1.0)), "freq_range_hz: expected [low, high] with low < high"),
+    (lambda s: s.sensitivity(points=10**6), "points: expected an integer from 2 to 20000"),
 ])
 def test_analyses_refuse_bad_arguments_before_any_work(modelA, call, message):
     with pytest.raises(ValueError, match=re.escape(message)):
@@ -144,6 +144,6 @@ def test_analyses_refuse_bad_arguments_before_any_work(modelA, call, message):
 
 def test_a_sweep_refuses_an_executor_it_cannot_use(root, tmp_path):
     sweep = Sweep.from_yaml(root / "configs/sweeps/modelA_mass_travel.yaml")
-    with pytest.raises(TypeError, match="executor 5"):
+    with pytest.raises(TypeError, match="Sweep.run: executor: expected .local."):
         sweep.run(tmp_path / "out", executor=5)
     assert not (tmp_path / "out").exists()

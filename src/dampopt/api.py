@@ -14,15 +14,22 @@ The command line (``dampopt run`` and the rest) is a thin layer over these.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from .config.errors import ConfigError
+import yaml
+from pydantic import TypeAdapter, ValidationError
+
+from . import arguments
+from .config.errors import ConfigError, short
 from .config.overrides import overridden
 from .config.params import load_params
 from .config.reader import canonical_study, parse_study
-from .config.schema import MAX_GRID_POINTS
-from .config.yamlfile import read_yaml_file
+from .config.schema import (MAX_CASES, MAX_ENTRIES, MAX_FREQUENCY_HZ, MAX_GRID_POINTS, MAX_INITIAL_POINTS,
+                            MAX_STARTS, MAX_VALUE, Band, StudyConfig)
+from .config.yamlfile import load_yaml, read_yaml_file
+from .errors import argument_error
 from .optimise import runner
 from .optimise.multistart import StartRecord
 from .physics.dynamometer import AMPLITUDES_M, FREQ_RANGE_HZ, NONLINEAR_POINTS, POINTS
@@ -40,6 +47,10 @@ class Study:
     """A validated study (model, fixed and tuned parameters, objective,
     constraints, grid, multistart), ready to optimise or evaluate.
 
+    Every method checks its arguments first and refuses a bad one with one
+    :class:`~dampopt.InputError` (``InputTypeError`` for a wrong type) naming
+    it, before any work and before any folder is created.
+
     Parameters
     ----------
     config : mapping
@@ -55,34 +66,66 @@ class Study:
     """
 
     def __init__(self, config: Mapping[str, Any], path: str | Path = "<config>"):
-        self._config = dict(config)
-        self.path = Path(path)
+        self._config = arguments.mapping("Study", "config", config)
+        self.path = arguments.path("Study", "path", path)
         #: the typed, validated study the optimiser sees
         self.spec: StudySpec = parse_study(self._config, self.path)
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> "Study":
         """Read and validate a study config file."""
+        path = arguments.path("Study.from_yaml", "path", path)
         return cls(read_yaml_file(path), path)
 
     @classmethod
     def from_dict(cls, config: Mapping[str, Any], base_dir: str | Path = ".") -> "Study":
-        """Validate a config given as a mapping; relative files resolve against ``base_dir``."""
-        name = config.get("study", "study") if isinstance(config, Mapping) else "study"
-        return cls(config, Path(base_dir) / f"{name if isinstance(name, str) else 'study'}.yaml")
+        """Validate a config given as a mapping; relative files resolve against
+        ``base_dir``. What plain PyYAML (``yaml.safe_load``, YAML 1.1) reads
+        differently from dampopt's reader is read as the file would be: a
+        numeric field given as text such as ``'4.0e8'`` is that number; NumPy
+        scalars are numbers."""
+        if isinstance(config, (str, os.PathLike)):
+            raise argument_error("Study.from_dict", "config", f"expected a mapping, got {short(str(config))}: "
+                                 "read a file with Study.from_yaml", wrong_type=True)
+        config = _yaml_numbers(arguments.mapping("Study.from_dict", "config", config))
+        base_dir = arguments.path("Study.from_dict", "base_dir", base_dir)
+        name = config.get("study", "study")
+        return cls(config, base_dir / f"{name if isinstance(name, str) else 'study'}.yaml")
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> "Study":
         """A new study with ``overrides`` applied: dotted keys
         (``{"tuned.mL.upper": 1.0}``) or nested mappings, validated like the YAML."""
+        overrides = arguments.mapping("Study.with_overrides", "overrides", overrides)
         return Study(overridden(self._config, overrides, self.path), self.path)
 
     def seeded(self, points: list[Mapping[str, float]]) -> "Study":
         """A new study with ``points`` (tuned values by name, SI) added to its
         initial points, each clipped into the tuned bounds (the study's own
         value where a point lacks one)."""
+        points = self._points("Study.seeded", points)
         extra = [dict(p) for p in self.spec.seeded(points).initial_points[len(self.spec.initial_points):]]
         given = (self._config.get("multistart") or {}).get("initial_points", [])
         return self.with_overrides({"multistart.initial_points": [*given, *extra]})
+
+    def _points(self, call: str, points: Any) -> list[dict[str, float]]:
+        """``points``: a list of mappings tuned name → finite value (SI)."""
+        if isinstance(points, (str, bytes, Mapping)) or not isinstance(points, (list, tuple)):
+            raise argument_error(call, "points", f"expected a list of mappings (tuned name → value), got "
+                                 f"{short(points)}", wrong_type=True)
+        room = MAX_INITIAL_POINTS - len(self.spec.initial_points)
+        if len(points) > room:
+            raise argument_error(call, "points", f"{len(points)} points: the study takes at most {room} more "
+                                 f"(multistart.initial_points holds at most {MAX_INITIAL_POINTS})")
+        tuned, out = list(self.tuned), []
+        for i, p in enumerate(points):
+            p = arguments.mapping(call, f"points[{i}]", p)
+            for k, v in p.items():
+                if k not in tuned:
+                    raise argument_error(call, f"points[{i}].{k}", f"not a tuned parameter of {self.name} "
+                                         f"(tuned: {', '.join(tuned)})")
+                arguments.number(call, f"points[{i}].{k}", v, -MAX_VALUE, MAX_VALUE, low_inclusive=True)
+            out.append(p)
+        return out
 
     # ------------------------------------------------------------------ what it is
     @property
@@ -109,14 +152,20 @@ class Study:
     # ------------------------------------------------------------------ running it
     def optimise(self, workers: int | None = None, starts: int | None = None, progress: Progress = None) -> Result:
         """Multistart IPOPT, tunnelling, the exchange on the continuous
-        frequency and the verification; ``progress`` is a callable given each
-        finished start, or True for a line per start on stderr.
+        frequency and the verification; ``workers`` processes (default: every
+        core), ``starts`` screened starts (default: the config's
+        ``multistart.starts``); ``progress`` is a callable given each finished
+        start, or True for a line per start on stderr.
 
         Raises
         ------
-        dampopt.optimise.runner.NoFeasibleStart
+        dampopt.InputError
+            A bad argument, named, before the NLP is built.
+        dampopt.NoFeasibleStart
             No start reached a feasible design.
         """
+        workers, starts = _workers("Study.optimise", workers), _starts("Study.optimise", starts)
+        progress = arguments.progress("Study.optimise", "progress", progress)
         s = self.spec
         if progress is True:
             progress = progress_printer(s.planned_starts(starts))
@@ -125,7 +174,7 @@ class Study:
     def evaluate(self, params: str | Mapping[str, float] = "thesis") -> Result:
         """Verify given tuned values: ``"thesis"`` (the config's
         ``reference.optimum``), a JSON file, or a mapping name → value (SI)."""
-        return summarise(runner.evaluate(self.spec, self.params(params)))
+        return summarise(runner.evaluate(self.spec, self._params("Study.evaluate", params)))
 
     def run(self, out: str | Path, workers: int | None = None, starts: int | None = None,
             progress: bool = False) -> Result:
@@ -135,47 +184,140 @@ class Study:
 
         Raises
         ------
-        dampopt.results.output.TargetError
+        dampopt.InputError
+            A bad argument, named, before any work or folder.
+        dampopt.OutputFolderError
             ``out`` holds files dampopt did not write (checked before any work).
-        dampopt.optimise.runner.NoFeasibleStart
+        dampopt.NoFeasibleStart
             No start reached a feasible design.
         """
-        return run_to_folder(self.spec, Path(out), workers=workers, starts=starts, quiet=not progress)
+        out = arguments.path("Study.run", "out", out)
+        workers, starts = _workers("Study.run", workers), _starts("Study.run", starts)
+        progress = arguments.flag("Study.run", "progress", progress)
+        return run_to_folder(self.spec, out, workers=workers, starts=starts, quiet=not progress)
 
     def characterise(self, params: str | Mapping[str, float] = "thesis", amplitudes_m: tuple[float, ...] = AMPLITUDES_M,
                      freq_range_hz: tuple[float, float] = FREQ_RANGE_HZ, points: int = POINTS,
-                     nonlinear_points: int = NONLINEAR_POINTS) -> Characterisation:
+                     nonlinear_points: int = NONLINEAR_POINTS, progress: Callable[[str], None] | bool | None = None
+                     ) -> Characterisation:
         """The damper characterisation at ``params`` (thesis Section 4.4.5): the
         verified result of ``evaluate`` and the dynamometer's F–v curves at each
-        stroke amplitude (m) over ``points`` frequencies (Hz), from the frequency
-        and the time domain, and for a model with an orifice term the nonlinear
-        and semi-active orifices of Chapter 5."""
-        amplitudes_m, freq_range_hz = tuple(map(float, amplitudes_m)), tuple(map(float, freq_range_hz))
-        if not amplitudes_m or min(amplitudes_m) <= 0:
-            raise ValueError(f"characterise: amplitudes_m {amplitudes_m}: expected stroke amplitudes > 0 (m)")
-        if len(freq_range_hz) != 2 or not 0 < freq_range_hz[0] < freq_range_hz[1]:
-            raise ValueError(f"characterise: freq_range_hz {freq_range_hz}: expected (low, high), 0 < low < high (Hz)")
-        _check_points("characterise", points=points, nonlinear_points=nonlinear_points)
-        return characterise(self.spec, self.params(params), amplitudes_m, freq_range_hz, points, nonlinear_points)
+        stroke amplitude (m, at most ``MAX_ENTRIES`` of them) over ``points``
+        frequencies in ``freq_range_hz`` (Hz), from the frequency and the time
+        domain, and for a model with an orifice term the nonlinear and
+        semi-active orifices of Chapter 5 (``nonlinear_points`` frequencies).
+        ``progress``: a callable given a line per stage (the evaluation, each
+        amplitude's F–v curves, the nonlinear rig), or True for those lines on stderr."""
+        call = "Study.characterise"
+        amplitudes_m = arguments.numbers(call, "amplitudes_m", amplitudes_m, 0, MAX_VALUE, "m",
+                                         max_length=MAX_ENTRIES)
+        freq_range_hz = _band(call, "freq_range_hz", freq_range_hz)
+        points = arguments.integer(call, "points", points, 2, MAX_GRID_POINTS)
+        nonlinear_points = arguments.integer(call, "nonlinear_points", nonlinear_points, 2, MAX_GRID_POINTS)
+        progress = arguments.progress(call, "progress", progress)
+        params = self._params(call, params)
+        return characterise(self.spec, params, amplitudes_m, freq_range_hz, points, nonlinear_points,
+                            progress=_stage_printer(self.name) if progress is True else progress or None)
 
     def sensitivity(self, params: str | Mapping[str, float] = "thesis",
                     points: int = SENSITIVITY_POINTS) -> SensitivityResult:
         """% change of |D|, |D|/ω and |X_L/δ| per 1 % change of each tuned
-        parameter at ``params``, over the study's grid range (thesis Eq. 2.5)."""
-        _check_points("sensitivity", points=points)
-        return sensitivity(self.spec, self.params(params), points)
+        parameter at ``params``, over the study's grid range on ``points``
+        frequencies (thesis Eq. 2.5)."""
+        points = arguments.integer("Study.sensitivity", "points", points, 2, MAX_GRID_POINTS)
+        return sensitivity(self.spec, self._params("Study.sensitivity", params), points)
 
     def params(self, params: str | Mapping[str, float] = "thesis") -> dict[str, float]:
-        """Validated tuned values (every tuned parameter, finite, physical)."""
-        return load_params(params, self.spec)
+        """Validated tuned values (every tuned parameter, finite, physical):
+        ``"thesis"``, a JSON file (its errors name the file and key) or a mapping."""
+        return self._params("Study.params", params)
+
+    def _params(self, call: str, params: Any) -> dict[str, float]:
+        if isinstance(params, Mapping):
+            try:
+                return load_params(arguments.mapping(call, "params", params), self.spec)
+            except ConfigError as err:  # "<params>: AL: …" is the mapping given here: name the argument
+                raise argument_error(call, "params", str(err).removeprefix("<params>: ")) from None
+        if not isinstance(params, (str, os.PathLike)) or not str(params).strip():
+            raise argument_error(call, "params", f"expected 'thesis', a JSON file or a mapping name → value, got "
+                                 f"{short(params)}", wrong_type=not isinstance(params, (str, os.PathLike)))
+        return load_params(str(params), self.spec)
 
 
+def _workers(call: str, workers: Any) -> int | None:
+    """None (every core) or 1 … ``MAX_STARTS`` processes (no multistart has more starts)."""
+    return arguments.optional_integer(call, "workers", workers, 1, MAX_STARTS)
 
 
-def _check_points(what: str, **counts: int) -> None:
-    for name, n in counts.items():
-        if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= MAX_GRID_POINTS:
-            raise ValueError(f"{what}: {name} {n!r}: expected an integer from 2 to {MAX_GRID_POINTS}")
+def _starts(call: str, starts: Any) -> int | None:
+    """None (the config's multistart.starts) or the schema's range of multistart.starts."""
+    return arguments.optional_integer(call, "starts", starts, 1, MAX_STARTS)
+
+
+def _band(call: str, name: str, value: Any) -> tuple[float, float]:
+    """(low, high) in Hz, held to the schema's rule for a band (``config.schema.Band``)."""
+    band = arguments.numbers(call, name, value, 0, MAX_FREQUENCY_HZ, "Hz", min_length=2, max_length=2)
+    try:
+        return TypeAdapter(Band).validate_python(band)
+    except ValidationError as err:
+        raise argument_error(call, name, err.errors(include_url=False)[0]["msg"]) from None
+
+
+def _stage_printer(name: str) -> Callable[[str], None]:
+    """A characterisation's stages as lines on stderr."""
+    import sys
+
+    return lambda stage: print(f"{name}: {stage}", file=sys.stderr, flush=True)
+
+
+#: what a config's text reads as: plain PyYAML leaves ``4.0e8`` text, dampopt's reader a float
+_PLAIN_YAML_TEXT = {"float_type", "int_type"}
+
+
+def _yaml_numbers(config: dict) -> dict:
+    """``config`` with each text that the schema refuses in a numeric field
+    and that dampopt's YAML reader reads as a number (``'4.0e8'``: YAML 1.1,
+    which plain ``yaml.safe_load`` follows, wants ``4.0e+8``) replaced by that
+    number; a text field keeps its text, and anything else is left for the
+    schema to name."""
+    for _ in range(8):  # a fix can uncover errors under a section the first pass refused whole
+        try:
+            StudyConfig.model_validate(config)
+            return config
+        except ValidationError as err:
+            fixes = [e["loc"] for e in err.errors(include_url=False)
+                     if e["type"] in _PLAIN_YAML_TEXT and isinstance(e["input"], str) and _yaml_float(e["input"])]
+        if not fixes or not any([_replace(config, list(loc)) for loc in fixes]):
+            return config
+    return config
+
+
+def _yaml_float(text: str) -> bool:
+    if len(text) > 40:
+        return False
+    try:
+        return isinstance(load_yaml(text), float) and isinstance(yaml.safe_load(text), str)
+    except yaml.YAMLError:
+        return False
+
+
+def _replace(node: Any, loc: list) -> bool:
+    """Replace the text at the schema's error location ``loc`` in ``node`` by
+    its number; the location's parts that are not keys of the data (union
+    tags, the [lower, upper] shorthand's field names) are followed or skipped."""
+    for depth, part in enumerate(loc):
+        last = depth == len(loc) - 1
+        if isinstance(node, list) and part in ("lower", "upper") and len(node) == 2:
+            part = ("lower", "upper").index(part)
+        if isinstance(node, dict) and part in node or isinstance(node, list) and isinstance(part, int) \
+                and 0 <= part < len(node):
+            if last:
+                if isinstance(node[part], str) and _yaml_float(node[part]):
+                    node[part] = load_yaml(node[part])
+                    return True
+                return False
+            node = node[part]
+    return False
 
 
 class SweepResults:
@@ -188,10 +330,16 @@ class SweepResults:
 
     @classmethod
     def load(cls, folder: str | Path) -> "SweepResults":
-        """Read a sweep folder; ConfigError (one line) if its store or listing is broken."""
+        """Read a sweep folder: InputError naming ``folder`` if it is none,
+        StoreError (one line) if its store or listing is broken."""
         from .campaign.sweep import Store, read_listing, check_report_folder
 
-        folder = Path(folder)
+        folder = arguments.path("SweepResults.load", "folder", folder)
+        if not folder.is_dir() or not (folder / "sweep.db").exists():
+            what = ("is a study's results folder: read it with Result.load" if (folder / "result.json").exists()
+                    else "is a file" if folder.is_file() else "holds no sweep.db" if folder.is_dir()
+                    else "no such folder")
+            raise argument_error("SweepResults.load", "folder", f"{folder}: {what}; expected a sweep folder")
         check_report_folder(folder)
         meta = read_listing(folder)
         store = Store(folder / "sweep.db", readonly=True)
@@ -235,12 +383,16 @@ class SweepResults:
     def plot_improvement(self, axis: str | None = None, ax=None):
         """Improvement against one numeric axis (the first by default), one
         line per value of the next axis; returns the Axes."""
-        if ax is None:
-            ax = new_axes()
+        call = "SweepResults.plot_improvement"
+        ax = arguments.axes(call, "ax", ax)
         rows = [r for r in self.table if r["improvement_pct"] is not None]
         numeric = [a for a in self.axes if all(isinstance(r[a], (int, float)) for r in rows)]
+        if axis is not None:
+            arguments.text(call, "axis", axis, numeric)
         if not numeric:
-            raise ValueError("no numeric axis to plot against")
+            raise argument_error(call, "axis", "this sweep has no numeric axis to plot against")
+        if ax is None:
+            ax = new_axes()
         x = axis or numeric[0]
         others = [a for a in self.axes if a != x]
         groups: dict[Any, list[dict]] = {}
@@ -269,9 +421,10 @@ class Sweep:
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> "Sweep":
+        """Read and validate a sweep file (every case validated)."""
         from .campaign.sweep import load_sweep
 
-        return cls(load_sweep(path))
+        return cls(load_sweep(arguments.path("Sweep.from_yaml", "path", path)))
 
     @property
     def name(self) -> str:
@@ -288,23 +441,36 @@ class Sweep:
         Parameters
         ----------
         out : the sweep folder (refused if dampopt did not write it)
-        workers : local processes, one case each (default: every core)
+        workers : local processes, one case each (default: every core; at
+            most ``MAX_CASES``, the most cases a sweep has)
         executor : ``"local"`` (a process pool of ``workers``), the address of
             a Dask scheduler (``"tcp://HOST:8786"``, connected and closed
             here), or a ``distributed.Client`` you own (left open)
         retry : compute the stored failed cases again
+        quiet : no progress line on stderr
+
+        Every argument is checked, naming it, before the folder is looked at.
         """
-        if not (isinstance(executor, str) or hasattr(executor, "submit")):
-            raise TypeError(f"executor {executor!r}: expected 'local', a Dask scheduler address or a "
-                            f"distributed.Client")
+        call = "Sweep.run"
+        out = Path("results") / "sweeps" / self.name if out is None else arguments.path(call, "out", out)
+        workers = arguments.optional_integer(call, "workers", workers, 1, MAX_CASES)
+        retry, quiet = arguments.flag(call, "retry", retry), arguments.flag(call, "quiet", quiet)
+        if not (isinstance(executor, str) and (executor == "local" or "://" in executor)
+                or not isinstance(executor, str) and hasattr(executor, "submit")):
+            raise argument_error(call, "executor", f"expected 'local', a Dask scheduler address such as "
+                                 f"'tcp://HOST:8786' or a distributed.Client, got {short(executor)}",
+                                 wrong_type=not isinstance(executor, str))
         from .optimise.multistart import default_workers
         from .results.output import check_target
         from .campaign.sweep import check_folder, connect_scheduler, run_sweep, write_report
 
-        out = check_target(out if out is not None else Path("results") / "sweeps" / self.name)
+        out = check_target(out)
         check_folder(out)
         own = isinstance(executor, str) and executor != "local"
-        client = connect_scheduler(executor) if own else (None if executor == "local" else executor)
+        try:
+            client = connect_scheduler(executor) if own else (None if executor == "local" else executor)
+        except ConfigError as err:  # its message is the command line's ("--scheduler: …"): name the argument
+            raise argument_error(call, "executor", str(err).split(": ", 1)[-1]) from None
         try:
             run_sweep(self.spec, out, workers or default_workers(), quiet, client=client, retry=retry)
         finally:
@@ -315,7 +481,7 @@ class Sweep:
 
     @staticmethod
     def load(folder: str | Path) -> SweepResults:
-        """A sweep folder's results."""
+        """A sweep folder's results (``SweepResults.load``)."""
         return SweepResults.load(folder)
 
 

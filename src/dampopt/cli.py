@@ -197,7 +197,7 @@ def _main(argv: list[str] | None) -> int:
         if args.command == "sensitivity":
             done = api.sensitivity(params)
         elif args.command == "characterise":
-            done = api.characterise(params)
+            done = api.characterise(params, progress=not args.quiet)  # the time domain takes minutes
         elif args.command == "evaluate":
             done = api.evaluate(params)
         else:

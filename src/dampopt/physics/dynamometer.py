@@ -13,7 +13,7 @@ saves and plots it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -61,12 +61,18 @@ class DynoCurves:
 
 def characterise(model: Model, values: Mapping[str, float], orifice: Orifice,
                  amplitudes_m: tuple[float, ...] = AMPLITUDES_M, freq_range_hz: tuple[float, float] = FREQ_RANGE_HZ,
-                 points: int = POINTS, nonlinear_points: int = NONLINEAR_POINTS) -> DynoCurves:
-    """The rig's F–v curves at ``values`` (every parameter, the normalised one included)."""
+                 points: int = POINTS, nonlinear_points: int = NONLINEAR_POINTS,
+                 progress: Callable[[str], None] | None = None) -> DynoCurves:
+    """The rig's F–v curves at ``values`` (every parameter, the normalised one
+    included); ``progress`` is told each stage as it begins (the time domain
+    takes seconds per amplitude)."""
+    show = progress or (lambda stage: None)
     freqs = np.linspace(*freq_range_hz, points)
     dyno = Dyno(model, values)
     rows, unstable = [], None
-    for a in amplitudes_m:
+    for i, a in enumerate(amplitudes_m):
+        show(f"F-v at amplitude {a:g} m ({i + 1} of {len(amplitudes_m)}): {points} frequencies, "
+             f"frequency and time domain")
         v, F_freq = frequency_domain_fv(model, values, a, freqs)
         try:
             _, F_time = dyno.force_at_peak_velocity(a, freqs)
@@ -84,6 +90,7 @@ def characterise(model: Model, values: Mapping[str, float], orifice: Orifice,
     a = amplitudes_m[0]
     f_nl = np.linspace(*NONLINEAR_RANGE_HZ, nonlinear_points)
     curves.orifice, curves.semi_active = orifice, semi
+    show(f"nonlinear and semi-active orifices (Chapter 5) at {a:g} m: {nonlinear_points} frequencies")
     try:
         v, Fc, Fr = Dyno(model, values, orifice).force_at_peak_velocity(a, f_nl, rebound=True)
         _, Sc, Sr = Dyno(model, values, semi).force_at_peak_velocity(a, f_nl, rebound=True)

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
+from .. import arguments
 from ..optimise import runner
 from ..physics import dynamometer
 from ..physics.dynamometer import DynoCurves
@@ -26,10 +27,15 @@ from .plots import NONLINEAR_FIGURES, new_axes, draw_fv, draw_nonlinear, draw_se
 from .result import Result, Table
 
 
-def _axes(ax):
-    if ax is None:
-        ax = new_axes()
-    return ax
+def _axes(call: str, ax):
+    """``ax`` (checked) or a new Figure's Axes."""
+    ax = arguments.axes(call, "ax", ax)
+    return new_axes() if ax is None else ax
+
+
+def _save(call: str, folder: Any, write: Callable[[Path], None]) -> Path:
+    """``save_folder`` once ``folder`` is a path (checked before anything is staged)."""
+    return save_folder(arguments.path(call, "folder", folder), write)
 
 
 def _write_rows(path: Path, rows: list[dict]) -> None:
@@ -67,9 +73,10 @@ class Characterisation:
     def plot(self, kind: str = "force_velocity", ax=None):
         """An F–v plot (``plot_kinds``) onto ``ax`` (a new Figure's when None), or
         any of the result's response plots (``Result.plot``); returns the Axes."""
+        kind = arguments.text("Characterisation.plot", "kind", kind)
         if kind not in self.plot_kinds:
             return self.result.plot(kind, ax)
-        ax = _axes(ax)
+        ax = _axes("Characterisation.plot", ax)
         if kind == "force_velocity":
             return draw_fv(ax, self.result.study, self.curves.linear, self.result.parameters["b12"])
         return draw_nonlinear(ax, self.result.study, self.curves.nonlinear, kind)
@@ -94,6 +101,7 @@ class Characterisation:
 
     def write(self, folder: Path) -> None:
         """Write the folder's files into ``folder`` (no staging: see :meth:`save`)."""
+        folder = arguments.path("Characterisation.write", "folder", folder)
         self.result.write(folder, document=False)
         plots = write_fv_plots(folder, self.result.study, self.curves.linear, self.result.parameters["b12"],
                                self.curves.nonlinear)
@@ -107,12 +115,12 @@ class Characterisation:
     def save(self, folder: str | Path) -> Path:
         """Write the characterisation folder atomically; refused (``TargetError``)
         if ``folder`` holds anything dampopt did not write."""
-        return save_folder(folder, self.write)
+        return _save("Characterisation.save", folder, self.write)
 
-    def summary(self, folder: str = "") -> str:
-        """The lines the command line prints."""
+    def summary(self, folder: str | Path = "") -> str:
+        """The lines the command line prints (``folder``: where they say the results are)."""
         c = self.curves
-        lines = [report.summary(self.to_dict(), folder),
+        lines = [report.summary(self.to_dict(), arguments.label("Characterisation.summary", "folder", folder)),
                  "  dynamometer: " + (f"time domain has no steady state: {c.time_domain_unstable}"
                                       if c.time_domain_unstable else
                                       f"time vs frequency domain F-v agree to {c.max_relative_difference:.1e} "
@@ -159,11 +167,14 @@ class SensitivityResult:
     def plot(self, quantity: str = "F", ax=None, summary: bool = False):
         """Sensitivity of ``quantity`` (``quantities``) over frequency, or its
         min/max per parameter with ``summary``, onto ``ax``; returns the Axes."""
-        if quantity not in self.sensitivity.values:
-            raise ValueError(f"no quantity {quantity!r}; this study has: {', '.join(self.quantities)}")
-        return draw_sensitivity(_axes(ax), self.study, self.sensitivity, quantity, summary)
+        call = "SensitivityResult.plot"
+        quantity = arguments.text(call, "quantity", quantity, self.quantities)
+        summary = arguments.flag(call, "summary", summary)
+        return draw_sensitivity(_axes(call, ax), self.study, self.sensitivity, quantity, summary)
 
     def write(self, folder: Path) -> None:
+        """Write the folder's files into ``folder`` (no staging: see :meth:`save`)."""
+        folder = arguments.path("SensitivityResult.write", "folder", folder)
         table = self.table
         csv = CsvAppender(folder / "sensitivity.csv", table.columns)
         for row in table:
@@ -176,10 +187,11 @@ class SensitivityResult:
     def save(self, folder: str | Path) -> Path:
         """Write the sensitivity folder atomically (sensitivity.csv, summary.json,
         the plots); refused (``TargetError``) if ``folder`` holds anything dampopt did not write."""
-        return save_folder(folder, self.write)
+        return _save("SensitivityResult.save", folder, self.write)
 
-    def summary(self, folder: str = "") -> str:
-        """The lines the command line prints."""
+    def summary(self, folder: str | Path = "") -> str:
+        """The lines the command line prints (``folder``: where they say the results are)."""
+        folder = arguments.label("SensitivityResult.summary", "folder", folder)
         d = self.to_dict()
         lines = [f"{self.study}: sensitivities in {folder}/ (% change per 1 % change, min … max over "
                  f"{d['frequency_range_hz'][0]:g}-{d['frequency_range_hz'][1]:g} Hz)"]
@@ -194,13 +206,19 @@ SENSITIVITY_POINTS = 1000
 
 def characterise(study: Study, params: dict[str, float], amplitudes_m: tuple[float, ...] = dynamometer.AMPLITUDES_M,
                  freq_range_hz: tuple[float, float] = dynamometer.FREQ_RANGE_HZ, points: int = dynamometer.POINTS,
-                 nonlinear_points: int = dynamometer.NONLINEAR_POINTS) -> Characterisation:
+                 nonlinear_points: int = dynamometer.NONLINEAR_POINTS,
+                 progress: Callable[[str], None] | None = None) -> Characterisation:
     """The characterisation at tuned values ``params``: verified like
-    ``evaluate``, then on the dynamometer (``physics.dynamometer``)."""
+    ``evaluate``, then on the dynamometer (``physics.dynamometer``);
+    ``progress`` is told each stage as it begins."""
+    show = progress or (lambda stage: None)
+    show("evaluate: verification on the dense grid, passivity, road metrics")
+    result = summarise(runner.evaluate(study, params))
     values = {k: float(v) for k, v in study.resolved({**study.values, **params}).items()}
     curves = dynamometer.characterise(study.model, values, study.orifice, amplitudes_m, freq_range_hz, points,
-                                      nonlinear_points)
-    return Characterisation(summarise(runner.evaluate(study, params)), curves)
+                                      nonlinear_points, progress)
+    show("done")
+    return Characterisation(result, curves)
 
 
 def sensitivity(study: Study, params: dict[str, float], points: int = SENSITIVITY_POINTS) -> SensitivityResult:

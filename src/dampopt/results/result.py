@@ -9,13 +9,17 @@ may gain keys (``extra="allow"``), the top level lists every key it has.
 
 from __future__ import annotations
 
-import json
+import math
 from pathlib import Path
-from typing import Any, Iterable, Literal
+from typing import Any, Iterable, Literal, Mapping
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from . import report
+from .. import arguments
+from ..config.errors import ConfigError, translate
+from ..config.yamlfile import read_json_file
+from ..errors import argument_error
 from .output import CsvAppender, save_folder, write_json
 from .plots import draw, kinds, new_axes, write_plots
 
@@ -85,18 +89,110 @@ class MultistartResult(_Section):
     workers: int
 
 
+#: what installs pandas for ``to_frame()`` (pyproject.toml's extra of that name)
+DATAFRAME_EXTRA = "pip install 'dampopt[dataframe]'"
+
+
 class Table(list):
     """Rows (dicts) with named columns; ``to_frame()`` gives a pandas DataFrame
-    (pandas is optional: ``pip install dampopt[frames]``)."""
+    (pandas is optional: ``pip install 'dampopt[dataframe]'``)."""
 
     def __init__(self, rows: Iterable[dict], columns: list[str]):
         super().__init__(rows)
         self.columns = columns
 
     def to_frame(self):
-        import pandas as pd
-
+        """The rows as a pandas DataFrame; needs pandas (``pip install 'dampopt[dataframe]'``)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError(f"to_frame() needs pandas: {DATAFRAME_EXTRA}") from None
         return pd.DataFrame(list(self), columns=self.columns)
+
+
+def _non_finite(node: Any, key: str = "") -> str | None:
+    """The dotted key of the first NaN or infinity in a JSON document, if any."""
+    if isinstance(node, float):
+        return None if math.isfinite(node) else key
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for k, v in items:
+        found = _non_finite(v, f"{key}[{k}]" if isinstance(k, int) else f"{key}.{k}" if key else str(k))
+        if found is not None:
+            return found
+    return None
+
+
+def _breaches(doc: dict) -> list[tuple[str, str]]:
+    """(key, why) for each number of a result.json document that breaks its
+    limit by more than the document's own ``constraints.tolerance`` (or, for
+    a validity margin, ``validity_tolerance``): what "satisfied" must mean."""
+    c = doc["constraints"]
+    tol, out = 1 + c["tolerance"], []
+    for key, value, limit in (("constraints.travel_ratio_max", c["travel_ratio_max"], c["travel_ratio_limit"]),
+                              ("constraints.rod_area_ratio", c["rod_area_ratio"], c["rod_area_limit"]),
+                              ("harshness.value", doc["harshness"]["value"], doc["harshness"]["limit"])):
+        if value is not None and limit is not None and value > limit * tol:
+            out.append((key, f"{value:.7g} is above its limit {limit:.7g}"))
+    for name, margin in (doc["verification"].get("validity") or {}).items():
+        if margin < -c["validity_tolerance"]:
+            out.append((f"verification.validity.{name}", f"{margin:.3g} < 0: the design is not physical"))
+    return out
+
+
+def _exchange_converged(exchange: dict | None) -> bool:
+    """The exchange's verdict as its numbers give it (None: no exchange ran)."""
+    return exchange is None or bool(exchange["converged"]) and \
+        exchange["objective_gap_relative"] <= exchange["tolerance_relative"]
+
+
+def _inconsistency(doc: dict) -> tuple[str, str] | None:
+    """The first verdict of a result.json document that does not follow from its numbers."""
+    c, fairness = doc["constraints"], doc["fairness"]
+    if c["satisfied"] != (not c["violations"]):
+        return "constraints.satisfied", f"{c['satisfied']} does not match its violations ({len(c['violations'])})"
+    if c["satisfied"] and _breaches(doc):
+        return _breaches(doc)[0][0], _breaches(doc)[0][1] + ", yet constraints.satisfied is true"
+    if not (doc["fair"] == fairness["fair"] == (not fairness["reasons"])):
+        return "fair", f"{doc['fair']} does not match fairness.fair and its reasons"
+    ex = doc["verification"].get("exchange")
+    if ex is not None and ex.get("converged") and not _exchange_converged(ex):
+        return ("verification.exchange.converged", f"true, yet its gap {ex['objective_gap_relative']:.3g} is "
+                f"above its tolerance {ex['tolerance_relative']:g}")
+    return None
+
+
+def read_result_json(folder: str | Path, call: str = "Result.load") -> dict:
+    """The result.json document of the results folder ``folder``, checked:
+    one line naming the argument (no such folder, a file, a sweep's folder)
+    or the file and key (not JSON, not a result, a NaN or infinity anywhere:
+    result.json is written strictly, or a verdict its numbers contradict)."""
+    folder = arguments.path(call, "folder", folder)
+    if folder.is_file():
+        raise argument_error(call, "folder", f"{folder} is a file; expected a results folder holding result.json")
+    if not folder.is_dir():
+        raise argument_error(call, "folder", f"no such folder {folder}")
+    path = folder / "result.json"
+    if not path.is_file():
+        what = ("is a sweep's folder: read it with Sweep.load" if (folder / "sweep.db").exists()
+                else "holds no result.json: not a study's results folder")
+        raise argument_error(call, "folder", f"{folder} {what}")
+    doc = read_json_file(path)
+    if not isinstance(doc, dict):
+        raise ConfigError(path, "", f"expected a result.json object, got {type(doc).__name__}")
+    try:
+        Result.model_validate(doc)
+    except ValidationError as err:
+        raise translate(err, path) from None
+    bad = _non_finite(doc)
+    if bad is not None:
+        raise ConfigError(path, bad, "not a finite number (result.json is written without NaN or infinity)")
+    try:
+        wrong = _inconsistency(doc)
+    except (KeyError, TypeError, AttributeError) as err:  # a section (extra keys allowed) of the wrong shape
+        raise ConfigError(path, "verification", f"cannot check its verdicts ({type(err).__name__} {err})") from None
+    if wrong is not None:
+        raise ConfigError(path, *wrong)
+    return doc
 
 
 class Result(BaseModel):
@@ -149,17 +245,28 @@ class Result(BaseModel):
     _outcome: Any = PrivateAttr(default=None)
 
     @classmethod
-    def of(cls, document: dict, outcome: Any = None) -> "Result":
+    def of(cls, document: Mapping[str, Any], outcome: Any = None) -> "Result":
         """A result from its result.json document (and the outcome it came from)."""
+        if not isinstance(document, Mapping):
+            raise argument_error("Result.of", "document", f"expected a result.json mapping, got "
+                                 f"{type(document).__name__}", wrong_type=True)
         r = cls.model_validate(document)
         r._outcome = outcome
         return r
 
     @classmethod
     def load(cls, folder: str | Path) -> "Result":
-        """Read a results folder's result.json (curves are not stored: to plot a
-        loaded result, evaluate its study at ``result.parameters``)."""
-        return cls.of(json.loads((Path(folder) / "result.json").read_text()))
+        """Read a results folder's result.json, refused in one line if it is
+        not one, holds a NaN or infinity, or states a verdict its numbers
+        contradict (curves are not stored: to plot a loaded result, evaluate
+        its study at ``result.parameters``).
+
+        Raises
+        ------
+        dampopt.InputError
+            Naming the argument ``folder``, or the file and key at fault.
+        """
+        return cls.of(read_result_json(folder))
 
     # ------------------------------------------------------------------ presenting
     def to_dict(self) -> dict[str, Any]:
@@ -172,9 +279,13 @@ class Result(BaseModel):
 
     @property
     def verified(self) -> bool:
-        """Every constraint met, and for an optimum the exchange converged."""
-        ex = self.verification.get("exchange")
-        return self.constraints.satisfied and (ex is None or bool(ex["converged"]))
+        """Every constraint met and, for an optimum, the exchange converged,
+        as the numbers give it (travel ratio, Ar/Ap and harshness within their
+        limits to ``constraints.tolerance``, the exchange's gap within its
+        tolerance), not only as the verdicts state it."""
+        doc = self.to_dict()
+        return (self.constraints.satisfied and not _breaches(doc)
+                and _exchange_converged(self.verification.get("exchange")))
 
     def _computed(self, what: str):
         if self._outcome is None:
@@ -191,9 +302,11 @@ class Result(BaseModel):
         """Draw one response plot (a metric, ``dynamic_stiffness``,
         ``dynamic_damping`` or ``travel``) onto ``ax`` (a new Figure's Axes when
         None); returns the Axes."""
+        kind, ax = arguments.text("Result.plot", "kind", kind), arguments.axes("Result.plot", "ax", ax)
         o = self._computed("plot()")
         if kind not in self.plot_kinds:
-            raise ValueError(f"no plot {kind!r}; this result has: {', '.join(self.plot_kinds)}")
+            raise argument_error("Result.plot", "kind", f"no plot {kind!r}; this result has: "
+                                 f"{', '.join(self.plot_kinds)}")
         if ax is None:
             ax = new_axes()
         s = o.study
@@ -215,6 +328,9 @@ class Result(BaseModel):
     def write(self, folder: Path, starts_csv: bool = True, document: bool = True) -> None:
         """Write the folder's files into ``folder`` (no staging: see :meth:`save`);
         ``document=False`` leaves result.json to a caller that extends it."""
+        folder = arguments.path("Result.write", "folder", folder)
+        starts_csv = arguments.flag("Result.write", "starts_csv", starts_csv)
+        document = arguments.flag("Result.write", "document", document)
         o = self._computed("write()")
         if starts_csv and o.records:
             csv = CsvAppender(folder / "starts.csv", report.starts_header(self.tuned))
@@ -230,8 +346,10 @@ class Result(BaseModel):
         """Write a results folder (result.json, starts.csv, the plots, the
         manifest) atomically; refused (``TargetError``) if ``folder`` holds
         anything dampopt did not write."""
+        folder = arguments.path("Result.save", "folder", folder)
+        self._computed("save()")
         return save_folder(folder, self.write)
 
-    def summary(self, folder: str = "") -> str:
-        """The lines the command line prints."""
-        return report.summary(self.to_dict(), folder)
+    def summary(self, folder: str | Path = "") -> str:
+        """The lines the command line prints (``folder``: where they say the results are)."""
+        return report.summary(self.to_dict(), arguments.label("Result.summary", "folder", folder))
