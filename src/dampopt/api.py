@@ -238,7 +238,7 @@ class Study:
                 return load_params(arguments.mapping(call, "params", params), self.spec)
             except ConfigError as err:  # "<params>: AL: …" is the mapping given here: name the argument
                 raise argument_error(call, "params", str(err).removeprefix("<params>: ")) from None
-        if not isinstance(params, (str, os.PathLike)) or not str(params).strip():
+        if not isinstance(params, (str, os.PathLike)) or not str(params).strip() or "\x00" in str(params):
             raise argument_error(call, "params", f"expected 'thesis', a JSON file or a mapping name → value, got "
                                  f"{short(params)}", wrong_type=not isinstance(params, (str, os.PathLike)))
         return load_params(str(params), self.spec)

@@ -73,10 +73,10 @@ class Characterisation:
     def plot(self, kind: str = "force_velocity", ax=None):
         """An F–v plot (``plot_kinds``) onto ``ax`` (a new Figure's when None), or
         any of the result's response plots (``Result.plot``); returns the Axes."""
-        kind = arguments.text("Characterisation.plot", "kind", kind)
+        kind = arguments.text("Characterisation.plot", "kind", kind, self.plot_kinds + self.result.plot_kinds)
+        ax = _axes("Characterisation.plot", ax)
         if kind not in self.plot_kinds:
             return self.result.plot(kind, ax)
-        ax = _axes("Characterisation.plot", ax)
         if kind == "force_velocity":
             return draw_fv(ax, self.result.study, self.curves.linear, self.result.parameters["b12"])
         return draw_nonlinear(ax, self.result.study, self.curves.nonlinear, kind)

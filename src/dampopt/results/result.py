@@ -250,7 +250,10 @@ class Result(BaseModel):
         if not isinstance(document, Mapping):
             raise argument_error("Result.of", "document", f"expected a result.json mapping, got "
                                  f"{type(document).__name__}", wrong_type=True)
-        r = cls.model_validate(document)
+        try:
+            r = cls.model_validate(dict(document))
+        except ValidationError as err:
+            raise translate(err, "Result.of", "document") from None
         r._outcome = outcome
         return r
 
