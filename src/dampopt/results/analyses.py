@@ -14,6 +14,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import arguments
+from ..errors import argument_error
 from ..optimise import runner
 from ..physics import dynamometer
 from ..physics.dynamometer import DynoCurves
@@ -73,7 +74,10 @@ class Characterisation:
     def plot(self, kind: str = "force_velocity", ax=None):
         """An F–v plot (``plot_kinds``) onto ``ax`` (a new Figure's when None), or
         any of the result's response plots (``Result.plot``); returns the Axes."""
-        kind = arguments.text("Characterisation.plot", "kind", kind, self.plot_kinds + self.result.plot_kinds)
+        kinds = self.plot_kinds + self.result.plot_kinds
+        if arguments.text("Characterisation.plot", "kind", kind) not in kinds:
+            raise argument_error("Characterisation.plot", "kind", f"no plot {kind!r}; this characterisation has: "
+                                 f"{', '.join(kinds)}")
         ax = _axes("Characterisation.plot", ax)
         if kind not in self.plot_kinds:
             return self.result.plot(kind, ax)
@@ -168,7 +172,9 @@ class SensitivityResult:
         """Sensitivity of ``quantity`` (``quantities``) over frequency, or its
         min/max per parameter with ``summary``, onto ``ax``; returns the Axes."""
         call = "SensitivityResult.plot"
-        quantity = arguments.text(call, "quantity", quantity, self.quantities)
+        if arguments.text(call, "quantity", quantity) not in self.quantities:
+            raise argument_error(call, "quantity", f"no quantity {quantity!r}; this study has: "
+                                 f"{', '.join(self.quantities)}")
         summary = arguments.flag(call, "summary", summary)
         return draw_sensitivity(_axes(call, ax), self.study, self.sensitivity, quantity, summary)
 
