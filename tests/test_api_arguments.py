@@ -416,3 +416,11 @@ def test_characterise_reports_its_stages(root, tmp_path, monkeypatch, capsys):
     stages = []
     Study.from_yaml(CONFIGS / "modelA.yaml").characterise(amplitudes_m=(0.005,), points=3, progress=stages.append)
     assert stages[0].startswith("evaluate") and stages[1].startswith("F-v at amplitude 0.005 m (1 of 1)")
+
+
+@pytest.mark.parametrize("text", ["", "# only a comment\n", "- a\n", "- [model, modelA]\n- [tuned, {mL: [0, 1]}]\n", "5\n"])
+def test_from_yaml_of_a_file_of_another_shape_names_the_file(tmp_path, text):
+    path = tmp_path / "study.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=rf"^{path}: (empty config|expected a mapping)"):
+        Study.from_yaml(path)

@@ -66,16 +66,20 @@ class Study:
     """
 
     def __init__(self, config: Mapping[str, Any], path: str | Path = "<config>"):
-        self._config = arguments.mapping("Study", "config", config)
-        self.path = arguments.path("Study", "path", path)
+        self._parse(arguments.mapping("Study", "config", config), arguments.path("Study", "path", path))
+
+    def _parse(self, raw: Any, path: Path) -> None:
         #: the typed, validated study the optimiser sees
-        self.spec: StudySpec = parse_study(self._config, self.path)
+        self.spec: StudySpec = parse_study(raw, path)
+        self._config, self.path = arguments.plain(dict(raw)), path
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> "Study":
         """Read and validate a study config file."""
         path = arguments.path("Study.from_yaml", "path", path)
-        return cls(read_yaml_file(path), path)
+        study = cls.__new__(cls)
+        study._parse(read_yaml_file(path), path)  # a file of any other shape is refused naming the file
+        return study
 
     @classmethod
     def from_dict(cls, config: Mapping[str, Any], base_dir: str | Path = ".") -> "Study":
@@ -101,7 +105,8 @@ class Study:
     def seeded(self, points: list[Mapping[str, float]]) -> "Study":
         """A new study with ``points`` (tuned values by name, SI) added to its
         initial points, each clipped into the tuned bounds (the study's own
-        value where a point lacks one)."""
+        value where a point lacks one); a name that is not tuned, or a value
+        that is not a finite number, is refused naming ``points[i].NAME``."""
         points = self._points("Study.seeded", points)
         extra = [dict(p) for p in self.spec.seeded(points).initial_points[len(self.spec.initial_points):]]
         given = (self._config.get("multistart") or {}).get("initial_points", [])
