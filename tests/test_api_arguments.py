@@ -90,8 +90,8 @@ def place(tmp_path, monkeypatch):
 
 # ----------------------------------------------------------------------------- what is valid
 def _int(low: int, high: int, optional: bool = False) -> Callable[[Any], bool]:
-    return lambda v: (v is None and optional) or (isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
-                                                  and low <= v <= high)
+    return lambda v: (v is None and optional) or (
+        isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) and low <= v <= high)
 
 
 def _flag(v) -> bool:
@@ -418,7 +418,8 @@ def test_characterise_reports_its_stages(root, tmp_path, monkeypatch, capsys):
     assert stages[0].startswith("evaluate") and stages[1].startswith("F-v at amplitude 0.005 m (1 of 1)")
 
 
-@pytest.mark.parametrize("text", ["", "# only a comment\n", "- a\n", "- [model, modelA]\n- [tuned, {mL: [0, 1]}]\n", "5\n"])
+@pytest.mark.parametrize("text", ["", "# only a comment\n", "- a\n", "- [model, modelA]\n- [tuned, {mL: [0, 1]}]\n",
+                                  "5\n"])
 def test_from_yaml_of_a_file_of_another_shape_names_the_file(tmp_path, text):
     path = tmp_path / "study.yaml"
     path.write_text(text)

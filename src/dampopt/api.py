@@ -214,8 +214,7 @@ class Study:
         ``progress``: a callable given a line per stage (the evaluation, each
         amplitude's F–v curves, the nonlinear rig), or True for those lines on stderr."""
         call = "Study.characterise"
-        amplitudes_m = arguments.numbers(call, "amplitudes_m", amplitudes_m, 0, MAX_VALUE, "m",
-                                         max_length=MAX_ENTRIES)
+        amplitudes_m = arguments.numbers(call, "amplitudes_m", amplitudes_m, 0, MAX_VALUE, "m", MAX_ENTRIES)
         freq_range_hz = _band(call, "freq_range_hz", freq_range_hz)
         points = arguments.integer(call, "points", points, 2, MAX_GRID_POINTS)
         nonlinear_points = arguments.integer(call, "nonlinear_points", nonlinear_points, 2, MAX_GRID_POINTS)
@@ -261,7 +260,7 @@ def _starts(call: str, starts: Any) -> int | None:
 
 def _band(call: str, name: str, value: Any) -> tuple[float, float]:
     """(low, high) in Hz, held to the schema's rule for a band (``config.schema.Band``)."""
-    band = arguments.numbers(call, name, value, 0, MAX_FREQUENCY_HZ, "Hz", min_length=2, max_length=2)
+    band = arguments.numbers(call, name, value, 0, MAX_FREQUENCY_HZ, "Hz", 2, min_length=2)
     try:
         return TypeAdapter(Band).validate_python(band)
     except ValidationError as err:

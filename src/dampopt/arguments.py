@@ -26,18 +26,18 @@ def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
-def integer(call: str, name: str, value: Any, low: int, high: int | None = None) -> int:
+def integer(call: str, name: str, value: Any, low: int, high: int) -> int:
     """An integer in [low, high] (a float, even 2.0, or a bool is not one)."""
-    expected = f"an integer >= {low}" if high is None else f"an integer from {low} to {high}"
+    expected = f"an integer from {low} to {high}"
     if not _is_integer(value):
         raise argument_error(call, name, f"expected {expected}, got {short(value)}", wrong_type=True)
     value = int(value)
-    if value < low or (high is not None and value > high):
+    if not low <= value <= high:
         raise argument_error(call, name, f"expected {expected}, got {short(value)}")
     return value
 
 
-def optional_integer(call: str, name: str, value: Any, low: int, high: int | None = None) -> int | None:
+def optional_integer(call: str, name: str, value: Any, low: int, high: int) -> int | None:
     return None if value is None else integer(call, name, value, low, high)
 
 
@@ -53,20 +53,20 @@ def number(call: str, name: str, value: Any, low: float, high: float, unit: str 
         x = math.inf
     if not (math.isfinite(x) and (low <= x if low_inclusive else low < x) and x <= high):
         raise argument_error(call, name, f"expected a finite number {'>=' if low_inclusive else '>'} {low:g} "
-                             f"and <= {high:g}{unit} (a cap, see docs/config.md), got {value!r}")
+                             f"and <= {high:g}{unit} (a cap, see docs/config.md), got {short(value)}")
     return x
 
 
-def numbers(call: str, name: str, value: Any, low: float, high: float, unit: str = "",
-            min_length: int = 1, max_length: int | None = None) -> tuple[float, ...]:
+def numbers(call: str, name: str, value: Any, low: float, high: float, unit: str, max_length: int,
+            min_length: int = 1) -> tuple[float, ...]:
     """A sequence (list, tuple, 1-d array) of :func:`number`, named ``name[i]``."""
     if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (Sequence, np.ndarray)) \
             or np.ndim(value) != 1:
-        raise argument_error(call, name, f"expected a list of numbers{f' ({unit.strip()})' if unit else ''}, "
-                             f"got {short(value)}", wrong_type=True)
-    if not min_length <= len(value) <= (max_length or len(value)):
-        most = f" and at most {max_length}" if max_length else ""
-        raise argument_error(call, name, f"expected at least {min_length}{most} entries, got {len(value)}")
+        raise argument_error(call, name, f"expected a list of numbers ({unit}), got {short(value)}", wrong_type=True)
+    if not min_length <= len(value) <= max_length:
+        count = (f"{min_length}" if min_length == max_length
+                 else f"{min_length} to {max_length} (a cap, see docs/config.md)")
+        raise argument_error(call, name, f"expected {count} entries, got {len(value)}")
     return tuple(number(call, f"{name}[{i}]", v, low, high, unit) for i, v in enumerate(value))
 
 
@@ -111,7 +111,10 @@ def mapping(call: str, name: str, value: Any) -> dict:
     for k in value:
         if not isinstance(k, str):
             raise argument_error(call, name, f"expected text keys, got the key {short(k)}", wrong_type=True)
-    return plain(dict(value))
+    try:
+        return plain(dict(value))
+    except RecursionError:
+        raise argument_error(call, name, "nested too deeply") from None
 
 
 def progress(call: str, name: str, value: Any) -> Callable | bool | None:
