@@ -425,3 +425,33 @@ def test_from_yaml_of_a_file_of_another_shape_names_the_file(tmp_path, text):
     path.write_text(text)
     with pytest.raises(ConfigError, match=rf"^{path}: (empty config|expected a mapping)"):
         Study.from_yaml(path)
+
+
+def _finite_real(v) -> bool:
+    return (isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+            and math.isfinite(float(v)) and abs(v) <= MAX_VALUE)
+
+
+@FUZZ
+@given(name=st.sampled_from(["AL", "Ap", "Ar", "CL", "kB", "mL", "RL"]), value=VALUES,
+       call=st.sampled_from(["Study.evaluate", "Study.seeded", "Study.sensitivity"]))
+def test_fuzz_values_inside_params_and_points(objects, place, name, value, call):
+    """A tuned value given inside ``params`` or a seeded point: a number
+    reaches the work (or a physical check naming it), anything else is
+    refused naming ``params.NAME`` / ``points[0].NAME``."""
+    study = objects["study"]
+    before = tree(place)
+    try:
+        if call == "Study.seeded":
+            study.seeded([{name: value}])
+            assert _finite_real(value), f"seeded accepted {name}={value!r}"
+            return
+        getattr(study, call.split(".")[1])({**study.params("thesis"), name: value})
+    except WorkStarted:
+        assert _finite_real(value), f"{call} accepted {name}={value!r}"
+    except InputError as err:
+        key = f"points[0].{name}" if call == "Study.seeded" else f"params: {name}"
+        assert str(err).startswith(f"{call}: {key}") and "\n" not in str(err), str(err)
+        assert tree(place) == before
+    else:
+        raise AssertionError(f"{call}: returned without work and without a refusal")

@@ -381,7 +381,7 @@ class SweepResults:
         return Table(rows, columns)
 
     def to_frame(self):
-        """The table as a pandas DataFrame (pandas is optional)."""
+        """The table as a pandas DataFrame (needs pandas: ``pip install 'dampopt[dataframe]'``)."""
         return self.table.to_frame()
 
     def plot_improvement(self, axis: str | None = None, ax=None):
