@@ -28,8 +28,6 @@ from .results import output
 
 EXIT_BAD_INPUT = InputError.exit_code
 EXIT_INTERRUPTED = 130
-#: where results go without --out: not committed, and ignored by git (.gitignore)
-RUNS = Path("runs")
 #: each command's default folder, runs/<study><suffix>, so evaluating never replaces a run's results
 SUFFIX = {"run": "", "evaluate": "_evaluate", "characterise": "_characterise", "sensitivity": "_sensitivity"}
 
@@ -133,7 +131,7 @@ def _sweep_commands(args) -> int:
         raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
     if executor == "local" and args.scheduler:
         raise ConfigError("--scheduler", "", "a scheduler is for --executor dask, not the local pool")
-    out = Path(args.out) if args.out is not None else RUNS / "sweeps" / sweep["name"]
+    out = Path(args.out) if args.out is not None else output.RUNS / "sweeps" / sweep["name"]
     check_folder(out)  # not a sweep folder of dampopt's, or a broken store: refused before anything is written
     if executor == "dask":
         client = connect_scheduler(args.scheduler)  # so is a scheduler that cannot be reached
@@ -196,12 +194,12 @@ def _main(argv: list[str] | None) -> int:
         if args.starts is not None and args.starts < 1:
             raise ConfigError("--starts", "", "expected an integer >= 1")
     params = api.params(args.params) if args.command != "run" else None
-    out = output.check_target(args.out if args.out is not None else RUNS / f"{study.name}{SUFFIX[args.command]}")
+    out = output.check_target(args.out if args.out is not None else output.RUNS / f"{study.name}{SUFFIX[args.command]}")
     try:
         if args.command == "sensitivity":
             done = api.sensitivity(params)
         elif args.command == "characterise":
-            done = api.characterise(params)
+            done = api.characterise(params, progress=not args.quiet)  # the time domain takes minutes
         elif args.command == "evaluate":
             done = api.evaluate(params)
         else:

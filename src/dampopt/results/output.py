@@ -35,6 +35,8 @@ from typing import Any, Callable, Iterable, Iterator
 
 from ..errors import OutputFolderError
 
+#: where results go without an explicit folder (CLI and API): not committed, ignored by git (.gitignore)
+RUNS = Path("runs")
 MANIFEST = ".dampopt-manifest.json"
 #: the manifest's format: 2 records checksums (1, a bare list of names, is upgraded by studies/upgrade_manifests.py)
 MANIFEST_FORMAT = 2
