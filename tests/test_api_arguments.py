@@ -173,7 +173,6 @@ PARAMETERS = [
     ("Result.plot", "ax", lambda o, v: o["result"].plot(ax=v) and work(), lambda v: v is None, None),
     ("Result.save", "folder", lambda o, v: o["result"].save(v), _target, None),
     ("Result.write", "folder", lambda o, v: o["result"].write(v), _target, None),
-    ("Result.write", "starts_csv", lambda o, v: o["result"].write("out", starts_csv=v), _flag, None),
     ("Result.write", "document", lambda o, v: o["result"].write("out", document=v), _flag, None),
     ("Result.summary", "folder", lambda o, v: o["result"].summary(v) and work(),
      lambda v: isinstance(v, (str, os.PathLike)), None),

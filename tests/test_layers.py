@@ -12,7 +12,7 @@ SRC = Path(dampopt.__file__).parent
 
 #: lowest first; a module may import its own layer and those below
 LAYERS = [
-    ("errors", ["errors", "config.errors"]),
+    ("errors, arguments and reading files", ["errors", "config.errors", "arguments", "config.yamlfile"]),
     ("models and their arithmetic", ["models", "models.*"]),
     ("physics", ["physics", "physics.quarter_car", "physics.road", "physics.orifice", "physics.timedomain",
                  "physics.sizing", "physics.response", "physics.modelcheck",
