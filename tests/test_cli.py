@@ -132,3 +132,36 @@ def test_failed_run_leaves_no_folder(tmp_path, monkeypatch):
     assert cli.main(["run", str(cfg), "--quiet", "--workers", "1"]) == 130
     assert not (tmp_path / "runs" / "study").exists()
     assert not list((tmp_path / "runs").glob(".*"))
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["run", "s.yaml", "--starts", "100000000"], "--starts"),  # issue 18: 2.4 GB, then a traceback
+    (["run", "s.yaml", "--starts", "0"], "--starts"),
+    (["run", "s.yaml", "--workers", "abc"], "--workers"),
+    (["run", "s.yaml", "--workers", "-1"], "--workers"),
+    (["sweep", "w.yaml", "--workers", "2.5"], "--workers"),
+    ([], "command"),
+    (["run"], "config"),
+    (["schema", "bogus"], "kind"),
+    (["evaluate", "s.yaml", "--params", "thesis", "--linear-solver", "mumps"], "--linear-solver"),
+])
+def test_flags_are_one_line_before_any_work(tmp_path, monkeypatch, capsys, no_work, argv, flag):
+    """Argument errors (argparse's too) are one line naming the flag, exit 2, nothing created."""
+    from refusal import run_cli, tree
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.yaml").write_text(small_study("{starts: 2}"))
+    before = tree(tmp_path)
+    assert run_cli(argv) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("dampopt: ") and flag in err[0], err
+    assert tree(tmp_path) == before
+
+
+def test_version(capsys):
+    from importlib import metadata
+
+    from refusal import run_cli
+
+    assert run_cli(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"dampopt {metadata.version('dampopt')}"

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from .api import Study
 from .config.errors import ConfigError
+from .config.schema import MAX_CASES, MAX_STARTS
 from .errors import DampoptError, InputError
 from .errors import NoFeasibleStart as NoFeasibleStartError
 from .optimise import kkt
@@ -37,6 +38,19 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # type: ignore[override]
         raise InputError(self.prog, "", f"{message} (see {self.prog} --help)")
+
+
+def _count(high: int):
+    """An argparse type: an integer from 1 to ``high`` (the schema's cap), refused at parse time."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer from 1 to {high}, got {text!r}") from None
+        if not 1 <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected an integer from 1 to {high}, got {value}")
+        return value
+    return parse
 
 
 def _version() -> str:
@@ -63,10 +77,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--linear-solver", choices=kkt.LINEAR_SOLVERS, default=None,
                      help="IPOPT's KKT solver, overriding the config's linear_solver: auto (the arrowhead "
                      "solver where it was built at install, else MUMPS), arrow or mumps; recorded in the results")
-    run.add_argument("--workers", type=int, default=None, help=f"processes (default: all cores, {default_workers()}; "
+    run.add_argument("--workers", type=_count(MAX_STARTS), default=None, help=f"processes (default: all cores, {default_workers()}; "
                      "more needs --oversubscribe)")
     run.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
-    run.add_argument("--starts", type=int, default=None, help="override multistart.starts")
+    run.add_argument("--starts", type=_count(MAX_STARTS), default=None, help="override multistart.starts")
     ev = sub.add_parser("evaluate", help="verify given parameters without optimising")
     common(ev, "evaluate")
     ev.add_argument("--params", required=True, metavar="thesis|FILE.json",
@@ -82,7 +96,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("config", help="sweep file (YAML), e.g. configs/sweeps/modelA_mass_travel.yaml")
     sw.add_argument("--out", metavar="DIR", help="results folder (default: runs/sweeps/<sweep>); "
                     "resumed only if it is a sweep folder dampopt wrote, else it must be empty or absent")
-    sw.add_argument("--workers", type=int, default=None, help="processes, one case each (default: all cores; "
+    sw.add_argument("--workers", type=_count(MAX_CASES), default=None, help="processes, one case each (default: all cores; "
                     "more needs --oversubscribe)")
     sw.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
     sw.add_argument("--quiet", action="store_true", help="no progress line on stderr")
@@ -105,11 +119,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _check_workers(args) -> None:
-    """--workers: at least 1, at most the cores unless --oversubscribe says so."""
+    """--workers: at most the cores unless --oversubscribe says so (its range is its argparse type's)."""
     if args.workers is None:
         return
-    if args.workers < 1:
-        raise ConfigError("--workers", "", f"expected an integer >= 1, got {args.workers}")
     if args.workers > default_workers() and not args.oversubscribe:
         raise ConfigError("--workers", "", f"{args.workers} is more than the {default_workers()} cores here; "
                           "add --oversubscribe to run that many processes anyway")
@@ -191,8 +203,6 @@ def _main(argv: list[str] | None) -> int:
             where = ("--linear-solver", "") if args.linear_solver else (study.path, "linear_solver")
             raise kkt.NotBuilt(f"{': '.join(w for w in where if w)}: {study.linear_solver}: {err}") from None
         _check_workers(args)
-        if args.starts is not None and args.starts < 1:
-            raise ConfigError("--starts", "", "expected an integer >= 1")
     params = api.params(args.params) if args.command != "run" else None
     out = output.check_target(args.out if args.out is not None else output.RUNS / f"{study.name}{SUFFIX[args.command]}")
     try:
