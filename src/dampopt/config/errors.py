@@ -22,6 +22,12 @@ _REPR.maxstring = _REPR.maxother = 40
 _REPR.maxlist, _REPR.maxdict, _REPR.maxlevel = 4, 3, 2
 
 
+#: what each kind of input file is (the keys of ``schema.SCHEMAS``), for the
+#: message refusing a file of another shape or kind
+KINDS = {"study": "a study config", "model": "a model file", "sweep": "a sweep file",
+         "params": "a JSON object of parameter values", "related": "a relations file (pairs:)"}
+
+
 class ConfigError(InputError):
     """A bad input file or flag: ``str(err)`` is the one line ``file: key: message``."""
 
@@ -66,7 +72,8 @@ def _expected(err: dict) -> str:
     if kind in _BOUNDS:
         limit = next(iter(ctx.values()))
         cap = " (a cap, see docs/config.md)" if kind.startswith("less") else ""
-        return f"expected a value {_BOUNDS[kind]} {limit:g}{cap}, got {short(value)}"
+        limit = limit if isinstance(limit, int) else f"{limit:g}"  # the seed cap is 4294967295, not 4.29497e+09
+        return f"expected a value {_BOUNDS[kind]} {limit}{cap}, got {short(value)}"
     if kind == "missing":
         return "missing (required)"
     if value is None and kind.endswith("_type"):
@@ -92,11 +99,14 @@ def _expected(err: dict) -> str:
         if ctx.get("min_length") == 1 and not value:
             return "empty: give at least one entry, or remove the key"
         return f"expected at least {ctx.get('min_length')} entries, got {len(value)}"
+    if kind == "too_long" and isinstance(value, str):  # a Strict() str's length check reports as too_long
+        kind = "string_too_long"
     if kind == "too_long":
         return f"expected at most {ctx.get('max_length')} entries (a cap, see docs/config.md)" + (
             f", got {ctx['actual_length']}" if "actual_length" in ctx else "")
     if kind == "string_too_long":
-        return f"text longer than {ctx.get('max_length')} characters (a cap, see docs/config.md)"
+        length = f" ({len(value)})" if isinstance(value, str) else ""
+        return f"text longer than {ctx.get('max_length')} characters{length} (a cap, see docs/config.md)"
     if kind == "extra_forbidden":
         return "unknown key"
     if kind == "value_error":
@@ -124,11 +134,32 @@ def translate(error: ValidationError, path: str | Path, prefix: str = "") -> Con
     return ConfigError(path, key, _expected(err))
 
 
+def _kind_mismatch(schema: type[BaseModel], raw: Any) -> str | None:
+    """``this is a model file; expected a study config`` when ``raw`` is not a
+    valid ``schema`` input but is another kind of input file: a key unknown to
+    ``schema``, every key known to the other kind and its required keys present."""
+    from .schema import SCHEMAS  # the schema imports this module
+
+    def keys(s: type[BaseModel]) -> tuple[set, set]:
+        fields = s.model_fields
+        return {f.alias or n for n, f in fields.items()}, {f.alias or n for n, f in fields.items() if f.is_required()}
+
+    kinds = {s: k for k, s in SCHEMAS.items() if "root" not in s.model_fields}  # not the flat Params
+    if schema not in kinds or not isinstance(raw, dict) or set(raw) <= keys(schema)[0]:
+        return None
+    for other, kind in kinds.items():
+        known, required = keys(other)
+        if other is not schema and required <= set(raw) <= known:
+            return f"this is {KINDS[kind]}; expected {KINDS[kinds[schema]]}"
+    return None
+
+
 def validate(schema: type[BaseModel], raw: Any, path: str | Path, prefix: str = "") -> Any:
     """``raw`` validated by ``schema``, or the ConfigError naming file and key."""
     try:
         return schema.model_validate(raw)
     except ValidationError as err:
-        raise translate(err, path, prefix) from None
+        mismatch = None if prefix else _kind_mismatch(schema, raw)
+        raise ConfigError(path, "", mismatch) if mismatch else translate(err, path, prefix) from None
     except RecursionError:
         raise ConfigError(path, prefix, "nested too deeply") from None

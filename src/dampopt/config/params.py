@@ -23,12 +23,16 @@ def load_params(spec: "str | Mapping[str, float]", study: Study) -> dict[str, fl
     validated like the config (the schema's ``Params``: finite numbers by
     name), then against the study."""
     names = [t.name for t in study.tuned]
-    if isinstance(spec, Mapping):
-        source, where = "<params>", ""
-        values = validate(Params, dict(spec), source).root
+
+    def tuned_only(values: dict[str, float], source: str) -> dict[str, float]:
         for k in values:
             if k not in names:
                 raise ParamsError(source, k, f"not a tuned parameter of {study.name} (tuned: {', '.join(names)})")
+        return values
+
+    if isinstance(spec, Mapping):
+        source, where = "<params>", ""
+        values = tuned_only(validate(Params, dict(spec), source).root, source)
     elif spec == "thesis":
         opt = study.reference.get("optimum")
         if not opt:
@@ -40,13 +44,8 @@ def load_params(spec: "str | Mapping[str, float]", study: Study) -> dict[str, fl
         if isinstance(data, dict) and isinstance(data.get("parameters"), dict):  # a result.json
             where = "parameters"
             values = {k: v for k, v in validate(Params, data["parameters"], spec, where).root.items() if k in names}
-        elif isinstance(data, dict):
-            values = validate(Params, data, spec).root
-            for k in values:
-                if k not in names:
-                    raise ParamsError(spec, k, f"not a tuned parameter of {study.name} (tuned: {', '.join(names)})")
         else:
-            raise ParamsError(spec, "", "expected a JSON object of parameter values")
+            values = tuned_only(validate(Params, data, spec).root, spec)
     out = {}
     for name in names:
         key = f"{where}.{name}" if where else name

@@ -27,14 +27,14 @@ __all__ = ["load_study", "parse_study", "canonical_study", "read_model_file", "l
 
 def load_study(path: str | Path) -> Study:
     """Read and validate a study config; raise ConfigError on the first problem."""
-    return parse_study(read_yaml_file(path), path)
+    return parse_study(read_yaml_file(path, "study"), path)
 
 
 def read_model_file(path: str | Path) -> ModelFile:
     """A model file, read and validated by the schema (not yet built)."""
     if not Path(path).exists():
         raise ConfigError(path, "", "no such model file")
-    return validate(ModelFile, read_yaml_file(path), path)
+    return validate(ModelFile, read_yaml_file(path, "model"), path)
 
 
 def load_model_file(path: str | Path) -> type[Model]:

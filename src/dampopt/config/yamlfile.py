@@ -1,21 +1,26 @@
 """YAML and JSON input files, read defensively.
 
 Study configs, model files and sweep files are YAML; ``--params`` files and
-``initial_points`` are JSON. Duplicate keys, anchors and aliases (the "billion
-laughs" expansion), non-UTF-8 text and files above :data:`MAX_FILE_BYTES` are
+``initial_points`` are JSON. Every one of them is a mapping of keys. Anything
+but a regular file (a folder, a FIFO, a device: opening a FIFO waits for a
+writer for ever), duplicate keys, anchors and aliases (the "billion laughs"
+expansion), non-UTF-8 text, files above :data:`MAX_FILE_BYTES` and a file
+that is not a non-empty mapping (empty, comments only, a list, a scalar) are
 refused with one line before anything is parsed further.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import re
+import stat
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from .errors import ConfigError
+from .errors import KINDS, ConfigError, short
 
 #: the largest input file read (a study config is a few hundred bytes)
 MAX_FILE_BYTES = 1_000_000
@@ -53,23 +58,52 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object, refusing a key given twice (``json`` keeps the last silently)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
+
+
 def load_yaml(text: str) -> Any:
     """Parse YAML text (raises ``yaml.YAMLError``)."""
     return yaml.load(text, Loader=_Loader)
 
 
 def read_text(path: str | Path) -> str:
-    """A file's UTF-8 text; ConfigError if missing, unreadable, too large or not UTF-8."""
+    """A file's UTF-8 text; ConfigError if missing, not a regular file, unreadable,
+    too large or not UTF-8."""
     path = Path(path)
     try:
-        if path.is_dir():
-            raise ConfigError(path, "", "is a folder, expected a file")
-        with open(path, "rb") as fh:
-            data = fh.read(MAX_FILE_BYTES + 1)
+        # opened without blocking and checked before reading: a FIFO would wait for a writer
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
         raise ConfigError(path, "", "no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(path, "", "is a folder, expected a file") from None
     except OSError as err:
         raise ConfigError(path, "", f"cannot read ({err.strerror})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise ConfigError(path, "", "is a folder, expected a file")
+        if not stat.S_ISREG(mode):
+            raise ConfigError(path, "", "not a regular file (a FIFO, socket or device), expected a file")
+        with os.fdopen(fd, "rb") as fh:
+            fd = -1
+            data = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as err:
+        raise ConfigError(path, "", f"cannot read ({err.strerror})") from None
+    finally:
+        if fd >= 0:
+            os.close(fd)
     if len(data) > MAX_FILE_BYTES:
         raise ConfigError(path, "", f"larger than {MAX_FILE_BYTES} bytes (a cap, see docs/config.md)")
     try:
@@ -78,11 +112,24 @@ def read_text(path: str | Path) -> str:
         raise ConfigError(path, "", f"not UTF-8 text (byte {err.start})") from None
 
 
-def read_yaml_file(path: str | Path) -> Any:
-    """A YAML file's contents; ConfigError naming the file if it cannot be read or parsed."""
+def _mapping(data: Any, path: str | Path, kind: str | None, empty: str = "empty (or only comments)") -> dict:
+    """``data`` if it is a non-empty mapping (every input file is one), else the
+    ConfigError saying what the file holds and what was expected."""
+    if isinstance(data, dict) and data:
+        return data
+    what = empty if data is None or data == {} else (
+        "a list" if isinstance(data, list) else f"a single value ({short(data)})")
+    expected = KINDS[kind] if kind == "params" else f"{KINDS[kind]}, a mapping of keys" if kind else "a mapping of keys"
+    raise ConfigError(path, "", f"the file is {what}; expected {expected}")
+
+
+def read_yaml_file(path: str | Path, kind: str | None = None) -> dict:
+    """A YAML file's mapping; ConfigError naming the file if it cannot be read
+    or parsed, or is not a non-empty mapping (``kind``, a key of :data:`KINDS`,
+    says what was expected)."""
     text = read_text(path)
     try:
-        return load_yaml(text)
+        return _mapping(load_yaml(text), path, kind)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -92,13 +139,17 @@ def read_yaml_file(path: str | Path) -> Any:
         raise ConfigError(path, "", "malformed YAML: nested too deeply") from None
 
 
-def read_json_file(path: str | Path) -> Any:
-    """A JSON file's contents; ConfigError if unreadable. NaN and Infinity are
-    read, so that the schema can name the parameter that holds one."""
+def read_json_file(path: str | Path, kind: str = "params") -> dict:
+    """A JSON file's object; ConfigError if unreadable, not an object or holding
+    a key twice. NaN and Infinity are read, so that the schema can name the
+    parameter that holds one."""
     text = read_text(path)
     try:
-        return json.loads(text)
+        data = json.loads(text, object_pairs_hook=_json_object) if text.strip() else None
     except RecursionError:
         raise ConfigError(path, "", "not JSON: nested too deeply") from None
+    except _DuplicateKey as err:
+        raise ConfigError(path, str(err.args[0])[:40], "given twice") from None
     except ValueError as err:
         raise ConfigError(path, "", f"not JSON ({str(err)[:80]})") from None
+    return _mapping(data, path, kind, "empty")
