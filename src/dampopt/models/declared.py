@@ -30,7 +30,9 @@ regular at the defaults), and passive at sample parameter points.
 from __future__ import annotations
 
 import ast
+import cmath
 import difflib
+import keyword
 import math
 from pathlib import Path
 from typing import Any, Mapping
@@ -108,6 +110,9 @@ class Expression:
                 value = self._eval(c, {})
             except (OverflowError, ZeroDivisionError):
                 value = math.inf
+            if isinstance(value, complex):  # (-8)**(1/3): Python's power of a negative number
+                raise ModelFileError(key, f"the constant {_clip(ast.unparse(c))} in {_clip(self.text)} is not "
+                                     "a real number")
             if not (math.isfinite(value) and abs(value) <= MAX_LITERAL):
                 raise ModelFileError(key, f"the constant {_clip(ast.unparse(c))} in {_clip(self.text)} is not "
                                      f"a finite number of magnitude <= {MAX_LITERAL:g}")
@@ -145,48 +150,78 @@ def _parameter(name: str, spec: Any, key: str) -> Parameter:
     return q
 
 
+#: names an expression gives another meaning: s the Laplace variable, x1 and x2
+#: the inputs, w the angular frequency ω (rad/s) the responses are built in
+RESERVED = frozenset({"s", "x1", "x2", "w"})
+
+
+def _own_name(name: str, key: str) -> None:
+    """Refuse a declared name that an expression could not mean: a reserved
+    symbol (:data:`RESERVED`) or a Python keyword (``lambda`` does not parse)."""
+    if name in RESERVED:
+        raise ModelFileError(key, f"{name!r} is reserved ({', '.join(sorted(RESERVED))}: the Laplace variable, "
+                             "the inputs, the angular frequency); use another name")
+    if keyword.iskeyword(name):
+        raise ModelFileError(key, f"{name!r} is a Python keyword, which an expression cannot name; use another name")
+
+
 #: where the equations are probed for a division by zero: a generic complex s
 _PROBE_S = 0.37 + 1.91j
 
 
-def _probe(eqs: list, params: tuple[Parameter, ...], normalised: Parameter | None, unknowns: list[str]) -> None:
-    """Evaluate every equation at the defaults (unknowns and inputs 1, a generic
-    s): a division by zero there names the equation."""
+def _probe(expressions: list[tuple[str, Expression | None]], params: tuple[Parameter, ...],
+           normalised: Parameter | None, unknowns: list[str]) -> None:
+    """Evaluate every expression (by its key: ``equations[2]``, ``outputs.XL``)
+    at the defaults (unknowns and inputs 1, a generic s): a division by zero, an
+    overflow or a complex power there names the expression. CasADi would fold
+    ``XL/(Ap - Ap)`` to a constant and carry on."""
     env = {q.name: q.default for q in VEHICLE + params} | {u: 1.0 for u in unknowns}
     env |= {"s": _PROBE_S, "x1": 1.0, "x2": 1.0} | ({normalised.name: 1.0} if normalised else {})
-    for i, (lhs, rhs) in enumerate(eqs):
-        for side in (lhs, rhs):
-            try:
-                side is not None and side(env)
-            except ZeroDivisionError:
-                raise ModelFileError(f"equations[{i}]", f"{_clip(side.text)} divides by zero at the "
-                                     "defaults") from None
-            except OverflowError:
-                raise ModelFileError(f"equations[{i}]", f"{_clip(side.text)} overflows at the defaults") from None
+    real = {k: v for k, v in env.items() if k != "s"}
+    for key, e in expressions:
+        if e is None:
+            continue
+        try:
+            value = e(env if key.startswith(("equations", "outputs")) else real)
+        except ZeroDivisionError:
+            raise ModelFileError(key, f"{_clip(e.text)} divides by zero at the defaults") from None
+        except OverflowError:
+            raise ModelFileError(key, f"{_clip(e.text)} overflows at the defaults") from None
+        if not cmath.isfinite(value):
+            raise ModelFileError(key, f"{_clip(e.text)} is not finite at the defaults")
+        if key.startswith("validity") and isinstance(value, complex):
+            raise ModelFileError(key, f"{_clip(e.text)} is not a real number at the defaults")
 
 
 def declared_model(spec: Any, path: str | Path) -> type[Model]:
     """Build a Model class from a model file validated by the schema
     (:class:`dampopt.config.schema.ModelFile`); raises ModelFileError."""
     params = tuple(_parameter(n, v, f"parameters.{n}") for n, v in spec.parameters.items())
-    clash = {q.name for q in params} & {q.name for q in VEHICLE}
-    if clash:
-        raise ModelFileError("parameters", f"{sorted(clash)} are vehicle parameters (Table 3-2); use other names")
+    for q in params:
+        _own_name(q.name, f"parameters.{q.name}")
+        if q.name in {v.name for v in VEHICLE}:
+            raise ModelFileError(f"parameters.{q.name}", f"{q.name} is a vehicle parameter (Table 3-2); use "
+                                 "another name")
     normalised = None
     if spec.normalised != "none":
         ns = spec.normalised
+        _own_name(ns.name, "normalised.name")
+        if ns.name in spec.parameters:
+            raise ModelFileError("normalised.name", f"{ns.name} is also a parameter: the normalised parameter is "
+                                 "fixed by the quasi-static damping rule, not given")
         normalised = Parameter(ns.name, ns.unit, 0.0, ns.description or "fixed by the quasi-static damping rule",
                                "nonnegative")
     unknowns = spec.unknowns
-    taken = {q.name for q in VEHICLE + params} | ({normalised.name} if normalised else set()) | {"s", "x1", "x2"}
+    taken = {q.name for q in VEHICLE + params} | ({normalised.name} if normalised else set())
+    for i, u in enumerate(unknowns):
+        _own_name(u, f"unknowns[{i}]")
     if set(unknowns) & taken or len(set(unknowns)) != len(unknowns):
-        raise ModelFileError("unknowns", "names must be distinct and differ from parameters, s, x1, x2")
-    names = taken | set(unknowns)
+        raise ModelFileError("unknowns", "names must be distinct and differ from parameters")
+    names = taken | set(unknowns) | {"s", "x1", "x2"}
     equations = spec.equations
     if len(equations) != len(unknowns):
         raise ModelFileError("equations", f"{len(equations)} equations for {len(unknowns)} unknowns: not square")
     eqs = [_residual(e, f"equations[{i}]", names) for i, e in enumerate(equations)]
-    _probe(eqs, params, normalised, unknowns)
     outputs = spec.outputs
     travel = spec.travel
     for i, t in enumerate(travel):
@@ -196,8 +231,11 @@ def declared_model(spec: Any, path: str | Path) -> type[Model]:
         if f not in outputs:
             raise ModelFileError(f"outputs.{f}", "missing (required): the port forces")
     outs = {k: Expression(v, f"outputs.{k}", names) for k, v in outputs.items()}
-    validity = {k: Expression(v, f"validity.{k}", names - set(unknowns) - {"s", "x1", "x2"})
+    validity = {k: Expression(v, f"validity.{k}", taken)
                 for k, v in (spec.validity or {}).items()}
+    _probe([(f"equations[{i}]", side) for i, eq in enumerate(eqs) for side in eq]
+           + [(f"outputs.{k}", e) for k, e in outs.items()] + [(f"validity.{k}", e) for k, e in validity.items()],
+           params, normalised, unknowns)
 
     def equations_(self, p, s):
         u = {n: ca.SX.sym(n) for n in unknowns}
@@ -216,8 +254,12 @@ def declared_model(spec: Any, path: str | Path) -> type[Model]:
         "equations": equations_, "validity": validity_, "declared_in": str(path),
         "expect_passive": spec.expect_passive,
     })
+    first = cls()
     try:
-        cls().root_equations()
+        first.root_equations()
     except ValueError as err:
         raise ModelFileError("equations", str(err)) from None
+    # every instance (the model check's, the study's) shares the one elimination
+    for name in ("symbols", "x1", "x2", "_eliminated"):
+        setattr(cls, name, getattr(first, name))
     return cls

@@ -68,6 +68,14 @@ class Response:
         """Z22, the dynamic stiffness the wheel sees (N/m, complex)."""
         return self.Z[1, 1]
 
+    def nonfinite(self) -> str | None:
+        """What first holds a NaN or an infinity (the port forces, a travel
+        output, a metric), or None when every response is finite."""
+        named = [("the port matrix Z (F1, F2)", self.Z), ("the decoupler travel", self.T),
+                 ("the body and wheel motion", np.stack([self.X1, self.X2])),
+                 *((f"the metric {m}", v) for m, v in self.metrics.items()), ("the travel ratio", self.travel)]
+        return next((name for name, v in named if not np.all(np.isfinite(v))), None)
+
     @property
     def travel_max(self) -> np.ndarray | None:
         """The largest |travel| over the decouplers at each frequency (None without one)."""
