@@ -1,16 +1,23 @@
 """Tuned parameter values given for a study (``dampopt evaluate --params``):
 the thesis optimum in its config, or a JSON file (a result.json or a plain
 object), validated like the config itself. Values must be finite; values
-outside the study's tuned bounds are allowed (result.json flags them)."""
+outside the study's tuned bounds are allowed (result.json flags them) where
+the responses there are finite (probed before any work)."""
 
 from __future__ import annotations
 
 from typing import Mapping
 
+import numpy as np
+
 from ..study import Study
 from .errors import ConfigError, validate
 from .schema import Params
 from .yamlfile import read_json_file
+
+
+#: frequencies of each band the given values' responses are probed at
+PROBE_POINTS = 400
 
 
 class ParamsError(ConfigError):
@@ -55,4 +62,32 @@ def load_params(spec: "str | Mapping[str, float]", study: Study) -> dict[str, fl
         if why:
             raise ParamsError(source, key, why)
         out[name] = float(values[name])
+    _probe(study, out, source, where)
     return out
+
+
+def _probe(study: Study, values: dict[str, float], source: str, where: str) -> None:
+    """The responses at ``values`` over the study's grid range, its harshness
+    band and the passivity band (what verification evaluates) must be finite:
+    a value far outside the tuned bounds (CL = 1e-300, Ar = Ap, every value
+    1e15) is refused here, naming it, not after the work with NaN results."""
+    from ..physics.modelcheck import CHECK_HZ
+    from ..physics.response import ResponseFunction
+
+    hz = np.concatenate([np.geomspace(*study.grid_range_hz, PROBE_POINTS),
+                         np.geomspace(*study.harshness_band_hz, PROBE_POINTS), CHECK_HZ])
+    point = {**study.values, **values}
+    with np.errstate(all="ignore"):
+        derived = study.resolved(point)
+        bad = next((n for n, v in derived.items() if not np.isfinite(float(v))), None)
+        what = f"the derived {bad}" if bad else ResponseFunction(study.model, point, study.vehicle,
+                                                                   resolve=study.resolved)([], hz).nonfinite()
+    if what is None:
+        return
+    outside = [t.name for t in study.tuned if not t.lower <= values[t.name] <= t.upper]
+    key = ", ".join(f"{where}.{n}" if where else n for n in outside) or where
+    bounds = "; ".join(f"{t.name} = {values[t.name]:g} outside [{t.lower:g}, {t.upper:g}]"
+                       for t in study.tuned if t.name in outside[:2]) + ("; …" if len(outside) > 2 else "")
+    bounds = bounds or "all within the tuned bounds"
+    raise ParamsError(source, key, f"{what} is not finite at these values ({bounds}): give values where the "
+                      "model holds")

@@ -24,6 +24,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..errors import InputError
 from ..models.passivity import PASSIVITY_RTOL, passivity
 from ..models.peaks import Peaks, refine
 from ..physics.response import Response, magnitude
@@ -133,6 +134,7 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     base = fns.baseline
     f = dense_grid(fns, optimiser_points)
     mod, bas = fns.evaluate(x, f), fns.baseline_on(f)
+    _finite(fns, x, mod.nonfinite())
     lo, hi = study.objective.band_hz
     band = (f >= lo) & (f <= hi)
     fb = f[band]
@@ -172,9 +174,6 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
         violations.append(Violation("rod area ratio", rod, study.rod_area_k))
     derived, validity = fns.derived_values(x)
     violations += [Violation(name, v, 0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
-    if not (all(np.isfinite(mod.metrics[m]).all() for m in fns.metrics) and np.isfinite(mod.travel).all()):
-        violations.append(Violation("finite response (a parameter makes det A(jω) vanish or Rh infinite)",
-                                    float("nan"), 0.0))
 
     fh = np.geomspace(*study.harshness_band_hz, HARSHNESS_POINTS)
     def ratio(q: np.ndarray) -> np.ndarray:
@@ -187,5 +186,21 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
         out_peaks[Rows.HARSHNESS] = hp
         if hp.max > (1 + eps) * (1 + FEASIBILITY_RTOL):
             violations.append(Violation(Rows.HARSHNESS, hp.max, 1 + eps, hp.at_hz))
+    passive = _passive(fns, x) if physics else {}
+    numbers = {"the objective": value, "the travel ratio": travel_max, "the harshness": hp.max,
+               **{f"the improvement in {m}": v for m, v in improvement.items()},
+               **{f"the derived {k}": v for k, v in derived.items()}, **{f"the validity {k}": v for k, v in validity.items()},
+               **{f"the passivity's {k}": v for k, v in passive.items() if isinstance(v, float)}}
+    _finite(fns, x, next((k for k, v in numbers.items() if v is not None and not np.isfinite(v)), None))
     return Verification(f, mod, bas, improvement, value, base_value, travel_max, travel_at, rod,
-                        harshness, _passive(fns, x) if physics else {}, derived, validity, violations, out_peaks)
+                        harshness, passive, derived, validity, violations, out_peaks)
+
+
+def _finite(fns: StudyFunctions, x: np.ndarray, what: str | None) -> None:
+    """Refuse a design whose responses or reported numbers hold a NaN or an
+    infinity (``what`` names the first): such a design is never verified nor
+    written (a parameter makes det A(jω) vanish or Rh infinite)."""
+    if what is not None:
+        at = ", ".join(f"{n} = {v:g}" for n, v in zip(fns.names, x))
+        raise InputError(fns.study.path, "tuned values", f"{what} is not finite at {at}: a parameter makes "
+                         "det A(jω) vanish or Rh infinite")
