@@ -29,6 +29,7 @@ from .errors import short, suggest
 MAX_VALUE = 1e15                 # |any parameter value or bound|, SI units
 MAX_LOG_DECADES = 12.0           # a log-scaled tuned range: upper/lower <= 1e12
 MAX_FREQUENCY_HZ = 1e5           # any frequency
+MIN_FREQUENCY_HZ = 1e-6          # any frequency (1e-300 Hz divided by zero in the verifier)
 MAX_BAND_DECADES = 8.0           # any band: high/low <= 1e8
 MAX_GRID_POINTS = 20_000
 MAX_BAND_POINTS = 5_000          # the exchange doubles a band up to this many points
@@ -38,7 +39,8 @@ MAX_SCREEN_FACTOR = 100
 MAX_ITERATIONS = 3_000
 MAX_INITIAL_POINTS = 1_000
 MAX_TUNED = 100
-MAX_ENTRIES = 1_000              # parameters, unknowns, equations, outputs, fixed values
+MAX_ENTRIES = 1_000              # parameters, outputs, fixed values
+MAX_UNKNOWNS = 100               # unknowns and equations of a model file (reading 200 took 12 s; see docs/models.md)
 MAX_TEXT = 10_000                # characters of a description or source
 MAX_EXPRESSION = 2_000           # characters of one model-file expression
 MAX_CASES = 10_000               # cases of a sweep (the product, computed before expansion)
@@ -75,7 +77,7 @@ def _number_text(value: Any) -> Any:
 Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-MAX_VALUE, le=MAX_VALUE)]
 Positive = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0, le=MAX_VALUE)]
 NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0, le=MAX_VALUE)]
-Hz = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0, le=MAX_FREQUENCY_HZ)]
+Hz = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=MIN_FREQUENCY_HZ, le=MAX_FREQUENCY_HZ)]
 Band = Annotated[tuple[Hz, Hz], AfterValidator(_increasing),
                  Field(description="[low, high] in Hz")]
 Text = Annotated[str, Strict(), StringConstraints(max_length=MAX_TEXT)]
@@ -311,8 +313,8 @@ class ModelFile(Section):
     parameters: Annotated[dict[Name, ParameterSpec], Field(min_length=1, max_length=MAX_ENTRIES)]
     normalised: NormalisedSpec | Literal["none"] = Field(
         description="the resistance the quasi-static damping rule fixes, or none")
-    unknowns: Annotated[list[Name], Field(min_length=1, max_length=MAX_ENTRIES)]
-    equations: Annotated[list[Expression], Field(min_length=1, max_length=MAX_ENTRIES)] = Field(
+    unknowns: Annotated[list[Name], Field(min_length=1, max_length=MAX_UNKNOWNS)]
+    equations: Annotated[list[Expression], Field(min_length=1, max_length=MAX_UNKNOWNS)] = Field(
         description="residuals, or 'lhs = rhs'")
     outputs: Annotated[dict[Name, Expression], Field(min_length=1, max_length=MAX_ENTRIES)]
     travel: Annotated[list[Name], Field(max_length=MAX_ENTRIES)] = []

@@ -116,53 +116,82 @@ class RootEquations:
     def transfers(self) -> tuple[Poly, dict[tuple[str, str], Poly]]:
         """Eliminate the unknowns: ``(M, {(y, x): N})`` with y/x = N(s)/M(s), M = det A."""
         n = len(self.unknowns)
+        # the columns of A, then one column b of B per input: the minors of A are
+        # shared by every input's bordered matrix [[A, b], [c, 0]]
+        cols = ([[self.A[i][j] for i in range(n)] for j in range(n)]
+                + [[self.B[i][k] for i in range(n)] for k in range(len(self.inputs))])
+        mul = _Products()
+        minors = _row_minors(cols, n, n, mul)
+        M = minors.get(frozenset(range(n)), [])
+        if not M:
+            raise ValueError("det A(s) is identically zero: the equations do not determine the unknowns")
         numerators: dict[tuple[str, str], Poly] = {}
-        M: Poly = []
         for k, xname in enumerate(self.inputs):
-            cols = [[self.A[i][j] for i in range(n)] for j in range(n)] + [[self.B[i][k] for i in range(n)]]
-            minors = _row_minors(cols, n)
-            full = frozenset(range(n + 1))
-            M = minors[frozenset(range(n))]
+            full = frozenset(range(n)) | {n + k}
             for iy, yname in enumerate(self.outputs):
                 # det of bordered [[A, b],[c, 0]] by expansion along the last row
                 det_b: Poly = []
                 for j in range(n):
-                    c = self.Cy[iy][j]
-                    if not c:
-                        continue
-                    sign = (-1.0) ** (n + j)
-                    det_b = padd(det_b, pmul(c, minors[full - {j}]), sign)
-                numerators[(yname, xname)] = padd(pmul(self.Dy[iy][k], M), det_b, -1.0)
+                    c, minor = self.Cy[iy][j], minors.get(full - {j})
+                    if c and minor:
+                        det_b = padd(det_b, mul(c, minor), (-1.0) ** (n + j))
+                numerators[(yname, xname)] = padd(mul(self.Dy[iy][k], M), det_b, -1.0)
         return M, numerators
 
 
-def _row_minors(cols: list[list[Poly]], n_rows: int) -> dict[frozenset, Poly]:
-    """Determinants of the first |S| rows restricted to every column set S.
+#: the most polynomial products an elimination (minors and numerators) may take (~0.3 ms each: about
+#: 6 s): a chain of n unknowns, each equation coupling a few neighbours, takes
+#: O(n²) (10, 20, 40 unknowns: 285, 1770, 12 340); a dense coupling takes
+#: O(2^n) (10 unknowns: 17 386) and is refused from 11 on (docs/models.md,
+#: "Size") instead of running for minutes
+MAX_PRODUCTS = 20_000
 
-    Laplace expansion along the last used row, memoised over column subsets
-    (O(2^m·m) polynomial products for m columns; exploits structural zeros).
+
+class _Products:
+    """``pmul``, counting the products of one elimination against :data:`MAX_PRODUCTS`."""
+
+    def __init__(self):
+        self.count = 0
+
+    def __call__(self, a: Poly, b: Poly) -> Poly:
+        self.count += 1
+        if self.count > MAX_PRODUCTS:
+            raise ValueError(f"the equations couple too many unknowns to eliminate in seconds (more than "
+                             f"{MAX_PRODUCTS} polynomial products, a cap: see docs/models.md)")
+        return pmul(a, b)
+
+
+def _row_minors(cols: list[list[Poly]], n_rows: int, n_shared: int, mul: _Products) -> dict[frozenset, Poly]:
+    """Determinants of the first |S| rows restricted to column sets S, the
+    structurally nonzero ones only (an absent set is a zero minor). Columns
+    from ``n_shared`` on are alternatives (one input's column each): a set
+    holds at most one of them.
+
+    Laplace expansion along the last used row, memoised over column subsets.
+    Only a nonzero minor is extended by a column, so the work follows the
+    structure: O(n) minors per row for banded equations (a chain of unknowns,
+    polynomial in n), 2^n only for a dense coupling, capped by ``mul``
+    (:data:`MAX_PRODUCTS`).
     """
-    m = len(cols)
     minors: dict[frozenset, Poly] = {frozenset(): [ca.SX(1)]}
     layer = [frozenset()]
     for r in range(n_rows):
         nxt: dict[frozenset, Poly] = {}
+        tried: set[frozenset] = set()
         for S in layer:
-            for j in range(m):
-                if j in S:
-                    continue
+            alternative = max(S, default=-1) >= n_shared
+            for j, col in enumerate(cols):
                 T = S | {j}
-                if T in nxt:
+                if j in S or not col[r] or (alternative and j >= n_shared) or T in tried:
                     continue
-                ordered = sorted(T)
+                tried.add(T)
                 acc: Poly = []
-                for pos, jj in enumerate(ordered):
-                    entry = cols[jj][r]
-                    sub = minors.get(T - {jj})
-                    if not entry or not sub:
-                        continue
-                    acc = padd(acc, pmul(entry, sub), (-1.0) ** (r + pos))
-                nxt[T] = acc
+                for pos, jj in enumerate(sorted(T)):
+                    entry, sub = cols[jj][r], minors.get(T - {jj})
+                    if entry and sub:
+                        acc = padd(acc, mul(entry, sub), (-1.0) ** (r + pos))
+                if any(not is_zero(c) for c in acc):
+                    nxt[T] = acc
         minors.update(nxt)
         layer = list(nxt)
     return minors
