@@ -22,11 +22,13 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
 from dampopt import cli
 from refusal import run_cli, tree
+from dampopt.config.errors import KINDS
 from dampopt.config.reader import load_study
 from dampopt.config.yamlfile import load_yaml
 
@@ -434,3 +436,266 @@ def test_sweep_onto_a_broken_store_refused(here, capsys, no_work, how):
     refused(capsys, ["sweep", CONFIGS / "sweeps" / "modelA_robustness.yaml", "--out", folder],
             str(folder), "sweep.db")
     assert tree(here) == before
+
+
+# ----------------------------------------------------------------------------- issue 18: inputs and models
+def refused_untouched(here: Path, capsys, argv, *needles: str) -> str:
+    """``refused``, and every file under ``here`` byte for byte as it was (no results folder)."""
+    before = tree(here)
+    line = refused(capsys, argv, *needles)
+    assert tree(here) == before, f"files changed: {sorted(set(tree(here)) ^ set(before))[:5]}"
+    return line
+
+
+def evaluate_declared(here: Path, capsys, pattern: str, new: str, *needles: str) -> str:
+    """modelA_declared.yaml with one line of its model file replaced, evaluated at the thesis point."""
+    cfg, model = declared(here)
+    replace_line(model, pattern, new)
+    return refused_untouched(here, capsys, ["evaluate", cfg, "--params", "thesis", "--out", here / "out"],
+                             str(model), *needles)
+
+
+@pytest.mark.parametrize("line,key", [
+    ("  XL: XL/(Ap - Ap)", "outputs.XL"),            # CasADi folded it: travel 0, "constraints satisfied"
+    ("  XL: XL*(Ap - 1)**0.5", "outputs.XL"),        # NaN in CasADi, complex in Python
+    ("  XL: XL*Ap**-1000", "outputs.XL"),            # overflows
+], ids=["division by zero", "power of a negative number", "overflow"])
+def test_declared_output_not_finite_refused(here, capsys, no_work, line, key):
+    evaluate_declared(here, capsys, r"^  XL: XL\b.*$", line, key)
+
+
+def test_declared_force_output_dividing_by_zero_refused(here, capsys, no_work):
+    evaluate_declared(here, capsys, r"^  F1: .*$", "  F1: Ap*PB - (Ap - Ar)*PT + 1/(Ap - Ap)", "outputs.F1")
+
+
+def test_declared_validity_dividing_by_zero_refused(here, capsys, no_work):
+    evaluate_declared(here, capsys, r"^  Ar < Ap: .*$", "  Ar < Ap: 1/(Ap - Ap)", "validity.Ar < Ap")
+
+
+@pytest.mark.parametrize("pattern,line,key", [
+    (r"^  XL: XL\b.*$", "  XL: XL + (-8)**(1/3)", "outputs.XL"),
+    (r"^  - VL = AL\*XL.*$", "  - VL = AL*XL*(-8)**(1/3)", "equations[6]"),
+], ids=["output", "equation"])
+def test_complex_constant_in_a_model_refused(here, capsys, no_work, pattern, line, key):
+    assert "real number" in evaluate_declared(here, capsys, pattern, line, key)
+
+
+@pytest.mark.parametrize("name", ["s", "x1", "x2", "w", "lambda"])
+def test_model_parameter_named_like_a_reserved_symbol_refused(here, capsys, no_work, name):
+    evaluate_declared(here, capsys, r"^  rho: .*$", f"  rho: {{unit: kg/m^3, default: 1000}}\n  {name}: "
+                      "{unit: '-', default: 1.0}", f"parameters.{name}")
+
+
+def test_model_unknown_named_w_refused(here, capsys, no_work):
+    evaluate_declared(here, capsys, r"^unknowns: .*$", "unknowns: [w, PT, PB, YB, VL, PL, XL]", "unknowns[0]")
+
+
+@pytest.mark.parametrize("band", [[1e-300, 1e-295], [1e-7, 1.0]], ids=["1e-300 Hz", "1e-7 Hz"])
+def test_frequency_below_a_microhertz_refused(here, capsys, no_work, band):
+    cfg = mutate(copy_config(here), lambda c: c["grid"].update(range_hz=band, points=10))
+    assert ">= 1e-06" in refused_untouched(here, capsys, ["evaluate", cfg, "--params", "thesis", "--out",
+                                                            here / "out"], str(cfg), "grid.range_hz")
+
+
+@pytest.mark.parametrize("change,keys", [
+    ({"CL": 1e-300}, ["CL"]),
+    ({"Ar": 0.0023939}, ["Ar"]),                     # Ar = Ap
+    ({k: 1e15 for k in ("AL", "Ap", "Ar", "CL", "kB", "mL", "RL")}, ["AL", "RL"]),
+], ids=["CL 1e-300", "Ar = Ap", "all 1e15"])
+@pytest.mark.parametrize("cmd", ["evaluate", "characterise", "sensitivity"])
+def test_params_outside_the_bounds_where_the_model_fails_refused(here, capsys, no_work, change, keys, cmd):
+    """They failed after the work with a NaN/inf JSON error: probed first, refused naming them."""
+    cfg = copy_config(here)
+    params = here / "params.json"
+    params.write_text(json.dumps({**load_study(cfg).reference["optimum"], **change}))
+    line = refused_untouched(here, capsys, [cmd, cfg, "--params", params, "--out", here / "out"], str(params), *keys)
+    assert "not finite" in line, line
+
+
+def test_params_outside_the_bounds_with_a_finite_response_accepted(tmp_path):
+    from dampopt.config.params import load_params
+
+    study = load_study(copy_config(tmp_path))
+    values = {**study.reference["optimum"], "mL": 2.0}   # above its bound 0.5, the model holds
+    assert load_params(values, study)["mL"] == 2.0
+
+
+def test_verify_refuses_a_design_whose_response_is_not_finite(tmp_path):
+    """The last guard behind the --params probe: never "satisfied", never NaN in result.json."""
+    from dampopt.errors import InputError
+    from dampopt.optimise.problem import StudyFunctions
+    from dampopt.optimise.verify import verify
+
+    study = load_study(copy_config(tmp_path))
+    fns = StudyFunctions(study)
+    x = np.array([{**study.reference["optimum"], "CL": 1e-300}[n] for n in fns.names])
+    with pytest.raises(InputError, match="not finite at .*CL = 1e-300"):
+        verify(fns, x, 100)
+
+
+def test_duplicate_key_in_params_json_refused(here, capsys, no_work):
+    cfg = copy_config(here)
+    params = here / "params.json"
+    params.write_text('{"AL": 0.0015388, "AL": 0.002, "Ap": 0.0023939, "Ar": 0.001, "CL": 0.0013102, '
+                      '"kB": 9882.7, "mL": 0.5, "RL": 6284800}')
+    assert "twice" in refused_untouched(here, capsys, ["evaluate", cfg, "--params", params, "--out", here / "out"],
+                                        str(params), "AL")
+
+
+# whole files of every kind: (what the file holds, needle of the refusal)
+SHAPES = {
+    "empty": ("", "empty"),
+    "comments only": ("# nothing but a comment\n\n# and another\n", "empty"),
+    "a list": ("- a\n- b\n", "a list"),
+    "a list of pairs": ("- [model, modelA]\n- [tuned, {AL: [0.001, 0.1]}]\n", "a list"),
+    "- ab": ("- ab\n", "a list"),                     # read as {"a": "b"}: "a: unknown key"
+    "a scalar": ("42\n", "single value"),
+    "binary": (b"\x7fELF\x02\x01\x01\x00\xff\xfe\x00\x00", "UTF-8"),
+}
+
+
+def whole_file(here: Path, kind: str, shape: str) -> tuple[list, Path]:
+    """The argv that reads a file of ``kind`` (study, model, sweep, params) holding ``shape`` (a FIFO
+    for ``fifo``), and that file."""
+    cfg = copy_config(here)
+    target = {"study": cfg, "model": here / "models" / "m.yaml", "sweep": here / "sweep.yaml",
+              "params": here / "params.json"}[kind]
+    if kind == "model":
+        target.parent.mkdir()
+        mutate(cfg, lambda c: c.update(model="models/m.yaml"))
+    if kind == "sweep":
+        shutil.copyfile(cfg, here / "modelA.yaml")
+    if shape == "fifo":
+        target.unlink(missing_ok=True)
+        os.mkfifo(target)
+    else:
+        data = SHAPES[shape][0]
+        target.write_bytes(data if isinstance(data, bytes) else data.encode())
+    argv = {"sweep": ["sweep", target, "--workers", "1"], "params": ["evaluate", cfg, "--params", target]}.get(
+        kind, ["evaluate", cfg, "--params", "thesis"])
+    return argv + ["--out", here / "out"], target
+
+
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+@pytest.mark.parametrize("kind", ["study", "model", "sweep", "params"])
+def test_whole_file_shapes_refused(here, capsys, no_work, kind, shape):
+    """api.py:58 dict(config) gave a traceback for an empty, list or scalar study, and ran 112 starts
+    for a list of pairs; `- ab` read as "a: unknown key"."""
+    argv, target = whole_file(here, kind, shape)
+    line = refused_untouched(here, capsys, argv, str(target))
+    yaml_only = shape in ("comments only", "a list", "a list of pairs", "- ab")  # not JSON text
+    needle = "not JSON" if kind == "params" and yaml_only else SHAPES[shape][1]
+    assert needle in line, line
+
+
+@pytest.mark.parametrize("kind", ["study", "model", "sweep", "params"])
+def test_fifo_refused_not_waited_on(tmp_path, kind):
+    """Opening a FIFO waits for a writer for ever: checked before it is opened (a subprocess, under a timeout)."""
+    argv, target = whole_file(tmp_path, kind, "fifo")
+    assert "not a regular file" in refused_proc(tmp_path, argv, str(target), timeout=60)
+
+
+@pytest.mark.parametrize("kind,other,given", [
+    ("study", "model", "models/modelA.yaml"),
+    ("study", "sweep", "sweeps/modelA_robustness.yaml"),
+    ("study", "related", "related.yaml"),
+    ("model", "study", "modelA.yaml"),
+    ("sweep", "study", "modelA.yaml"),
+])
+def test_valid_file_of_another_kind_refused(here, capsys, no_work, kind, other, given):
+    argv, target = whole_file(here, kind, "empty")
+    target.write_text((CONFIGS / given).read_text())
+    line = refused_untouched(here, capsys, argv, str(target))
+    assert f"this is {KINDS[other]}; expected {KINDS[kind]}" in line, line
+
+
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+def test_relations_file_shapes_refused(tmp_path, shape):
+    from dampopt.campaign.related import load_relations
+    from dampopt.config.errors import ConfigError
+
+    path = tmp_path / "related.yaml"
+    data = SHAPES[shape][0]
+    path.write_bytes(data if isinstance(data, bytes) else data.encode())
+    with pytest.raises(ConfigError, match=SHAPES[shape][1]) as err:
+        load_relations(path)
+    assert str(err.value).startswith(f"{path}: ")
+
+
+def test_seed_cap_printed_as_an_integer(here, capsys, no_work):
+    cfg = mutate(copy_config(here), lambda c: c["multistart"].update(seed=2**40))
+    line = refused_untouched(here, capsys, ["run", cfg, "--workers", "1", "--out", here / "out"], str(cfg),
+                             "multistart.seed")
+    assert "<= 4294967295" in line and "e+09" not in line, line
+
+
+def test_long_expression_reported_in_characters(here, capsys, no_work):
+    expression = "XL" + "+0*Ap" * 423                # 2117 characters
+    line = evaluate_declared(here, capsys, r"^  XL: XL\b.*$", f"  XL: {expression}", "outputs.XL")
+    assert "longer than 2000 characters" in line and "entries" not in line, line
+
+
+@pytest.mark.parametrize("where", ["top", "tuned", "params"])
+def test_control_characters_in_a_key_shown_escaped(here, capsys, no_work, where):
+    key = "\x1b[31mred\x1b[0m"
+    cfg = copy_config(here)
+    argv = ["evaluate", cfg, "--params", "thesis", "--out", here / "out"]
+    if where == "params":
+        params = here / "params.json"
+        params.write_text(json.dumps({**load_study(cfg).reference["optimum"], key: 1.0}))
+        argv[3] = params
+    else:
+        mutate(cfg, lambda c: (c if where == "top" else c["tuned"]).update({key: [1, 2]}))
+    line = refused_untouched(here, capsys, argv)
+    assert "\x1b" not in line and "\\x1b[31mred" in line, repr(line)
+
+
+def chain(n: int, dense: bool = False) -> str:
+    """A model file of n massless nodes joined by springs k and ending in the
+    orifice Rh (each equation couples two neighbours), or with every equation
+    coupling every unknown (``dense``)."""
+    ys = [f"y{i}" for i in range(1, n + 1)]
+    node = ["x1"] + ys
+    if dense:
+        eqs = [" + ".join(f"{3 if j == i else 0.1}*k*{y}" for j, y in enumerate(ys))
+               + (" = Rh*s*(x2 - x1)" if i == 0 else " = k*(x2 - x1)") for i in range(n)]
+    else:
+        eqs = [f"k*({node[i]} - {node[i - 1]}) = k*({node[i + 1]} - {node[i]})" for i in range(1, n)]
+        eqs.append(f"k*({node[n]} - {node[n - 1]}) = Rh*s*(x2 - {node[n]})")
+    return yaml.safe_dump({"name": "chain", "parameters": {"k": {"unit": "N/m", "default": 3.0}},
+                           "normalised": {"name": "Rh", "unit": "N·s/m"}, "unknowns": ys, "equations": eqs,
+                           "outputs": {"F1": f"k*({node[1]} - x1)", "F2": f"k*({node[1]} - x1)"},
+                           "expect_passive": not dense}, sort_keys=False)
+
+
+def chain_study(tmp_path: Path, n: int, dense: bool = False) -> Path:
+    (tmp_path / "chain.yaml").write_text(chain(n, dense))
+    cfg = tmp_path / "study.yaml"
+    cfg.write_text("model: chain.yaml\ntuned: {k: [1, 10]}\nobjective: {metric: relative_position, "
+                   "band_hz: [12, 16]}\nreference: {optimum: {k: 3.0}}\n")
+    return cfg
+
+
+def test_chain_of_forty_unknowns_eliminated_in_seconds(tmp_path):
+    """Every column subset was enumerated: 18 unknowns took 68 s and 0.9 GB, 20 took 339 s and 3.4 GB
+    (4 s here, in a subprocess under a 2 GiB limit and a generous hang timeout)."""
+    cfg = chain_study(tmp_path, 40)
+    script = ("import sys; from dampopt.config.reader import load_study; "
+              f"s = load_study({str(cfg)!r}); print(len(s.model.root_equations().unknowns))")
+    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+                          preexec_fn=_limit_memory if sys.platform.startswith("linux") else None)
+    assert proc.returncode == 0 and proc.stdout.strip() == "40", proc.stderr[-300:]
+
+
+def test_dense_coupling_beyond_the_cap_refused(tmp_path):
+    cfg = chain_study(tmp_path, 20, dense=True)
+    line = refused_proc(tmp_path, ["evaluate", cfg, "--params", "thesis", "--out", tmp_path / "out"],
+                        str(tmp_path / "chain.yaml"), "equations", timeout=60)
+    assert "20000 polynomial products" in line, line
+
+
+def test_more_than_a_hundred_unknowns_refused(here, capsys, no_work):
+    cfg = chain_study(here, 101)
+    refused_untouched(here, capsys, ["evaluate", cfg, "--params", "thesis", "--out", here / "out"],
+                      str(here / "chain.yaml"), "unknowns")
