@@ -1,8 +1,9 @@
-"""Nothing lost, nothing bad accepted (issue 12): property-based fuzz.
+"""Nothing lost, nothing bad accepted (issues 12 and 18): property-based fuzz.
 
 Hypothesis mutates shipped, valid inputs (study configs, a model file, sweep
 files, --params JSON files) by mutations each of which is invalid by
-construction, applied to unrelated parts of the input (no mutation touches a
+construction, and draws whole files of every kind that are not one (empty,
+comments only, a list, a list of pairs, a scalar, bytes, another kind), applied to unrelated parts of the input (no mutation touches a
 path inside, or holding, one an earlier mutation touched, so none can undo
 another). For every example the command line, run in-process with all work
 patched to fail, must refuse: exit 2, one line ``dampopt: FILE...`` of at
@@ -579,3 +580,61 @@ def test_fuzz_bad_params_files(place, capsys, no_work, case, command):
     ex = Example(place)
     pf = ex.write("params.json", text)
     ex.refused(capsys, [command, CONFIGS / "modelA.yaml", "--params", pf, "--out", ex.out], pf, what)
+
+
+# ----------------------------------------------------------------------------- whole files (issue 18)
+#: a valid file of each kind, as text (the sweep's base is modelA.yaml beside it)
+VALID = {"study": (CONFIGS / "modelA.yaml").read_text(), "model": (CONFIGS / "models" / "modelA.yaml").read_text(),
+         "sweep": dump(SWEEP_BASES["modelA_robustness.yaml"]), "related": (CONFIGS / "related.yaml").read_text(),
+         "params": json.dumps(OPTIMUM)}
+SCALARS = st.one_of(st.none(), st.booleans(), st.integers(-10**20, 10**20), st.floats(allow_nan=False),
+                    st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=12))
+
+
+@st.composite
+def whole_files(draw, kind: str):
+    """A file of ``kind`` that is not a non-empty mapping of that kind: empty,
+    comments only, a list, a list of the valid file's pairs, a scalar, bytes,
+    or a valid file of another kind; JSON for params, else YAML."""
+    shape = draw(st.sampled_from(["empty", "comments", "list", "pairs", "scalar", "binary", "other kind"]))
+    as_text = json.dumps if kind == "params" else dump
+    valid = json.loads(VALID[kind]) if kind == "params" else load_yaml(VALID[kind])
+    if shape == "empty":
+        data = draw(st.sampled_from(["", " ", "\n\n", "\t\n", "{}", "[]", "null", "~"]))
+    elif shape == "comments":
+        data = "".join(f"# {draw(st.text(st.sampled_from('abc :-[]{}'), max_size=20))}\n"
+                       for _ in range(draw(st.integers(1, 4))))
+    elif shape == "list":
+        data = as_text(draw(st.lists(SCALARS, min_size=1, max_size=4)))
+    elif shape == "pairs":
+        pairs = [[k, v] for k, v in valid.items()]
+        data = as_text(draw(st.lists(st.sampled_from(pairs), min_size=1, max_size=len(pairs), unique_by=str)))
+    elif shape == "scalar":
+        data = as_text(draw(SCALARS))
+    elif shape == "binary":
+        data = draw(st.binary(max_size=40)) + b"\xff" + draw(st.binary(max_size=40))  # never UTF-8
+    else:
+        other = draw(st.sampled_from(sorted(k for k in VALID if k != kind)))
+        data = VALID[other]
+        shape = f"a {other} file"
+    return data, shape
+
+
+@settings(FUZZ, max_examples=30)
+@given(data=st.data())
+@pytest.mark.parametrize("kind", ["study", "model", "sweep", "params"])
+def test_fuzz_whole_files(place, capsys, no_work, kind, data):
+    """Every file kind, read by the command that reads it: refused naming the file (a study as a
+    YAML list of pairs ran 112 starts, an empty one gave a traceback)."""
+    content, shape = data.draw(whole_files(kind), label="file")
+    ex = Example(place)
+    ex.write("modelA.yaml", VALID["study"])
+    name = {"study": "study.yaml", "model": "models/m.yaml", "sweep": "sweep.yaml", "params": "params.json"}[kind]
+    target = ex.write(name, content)
+    if kind == "model":
+        cfg = ex.write("study.yaml", VALID["study"].replace("model: modelA\n", "model: models/m.yaml\n"))
+    else:
+        cfg = target if kind == "study" else ex.dir / "modelA.yaml"
+    argv = {"sweep": ["sweep", target, "--workers", "1"],
+            "params": ["evaluate", cfg, "--params", target]}.get(kind, ["evaluate", cfg, "--params", "thesis"])
+    ex.refused(capsys, [*argv, "--out", ex.out], target, f"{kind}: {shape}: {content[:60]!r}")
