@@ -2,10 +2,11 @@
 
 Hypothesis mutates shipped, valid inputs (study configs, a model file, sweep
 files, --params JSON files) by mutations each of which is invalid by
-construction, and draws whole files of every kind that are not one (empty,
-comments only, a list, a list of pairs, a scalar, bytes, another kind), applied to unrelated parts of the input (no mutation touches a
+construction, applied to unrelated parts of the input (no mutation touches a
 path inside, or holding, one an earlier mutation touched, so none can undo
-another). For every example the command line, run in-process with all work
+another); it also draws whole files of every kind that are not one (empty,
+comments only, a list, a list of pairs, a scalar, bytes, another kind). For
+every example the command line, run in-process with all work
 patched to fail, must refuse: exit 2, one line ``dampopt: FILE...`` of at
 most 300 characters on stderr, no traceback, nothing on stdout, within 5 s,
 and not one file changed or added in the example's folder.
