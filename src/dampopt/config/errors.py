@@ -134,32 +134,11 @@ def translate(error: ValidationError, path: str | Path, prefix: str = "") -> Con
     return ConfigError(path, key, _expected(err))
 
 
-def _kind_mismatch(schema: type[BaseModel], raw: Any) -> str | None:
-    """``this is a model file; expected a study config`` when ``raw`` is not a
-    valid ``schema`` input but is another kind of input file: a key unknown to
-    ``schema``, every key known to the other kind and its required keys present."""
-    from .schema import SCHEMAS  # the schema imports this module
-
-    def keys(s: type[BaseModel]) -> tuple[set, set]:
-        fields = s.model_fields
-        return {f.alias or n for n, f in fields.items()}, {f.alias or n for n, f in fields.items() if f.is_required()}
-
-    kinds = {s: k for k, s in SCHEMAS.items() if "root" not in s.model_fields}  # not the flat Params
-    if schema not in kinds or not isinstance(raw, dict) or set(raw) <= keys(schema)[0]:
-        return None
-    for other, kind in kinds.items():
-        known, required = keys(other)
-        if other is not schema and required <= set(raw) <= known:
-            return f"this is {KINDS[kind]}; expected {KINDS[kinds[schema]]}"
-    return None
-
-
 def validate(schema: type[BaseModel], raw: Any, path: str | Path, prefix: str = "") -> Any:
     """``raw`` validated by ``schema``, or the ConfigError naming file and key."""
     try:
         return schema.model_validate(raw)
     except ValidationError as err:
-        mismatch = None if prefix else _kind_mismatch(schema, raw)
-        raise ConfigError(path, "", mismatch) if mismatch else translate(err, path, prefix) from None
+        raise translate(err, path, prefix) from None
     except RecursionError:
         raise ConfigError(path, prefix, "nested too deeply") from None

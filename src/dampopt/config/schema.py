@@ -22,7 +22,7 @@ from ..optimise.kkt import LINEAR_SOLVERS
 from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, VEHICLES
 from ..physics.road import CLASSES, Road
-from .errors import short, suggest
+from .errors import KINDS, short, suggest
 
 # ----------------------------------------------------------------------------- caps
 #: caps on sizes, checked before any work (stated in docs/config.md)
@@ -126,8 +126,26 @@ class Section(BaseModel):
             known = [f.alias or n for n, f in cls.model_fields.items()]
             for key in data:
                 if key not in known:
+                    other = _other_kind(cls, data)  # a model file given as a study, …
+                    if other:
+                        raise _fail(other)
                     raise _fail(f"unknown key{suggest(key, known)}; expected one of: {', '.join(known)}", key)
         return data
+
+
+def _other_kind(cls: type, data: dict) -> str | None:
+    """``this is a model file; expected a study config`` when ``cls`` is a
+    kind of input file and ``data`` is a valid-looking file of another kind
+    (every key known to it, its required keys present)."""
+    kinds = {s: k for k, s in SCHEMAS.items() if issubclass(s, Section)}
+    if cls not in kinds:
+        return None
+    for other, kind in kinds.items():
+        fields = other.model_fields.items()
+        known = {f.alias or n for n, f in fields}
+        if other is not cls and {f.alias or n for n, f in fields if f.is_required()} <= set(data) <= known:
+            return f"this is {KINDS[kind]}; expected {KINDS[kinds[cls]]}"
+    return None
 
 
 Off = Annotated[Literal["off", False], Field(description="off (the constraint is not imposed)")]
@@ -328,7 +346,7 @@ class ModelFile(Section):
     @model_validator(mode="before")
     @classmethod
     def _normalised_required(cls, data: Any) -> Any:
-        if isinstance(data, dict) and "normalised" not in data:
+        if isinstance(data, dict) and "normalised" not in data and not _other_kind(cls, data):
             raise _fail("missing (required): name the parameter the quasi-static damping rule fixes, e.g. "
                         "{name: Rh, unit: N·s/m^5}, or write 'normalised: none' (the results are then fair only "
                         "if the model keeps b12 by itself)", "normalised")
