@@ -22,6 +22,12 @@ _REPR.maxstring = _REPR.maxother = 40
 _REPR.maxlist, _REPR.maxdict, _REPR.maxlevel = 4, 3, 2
 
 
+#: what each kind of input file is (the keys of ``schema.SCHEMAS``), for the
+#: message refusing a file of another shape or kind
+KINDS = {"study": "a study config", "model": "a model file", "sweep": "a sweep file",
+         "params": "a JSON object of parameter values", "related": "a relations file (pairs:)"}
+
+
 class ConfigError(InputError):
     """A bad input file or flag: ``str(err)`` is the one line ``file: key: message``."""
 
@@ -66,7 +72,8 @@ def _expected(err: dict) -> str:
     if kind in _BOUNDS:
         limit = next(iter(ctx.values()))
         cap = " (a cap, see docs/config.md)" if kind.startswith("less") else ""
-        return f"expected a value {_BOUNDS[kind]} {limit:g}{cap}, got {short(value)}"
+        limit = limit if isinstance(limit, int) else f"{limit:g}"  # the seed cap is 4294967295, not 4.29497e+09
+        return f"expected a value {_BOUNDS[kind]} {limit}{cap}, got {short(value)}"
     if kind == "missing":
         return "missing (required)"
     if value is None and kind.endswith("_type"):
@@ -92,11 +99,14 @@ def _expected(err: dict) -> str:
         if ctx.get("min_length") == 1 and not value:
             return "empty: give at least one entry, or remove the key"
         return f"expected at least {ctx.get('min_length')} entries, got {len(value)}"
+    if kind == "too_long" and isinstance(value, str):  # a Strict() str's length check reports as too_long
+        kind = "string_too_long"
     if kind == "too_long":
         return f"expected at most {ctx.get('max_length')} entries (a cap, see docs/config.md)" + (
             f", got {ctx['actual_length']}" if "actual_length" in ctx else "")
     if kind == "string_too_long":
-        return f"text longer than {ctx.get('max_length')} characters (a cap, see docs/config.md)"
+        length = f" ({len(value)})" if isinstance(value, str) else ""
+        return f"text longer than {ctx.get('max_length')} characters{length} (a cap, see docs/config.md)"
     if kind == "extra_forbidden":
         return "unknown key"
     if kind == "value_error":
