@@ -79,7 +79,7 @@ class Study:
         """Read and validate a study config file."""
         path = arguments.path("Study.from_yaml", "path", path)
         study = cls.__new__(cls)
-        study._parse(read_yaml_file(path), path)  # a file of any other shape is refused naming the file
+        study._parse(read_yaml_file(path, "study"), path)  # a file of any other shape is refused naming the file
         return study
 
     @classmethod

@@ -55,7 +55,7 @@ class Relation:
 
 def load_relations(path: str | Path) -> list[Relation]:
     """The pairs of a relations file (schema ``RelatedConfig``); ConfigError naming the key on bad input."""
-    spec = validate(RelatedConfig, read_yaml_file(path), path)
+    spec = validate(RelatedConfig, read_yaml_file(path, "related"), path)
     return [Relation(p.strict, p.relaxed, p.what, p.equal) for p in spec.pairs]
 
 
