@@ -422,7 +422,7 @@ def test_characterise_reports_its_stages(root, tmp_path, monkeypatch, capsys):
 def test_from_yaml_of_a_file_of_another_shape_names_the_file(tmp_path, text):
     path = tmp_path / "study.yaml"
     path.write_text(text)
-    with pytest.raises(ConfigError, match=rf"^{path}: (empty config|expected a mapping)"):
+    with pytest.raises(ConfigError, match=rf"^{path}: the file is .*; expected a study config"):
         Study.from_yaml(path)
 
 
