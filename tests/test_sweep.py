@@ -430,3 +430,136 @@ def test_dask_executor_matches_local(root, tmp_path):
         assert a[k][0] == b[k][0]
         for m in a[k][1]:
             assert b[k][1][m] == pytest.approx(a[k][1][m], rel=1e-8, abs=1e-10)
+
+
+def one_line_refusal(capsys, argv, folder, *needles):
+    """``dampopt ARGV`` refuses in one line (exit 2) naming ``needles``, and leaves ``folder`` as it was."""
+    before = tree(folder)
+    code, so, err = sweep_cli(capsys, *argv)
+    lines = err.strip().splitlines()
+    assert code == 2 and so == "" and len(lines) == 1, (code, so, err)
+    assert all(n in lines[0] for n in needles), (needles, lines[0])
+    assert tree(folder) == before
+
+
+def test_a_killed_worker_leaves_a_complete_row_and_stores_without_seconds_still_read(tmp_path, capsys,
+                                                                                    monkeypatch):
+    """Issue 18: a pool worker killed mid-case (SIGKILL, as the OOM killer
+    does) left its case failed with seconds NULL, after which report and every
+    sweep --no-retry crashed formatting None. Its row is now complete (timed
+    by the client); a store an older dampopt left so still reports ("–")."""
+    from dampopt.optimise import runner
+
+    real = runner.evaluate
+
+    def evaluate(study, values):
+        if study.values["m2"] == 30.0:
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(study, values)
+
+    monkeypatch.setattr(runner, "evaluate", evaluate)
+    out = tmp_path / "out"
+    f = evaluate_sweep(tmp_path, [24.0, 30.0])
+    code, so, err = sweep_cli(capsys, "sweep", f, "--out", out, "--workers", "1", "--quiet")
+    assert code == 0 and "1 failed" in so, (so, err)
+    killed = next(r for r in rows(out).values() if r["label"]["fixed.m2"] == 30.0)
+    assert killed["status"] == "failed" and "worker process died" in killed["error"]
+    assert isinstance(killed["seconds"], float) and killed["seconds"] >= 0
+    with sqlite3.connect(out / "sweep.db") as db:  # the row as the dampopt of issue 18 wrote it
+        db.execute("UPDATE cases SET seconds = NULL WHERE key = ?", (killed["key"],))
+    for argv in (["report", out], ["sweep", f, "--out", out, "--no-retry", "--quiet"]):
+        code, so, err = sweep_cli(capsys, *argv)
+        assert code == 0 and err == "", err
+    line = next(x for x in (out / "report.md").read_text().splitlines() if x.startswith("| 1 | 30 |"))
+    assert "failed: a worker process died" in line and line.endswith("| – |")
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished two-case evaluate sweep (its file and folder), copied by each test that corrupts it."""
+    home = tmp_path_factory.mktemp("finished")
+    f = evaluate_sweep(home, [24.0, 30.0])
+    r = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", home / "out", "--workers", "1",
+                        "--quiet"], env=ENV, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return f, home / "out"
+
+
+def _flip(db: Path, find: bytes, to: bytes) -> None:
+    """Change bytes of the file itself (SQLite's page checksums are off: quick_check still passes)."""
+    data = db.read_bytes()
+    assert data.count(find) >= 1
+    db.write_bytes(data.replace(find, to, 1))
+    with sqlite3.connect(db) as con:
+        assert con.execute("PRAGMA quick_check").fetchone()[0] == "ok"
+
+
+def _first_key(out: Path) -> str:
+    return json.loads((out / "sweep.json").read_text())["cases"][0]["key"]
+
+
+@pytest.mark.parametrize("corrupt,column,why", [
+    (lambda out: _flip(out / "sweep.db", b'"verification": {', b'"verification"; {'), "result", "not JSON"),
+    (lambda out: _flip(out / "sweep.db", b'"verification": {', b'"verificatioN": {'), "result",
+     "verification is missing"),
+    (lambda out: sqlite3.connect(out / "sweep.db").execute(
+        "UPDATE cases SET label = '{\"fixed.m2\": 24' WHERE key = ?", (_first_key(out),)).connection.commit(),
+     "label", "not JSON"),
+    (lambda out: sqlite3.connect(out / "sweep.db").execute(
+        "UPDATE cases SET attempts = 'x' WHERE key = ?", (_first_key(out),)).connection.commit(),
+     "attempts", "where dampopt writes int"),
+])
+def test_a_corrupt_row_is_named_in_one_line(finished, tmp_path, capsys, corrupt, column, why):
+    """Issue 18: a store that passes PRAGMA quick_check but holds a flipped
+    byte in a result's JSON, or a label that is not JSON, gave a traceback:
+    report and sweep now name the case and the column, and change nothing."""
+    import shutil
+
+    f, src = finished
+    out = tmp_path / "out"
+    shutil.copytree(src, out)
+    corrupt(out)
+    with sqlite3.connect(out / "sweep.db") as con:
+        bad = [k for k, label, result, attempts in con.execute("SELECT key, label, result, attempts FROM cases")
+               if not (label.endswith("}") and '"verification": {' in result and attempts == 1)]
+    assert len(bad) == 1
+    for argv in (["report", out], ["sweep", f, "--out", out, "--quiet"]):
+        one_line_refusal(capsys, argv, out, f"sweep.db is corrupt: case {bad[0][:16]}, column {column}: ", why)
+
+
+def test_a_store_missing_columns_or_a_listing_naming_a_lost_axis_is_refused(finished, tmp_path, capsys):
+    import shutil
+
+    f, src = finished
+    for name, corrupt, needle in (
+            ("columns", lambda out: sqlite3.connect(out / "sweep.db").execute(
+                "ALTER TABLE cases DROP COLUMN seconds"), "cases table lacks the column seconds"),
+            ("axis", lambda out: (out / "sweep.json").write_text(json.dumps(
+                json.loads((out / "sweep.json").read_text()) | {"axes": ["fixed.m2", "fixed.k2r"]})),
+             "sweep.json names the axis 'fixed.k2r' but its case 0 has no value for it")):
+        out = tmp_path / name
+        shutil.copytree(src, out)
+        corrupt(out)
+        for argv in (["report", out], ["sweep", f, "--out", out, "--quiet"]):
+            one_line_refusal(capsys, argv, out, needle)
+
+
+def test_store_rows_of_many_keys_is_linear(tmp_path):
+    """Store.rows looks keys up in a set: 10 000 rows (the case cap) asked by
+    10 000 keys is one pass, not 10^8 comparisons."""
+    out = tmp_path / "out"
+    out.mkdir()
+    sweep_mod._create_store(out / "sweep.db")
+    store = sweep_mod.Store(out / "sweep.db")
+    keys = [f"{i:064x}" for i in range(10_000)]
+    store.db.executemany("INSERT INTO cases (key, label, config, status) VALUES (?, '{}', '{}', 'claimed')",
+                         [(k,) for k in keys])
+    calls = []
+
+    class Keys(list):
+        def __contains__(self, key):  # a list's own lookup: what rows() must not use
+            calls.append(key)
+            return super().__contains__(key)
+
+    assert len(store.rows(Keys(keys))) == 10_000 and calls == []
+    store.close()

@@ -90,7 +90,7 @@ from concurrent import futures as cf
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterable, Iterator
 
 import numpy as np
 
@@ -124,6 +124,8 @@ FILES = ["sweep.json", "sweep.json.tmp", "sweep.db", "sweep.db-journal", "sweep.
          "sweep.db.new-journal"]
 _SETUP_LEFTOVERS = {"sweep.json.tmp", "sweep.db.new", "sweep.db.new-journal"}
 _MOVE_AWAY = "move it away or delete it, then rerun to recompute"
+#: a broken listing is rewritten from the sweep file (the store keeps every case)
+_RELIST = "delete it and rerun dampopt sweep with this --out to rewrite it (finished cases are kept)"
 
 
 
@@ -257,6 +259,10 @@ def inspect_store(db: Path, folder: Path) -> None:
     if fmt[0] != str(FORMAT):
         raise StoreError(folder, f"sweep.db has store format {fmt[0]}, this dampopt reads format {FORMAT} "
                                  "(written by a newer dampopt?): use that version, or move it away")
+    missing = [c for c in _COLUMNS if c not in columns]
+    if missing:
+        raise StoreError(folder, f"sweep.db's cases table lacks the column{'s' * (len(missing) > 1)} "
+                                 f"{', '.join(missing)} (altered by hand?); {_MOVE_AWAY}")
 
 
 def _version() -> str:
@@ -315,16 +321,16 @@ class Store:
             raise
         self.db.execute("COMMIT")
 
-    def rows(self, keys: list[str] | None = None) -> dict[str, dict]:
-        """The rows (parsed) of ``keys`` (every row without)."""
-        sql = f"SELECT {', '.join(_COLUMNS)} FROM cases"
+    def rows(self, keys: Iterable[str] | None = None) -> dict[str, dict]:
+        """The rows of ``keys`` (every row without), each read defensively:
+        a value no dampopt wrote (a flipped byte, a hand edit) is a
+        StoreError naming the case and the column, never a crash later."""
+        wanted = None if keys is None else set(keys)
         out = {}
-        for values in self.db.execute(sql):
+        for values in self.db.execute(f"SELECT {', '.join(_COLUMNS)} FROM cases"):
             row = dict(zip(_COLUMNS, values))
-            if keys is None or row["key"] in keys:
-                row["label"] = json.loads(row["label"])
-                row["result"] = json.loads(row["result"]) if row["result"] else None
-                out[row["key"]] = row
+            if wanted is None or row["key"] in wanted:
+                out[row["key"]] = _parsed(row, self.path.parent)
         return out
 
     def statuses(self) -> dict[str, str]:
@@ -391,6 +397,69 @@ class Store:
                         self.owner)
 
 
+_NULL = type(None)
+#: what a reader relies on in each column (a value of another type is corruption)
+_KINDS = {"status": (str,), "error": (str, _NULL), "seconds": (int, float, _NULL), "host": (str, _NULL),
+          "pid": (int, _NULL), "lease_until": (int, float, _NULL), "attempts": (int,), "computed": (int,),
+          "claimed_at": (int, float, _NULL), "finished_at": (int, float, _NULL)}
+#: the paths into a done case's result.json that the report and SweepResults read
+_RESULT_PATHS = {("objective", "metric"): (str,), ("improvement_pct",): (dict,), ("harshness", "value"): (int, float),
+                 ("constraints", "satisfied"): (bool,), ("constraints", "travel_ratio_max"): (int, float, _NULL),
+                 ("passive", "passive"): (bool,), ("verification",): (dict,), ("parameters",): (dict,)}
+
+
+def _is(value: Any, kinds: tuple) -> bool:
+    """``value`` is of one of ``kinds`` (JSON's true is not a number)."""
+    return isinstance(value, kinds) and (bool in kinds or not isinstance(value, bool))
+
+
+def _kind_names(kinds: tuple) -> str:
+    return " or ".join("NULL" if k is _NULL else k.__name__ for k in kinds)
+
+
+def _parsed(row: dict, folder: Path) -> dict:
+    """A stored row with its label and result parsed, or a StoreError naming
+    the case (its key's first 16 digits) and the column that is not what
+    dampopt writes. ``seconds`` may be NULL: stores written before a killed
+    worker's case was timed by the client hold such rows."""
+    key = row["key"]
+
+    def bad(column: str, why: str) -> StoreError:
+        name = key[:16] if isinstance(key, str) else repr(key)[:20]
+        return StoreError(folder, f"sweep.db is corrupt: case {name}, column {column}: {why}; delete that row or "
+                                  "move the store away, then rerun to recompute it")
+
+    if not isinstance(key, str):
+        raise bad("key", "not text")
+    for column, kinds in _KINDS.items():
+        if not _is(row[column], kinds):
+            raise bad(column, f"{type(row[column]).__name__} {str(row[column])[:20]!r} where dampopt writes "
+                              f"{_kind_names(kinds)}")
+    if row["status"] not in ("claimed", "done", "failed"):
+        raise bad("status", f"{row['status'][:20]!r} is not claimed, done or failed")
+    for column in ("label", "result"):
+        if column == "result" and row["status"] != "done":
+            row["result"] = None  # only a done case's result is read
+            continue
+        try:
+            row[column] = json.loads(row[column])
+        except (TypeError, ValueError) as err:
+            raise bad(column, f"not JSON ({type(err).__name__})") from None
+    if not isinstance(row["label"], dict):
+        raise bad("label", "not a mapping of axis values")
+    if row["status"] == "done":
+        res = row["result"]
+        for path, kinds in _RESULT_PATHS.items():
+            node = res
+            for part in path:
+                node = node.get(part, KeyError) if isinstance(node, dict) else KeyError
+            if not _is(node, kinds):
+                raise bad("result", f"{'.'.join(path)} is missing or not {_kind_names(kinds)}")
+        if not _is(res["improvement_pct"].get(res["objective"]["metric"]), (int, float)):
+            raise bad("result", f"improvement_pct has no number for {res['objective']['metric'][:30]!r}")
+    return row
+
+
 def _reclaimable(host: str | None, pid: int | None, lease: float | None, now: float) -> bool:
     if host == HOST and pid is not None and not alive(int(pid)):
         return True  # its owner, on this host, is gone
@@ -442,8 +511,7 @@ def read_listing(folder: Path) -> dict:
         raise StoreError(folder, "sweep.json is missing, so the sweep's cases are unknown; rerun dampopt sweep "
                                  f"with --out {folder} to write it") from None
     except (OSError, ValueError) as err:
-        raise StoreError(folder, f"sweep.json is not JSON ({type(err).__name__}); rerun dampopt sweep with "
-                                 f"--out {folder} to rewrite it") from None
+        raise StoreError(folder, f"sweep.json is not JSON ({type(err).__name__}); {_RELIST}") from None
     try:
         ok = (all(isinstance(data[k], str) for k in ("name", "mode", "path", "base"))
               and all(isinstance(a, str) for a in data["axes"])
@@ -452,8 +520,13 @@ def read_listing(folder: Path) -> dict:
     except (KeyError, TypeError):
         ok = False
     if not ok:
-        raise StoreError(folder, "sweep.json does not list a sweep's cases with their keys (an older dampopt's?); "
-                                 f"rerun dampopt sweep with --out {folder} to rewrite it")
+        raise StoreError(folder, f"sweep.json does not list a sweep's cases with their keys (an older dampopt's?); "
+                                 f"{_RELIST}")
+    for c in data["cases"]:
+        lost = [a for a in data["axes"] if a not in c["label"]]
+        if lost:
+            raise StoreError(folder, f"sweep.json names the axis {lost[0]!r} but its case {c['id']} has no value "
+                                     f"for it; {_RELIST}")
     return data
 
 
@@ -680,7 +753,7 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
     total = len(keys)
     store = Store(out / "sweep.db")
     since = time.time()
-    at_start = store.statuses()
+    at_start = {k: r["status"] for k, r in store.rows(keys).items()}  # a corrupt row is refused before work
     state = {k: at_start[k] for k in keys if at_start.get(k) == "done"
              or (at_start.get(k) == "failed" and not retry)}  # settled: key -> done | failed
     pending = [k for k in keys if k not in state]
@@ -703,7 +776,7 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
 
     executor = dask or _Local(min(workers, max(len(pending), 1)))
     renewer: _Renewer | None = None
-    in_flight: dict[Any, str] = {}
+    in_flight: dict[Any, tuple[str, float]] = {}  # future -> its case key and when it was sent
     try:
         if pending:
             progress()
@@ -716,7 +789,8 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
                 others[0] = len(pending) if len(picked) < room else 0  # the rest: claimed by live others
                 for key in picked:
                     c = cases[key]
-                    in_flight[executor.submit((key, c["config"], sweep["base"], sweep["mode"], c["params"]))] = key
+                    job = (key, c["config"], sweep["base"], sweep["mode"], c["params"])
+                    in_flight[executor.submit(job)] = key, time.perf_counter()
                 if picked and renewer is None:  # after the pool forked its workers
                     renewer = _Renewer(out / "sweep.db")
                     renewer.start()
@@ -727,8 +801,9 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
                 time.sleep(POLL_S)  # the rest are others' to compute: wait for them
                 continue
             for fut, outcome, died in executor.wait(in_flight, POLL_S):
-                key = in_flight.pop(fut)
-                _, result, error, seconds = outcome if outcome else (key, None, died, float("nan"))
+                key, sent = in_flight.pop(fut)
+                # a case whose worker died is timed here, from when it was sent: its row is complete
+                _, result, error, seconds = outcome if outcome else (key, None, died, time.perf_counter() - sent)
                 store.finish(key, result, error, seconds)
                 state[key] = "failed" if error is not None else "done"
                 summary["computed"] += 1
@@ -782,16 +857,16 @@ def write_report(folder: Path, if_changed: bool = False) -> Path:
     with folder_lock(folder):
         check_report_folder(folder)
         meta = read_listing(folder)
+        keys = {c["key"] for c in meta["cases"]}
         store = Store(folder / "sweep.db", readonly=True)
         try:
-            stored = store.rows()
+            stored = store.rows(keys)  # only the rows shown are read: a corrupt row elsewhere is not in the way
+            others = sum(1 for k in store.statuses() if k not in keys)
         finally:
             store.close()
-        keys = {c["key"] for c in meta["cases"]}
-        others = sum(1 for k in stored if k not in keys)
         digest = hashlib.sha256(json.dumps(
-            [meta, others, sorted((k, r["status"], r["finished_at"], r["computed"]) for k, r in stored.items()
-                                  if k in keys)], sort_keys=True, default=str).encode()).hexdigest()[:16]
+            [meta, others, sorted((k, r["status"], r["finished_at"], r["computed"]) for k, r in stored.items())],
+            sort_keys=True, default=str).encode()).hexdigest()[:16]
         stamp = f"<!-- dampopt report of store state {digest} -->"
         report = folder / "report.md"
         if if_changed and report.is_file() and stamp in report.read_text(errors="replace"):
@@ -826,10 +901,10 @@ def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stam
             tr = res["constraints"]["travel_ratio_max"]
             cells += [f"{res['improvement_pct'][metric]:.2f}", f"{res['harshness']['value']:.3f}",
                       "–" if tr is None else f"{tr:.3f}", "yes" if res["passive"]["passive"] else "no",
-                      "yes" if res.get("fair") else "**no**", _verified(res), f"{r['seconds']:.1f}"]
+                      "yes" if res.get("fair") else "**no**", _verified(res), _seconds(r["seconds"])]
         elif r["status"] == "failed":
             why = " ".join(str(r["error"]).split()).replace("|", "\\|")
-            cells += [f"failed: {why}", "", "", "", "", "", f"{r['seconds']:.1f}"]
+            cells += [f"failed: {why}", "", "", "", "", "", _seconds(r["seconds"])]
         else:
             cells += ["being computed" if r["status"] == "claimed" else "not computed yet", "", "", "", "", "", ""]
         lines.append("| " + " | ".join(cells) + " |")
@@ -872,6 +947,11 @@ def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stam
     (folder / "report.md").write_text("\n".join(lines) + "\n")
     write_manifest(folder, ["report.md"] + [png for _, png in figures])
     return folder / "report.md"
+
+
+def _seconds(seconds: float | None) -> str:
+    """A case's time; "–" where a store of an older dampopt recorded none."""
+    return "–" if seconds is None else f"{seconds:.1f}"
 
 
 def _verified(res: dict) -> str:
