@@ -397,6 +397,15 @@ def test_report_refuses_a_listing_that_is_missing_or_not_json(tmp_path, capsys):
      "log needs from and to > 0"),
     (lambda s: s.replace("base: {base}", "base: broken.yaml"), "broken.yaml", "malformed YAML"),
     (lambda s: s.replace("mode: optimise", "mode: evaluate\nparams: nowhere.json"), "params", "nowhere.json"),
+    # issue 18: two axes on one key (the first was ignored), an axis keyed study, a key no study has
+    (lambda s: s.replace("constraints.travel_ratio.limit, values: [2, 3]", "tuned.mL.upper, values: [0.4]"),
+     "axes[1].key", "'tuned.mL.upper' is the key of axes[0]"),
+    (lambda s: s.replace("constraints.travel_ratio.limit, values: [2, 3]", "tuned.mL, values: [[0, 1]]"),
+     "axes[1].key", "'tuned.mL' overlaps 'tuned.mL.upper' of axes[0]"),
+    (lambda s: s.replace("constraints.travel_ratio.limit", "study"), "axes[1].key", "an axis cannot set study"),
+    (lambda s: s.replace("constraints.travel_ratio.limit", "constraint.travel_ratio.limit"), "axes[1].key",
+     "'constraint' is not a key of a study config (did you mean 'constraints'?)"),
+    (lambda s: s.replace("set: {{", "set: {{study: renamed, "), "set.study", "set cannot name the study"),
 ])
 def test_bad_sweep_file(root, tmp_path, change, key, message):
     f = tmp_path / "bad.yaml"
@@ -563,3 +572,16 @@ def test_store_rows_of_many_keys_is_linear(tmp_path):
 
     assert len(store.rows(Keys(keys))) == 10_000 and calls == []
     store.close()
+
+
+@pytest.mark.parametrize("workers", [-1, 0, True, 2.5, "2"])
+def test_run_sweep_refuses_a_pool_of_no_workers_before_its_folder(tmp_path, workers):
+    """Issue 18: Sweep.run(workers=-1) created its folder and looped for ever;
+    run_sweep itself refuses, naming the argument, before anything exists."""
+    from dampopt.errors import InputError
+
+    sweep = sweep_mod.load_sweep(evaluate_sweep(tmp_path, [24.0]))
+    with pytest.raises(InputError, match=r"^run_sweep: workers: expected an integer >= 1, got ") as err:
+        sweep_mod.run_sweep(sweep, tmp_path / "out", workers=workers)
+    assert isinstance(err.value, TypeError) == (not isinstance(workers, int) or workers is True)
+    assert not (tmp_path / "out").exists()

@@ -99,7 +99,7 @@ from ..config.overrides import merge, set_key
 from ..config.params import load_params
 from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
-from ..errors import StoreError
+from ..errors import StoreError, argument_error
 from ..config.yamlfile import read_yaml_file
 from ..results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
 from ..results.plots import new_axes
@@ -732,6 +732,10 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
     sharing the store with any other process working on the same folder.
     Returns a summary: total (distinct cases), computed (by this process),
     done, failed, the first error, and whether there was nothing to do."""
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        # no pool of fewer than one process: it would wait for ever for room to run a case
+        raise argument_error("run_sweep", "workers", f"expected an integer >= 1, got {workers!r}",
+                             wrong_type=not isinstance(workers, (int, np.integer)) or isinstance(workers, bool))
     out = Path(out)
     check_target(out)
     own_client = client is None and scheduler is not None

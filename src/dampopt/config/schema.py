@@ -396,10 +396,24 @@ class GridSpan(Span):
     points: Count(2, MAX_AXIS_VALUES) = 5
 
 
+def _study_key(key: str) -> str:
+    """An axis key overrides a field of the study config; never ``study``,
+    which every case sets to its own name (NAME_3)."""
+    head = key.split(".")[0]
+    known = [f.alias or n for n, f in StudyConfig.model_fields.items() if n != "study"]
+    if head == "study":
+        raise _fail("an axis cannot set study: each case is named by the sweep (NAME_3)")
+    if head not in known:
+        raise _fail(f"{head!r} is not a key of a study config{suggest(head, known)}; expected one of: "
+                    f"{', '.join(known)}")
+    return key
+
+
 class Axis(Section):
     """One axis: a dotted key of the base config and its values (a list, a grid, or a sampled range)."""
 
-    key: DottedKey = Field(description="a dotted key of the study config, e.g. tuned.mL.upper")
+    key: Annotated[DottedKey, AfterValidator(_study_key)] = Field(
+        description="a dotted key of the study config, e.g. tuned.mL.upper")
     values: Annotated[list[Any], Field(min_length=1, max_length=MAX_AXIS_VALUES)] | None = None
     grid: GridSpan | None = None
     range: Span | None = None
@@ -423,6 +437,20 @@ class SweepConfig(Section):
     axes: Annotated[list[Axis], Field(min_length=1, max_length=MAX_AXES)]
     samples: Count(1, MAX_CASES) | None = Field(None, description="space-filling samples of the range axes")
     seed: Count(0, MAX_SEED) = 0
+
+    @model_validator(mode="after")
+    def _distinct_keys(self) -> "SweepConfig":
+        """Two axes on one key (or one inside the other: ``tuned.mL`` and
+        ``tuned.mL.upper``) would have the later silently override the earlier."""
+        for i, a in enumerate(self.axes):
+            for j, b in enumerate(self.axes[:i]):
+                if a.key == b.key or a.key.startswith(b.key + ".") or b.key.startswith(a.key + "."):
+                    same = "is the key of" if a.key == b.key else f"overlaps {b.key!r} of"
+                    raise _fail(f"{a.key!r} {same} axes[{j}]: give each key one axis (list its values there)",
+                                f"axes[{i}].key")
+        if self.set is not None and "study" in self.set:
+            raise _fail("set cannot name the study: each case is named by the sweep (NAME_3)", "set.study")
+        return self
 
     @model_validator(mode="after")
     def _cases_capped(self) -> "SweepConfig":
