@@ -390,7 +390,14 @@ def test_report_refuses_a_listing_that_is_missing_or_not_json(tmp_path, capsys):
 @pytest.mark.parametrize("change,key,message", [
     (lambda s: s + "colour: red\n", "colour", "unknown key"),
     (lambda s: s.replace("tuned.mL.upper, values: [0.3, 0.5]", "tuned.mL.upper, values: [0.3, -1]"),
-     "case 2", "lower < upper"),
+     "axes[0] tuned.mL.upper = -1: tuned.mL.lower", "lower < upper"),
+    # values fine one by one, not together: the axes that interact are validated over their product
+    (lambda s: s.replace("constraints.travel_ratio.limit, values: [2, 3]", "tuned.mL.lower, values: [0, 0.4]"),
+     "axes[0] tuned.mL.upper = 0.3 with axes[1] tuned.mL.lower = 0.4: tuned.mL.lower", "lower < upper"),
+    (lambda s: s.replace("constraints.travel_ratio.limit, values: [2, 3]", "objective.band_hz, values: [[12, 16], "
+                         "[20, 40]]}}\n  - {{key: grid.range_hz, values: [[0.1, 50], [0.1, 30]]"),
+     "axes[1] objective.band_hz = [20, 40] with axes[2] grid.range_hz = [0.1, 30]: objective.band_hz",
+     "outside the frequency grid"),
     (lambda s: s.replace("base: ", "base: nowhere/"), "base", "no such study config"),
     (lambda s: s + "axes: [unclosed\n", "bad.yaml", "malformed YAML"),
     (lambda s: s.replace("values: [2, 3]", "grid: {{from: 0, to: 3, scale: log}}"), "axes[1].grid.scale",
@@ -561,8 +568,9 @@ def test_store_rows_of_many_keys_is_linear(tmp_path):
     sweep_mod._create_store(out / "sweep.db")
     store = sweep_mod.Store(out / "sweep.db")
     keys = [f"{i:064x}" for i in range(10_000)]
-    store.db.executemany("INSERT INTO cases (key, label, config, status) VALUES (?, '{}', '{}', 'claimed')",
-                         [(k,) for k in keys])
+    with store._transaction() as db:  # one transaction, not 10 000 synced ones
+        db.executemany("INSERT INTO cases (key, label, config, status) VALUES (?, '{}', '{}', 'claimed')",
+                       [(k,) for k in keys])
     calls = []
 
     class Keys(list):
@@ -585,3 +593,88 @@ def test_run_sweep_refuses_a_pool_of_no_workers_before_its_folder(tmp_path, work
         sweep_mod.run_sweep(sweep, tmp_path / "out", workers=workers)
     assert isinstance(err.value, TypeError) == (not isinstance(workers, int) or workers is True)
     assert not (tmp_path / "out").exists()
+
+
+def direct_cases(f: Path, sweep: dict) -> list:
+    """Each case of a loaded sweep built and validated on its own, as dampopt
+    did before issue 18: the reference the composed cases must equal."""
+    import copy
+
+    from dampopt.config import read_yaml_file
+    from dampopt.config.overrides import merge, set_key
+    from dampopt.config.params import load_params
+    from dampopt.config.reader import canonical_study, parse_study
+
+    spec = read_yaml_file(f)
+    out = []
+    for c in sweep["cases"]:
+        cfg = read_yaml_file(sweep["base"])
+        merge(cfg, copy.deepcopy(spec.get("set", {})))
+        for k, v in c["label"].items():
+            set_key(cfg, k, v, f, k)
+        cfg["study"] = f"{sweep['name']}_{c['id']}"
+        canonical = canonical_study(cfg, sweep["base"])
+        params = (load_params(spec.get("params", "thesis"), parse_study(canonical, sweep["base"]))
+                  if sweep["mode"] == "evaluate" else None)
+        out.append((sweep_mod.case_key(canonical, sweep["mode"], params), canonical, params))
+    return out
+
+
+@pytest.mark.parametrize("mode,axes", [
+    ("evaluate", "  - {key: tuned.mL.lower, values: [0, 0.2]}\n  - {key: fixed.m2, values: [24, 30.0]}\n"
+                 "  - {key: tuned.mL.upper, values: [0.3, 0.6]}\n  - {key: fixed.k2r, range: {from: 1.5e5, to: 2.3e5}}\n"
+                 "samples: 3\n"),
+    # two tuned bounds that each clip the one initial point: their groups meet in the form and are merged
+    ("optimise", "  - {key: tuned.mL.upper, values: [0.1, 0.5]}\n  - {key: tuned.AL.upper, values: [0.002, 0.1]}\n"
+                 "  - {key: grid.points, values: [60, 100]}\n  - {key: objective.band_hz, values: [[12, 16], [10, 20]]}\n"),
+])
+def test_composed_cases_equal_cases_built_one_by_one(tmp_path, mode, axes):
+    """Cases are composed from the changes of each group of axes, never
+    validated one by one: their canonical studies, parameter values and keys
+    are exactly those of building every case on its own."""
+    base = tmp_path / "base.yaml"
+    base.write_text("\n".join(line for line in (ROOT / "configs/modelA.yaml").read_text().splitlines()
+                              if not line.startswith("multistart:"))
+                    + "\nmultistart: {starts: 2, initial_points: [{AL: 0.05, Ap: 0.002, Ar: 0.0005, CL: 0.001, "
+                      "kB: 5000, mL: 0.4, RL: 1.0e6}]}\n")
+    f = tmp_path / "s.yaml"
+    f.write_text(f"sweep: s\nbase: base.yaml\nmode: {mode}\nset: {{fixed: {{k2r: 190000.0}}}}\naxes:\n{axes}")
+    sweep = sweep_mod.load_sweep(f)
+    assert len(sweep["cases"]) in (24, 16)
+    assert [(c["key"], c["config"], c["params"]) for c in sweep["cases"]] == direct_cases(f, sweep)
+    assert len({c["key"] for c in sweep["cases"]}) == len(sweep["cases"])
+
+
+def test_the_shipped_sweeps_keep_their_keys(root):
+    """Composed cases hash as before: the committed stores still hold every case."""
+    for name in ("modelA_mass_travel", "modelA_robustness"):
+        listing = json.loads((root / "results/sweeps" / name / "sweep.json").read_text())
+        sweep = sweep_mod.load_sweep(Path("configs/sweeps") / f"{name}.yaml") if Path.cwd() == root else \
+            sweep_mod.load_sweep(root / "configs/sweeps" / f"{name}.yaml")
+        assert [c["key"] for c in sweep["cases"]] == [c["key"] for c in listing["cases"]]
+
+
+def test_one_bad_value_among_9990_cases_is_refused_before_expansion(tmp_path, monkeypatch):
+    """Issue 18: one bad value among 9990 cases was refused after every case
+    was validated (31 s; 102 s per 200 cases on a declared model). Each value
+    is now validated once on the base: 10 + 27 + 37 studies, not 9990."""
+    from dampopt.config import reader
+
+    f = tmp_path / "big.yaml"
+    f.write_text(f"sweep: big\nbase: {ROOT / 'configs/modelA.yaml'}\nmode: evaluate\nparams: thesis\naxes:\n"
+                 "  - {key: tuned.mL.upper, values: [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, -1]}\n"
+                 "  - {key: fixed.m2, grid: {from: 20, to: 40, points: 27}}\n"
+                 "  - {key: fixed.k2r, grid: {from: 150000, to: 230000, points: 37}}\n")
+    built = []
+    real = reader.canonical_study
+    monkeypatch.setattr(sweep_mod, "canonical_study", lambda raw, path: built.append(1) or real(raw, path))
+    with pytest.raises(sweep_mod.ConfigError, match=r"^.*big.yaml: axes\[0\] tuned.mL.upper = -1: tuned.mL.lower: "
+                                                    r"expected lower < upper, got 0 >= -1$"):
+        sweep_mod.load_sweep(f)
+    assert len(built) == 1 + 10  # the base, then the first axis' values: the bad one is the tenth
+    built.clear()  # the bad value last: every value is validated, once
+    f.write_text(f.read_text().replace(", -1]", "]").replace("grid: {from: 150000, to: 230000, points: 37}",
+                                                             "values: [150000.0, 190000.0, -1]"))
+    with pytest.raises(sweep_mod.ConfigError, match=r"big.yaml: axes\[2\] fixed.k2r = -1: fixed.k2r: "):
+        sweep_mod.load_sweep(f)
+    assert len(built) == 1 + 9 + 27 + 3

@@ -19,8 +19,9 @@ Each axis sets one dotted key of the base config (``fixed.m2``,
 ``tuned.mL.upper``, ``constraints.travel_ratio.limit``, ``model``, …), by a
 ``values`` list, a ``grid`` (linear or ``scale: log``), or a ``range``: the
 range axes are sampled together by a seeded Latin hypercube of ``samples``
-points, and that set is crossed with the other axes. Every case config is
-validated before anything runs.
+points, and that set is crossed with the other axes. Every case is valid
+before anything runs, checked before the cases are expanded: each group of
+axes that interact over its own values, on the base (:func:`load_sweep`).
 
 **A case is its content.** The client resolves every path: each case is its
 canonical study (:func:`dampopt.config.reader.canonical_study`: every default filled
@@ -149,10 +150,19 @@ def case_key(canonical: dict, mode: str, params: dict | None) -> str:
 
 
 def load_sweep(path: str | Path) -> dict:
-    """Read and validate a sweep file and every case; returns name, mode,
+    """Read and validate a sweep file and its cases; returns name, mode,
     params spec and the cases, each as plain data: its key, label, canonical
-    study and (evaluate mode) resolved parameter values. The number of cases
-    is capped by the schema before any is built."""
+    study and (evaluate mode) resolved parameter values.
+
+    Validation comes before expansion: the base (with ``set``) once, then
+    each group of axes that interact (:func:`_interact`) over the product of
+    its own values only, each on the base; a lone axis is each of its values
+    once. A case is then the base's canonical form with the changes its
+    groups' values made (:func:`_diff`), so no case is validated (or its
+    model built) again: a bad value among 9990 cases is refused in about a
+    second. Groups whose changes touch one entry of the form (two tuned bounds
+    clipping one initial point) are merged and validated together, so the
+    composed form is always the one ``canonical_study`` gives."""
     path = Path(path)
     spec = validate(SweepConfig, read_yaml_file(path), path)
     base_path = path.parent / spec.base
@@ -160,45 +170,169 @@ def load_sweep(path: str | Path) -> dict:
         raise ConfigError(path, "base", f"no such study config {base_path}")
     base = read_yaml_file(base_path)  # a malformed base is named by its own path
     parse_study(base, base_path)      # so is a base that is not a valid study
+    merge(base, spec.set or {})
     params_spec = spec.params if spec.params == "thesis" else str(path.parent / spec.params)
-    axes = [(a.key, _axis_values(a)) for a in spec.axes if a.range is None]
-    sampled = [a for a in spec.axes if a.range is not None]
-    if sampled:
+    name = spec.sweep or path.stem
+    axes = [_Axis(i, (a.key,), [(v,) for v in _axis_values(a)]) for i, a in enumerate(spec.axes) if a.range is None]
+    sampled = [(i, a) for i, a in enumerate(spec.axes) if a.range is not None]
+    if sampled:  # the range axes: one joint axis of space-filling points
         from ..optimise.multistart import latin_hypercube
 
         u = latin_hypercube(spec.samples, len(sampled), spec.seed)
         points = [tuple(float(a.range.start * (a.range.to / a.range.start) ** x if a.range.scale == "log"
                               else a.range.start + (a.range.to - a.range.start) * x)
-                        for a, x in zip(sampled, row)) for row in u]
-        axes.append(("+".join(a.key for a in sampled), points))  # one joint axis of sample points
-    where = {a.key: f"axes[{i}].key" for i, a in enumerate(spec.axes)}
-    keys_of = {k: k.split("+") for k, _ in axes}
-    name = spec.sweep or path.stem
-    cases = []
-    for combo in itertools.product(*[vals for _, vals in axes]):
+                        for (_, a), x in zip(sampled, row)) for row in u]
+        axes.append(_Axis(sampled[0][0], tuple(a.key for _, a in sampled), points,
+                          {a.key: i for i, a in sampled}))
+
+    def form(combo: dict[str, Any], where: str) -> dict:
+        """The canonical study (and parameter values) of the base with ``combo`` set."""
         cfg = copy.deepcopy(base)
-        merge(cfg, spec.set or {})
-        label = {}
-        for (k, _), v in zip(axes, combo):
-            for sub, value in zip(keys_of[k], v if isinstance(v, tuple) else (v,)):
-                set_key(cfg, sub, value, path, where[sub])
-                label[sub] = value
-        cfg["study"] = f"{name}_{len(cases)}"
-        try:  # every case is valid before anything runs
+        for key, value in combo.items():
+            set_key(cfg, key, value, path, where)
+        cfg["study"] = f"{name}_0"
+        try:
             canonical = canonical_study(cfg, base_path)
+        except ConfigError as err:  # the base alone is valid: with no axis value, set is at fault
+            raise ConfigError(path, where or "set", _reason(err)) from None
+        try:
+            params = load_params(params_spec, parse_study(canonical, base_path)) if spec.mode == "evaluate" else None
         except ConfigError as err:
-            raise ConfigError(path, f"case {len(cases)} {label}", str(err).split(": ", 1)[-1]) from None
-        params = None
-        if spec.mode == "evaluate":
-            try:
-                params = load_params(params_spec, parse_study(canonical, base_path))
-            except ConfigError as err:
-                raise ConfigError(path, "params", str(err)) from None
-        cases.append({"id": len(cases), "key": case_key(canonical, spec.mode, params), "label": label,
-                      "config": canonical, "params": params})
+            raise ConfigError(path, f"params ({where})" if where else "params", str(err)) from None
+        return {"study": canonical, "params": params}
+
+    base_form = form({}, "")
+    groups = _validated_groups(axes, base_form, form)
+    places = [[axes.index(ax) for ax in g.axes] for g in groups]
+    cases = []
+    for combo in itertools.product(*[range(len(a.values)) for a in axes]):
+        case, label = base_form, {}
+        for ax, i in zip(axes, combo):
+            label.update(zip(ax.keys, ax.values[i]))
+        for g, at in zip(groups, places):
+            case = _apply(case, g.changes[tuple(combo[j] for j in at)])
+        canonical = dict(case["study"], study=f"{name}_{len(cases)}")
+        cases.append({"id": len(cases), "key": case_key(canonical, spec.mode, case["params"]), "label": label,
+                      "config": canonical, "params": case["params"]})
     return {"name": name, "mode": spec.mode, "params": spec.params,
-            "axes": [sub for k, _ in axes for sub in keys_of[k]], "cases": cases, "path": str(path),
-            "base": str(base_path)}
+            "axes": [k for a in axes for k in a.keys], "cases": cases, "path": str(path), "base": str(base_path)}
+
+
+class _Axis:
+    """One axis of cases: its keys (several for the joint axis of sampled
+    ranges), its values (one tuple per case, a value per key) and the index
+    in the sweep file's ``axes`` of each key, for messages."""
+
+    def __init__(self, index: int, keys: tuple[str, ...], values: list[tuple], indices: dict | None = None):
+        self.keys, self.values = keys, values
+        self.indices = indices or {k: index for k in keys}
+
+    def where(self, i: int) -> str:
+        return " with ".join(f"axes[{self.indices[k]}] {k} = {v!r}"[:80] for k, v in zip(self.keys, self.values[i]))
+
+
+class _Group:
+    """Axes validated together over the product of their values; ``changes``
+    maps each combination (value indices, in the order of ``axes``) to what it
+    changes in the base's form."""
+
+    def __init__(self, axes: list[_Axis], base_form: dict, form) -> None:
+        self.axes, self.changes = axes, {}
+        for combo in itertools.product(*[range(len(a.values)) for a in axes]):
+            values = {k: v for a, i in zip(axes, combo) for k, v in zip(a.keys, a.values[i])}
+            where = " with ".join(a.where(i) for a, i in zip(axes, combo))
+            self.changes[combo] = _diff(base_form, form(values, where))
+        self.touched = {p for ops in self.changes.values() for p, _ in ops}
+
+    def meets(self, other: "_Group") -> bool:
+        """Some entry of the form (or one inside it) is changed by both."""
+        return any(p[:len(q)] == q or q[:len(p)] == p for p in self.touched for q in other.touched)
+
+
+def _topics(key: str) -> set[str]:
+    """What the checks of a study read when ``key`` changes: a parameter
+    (its bounds, fixed value, reference value), the frequency grid and the
+    bands inside it, the rod (Ar, Ap and the rod-area limit), or ``*`` (the
+    model, its variant and the vehicle decide every other check)."""
+    parts = key.split(".")
+    head, name = parts[0], parts[1] if len(parts) > 1 else None
+    if head in ("model", "variant", "vehicle"):
+        return {"*"}
+    if head in ("tuned", "fixed") or (head == "reference" and name == "optimum"):
+        param = name if head != "reference" else (parts[2] if len(parts) > 2 else None)
+        return {"param:*", "rod"} if param is None else {f"param:{param}"} | ({"rod"} if param in ("Ar", "Ap") else set())
+    if head == "reference" and name is None:
+        return {"param:*", "rod", "reference"}
+    if head == "multistart" and name in (None, "initial_points"):
+        return {"param:*", "multistart"}  # initial points name and are clipped to every tuned bound
+    topics = set()
+    if head in ("grid", "objective") or (head == "constraints" and name in (None, "travel_ratio", "harshness")):
+        topics.add("frequency")  # the bands lie inside the grid
+    if head == "constraints" and name in (None, "rod_area"):
+        topics.add("rod")
+    return topics or {head}
+
+
+def _interact(a: _Axis, b: _Axis) -> bool:
+    """Two axes are validated together when the checks of one read what the other sets."""
+    ta = set().union(*map(_topics, a.keys))
+    tb = set().union(*map(_topics, b.keys))
+    if "*" in ta or "*" in tb or ta & tb:
+        return True
+    return any(t.startswith("param:") for t in ta) and "param:*" in tb or \
+        any(t.startswith("param:") for t in tb) and "param:*" in ta
+
+
+def _validated_groups(axes: list[_Axis], base_form: dict, form) -> list[_Group]:
+    """The axes in groups that do not interact, each validated over its own
+    product (ConfigError on the first bad combination); groups whose changes
+    meet in the form are merged and validated again together."""
+    parts: list[list[_Axis]] = []
+    for ax in axes:  # the connected sets of interacting axes
+        joined = [p for p in parts if any(_interact(ax, b) for b in p)]
+        parts = [p for p in parts if p not in joined] + [[b for p in joined for b in p] + [ax]]
+    groups = [_Group(sorted(p, key=axes.index), base_form, form) for p in parts]
+    while True:
+        pair = next(((g, h) for i, g in enumerate(groups) for h in groups[i + 1:] if g.meets(h)), None)
+        if pair is None:
+            return groups
+        groups = [g for g in groups if g not in pair] + [_Group(sorted(pair[0].axes + pair[1].axes, key=axes.index),
+                                                                base_form, form)]
+
+
+_GONE = object()  # an entry the changed form does not have
+
+
+def _diff(a: dict, b: dict, at: tuple = ()) -> list[tuple[tuple, Any]]:
+    """The entries of form ``b`` that differ from ``a``: (path, value or _GONE)."""
+    out = []
+    for k in sorted(a.keys() | b.keys(), key=str):
+        x, y = a.get(k, _GONE), b.get(k, _GONE)
+        if isinstance(x, dict) and isinstance(y, dict):
+            out += _diff(x, y, at + (k,))
+        elif type(x) is not type(y) or x != y:
+            out.append((at + (k,), y))
+    return out
+
+
+def _apply(form: dict, changes: list[tuple[tuple, Any]]) -> dict:
+    """``form`` with ``changes`` made, copying only the mappings on their paths (the rest is shared)."""
+    form = dict(form)
+    for path, value in changes:
+        node = form
+        for k in path[:-1]:
+            node[k] = node = dict(node[k])
+        if value is _GONE:
+            del node[path[-1]]
+        else:
+            node[path[-1]] = value
+    return form
+
+
+def _reason(err: ConfigError) -> str:
+    """An error's message without its file (the sweep file is named instead)."""
+    text = str(err)
+    return text[len(err.path) + 2:] if text.startswith(f"{err.path}: ") else text
 
 
 # ----------------------------------------------------------------------------- the store
