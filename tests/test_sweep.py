@@ -638,7 +638,7 @@ def test_composed_cases_equal_cases_built_one_by_one(tmp_path, mode, axes):
                     + "\nmultistart: {starts: 2, initial_points: [{AL: 0.05, Ap: 0.002, Ar: 0.0005, CL: 0.001, "
                       "kB: 5000, mL: 0.4, RL: 1.0e6}]}\n")
     f = tmp_path / "s.yaml"
-    f.write_text(f"sweep: s\nbase: base.yaml\nmode: {mode}\nset: {{fixed: {{k2r: 190000.0}}}}\naxes:\n{axes}")
+    f.write_text(f"sweep: s\nbase: base.yaml\nmode: {mode}\nset: {{multistart: {{seed: 3}}}}\naxes:\n{axes}")
     sweep = sweep_mod.load_sweep(f)
     assert len(sweep["cases"]) in (24, 16)
     assert [(c["key"], c["config"], c["params"]) for c in sweep["cases"]] == direct_cases(f, sweep)
@@ -678,3 +678,6 @@ def test_one_bad_value_among_9990_cases_is_refused_before_expansion(tmp_path, mo
     with pytest.raises(sweep_mod.ConfigError, match=r"big.yaml: axes\[2\] fixed.k2r = -1: fixed.k2r: "):
         sweep_mod.load_sweep(f)
     assert len(built) == 1 + 9 + 27 + 3
+    built.clear()  # valid: the same studies and no more (fixed.m2 and fixed.k2r, both new to the base, do not meet)
+    f.write_text(f.read_text().replace("190000.0, -1]", "190000.0, 230000.0]"))
+    assert len(sweep_mod.load_sweep(f)["cases"]) == 9 * 27 * 3 and len(built) == 1 + 9 + 27 + 3

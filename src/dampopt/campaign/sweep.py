@@ -308,8 +308,9 @@ def _diff(a: dict, b: dict, at: tuple = ()) -> list[tuple[tuple, Any]]:
     out = []
     for k in sorted(a.keys() | b.keys(), key=str):
         x, y = a.get(k, _GONE), b.get(k, _GONE)
-        if isinstance(x, dict) and isinstance(y, dict):
-            out += _diff(x, y, at + (k,))
+        if isinstance(y, dict) and (isinstance(x, dict) or (x is _GONE and y)):
+            # a section the base lacks is entered too: two axes adding fixed.m2 and fixed.k2r do not meet
+            out += _diff(x if isinstance(x, dict) else {}, y, at + (k,))
         elif type(x) is not type(y) or x != y:
             out.append((at + (k,), y))
     return out
@@ -321,7 +322,7 @@ def _apply(form: dict, changes: list[tuple[tuple, Any]]) -> dict:
     for path, value in changes:
         node = form
         for k in path[:-1]:
-            node[k] = node = dict(node[k])
+            node[k] = node = dict(node.get(k, {}))
         if value is _GONE:
             del node[path[-1]]
         else:
