@@ -36,37 +36,52 @@ def wait_for(predicate, timeout: float, what: str):
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
-@pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
-    """A scheduler and two single-threaded workers (no nanny, so killing the
-    worker's process kills the worker), each in a folder of its own."""
-    from distributed import Client
-
-    home = tmp_path_factory.mktemp("cluster")
+def start_cluster(home: Path, names: tuple[str, ...]) -> tuple[str, subprocess.Popen, dict]:
+    """A scheduler and single-threaded workers (no nanny, so killing the
+    worker's process kills the worker), each in a folder of its own under
+    ``home``: the scheduler's address, its process and the workers' by name."""
     info = home / "scheduler.json"
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                               "--port", "0", "--no-dashboard", "--scheduler-file", str(info)],
-                              cwd=home, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    info.unlink(missing_ok=True)
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                  "--port", "0", "--no-dashboard", "--scheduler-file", str(info)],
+                                 cwd=home, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers = {}
     try:
         wait_for(lambda: info.exists() and info.stat().st_size > 0 and json.loads(info.read_text()), 60,
                  "the scheduler")
         address = json.loads(info.read_text())["address"]
-        workers = {}
-        for name in ("victim", "survivor"):
-            (home / name).mkdir()
+        for name in names:
+            (home / name).mkdir(exist_ok=True)
             workers[name] = subprocess.Popen(
                 [sys.executable, "-m", "distributed.cli.dask_worker", address, "--name", name, "--nthreads", "1",
                  "--nworkers", "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"],
                 cwd=home / name, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            procs.append(workers[name])
+    except BaseException:
+        stop(scheduler, *workers.values())
+        raise
+    return address, scheduler, workers
+
+
+def stop(*procs: subprocess.Popen) -> None:
+    for p in procs:
+        p.kill()
+        p.wait()
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """A scheduler and two workers, victim and survivor, on 127.0.0.1."""
+    from distributed import Client
+
+    home = tmp_path_factory.mktemp("cluster")
+    address, scheduler, workers = start_cluster(home, ("victim", "survivor"))
+    try:
         client = Client(address, timeout=30)
         client.wait_for_workers(2, timeout=60)
         yield {"address": address, "client": client, "workers": workers, "home": home}
         client.close()
     finally:
-        for p in procs:
-            p.kill()
-            p.wait()
+        stop(scheduler, *workers.values())
 
 
 def evaluate_sweep(folder: Path, m2: list[float], base: str) -> Path:
@@ -94,6 +109,8 @@ def test_unreachable_or_malformed_scheduler_refused_before_anything_is_written(t
         lines = r.stderr.strip().splitlines()
         assert r.returncode == 2 and len(lines) == 1 and r.stdout == "", r.stderr
         assert lines[0].startswith("dampopt: --scheduler: ") and address in lines[0]
+        # a closed port is known at once (one TCP connection), not after distributed's retries for 5 s
+        assert address == "nonsense" or "(Connection refused)" in lines[0], lines[0]
         assert time.perf_counter() - t0 < 30
         assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # no out, no sweep.db
 
@@ -164,3 +181,47 @@ def test_a_worker_killed_mid_sweep_costs_nothing(cluster, tmp_path):
     assert all(r["status"] == "done" and r["attempts"] == 1 and r["computed"] == 1 for r in rows.values()), \
         [(r["status"], r["attempts"], r["computed"]) for r in rows.values()]
     assert [w["name"] for w in client.scheduler_info()["workers"].values()] == ["survivor"]
+
+
+def test_a_scheduler_killed_mid_sweep_is_one_line_and_the_store_resumes(tmp_path):
+    """Issue 18: the Dask scheduler killed mid-sweep gave 45 lines of
+    traceback. Now: one line (ClusterLost, exit 3: not bad input; a rerun
+    resumes), the finished cases kept, the cases in flight released, and a
+    rerun on a new scheduler computes only the rest."""
+    f = evaluate_sweep(tmp_path, [20.0, 22.0, 24.0, 26.0, 28.0, 30.0, 32.0, 34.0], str(ROOT / "configs/modelA.yaml"))
+    out = tmp_path / "out"
+    address, scheduler, workers = start_cluster(tmp_path, ("w",))
+    try:
+        p = subprocess.Popen([sys.executable, "-m", "dampopt", "sweep", f, "--out", out, "--scheduler", address,
+                              "--quiet"], cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+
+        def done() -> int:
+            try:  # read-only: never create the store before dampopt does
+                with sqlite3.connect((out / "sweep.db").as_uri() + "?mode=ro", uri=True) as db:
+                    return db.execute("SELECT COUNT(*) FROM cases WHERE status = 'done'").fetchone()[0] >= 2
+            except sqlite3.Error:
+                return False
+
+        wait_for(done, 120, "two finished cases")
+        stop(scheduler)
+        so, err = p.communicate(timeout=120)
+    finally:
+        stop(scheduler, *workers.values())
+    lines = err.strip().splitlines()
+    assert p.returncode == 3 and so == "" and len(lines) == 1, err
+    assert lines[0].startswith(f"dampopt: lost the Dask scheduler at {address} mid-sweep") and "rerun" in lines[0]
+    rows = stored(out)
+    kept = {k for k, r in rows.items() if r["status"] == "done"}
+    assert 2 <= len(kept) < 8 and not [r for r in rows.values() if r["status"] == "failed"]
+    assert all(r["lease_until"] == 0 for r in rows.values() if r["status"] == "claimed")  # free for the rerun
+    address, scheduler, workers = start_cluster(tmp_path, ("w",))
+    try:
+        r = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", out, "--scheduler", address,
+                            "--quiet"], cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=120)
+    finally:
+        stop(scheduler, *workers.values())
+    assert r.returncode == 0, r.stderr
+    assert f"8 cases in {out}/ ({8 - len(kept)} computed now, 0 failed)" in r.stdout, r.stdout
+    rows = stored(out)
+    assert all(r["status"] == "done" and r["computed"] == 1 for r in rows.values()) and len(rows) == 8

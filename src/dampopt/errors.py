@@ -9,6 +9,7 @@ status (docs/results.md, "Errors"). ``str(err)`` is the one line shown.
 | output folder       | :class:`OutputFolderError` |               | 2    |
 | sweep store         | :class:`StoreError`        |               | 2    |
 | solver unavailable  | :class:`SolverUnavailable` |               | 3    |
+| cluster lost        | :class:`ClusterLost`       |               | 3    |
 | no feasible start   | :class:`NoFeasibleStart`   |               | 1    |
 
 An interrupt stays ``KeyboardInterrupt`` (exit 130).
@@ -89,6 +90,15 @@ class SolverUnavailable(DampoptError):
     exit_code = 3
 
 
+class ClusterLost(DampoptError):
+    """The Dask scheduler a sweep ran on was lost mid-sweep: not bad input
+    (the same command resumes once a scheduler is back), and, like a solver
+    that is not there, something this run needed and did not have. Its
+    finished cases are in the store."""
+
+    exit_code = 3
+
+
 class NoFeasibleStart(DampoptError):
     """No start reached a feasible (or fair) design."""
 
@@ -96,4 +106,4 @@ class NoFeasibleStart(DampoptError):
 
 
 __all__ = ["DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
-           "SolverUnavailable", "NoFeasibleStart", "argument_error", "one_line"]
+           "SolverUnavailable", "ClusterLost", "NoFeasibleStart", "argument_error", "one_line"]

@@ -100,7 +100,7 @@ from ..config.overrides import merge, set_key
 from ..config.params import load_params
 from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
-from ..errors import StoreError, argument_error
+from ..errors import ClusterLost, StoreError, argument_error
 from ..config.yamlfile import read_yaml_file
 from ..results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
 from ..results.plots import new_axes
@@ -776,19 +776,35 @@ class _Local:
 
 class _Dask:
     """A Dask distributed cluster: as many cases in flight as it has threads;
-    a case lost with a worker is rerun by Dask on another."""
+    a case lost with a worker is rerun by Dask on another. Losing the
+    scheduler itself (its connection, or the cases it cancels with it) is a
+    :class:`ClusterLost`: the sweep stops, its claims are released, and the
+    finished cases stay in the store for the rerun."""
 
-    def __init__(self, client):
-        self.client, self._threads, self._asked = client, 1, 0.0
+    def __init__(self, client, out: Path):
+        self.client, self.out, self._threads, self._asked = client, out, 1, 0.0
+        self.address = getattr(getattr(client, "scheduler", None), "address", None) or "its address"
+
+    def _lost(self, err: BaseException) -> ClusterLost:
+        why = ("the connection was lost and the cases in flight cancelled" if isinstance(err, cf.CancelledError)
+               else f"{type(err).__name__}: {' '.join(str(err).split())[:80]}")
+        return ClusterLost(f"lost the Dask scheduler at {self.address} mid-sweep ({why}); "
+                           f"finished cases are kept in {self.out}/sweep.db: start a scheduler and rerun to resume")
 
     def capacity(self) -> int:
         if time.monotonic() - self._asked > 2.0:
-            self._threads = max(1, sum(self.client.nthreads().values()))
+            try:
+                self._threads = max(1, sum(self.client.nthreads().values()))
+            except Exception as err:  # any failure to ask the scheduler is its loss
+                raise self._lost(err) from None
             self._asked = time.monotonic()
         return self._threads
 
     def submit(self, job: tuple):
-        return self.client.submit(run_case, job, pure=False)
+        try:
+            return self.client.submit(run_case, job, pure=False)
+        except Exception as err:
+            raise self._lost(err) from None
 
     def wait(self, pending, timeout: float) -> list:
         from distributed import wait
@@ -797,10 +813,14 @@ class _Dask:
             done, _ = wait(list(pending), timeout=timeout, return_when="FIRST_COMPLETED")
         except TimeoutError:
             return []
+        except Exception as err:  # the futures were cancelled: "scheduler-connection-lost"
+            raise self._lost(err) from None
         out = []
         for fut in done:
             try:
                 out.append((fut, fut.result(), None))
+            except cf.CancelledError as err:  # cancelled, not failed: the case is still to compute
+                raise self._lost(err) from None
             except Exception as err:  # e.g. KilledWorker: the case took workers down with it
                 out.append((fut, None, f"{type(err).__name__}: {err}"))
         return out
@@ -809,35 +829,60 @@ class _Dask:
         pass
 
 
-def connect_scheduler(address: str, timeout: float = CONNECT_S):
-    """A Dask client of the scheduler at ``address``, or a ConfigError (one
-    line) within ``timeout`` seconds; distributed's own log lines are kept
-    off stderr meanwhile."""
+#: the loggers of distributed that write to stderr on a connection lost or refused
+_DASK_LOGGERS = ("distributed", "tornado", "asyncio")
+
+
+@contextmanager
+def _dask_logs_off() -> Iterator[None]:
+    """distributed's own log lines (tracebacks on a lost or refused
+    connection) kept off stderr: dampopt says what happened in one line."""
     import logging
 
-    try:
-        from distributed import Client
-        from distributed.comm import get_address_host_port
-    except ImportError:
-        raise ConfigError("--executor", "", "dask needs the distributed package: pip install -e '.[dask]'") from None
-    try:  # a malformed address is refused before a Client exists (a failed one lingers until exit)
-        get_address_host_port(address)
-    except ValueError as err:
-        raise ConfigError("--scheduler", "", f"{address!r} is not a scheduler address ({err}); expected e.g. "
-                          "tcp://HOST:8786") from None
-    loggers = [logging.getLogger(n) for n in ("distributed", "tornado", "asyncio")]
+    loggers = [logging.getLogger(n) for n in sorted(logging.root.manager.loggerDict)  # its children too: dask
+               if n.split(".")[0] in _DASK_LOGGERS]                                  # sets distributed.client's level
+    loggers += [logging.getLogger(n) for n in _DASK_LOGGERS]
     levels = [lg.level for lg in loggers]
     for lg in loggers:
         lg.setLevel(logging.CRITICAL + 1)
     try:
-        return Client(address, timeout=timeout)
-    except Exception as err:
-        why = " ".join(str(err).split())[:120] or type(err).__name__
-        raise ConfigError("--scheduler", "", f"cannot reach a Dask scheduler at {address!r} within {timeout:g} s "
-                          f"({why}); start one (dask scheduler) or give its address, e.g. tcp://HOST:8786") from None
+        yield
     finally:
         for lg, level in zip(loggers, levels):
             lg.setLevel(level)
+
+
+def connect_scheduler(address: str, timeout: float = CONNECT_S):
+    """A Dask client of the scheduler at ``address``, or a ConfigError (one
+    line) within ``timeout`` seconds of the call; a port where nothing
+    listens is refused at once (distributed would retry it for the whole
+    timeout)."""
+    deadline = time.monotonic() + timeout
+    try:
+        from distributed import Client
+        from distributed.comm import get_address_host_port, parse_address
+    except ImportError:
+        raise ConfigError("--executor", "", "dask needs the distributed package: pip install -e '.[dask]'") from None
+
+    def unreachable(why: str) -> ConfigError:
+        return ConfigError("--scheduler", "", f"cannot reach a Dask scheduler at {address!r} within {timeout:g} s "
+                           f"({why}); start one (dask scheduler) or give its address, e.g. tcp://HOST:8786")
+
+    try:  # a malformed address is refused before a Client exists (a failed one lingers until exit)
+        host, port = get_address_host_port(address)
+    except ValueError as err:
+        raise ConfigError("--scheduler", "", f"{address!r} is not a scheduler address ({err}); expected e.g. "
+                          "tcp://HOST:8786") from None
+    if parse_address(address)[0] in ("tcp", "tls"):
+        try:  # one plain TCP connection first: refused or unroutable is known without distributed's retries
+            socket.create_connection((host, port), timeout=max(deadline - time.monotonic(), 0.1)).close()
+        except OSError as err:
+            raise unreachable(err.strerror or type(err).__name__) from None
+    with _dask_logs_off():
+        try:
+            return Client(address, timeout=max(deadline - time.monotonic(), 0.5))
+        except Exception as err:
+            raise unreachable(" ".join(str(err).split())[:120] or type(err).__name__) from None
 
 
 class _Renewer(threading.Thread):
@@ -878,10 +923,14 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
         client = connect_scheduler(scheduler)  # before anything is written
     try:
         _prepare(out, sweep)
-        return _compute(sweep, out, workers, quiet, _Dask(client) if client is not None else None, retry)
+        if client is None:
+            return _compute(sweep, out, workers, quiet, None, retry)
+        with _dask_logs_off():
+            return _compute(sweep, out, workers, quiet, _Dask(client, out), retry)
     finally:
         if own_client:
-            client.close()
+            with _dask_logs_off():
+                client.close()
 
 
 def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | None, retry: bool) -> dict:
