@@ -681,3 +681,36 @@ def test_one_bad_value_among_9990_cases_is_refused_before_expansion(tmp_path, mo
     built.clear()  # valid: the same studies and no more (fixed.m2 and fixed.k2r, both new to the base, do not meet)
     f.write_text(f.read_text().replace("190000.0, -1]", "190000.0, 230000.0]"))
     assert len(sweep_mod.load_sweep(f)["cases"]) == 9 * 27 * 3 and len(built) == 1 + 9 + 27 + 3
+
+
+def limited(kb: int):
+    """A subprocess preexec setting a file-size limit (ulimit -f) of ``kb`` KiB."""
+    import resource
+
+    return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (kb * 1024, resource.RLIM_INFINITY))
+
+
+def test_a_file_size_limit_mid_sweep_is_one_line_and_a_rerun_completes(tmp_path):
+    """Issue 18: a file-size limit (ulimit -f, EFBIG; a full disk alike)
+    during a sweep gave a traceback. Now one line (exit 2), every finished
+    case kept, no case marked failed, and a rerun without the limit computes
+    only the rest; report under the limit leaves the previous report whole."""
+    f = evaluate_sweep(tmp_path, [20.0 + 2 * i for i in range(8)])
+    argv = [sys.executable, "-m", "dampopt", "sweep", f, "--out", "out", "--workers", "1", "--quiet"]
+    r = subprocess.run(argv, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300,
+                       preexec_fn=limited(48))  # the store of 8 results is about 86 KiB
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and r.stdout == "" and len(lines) == 1, r.stderr
+    assert "cannot write sweep.db" in lines[0] and "every finished case is kept in sweep.db" in lines[0]
+    stored = rows(tmp_path / "out")
+    done = {k for k, row in stored.items() if row["status"] == "done"}
+    assert 1 <= len(done) < 8 and all(row["status"] != "failed" for row in stored.values())
+    r = subprocess.run(argv, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and f"({8 - len(done)} computed now, 0 failed)" in r.stdout, r.stderr
+    assert all(row["status"] == "done" and row["computed"] == 1 for row in rows(tmp_path / "out").values())
+    before = tree(tmp_path / "out")
+    r = subprocess.run([sys.executable, "-m", "dampopt", "report", "out"], cwd=tmp_path, env=ENV,
+                       capture_output=True, text=True, timeout=120, preexec_fn=limited(8))  # a PNG is ~30 KiB
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "File too large" in lines[0], r.stderr
+    assert tree(tmp_path / "out") == before  # no half-written figure, no temporary left

@@ -76,8 +76,10 @@ from its labels; the message says to move it away and rerun to recompute.
 from __future__ import annotations
 
 import copy
+import errno
 import fcntl
 import hashlib
+import io
 import itertools
 import json
 import multiprocessing as mp
@@ -100,7 +102,7 @@ from ..config.overrides import merge, set_key
 from ..config.params import load_params
 from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
-from ..errors import ClusterLost, StoreError, argument_error
+from ..errors import ClusterLost, OutputFolderError, StoreError, argument_error
 from ..config.yamlfile import read_yaml_file
 from ..results.output import BOOKKEEPING, alive, check_target, manifest_listing, write_manifest
 from ..results.plots import new_axes
@@ -454,7 +456,12 @@ class Store:
         except BaseException:
             self.db.execute("ROLLBACK")
             raise
-        self.db.execute("COMMIT")
+        try:
+            self.db.execute("COMMIT")
+        except sqlite3.Error:  # a full disk or a file-size limit: the transaction is undone, not left open
+            if self.db.in_transaction:
+                self.db.execute("ROLLBACK")
+            raise
 
     def rows(self, keys: Iterable[str] | None = None) -> dict[str, dict]:
         """The rows of ``keys`` (every row without), each read defensively:
@@ -922,7 +929,10 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
     if own_client:
         client = connect_scheduler(scheduler)  # before anything is written
     try:
-        _prepare(out, sweep)
+        try:
+            _prepare(out, sweep)
+        except (OSError, sqlite3.Error) as err:
+            raise _write_failure(out, err) from None
         if client is None:
             return _compute(sweep, out, workers, quiet, None, retry)
         with _dask_logs_off():
@@ -996,8 +1006,13 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
                 state[key] = "failed" if error is not None else "done"
                 summary["computed"] += 1
             progress()
-    except BaseException:
-        store.release()  # an interrupted process's cases are free for the next one at once
+    except BaseException as err:
+        try:
+            store.release()  # an interrupted process's cases are free for the next one at once
+        except sqlite3.Error:
+            pass  # the store cannot be written: this process's claims are taken back once it is gone
+        if isinstance(err, sqlite3.Error):
+            raise _write_failure(out, err) from None
         raise
     finally:
         if renewer is not None:
@@ -1014,8 +1029,57 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
     return summary
 
 
-def _pareto_plot(path: Path, cost: np.ndarray, gain: np.ndarray, xlabel: str, ylabel: str, title: str) -> None:
-    """Cases and their Pareto front: least cost, most gain."""
+#: the errors of a write that found no room: a full disk or quota, or a file-size limit (ulimit -f)
+_NO_ROOM = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+
+
+def _write_failure(out: Path, err: OSError | sqlite3.Error) -> Exception:
+    """One line for a sweep folder that could not be written: no room (the
+    disk, a quota or ``ulimit -f``; SQLite says "disk I/O error" or "database
+    or disk is full") is an OutputFolderError, another SQLite failure a
+    StoreError; what was finished stays in the store either way. Any other
+    OSError is returned as it is."""
+    text = " ".join(str(err).split())[:100]
+    kept = "every finished case is kept in sweep.db: free space (or raise the limit) and rerun to resume"
+    if isinstance(err, OSError):
+        if err.errno not in _NO_ROOM:
+            return err
+        return OutputFolderError(out, f"cannot write {Path(err.filename or '').name or 'a file'}: "
+                                      f"{err.strerror} (the disk is full or a file-size limit is reached); {kept}")
+    if isinstance(err, sqlite3.OperationalError) and ("full" in text or "I/O" in text):
+        return OutputFolderError(out, f"cannot write sweep.db (SQLite: {text}: the disk is full or a file-size "
+                                      f"limit, ulimit -f, is reached); {kept}")
+    return StoreError(out, f"sweep.db cannot be written (SQLite: {text}); {kept}")
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def _replace_all(folder: Path, files: dict[str, bytes]) -> None:
+    """Write ``files`` into ``folder``, each beside itself first (NAME.tmp),
+    then rename them all into place: a full disk or a file-size limit leaves
+    the previous files whole, and the temporaries are removed."""
+    tmps = {name: folder / f"{name}.tmp" for name in files}
+    try:
+        for name, data in files.items():
+            try:
+                tmps[name].write_bytes(data)
+            except OSError as err:  # a failed write (not open) names no file: name it for the message
+                err.filename = err.filename or name
+                raise
+    except BaseException:
+        for tmp in tmps.values():
+            tmp.unlink(missing_ok=True)
+        raise
+    for name, tmp in tmps.items():
+        tmp.replace(folder / name)
+
+
+def _pareto_plot(cost: np.ndarray, gain: np.ndarray, xlabel: str, ylabel: str, title: str) -> bytes:
+    """Cases and their Pareto front: least cost, most gain (a PNG)."""
     front = sorted((i for i in range(len(gain)) if not any(
         gain[j] >= gain[i] and cost[j] <= cost[i] and (gain[j] > gain[i] or cost[j] < cost[i])
         for j in range(len(gain)))), key=lambda i: cost[i])
@@ -1029,7 +1093,7 @@ def _pareto_plot(path: Path, cost: np.ndarray, gain: np.ndarray, xlabel: str, yl
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path)
+    return _png(fig)
 
 
 def write_report(folder: Path, if_changed: bool = False) -> Path:
@@ -1059,7 +1123,10 @@ def write_report(folder: Path, if_changed: bool = False) -> Path:
         report = folder / "report.md"
         if if_changed and report.is_file() and stamp in report.read_text(errors="replace"):
             return report
-        return _render(folder, meta, stored, others, stamp)
+        try:
+            return _render(folder, meta, stored, others, stamp)
+        except OSError as err:
+            raise _write_failure(folder, err) from None
 
 
 def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stamp: str) -> Path:
@@ -1096,7 +1163,7 @@ def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stam
         else:
             cells += ["being computed" if r["status"] == "claimed" else "not computed yet", "", "", "", "", "", ""]
         lines.append("| " + " | ".join(cells) + " |")
-    figures = []
+    figures, files = [], {}
     numeric = [a for a in axes if all(isinstance(r["label"][a], (int, float)) for r in ok)]
     if len(numeric) >= 2 and ok:
         a, b = numeric[:2]
@@ -1117,7 +1184,7 @@ def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stam
         fig.colorbar(im, label=f"{metric.replace('_', ' ')} improvement (%)")
         ax.set_title(f"{meta['name']}: improvement surface", fontsize=10)
         fig.tight_layout()
-        fig.savefig(folder / "surface.png")
+        files["surface.png"] = _png(fig)
         figures.append(("Improvement surface", "surface.png"))
     if ok:
         imp = np.array([r["result"]["improvement_pct"][metric] for r in ok])
@@ -1128,11 +1195,11 @@ def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stam
             axes_to_plot.append(("mass", "decoupler mass mL at the optimum (kg)",
                                  np.array([r["result"]["parameters"]["mL"] for r in ok])))
         for stem, xlabel, cost in axes_to_plot:
-            _pareto_plot(folder / f"pareto_{stem}.png", cost, imp, xlabel, ylabel,
-                         f"{meta['name']}: improvement against {xlabel.split(' (')[0].split(' max')[0]}")
+            files[f"pareto_{stem}.png"] = _pareto_plot(
+                cost, imp, xlabel, ylabel, f"{meta['name']}: improvement against {xlabel.split(' (')[0].split(' max')[0]}")
             figures.append((f"Pareto front: improvement against {stem}", f"pareto_{stem}.png"))
     lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures] + [stamp]
-    (folder / "report.md").write_text("\n".join(lines) + "\n")
+    _replace_all(folder, files | {"report.md": ("\n".join(lines) + "\n").encode()})
     write_manifest(folder, ["report.md"] + [png for _, png in figures])
     return folder / "report.md"
 
