@@ -622,11 +622,13 @@ def direct_cases(f: Path, sweep: dict) -> list:
 
 @pytest.mark.parametrize("mode,axes", [
     ("evaluate", "  - {key: tuned.mL.lower, values: [0, 0.2]}\n  - {key: fixed.m2, values: [24, 30.0]}\n"
-                 "  - {key: tuned.mL.upper, values: [0.3, 0.6]}\n  - {key: fixed.k2r, range: {from: 1.5e5, to: 2.3e5}}\n"
+                 "  - {key: tuned.mL.upper, values: [0.3, 0.6]}\n"
+                 "  - {key: fixed.k2r, range: {from: 1.5e5, to: 2.3e5}}\n"
                  "samples: 3\n"),
     # two tuned bounds that each clip the one initial point: their groups meet in the form and are merged
     ("optimise", "  - {key: tuned.mL.upper, values: [0.1, 0.5]}\n  - {key: tuned.AL.upper, values: [0.002, 0.1]}\n"
-                 "  - {key: grid.points, values: [60, 100]}\n  - {key: objective.band_hz, values: [[12, 16], [10, 20]]}\n"),
+                 "  - {key: grid.points, values: [60, 100]}\n"
+                 "  - {key: objective.band_hz, values: [[12, 16], [10, 20]]}\n"),
 ])
 def test_composed_cases_equal_cases_built_one_by_one(tmp_path, mode, axes):
     """Cases are composed from the changes of each group of axes, never

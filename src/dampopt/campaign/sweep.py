@@ -262,7 +262,9 @@ def _topics(key: str) -> set[str]:
         return {"*"}
     if head in ("tuned", "fixed") or (head == "reference" and name == "optimum"):
         param = name if head != "reference" else (parts[2] if len(parts) > 2 else None)
-        return {"param:*", "rod"} if param is None else {f"param:{param}"} | ({"rod"} if param in ("Ar", "Ap") else set())
+        if param is None:
+            return {"param:*", "rod"}
+        return {f"param:{param}"} | ({"rod"} if param in ("Ar", "Ap") else set())
     if head == "reference" and name is None:
         return {"param:*", "rod", "reference"}
     if head == "multistart" and name in (None, "initial_points"):
@@ -846,9 +848,9 @@ def _dask_logs_off() -> Iterator[None]:
     connection) kept off stderr: dampopt says what happened in one line."""
     import logging
 
-    loggers = [logging.getLogger(n) for n in sorted(logging.root.manager.loggerDict)  # its children too: dask
-               if n.split(".")[0] in _DASK_LOGGERS]                                  # sets distributed.client's level
-    loggers += [logging.getLogger(n) for n in _DASK_LOGGERS]
+    # their children too: dask's config gives distributed.client a level of its own
+    names = set(_DASK_LOGGERS) | {n for n in logging.root.manager.loggerDict if n.split(".")[0] in _DASK_LOGGERS}
+    loggers = [logging.getLogger(n) for n in sorted(names)]
     levels = [lg.level for lg in loggers]
     for lg in loggers:
         lg.setLevel(logging.CRITICAL + 1)
@@ -951,7 +953,11 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
     total = len(keys)
     store = Store(out / "sweep.db")
     since = time.time()
-    at_start = {k: r["status"] for k, r in store.rows(keys).items()}  # a corrupt row is refused before work
+    try:
+        at_start = {k: r["status"] for k, r in store.rows(keys).items()}  # a corrupt row is refused before work
+    except StoreError:
+        store.close()
+        raise
     state = {k: at_start[k] for k in keys if at_start.get(k) == "done"
              or (at_start.get(k) == "failed" and not retry)}  # settled: key -> done | failed
     pending = [k for k in keys if k not in state]
@@ -1040,16 +1046,17 @@ def _write_failure(out: Path, err: OSError | sqlite3.Error) -> Exception:
     StoreError; what was finished stays in the store either way. Any other
     OSError is returned as it is."""
     text = " ".join(str(err).split())[:100]
-    kept = "every finished case is kept in sweep.db: free space (or raise the limit) and rerun to resume"
+    kept = "every finished case is kept in sweep.db"
+    room = f"{kept}: free space (or raise the limit) and rerun to resume"
     if isinstance(err, OSError):
         if err.errno not in _NO_ROOM:
             return err
         return OutputFolderError(out, f"cannot write {Path(err.filename or '').name or 'a file'}: "
-                                      f"{err.strerror} (the disk is full or a file-size limit is reached); {kept}")
+                                      f"{err.strerror} (the disk is full or a file-size limit is reached); {room}")
     if isinstance(err, sqlite3.OperationalError) and ("full" in text or "I/O" in text):
         return OutputFolderError(out, f"cannot write sweep.db (SQLite: {text}: the disk is full or a file-size "
-                                      f"limit, ulimit -f, is reached); {kept}")
-    return StoreError(out, f"sweep.db cannot be written (SQLite: {text}); {kept}")
+                                      f"limit, ulimit -f, is reached); {room}")
+    return StoreError(out, f"sweep.db cannot be written (SQLite: {text}); {kept}: rerun to resume")
 
 
 def _png(fig) -> bytes:
@@ -1195,8 +1202,9 @@ def _render(folder: Path, meta: dict, stored: dict[str, dict], others: int, stam
             axes_to_plot.append(("mass", "decoupler mass mL at the optimum (kg)",
                                  np.array([r["result"]["parameters"]["mL"] for r in ok])))
         for stem, xlabel, cost in axes_to_plot:
-            files[f"pareto_{stem}.png"] = _pareto_plot(
-                cost, imp, xlabel, ylabel, f"{meta['name']}: improvement against {xlabel.split(' (')[0].split(' max')[0]}")
+            against = xlabel.split(" (")[0].split(" max")[0]
+            files[f"pareto_{stem}.png"] = _pareto_plot(cost, imp, xlabel, ylabel,
+                                                       f"{meta['name']}: improvement against {against}")
             figures.append((f"Pareto front: improvement against {stem}", f"pareto_{stem}.png"))
     lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures] + [stamp]
     _replace_all(folder, files | {"report.md": ("\n".join(lines) + "\n").encode()})
