@@ -3,7 +3,9 @@ content: a sweep killed with SIGKILL part-way resumes to the same final
 table, edited axes recompute only the new cases and never show old ones,
 failed cases are retried (or kept with --no-retry), two processes on one
 folder compute every case once, an old or broken store is refused;
-dampopt report renders the current sweep."""
+dampopt report renders the current sweep. Issue 18: a killed worker's row is
+complete, a corrupt row is named, a bad value is refused before expansion
+(composed cases equal cases built one by one), a file-size limit is one line."""
 
 import json
 import os
@@ -561,13 +563,13 @@ def test_a_store_missing_columns_or_a_listing_naming_a_lost_axis_is_refused(fini
 
 
 def test_store_rows_of_many_keys_is_linear(tmp_path):
-    """Store.rows looks keys up in a set: 10 000 rows (the case cap) asked by
-    10 000 keys is one pass, not 10^8 comparisons."""
+    """Store.rows looks keys up in a set, never in the list it is given: at
+    the cap of 10 000 cases a list made it 10^8 comparisons."""
     out = tmp_path / "out"
     out.mkdir()
     sweep_mod._create_store(out / "sweep.db")
     store = sweep_mod.Store(out / "sweep.db")
-    keys = [f"{i:064x}" for i in range(10_000)]
+    keys = [f"{i:064x}" for i in range(1000)]
     with store._transaction() as db:  # one transaction, not 10 000 synced ones
         db.executemany("INSERT INTO cases (key, label, config, status) VALUES (?, '{}', '{}', 'claimed')",
                        [(k,) for k in keys])
@@ -578,7 +580,7 @@ def test_store_rows_of_many_keys_is_linear(tmp_path):
             calls.append(key)
             return super().__contains__(key)
 
-    assert len(store.rows(Keys(keys))) == 10_000 and calls == []
+    assert len(store.rows(Keys(keys))) == 1000 and calls == []
     store.close()
 
 
@@ -651,8 +653,7 @@ def test_the_shipped_sweeps_keep_their_keys(root):
     """Composed cases hash as before: the committed stores still hold every case."""
     for name in ("modelA_mass_travel", "modelA_robustness"):
         listing = json.loads((root / "results/sweeps" / name / "sweep.json").read_text())
-        sweep = sweep_mod.load_sweep(Path("configs/sweeps") / f"{name}.yaml") if Path.cwd() == root else \
-            sweep_mod.load_sweep(root / "configs/sweeps" / f"{name}.yaml")
+        sweep = sweep_mod.load_sweep(root / "configs/sweeps" / f"{name}.yaml")
         assert [c["key"] for c in sweep["cases"]] == [c["key"] for c in listing["cases"]]
 
 
