@@ -113,12 +113,14 @@ def _check_workers(args) -> None:
 
 
 def _sweep_commands(args) -> int:
-    from .campaign.sweep import check_folder, check_report_folder, load_sweep, run_sweep, write_report
+    from .campaign.sweep import (check_folder, check_report_folder, close_scheduler, connect_scheduler, load_sweep,
+                                 run_sweep, write_report)
 
     if args.command == "report":
         check_report_folder(Path(args.folder))
         print(f"wrote {write_report(Path(args.folder))}")
         return 0
+    client = None
     sweep = load_sweep(args.config)
     _check_workers(args)
     executor = args.executor or ("dask" if args.scheduler else "local")
@@ -128,14 +130,19 @@ def _sweep_commands(args) -> int:
         raise ConfigError("--scheduler", "", "a scheduler is for --executor dask, not the local pool")
     out = output.check_target(args.out if args.out is not None else Path("results") / "sweeps" / sweep["name"])
     check_folder(out)  # a broken store is refused before anything is written
-    try:  # run_sweep connects to the scheduler before it writes anything, and closes it quietly
-        summary = run_sweep(sweep, out, args.workers or default_workers(), args.quiet,
-                            scheduler=args.scheduler if executor == "dask" else None, retry=not args.no_retry)
+    if executor == "dask":
+        client = connect_scheduler(args.scheduler)  # so is a scheduler that cannot be reached
+    try:
+        summary = run_sweep(sweep, out, args.workers or default_workers(), args.quiet, client=client,
+                            retry=not args.no_retry)
         write_report(out, if_changed=True)
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; finished cases are kept in {out}/sweep.db, rerun to resume",
               file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        if client is not None:
+            close_scheduler(client)
     name, total, failed = sweep["name"], summary["total"], summary["failed"]
     if failed and failed == total:
         why = " ".join(str(summary["first_error"]).split())[:150]

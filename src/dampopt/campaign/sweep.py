@@ -894,6 +894,13 @@ def connect_scheduler(address: str, timeout: float = CONNECT_S):
             raise unreachable(" ".join(str(err).split())[:120] or type(err).__name__) from None
 
 
+def close_scheduler(client) -> None:
+    """Close a client of :func:`connect_scheduler` without distributed's log
+    lines (a client whose scheduler was lost logs a traceback as it closes)."""
+    with _dask_logs_off():
+        client.close()
+
+
 class _Renewer(threading.Thread):
     """Renews this process's leases every RENEW_S seconds, on its own connection."""
 
@@ -941,8 +948,7 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
             return _compute(sweep, out, workers, quiet, _Dask(client, out), retry)
     finally:
         if own_client:
-            with _dask_logs_off():
-                client.close()
+            close_scheduler(client)
 
 
 def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | None, retry: bool) -> dict:
