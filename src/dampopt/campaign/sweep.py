@@ -75,6 +75,7 @@ from its labels; the message says to move it away and rerun to recompute.
 
 from __future__ import annotations
 
+import asyncio
 import copy
 import errno
 import fcntl
@@ -783,6 +784,11 @@ class _Local:
             self.pool = None
 
 
+#: what a call into a Dask client raises when its scheduler is gone (asyncio's
+#: cancellation, from a reconnection given up, is not an Exception)
+_DASK_FAILURES = (Exception, asyncio.CancelledError)
+
+
 class _Dask:
     """A Dask distributed cluster: as many cases in flight as it has threads;
     a case lost with a worker is rerun by Dask on another. Losing the
@@ -795,7 +801,8 @@ class _Dask:
         self.address = getattr(getattr(client, "scheduler", None), "address", None) or "its address"
 
     def _lost(self, err: BaseException) -> ClusterLost:
-        why = ("the connection was lost and the cases in flight cancelled" if isinstance(err, cf.CancelledError)
+        why = ("the connection was lost and the cases in flight cancelled"
+               if isinstance(err, (cf.CancelledError, asyncio.CancelledError))
                else f"{type(err).__name__}: {' '.join(str(err).split())[:80]}")
         return ClusterLost(f"lost the Dask scheduler at {self.address} mid-sweep ({why}); "
                            f"finished cases are kept in {self.out}/sweep.db: start a scheduler and rerun to resume")
@@ -804,7 +811,7 @@ class _Dask:
         if time.monotonic() - self._asked > 2.0:
             try:
                 self._threads = max(1, sum(self.client.nthreads().values()))
-            except Exception as err:  # any failure to ask the scheduler is its loss
+            except _DASK_FAILURES as err:  # any failure to ask the scheduler is its loss
                 raise self._lost(err) from None
             self._asked = time.monotonic()
         return self._threads
@@ -812,7 +819,7 @@ class _Dask:
     def submit(self, job: tuple):
         try:
             return self.client.submit(run_case, job, pure=False)
-        except Exception as err:
+        except _DASK_FAILURES as err:
             raise self._lost(err) from None
 
     def wait(self, pending, timeout: float) -> list:
@@ -822,13 +829,13 @@ class _Dask:
             done, _ = wait(list(pending), timeout=timeout, return_when="FIRST_COMPLETED")
         except TimeoutError:
             return []
-        except Exception as err:  # the futures were cancelled: "scheduler-connection-lost"
+        except _DASK_FAILURES as err:  # the futures were cancelled: "scheduler-connection-lost"
             raise self._lost(err) from None
         out = []
         for fut in done:
             try:
                 out.append((fut, fut.result(), None))
-            except cf.CancelledError as err:  # cancelled, not failed: the case is still to compute
+            except (cf.CancelledError, asyncio.CancelledError) as err:  # cancelled, not failed: still to compute
                 raise self._lost(err) from None
             except Exception as err:  # e.g. KilledWorker: the case took workers down with it
                 out.append((fut, None, f"{type(err).__name__}: {err}"))
