@@ -3,7 +3,9 @@ content: a sweep killed with SIGKILL part-way resumes to the same final
 table, edited axes recompute only the new cases and never show old ones,
 failed cases are retried (or kept with --no-retry), two processes on one
 folder compute every case once, an old or broken store is refused;
-dampopt report renders the current sweep."""
+dampopt report renders the current sweep. Issue 18: a killed worker's row is
+complete, a corrupt row is named, a bad value is refused before expansion
+(composed cases equal cases built one by one), a file-size limit is one line."""
 
 import json
 import os
@@ -390,13 +392,29 @@ def test_report_refuses_a_listing_that_is_missing_or_not_json(tmp_path, capsys):
 @pytest.mark.parametrize("change,key,message", [
     (lambda s: s + "colour: red\n", "colour", "unknown key"),
     (lambda s: s.replace("tuned.mL.upper, values: [0.3, 0.5]", "tuned.mL.upper, values: [0.3, -1]"),
-     "case 2", "lower < upper"),
+     "axes[0] tuned.mL.upper = -1: tuned.mL.lower", "lower < upper"),
+    # values fine one by one, not together: the axes that interact are validated over their product
+    (lambda s: s.replace("constraints.travel_ratio.limit, values: [2, 3]", "tuned.mL.lower, values: [0, 0.4]"),
+     "axes[0] tuned.mL.upper = 0.3 with axes[1] tuned.mL.lower = 0.4: tuned.mL.lower", "lower < upper"),
+    (lambda s: s.replace("constraints.travel_ratio.limit, values: [2, 3]", "objective.band_hz, values: [[12, 16], "
+                         "[20, 40]]}}\n  - {{key: grid.range_hz, values: [[0.1, 50], [0.1, 30]]"),
+     "axes[1] objective.band_hz = [20, 40] with axes[2] grid.range_hz = [0.1, 30]: objective.band_hz",
+     "outside the frequency grid"),
     (lambda s: s.replace("base: ", "base: nowhere/"), "base", "no such study config"),
     (lambda s: s + "axes: [unclosed\n", "bad.yaml", "malformed YAML"),
     (lambda s: s.replace("values: [2, 3]", "grid: {{from: 0, to: 3, scale: log}}"), "axes[1].grid.scale",
      "log needs from and to > 0"),
     (lambda s: s.replace("base: {base}", "base: broken.yaml"), "broken.yaml", "malformed YAML"),
     (lambda s: s.replace("mode: optimise", "mode: evaluate\nparams: nowhere.json"), "params", "nowhere.json"),
+    # issue 18: two axes on one key (the first was ignored), an axis keyed study, a key no study has
+    (lambda s: s.replace("constraints.travel_ratio.limit, values: [2, 3]", "tuned.mL.upper, values: [0.4]"),
+     "axes[1].key", "'tuned.mL.upper' is the key of axes[0]"),
+    (lambda s: s.replace("constraints.travel_ratio.limit, values: [2, 3]", "tuned.mL, values: [[0, 1]]"),
+     "axes[1].key", "'tuned.mL' overlaps 'tuned.mL.upper' of axes[0]"),
+    (lambda s: s.replace("constraints.travel_ratio.limit", "study"), "axes[1].key", "an axis cannot set study"),
+    (lambda s: s.replace("constraints.travel_ratio.limit", "constraint.travel_ratio.limit"), "axes[1].key",
+     "'constraint' is not a key of a study config (did you mean 'constraints'?)"),
+    (lambda s: s.replace("set: {{", "set: {{study: renamed, "), "set.study", "set cannot name the study"),
 ])
 def test_bad_sweep_file(root, tmp_path, change, key, message):
     f = tmp_path / "bad.yaml"
@@ -430,3 +448,272 @@ def test_dask_executor_matches_local(root, tmp_path):
         assert a[k][0] == b[k][0]
         for m in a[k][1]:
             assert b[k][1][m] == pytest.approx(a[k][1][m], rel=1e-8, abs=1e-10)
+
+
+def one_line_refusal(capsys, argv, folder, *needles):
+    """``dampopt ARGV`` refuses in one line (exit 2) naming ``needles``, and leaves ``folder`` as it was."""
+    before = tree(folder)
+    code, so, err = sweep_cli(capsys, *argv)
+    lines = err.strip().splitlines()
+    assert code == 2 and so == "" and len(lines) == 1, (code, so, err)
+    assert all(n in lines[0] for n in needles), (needles, lines[0])
+    assert tree(folder) == before
+
+
+def test_a_killed_worker_leaves_a_complete_row_and_stores_without_seconds_still_read(tmp_path, capsys,
+                                                                                    monkeypatch):
+    """Issue 18: a pool worker killed mid-case (SIGKILL, as the OOM killer
+    does) left its case failed with seconds NULL, after which report and every
+    sweep --no-retry crashed formatting None. Its row is now complete (timed
+    by the client); a store an older dampopt left so still reports ("–")."""
+    from dampopt.optimise import runner
+
+    real = runner.evaluate
+
+    def evaluate(study, values):
+        if study.values["m2"] == 30.0:
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(study, values)
+
+    monkeypatch.setattr(runner, "evaluate", evaluate)
+    out = tmp_path / "out"
+    f = evaluate_sweep(tmp_path, [24.0, 30.0])
+    code, so, err = sweep_cli(capsys, "sweep", f, "--out", out, "--workers", "1", "--quiet")
+    assert code == 0 and "1 failed" in so, (so, err)
+    killed = next(r for r in rows(out).values() if r["label"]["fixed.m2"] == 30.0)
+    assert killed["status"] == "failed" and "worker process died" in killed["error"]
+    assert isinstance(killed["seconds"], float) and killed["seconds"] >= 0
+    with sqlite3.connect(out / "sweep.db") as db:  # the row as the dampopt of issue 18 wrote it
+        db.execute("UPDATE cases SET seconds = NULL WHERE key = ?", (killed["key"],))
+    for argv in (["report", out], ["sweep", f, "--out", out, "--no-retry", "--quiet"]):
+        code, so, err = sweep_cli(capsys, *argv)
+        assert code == 0 and err == "", err
+    line = next(x for x in (out / "report.md").read_text().splitlines() if x.startswith("| 1 | 30 |"))
+    assert "failed: a worker process died" in line and line.endswith("| – |")
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished two-case evaluate sweep (its file and folder), copied by each test that corrupts it."""
+    home = tmp_path_factory.mktemp("finished")
+    f = evaluate_sweep(home, [24.0, 30.0])
+    r = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", home / "out", "--workers", "1",
+                        "--quiet"], env=ENV, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return f, home / "out"
+
+
+def _flip(db: Path, find: bytes, to: bytes) -> None:
+    """Change bytes of the file itself (SQLite's page checksums are off: quick_check still passes)."""
+    data = db.read_bytes()
+    assert data.count(find) >= 1
+    db.write_bytes(data.replace(find, to, 1))
+    with sqlite3.connect(db) as con:
+        assert con.execute("PRAGMA quick_check").fetchone()[0] == "ok"
+
+
+def _first_key(out: Path) -> str:
+    return json.loads((out / "sweep.json").read_text())["cases"][0]["key"]
+
+
+@pytest.mark.parametrize("corrupt,column,why", [
+    (lambda out: _flip(out / "sweep.db", b'"verification": {', b'"verification"; {'), "result", "not JSON"),
+    (lambda out: _flip(out / "sweep.db", b'"verification": {', b'"verificatioN": {'), "result",
+     "verification is missing"),
+    (lambda out: sqlite3.connect(out / "sweep.db").execute(
+        "UPDATE cases SET label = '{\"fixed.m2\": 24' WHERE key = ?", (_first_key(out),)).connection.commit(),
+     "label", "not JSON"),
+    (lambda out: sqlite3.connect(out / "sweep.db").execute(
+        "UPDATE cases SET attempts = 'x' WHERE key = ?", (_first_key(out),)).connection.commit(),
+     "attempts", "where dampopt writes int"),
+])
+def test_a_corrupt_row_is_named_in_one_line(finished, tmp_path, capsys, corrupt, column, why):
+    """Issue 18: a store that passes PRAGMA quick_check but holds a flipped
+    byte in a result's JSON, or a label that is not JSON, gave a traceback:
+    report and sweep now name the case and the column, and change nothing."""
+    import shutil
+
+    f, src = finished
+    out = tmp_path / "out"
+    shutil.copytree(src, out)
+    corrupt(out)
+    with sqlite3.connect(out / "sweep.db") as con:
+        bad = [k for k, label, result, attempts in con.execute("SELECT key, label, result, attempts FROM cases")
+               if not (label.endswith("}") and '"verification": {' in result and attempts == 1)]
+    assert len(bad) == 1
+    for argv in (["report", out], ["sweep", f, "--out", out, "--quiet"]):
+        one_line_refusal(capsys, argv, out, f"sweep.db is corrupt: case {bad[0][:16]}, column {column}: ", why)
+
+
+def test_a_store_missing_columns_or_a_listing_naming_a_lost_axis_is_refused(finished, tmp_path, capsys):
+    import shutil
+
+    f, src = finished
+    for name, corrupt, needle in (
+            ("columns", lambda out: sqlite3.connect(out / "sweep.db").execute(
+                "ALTER TABLE cases DROP COLUMN seconds"), "cases table lacks the column seconds"),
+            ("axis", lambda out: (out / "sweep.json").write_text(json.dumps(
+                json.loads((out / "sweep.json").read_text()) | {"axes": ["fixed.m2", "fixed.k2r"]})),
+             "sweep.json names the axis 'fixed.k2r' but its case 0 has no value for it")):
+        out = tmp_path / name
+        shutil.copytree(src, out)
+        corrupt(out)
+        for argv in (["report", out], ["sweep", f, "--out", out, "--quiet"]):
+            one_line_refusal(capsys, argv, out, needle)
+
+
+def test_store_rows_of_many_keys_is_linear(tmp_path):
+    """Store.rows looks keys up in a set, never in the list it is given: at
+    the cap of 10 000 cases a list made it 10^8 comparisons."""
+    out = tmp_path / "out"
+    out.mkdir()
+    sweep_mod._create_store(out / "sweep.db")
+    store = sweep_mod.Store(out / "sweep.db")
+    keys = [f"{i:064x}" for i in range(1000)]
+    with store._transaction() as db:  # one transaction, not 10 000 synced ones
+        db.executemany("INSERT INTO cases (key, label, config, status) VALUES (?, '{}', '{}', 'claimed')",
+                       [(k,) for k in keys])
+    calls = []
+
+    class Keys(list):
+        def __contains__(self, key):  # a list's own lookup: what rows() must not use
+            calls.append(key)
+            return super().__contains__(key)
+
+    assert len(store.rows(Keys(keys))) == 1000 and calls == []
+    store.close()
+
+
+@pytest.mark.parametrize("workers", [-1, 0, True, 2.5, "2"])
+def test_run_sweep_refuses_a_pool_of_no_workers_before_its_folder(tmp_path, workers):
+    """Issue 18: Sweep.run(workers=-1) created its folder and looped for ever;
+    run_sweep itself refuses, naming the argument, before anything exists."""
+    from dampopt.errors import InputError
+
+    sweep = sweep_mod.load_sweep(evaluate_sweep(tmp_path, [24.0]))
+    with pytest.raises(InputError, match=r"^run_sweep: workers: expected an integer >= 1, got ") as err:
+        sweep_mod.run_sweep(sweep, tmp_path / "out", workers=workers)
+    assert isinstance(err.value, TypeError) == (not isinstance(workers, int) or workers is True)
+    assert not (tmp_path / "out").exists()
+
+
+def direct_cases(f: Path, sweep: dict) -> list:
+    """Each case of a loaded sweep built and validated on its own, as dampopt
+    did before issue 18: the reference the composed cases must equal."""
+    import copy
+
+    from dampopt.config import read_yaml_file
+    from dampopt.config.overrides import merge, set_key
+    from dampopt.config.params import load_params
+    from dampopt.config.reader import canonical_study, parse_study
+
+    spec = read_yaml_file(f)
+    out = []
+    for c in sweep["cases"]:
+        cfg = read_yaml_file(sweep["base"])
+        merge(cfg, copy.deepcopy(spec.get("set", {})))
+        for k, v in c["label"].items():
+            set_key(cfg, k, v, f, k)
+        cfg["study"] = f"{sweep['name']}_{c['id']}"
+        canonical = canonical_study(cfg, sweep["base"])
+        params = (load_params(spec.get("params", "thesis"), parse_study(canonical, sweep["base"]))
+                  if sweep["mode"] == "evaluate" else None)
+        out.append((sweep_mod.case_key(canonical, sweep["mode"], params), canonical, params))
+    return out
+
+
+@pytest.mark.parametrize("mode,axes", [
+    ("evaluate", "  - {key: tuned.mL.lower, values: [0, 0.2]}\n  - {key: fixed.m2, values: [24, 30.0]}\n"
+                 "  - {key: tuned.mL.upper, values: [0.3, 0.6]}\n"
+                 "  - {key: fixed.k2r, range: {from: 1.5e5, to: 2.3e5}}\n"
+                 "samples: 3\n"),
+    # two tuned bounds that each clip the one initial point: their groups meet in the form and are merged
+    ("optimise", "  - {key: tuned.mL.upper, values: [0.1, 0.5]}\n  - {key: tuned.AL.upper, values: [0.002, 0.1]}\n"
+                 "  - {key: grid.points, values: [60, 100]}\n"
+                 "  - {key: objective.band_hz, values: [[12, 16], [10, 20]]}\n"),
+])
+def test_composed_cases_equal_cases_built_one_by_one(tmp_path, mode, axes):
+    """Cases are composed from the changes of each group of axes, never
+    validated one by one: their canonical studies, parameter values and keys
+    are exactly those of building every case on its own."""
+    base = tmp_path / "base.yaml"
+    base.write_text("\n".join(line for line in (ROOT / "configs/modelA.yaml").read_text().splitlines()
+                              if not line.startswith("multistart:"))
+                    + "\nmultistart: {starts: 2, initial_points: [{AL: 0.05, Ap: 0.002, Ar: 0.0005, CL: 0.001, "
+                      "kB: 5000, mL: 0.4, RL: 1.0e6}]}\n")
+    f = tmp_path / "s.yaml"
+    f.write_text(f"sweep: s\nbase: base.yaml\nmode: {mode}\nset: {{multistart: {{seed: 3}}}}\naxes:\n{axes}")
+    sweep = sweep_mod.load_sweep(f)
+    assert len(sweep["cases"]) in (24, 16)
+    assert [(c["key"], c["config"], c["params"]) for c in sweep["cases"]] == direct_cases(f, sweep)
+    assert len({c["key"] for c in sweep["cases"]}) == len(sweep["cases"])
+
+
+def test_the_shipped_sweeps_keep_their_keys(root):
+    """Composed cases hash as before: the committed stores still hold every case."""
+    for name in ("modelA_mass_travel", "modelA_robustness"):
+        listing = json.loads((root / "results/sweeps" / name / "sweep.json").read_text())
+        sweep = sweep_mod.load_sweep(root / "configs/sweeps" / f"{name}.yaml")
+        assert [c["key"] for c in sweep["cases"]] == [c["key"] for c in listing["cases"]]
+
+
+def test_one_bad_value_among_9990_cases_is_refused_before_expansion(tmp_path, monkeypatch):
+    """Issue 18: one bad value among 9990 cases was refused after every case
+    was validated (31 s; 102 s per 200 cases on a declared model). Each value
+    is now validated once on the base: 10 + 27 + 37 studies, not 9990."""
+    from dampopt.config import reader
+
+    f = tmp_path / "big.yaml"
+    f.write_text(f"sweep: big\nbase: {ROOT / 'configs/modelA.yaml'}\nmode: evaluate\nparams: thesis\naxes:\n"
+                 "  - {key: tuned.mL.upper, values: [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, -1]}\n"
+                 "  - {key: fixed.m2, grid: {from: 20, to: 40, points: 27}}\n"
+                 "  - {key: fixed.k2r, grid: {from: 150000, to: 230000, points: 37}}\n")
+    built = []
+    real = reader.canonical_study
+    monkeypatch.setattr(sweep_mod, "canonical_study", lambda raw, path: built.append(1) or real(raw, path))
+    with pytest.raises(sweep_mod.ConfigError, match=r"^.*big.yaml: axes\[0\] tuned.mL.upper = -1: tuned.mL.lower: "
+                                                    r"expected lower < upper, got 0 >= -1$"):
+        sweep_mod.load_sweep(f)
+    assert len(built) == 1 + 10  # the base, then the first axis' values: the bad one is the tenth
+    built.clear()  # the bad value last: every value is validated, once
+    f.write_text(f.read_text().replace(", -1]", "]").replace("grid: {from: 150000, to: 230000, points: 37}",
+                                                             "values: [150000.0, 190000.0, -1]"))
+    with pytest.raises(sweep_mod.ConfigError, match=r"big.yaml: axes\[2\] fixed.k2r = -1: fixed.k2r: "):
+        sweep_mod.load_sweep(f)
+    assert len(built) == 1 + 9 + 27 + 3
+    built.clear()  # valid: the same studies and no more (fixed.m2 and fixed.k2r, both new to the base, do not meet)
+    f.write_text(f.read_text().replace("190000.0, -1]", "190000.0, 230000.0]"))
+    assert len(sweep_mod.load_sweep(f)["cases"]) == 9 * 27 * 3 and len(built) == 1 + 9 + 27 + 3
+
+
+def limited(kb: int):
+    """A subprocess preexec setting a file-size limit (ulimit -f) of ``kb`` KiB."""
+    import resource
+
+    return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (kb * 1024, resource.RLIM_INFINITY))
+
+
+def test_a_file_size_limit_mid_sweep_is_one_line_and_a_rerun_completes(tmp_path):
+    """Issue 18: a file-size limit (ulimit -f, EFBIG; a full disk alike)
+    during a sweep gave a traceback. Now one line (exit 2), every finished
+    case kept, no case marked failed, and a rerun without the limit computes
+    only the rest; report under the limit leaves the previous report whole."""
+    f = evaluate_sweep(tmp_path, [20.0 + 2 * i for i in range(8)])
+    argv = [sys.executable, "-m", "dampopt", "sweep", f, "--out", "out", "--workers", "1", "--quiet"]
+    r = subprocess.run(argv, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300,
+                       preexec_fn=limited(48))  # the store of 8 results is about 86 KiB
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and r.stdout == "" and len(lines) == 1, r.stderr
+    assert "cannot write sweep.db" in lines[0] and "every finished case is kept in sweep.db" in lines[0]
+    stored = rows(tmp_path / "out")
+    done = {k for k, row in stored.items() if row["status"] == "done"}
+    assert 1 <= len(done) < 8 and all(row["status"] != "failed" for row in stored.values())
+    r = subprocess.run(argv, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and f"({8 - len(done)} computed now, 0 failed)" in r.stdout, r.stderr
+    assert all(row["status"] == "done" and row["computed"] == 1 for row in rows(tmp_path / "out").values())
+    before = tree(tmp_path / "out")
+    r = subprocess.run([sys.executable, "-m", "dampopt", "report", "out"], cwd=tmp_path, env=ENV,
+                       capture_output=True, text=True, timeout=120, preexec_fn=limited(8))  # a PNG is ~30 KiB
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "File too large" in lines[0], r.stderr
+    assert tree(tmp_path / "out") == before  # no half-written figure, no temporary left

@@ -466,7 +466,7 @@ class Sweep:
                                  f"'tcp://HOST:8786' or a distributed.Client, got {short(executor)}",
                                  wrong_type=not isinstance(executor, str))
         from .optimise.multistart import default_workers
-        from .campaign.sweep import check_folder, connect_scheduler, run_sweep, write_report
+        from .campaign.sweep import check_folder, close_scheduler, connect_scheduler, run_sweep, write_report
 
         check_folder(out)  # a sweep folder of dampopt's (its store intact), or absent or empty
         own = isinstance(executor, str) and executor != "local"
@@ -478,7 +478,7 @@ class Sweep:
             run_sweep(self.spec, out, workers or default_workers(), quiet, client=client, retry=retry)
         finally:
             if own:
-                client.close()
+                close_scheduler(client)  # a lost scheduler stays one line
         write_report(out, if_changed=True)
         return SweepResults.load(out)
 

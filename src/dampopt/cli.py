@@ -128,8 +128,8 @@ def _check_workers(args) -> None:
 
 
 def _sweep_commands(args) -> int:
-    from .campaign.sweep import (check_folder, check_report_folder, connect_scheduler, load_sweep, run_sweep,
-                                 write_report)
+    from .campaign.sweep import (check_folder, check_report_folder, close_scheduler, connect_scheduler, load_sweep,
+                                 run_sweep, write_report)
 
     if args.command == "report":
         check_report_folder(Path(args.folder))
@@ -157,7 +157,7 @@ def _sweep_commands(args) -> int:
         return EXIT_INTERRUPTED
     finally:
         if client is not None:
-            client.close()
+            close_scheduler(client)
     name, total, failed = sweep["name"], summary["total"], summary["failed"]
     if failed and failed == total:
         why = " ".join(str(summary["first_error"]).split())[:150]

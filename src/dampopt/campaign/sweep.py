@@ -19,8 +19,9 @@ Each axis sets one dotted key of the base config (``fixed.m2``,
 ``tuned.mL.upper``, ``constraints.travel_ratio.limit``, ``model``, …), by a
 ``values`` list, a ``grid`` (linear or ``scale: log``), or a ``range``: the
 range axes are sampled together by a seeded Latin hypercube of ``samples``
-points, and that set is crossed with the other axes. Every case config is
-validated before anything runs.
+points, and that set is crossed with the other axes. Every case is valid
+before anything runs, checked before the cases are expanded: each group of
+axes that interact over its own values, on the base (:func:`load_sweep`).
 
 **A case is its content.** The client resolves every path: each case is its
 canonical study (:func:`dampopt.config.reader.canonical_study`: every default filled
@@ -74,7 +75,9 @@ from its labels; the message says to move it away and rerun to recompute.
 
 from __future__ import annotations
 
+import asyncio
 import copy
+import errno
 import fcntl
 import hashlib
 import itertools
@@ -90,7 +93,7 @@ from concurrent import futures as cf
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterable, Iterator
 
 import numpy as np
 
@@ -99,7 +102,7 @@ from ..config.overrides import merge, set_key
 from ..config.params import load_params
 from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
-from ..errors import StoreError
+from ..errors import ClusterLost, OutputFolderError, StoreError, argument_error
 from ..config.yamlfile import read_yaml_file
 from ..results.output import (BOOKKEEPING, alive, check_owned, check_target, read_manifest, replace_files,
                               write_faults, write_manifest)
@@ -122,6 +125,8 @@ CONNECT_S = 5.0
 HOST = socket.gethostname()
 _SETUP_LEFTOVERS = {"sweep.json.tmp", "sweep.db.new", "sweep.db.new-journal"}
 _MOVE_AWAY = "move it away or delete it, then rerun to recompute"
+#: a broken listing is rewritten from the sweep file (the store keeps every case)
+_RELIST = "delete it and rerun dampopt sweep with this --out to rewrite it (finished cases are kept)"
 
 
 
@@ -145,10 +150,19 @@ def case_key(canonical: dict, mode: str, params: dict | None) -> str:
 
 
 def load_sweep(path: str | Path) -> dict:
-    """Read and validate a sweep file and every case; returns name, mode,
+    """Read and validate a sweep file and its cases; returns name, mode,
     params spec and the cases, each as plain data: its key, label, canonical
-    study and (evaluate mode) resolved parameter values. The number of cases
-    is capped by the schema before any is built."""
+    study and (evaluate mode) resolved parameter values.
+
+    Validation comes before expansion: the base (with ``set``) once, then
+    each group of axes that interact (:func:`_interact`) over the product of
+    its own values only, each on the base; a lone axis is each of its values
+    once. A case is then the base's canonical form with the changes its
+    groups' values made (:func:`_diff`), so no case is validated (or its
+    model built) again: a bad value among 9990 cases is refused in about a
+    second. Groups whose changes touch one entry of the form (two tuned bounds
+    clipping one initial point) are merged and validated together, so the
+    composed form is always the one ``canonical_study`` gives."""
     path = Path(path)
     spec = validate(SweepConfig, read_yaml_file(path), path)
     base_path = path.parent / spec.base
@@ -156,45 +170,172 @@ def load_sweep(path: str | Path) -> dict:
         raise ConfigError(path, "base", f"no such study config {base_path}")
     base = read_yaml_file(base_path)  # a malformed base is named by its own path
     parse_study(base, base_path)      # so is a base that is not a valid study
+    merge(base, spec.set or {})
     params_spec = spec.params if spec.params == "thesis" else str(path.parent / spec.params)
-    axes = [(a.key, _axis_values(a)) for a in spec.axes if a.range is None]
-    sampled = [a for a in spec.axes if a.range is not None]
-    if sampled:
+    name = spec.sweep or path.stem
+    axes = [_Axis(i, (a.key,), [(v,) for v in _axis_values(a)]) for i, a in enumerate(spec.axes) if a.range is None]
+    sampled = [(i, a) for i, a in enumerate(spec.axes) if a.range is not None]
+    if sampled:  # the range axes: one joint axis of space-filling points
         from ..optimise.multistart import latin_hypercube
 
         u = latin_hypercube(spec.samples, len(sampled), spec.seed)
         points = [tuple(float(a.range.start * (a.range.to / a.range.start) ** x if a.range.scale == "log"
                               else a.range.start + (a.range.to - a.range.start) * x)
-                        for a, x in zip(sampled, row)) for row in u]
-        axes.append(("+".join(a.key for a in sampled), points))  # one joint axis of sample points
-    where = {a.key: f"axes[{i}].key" for i, a in enumerate(spec.axes)}
-    keys_of = {k: k.split("+") for k, _ in axes}
-    name = spec.sweep or path.stem
-    cases = []
-    for combo in itertools.product(*[vals for _, vals in axes]):
+                        for (_, a), x in zip(sampled, row)) for row in u]
+        axes.append(_Axis(sampled[0][0], tuple(a.key for _, a in sampled), points,
+                          {a.key: i for i, a in sampled}))
+
+    def form(combo: dict[str, Any], where: str) -> dict:
+        """The canonical study (and parameter values) of the base with ``combo`` set."""
         cfg = copy.deepcopy(base)
-        merge(cfg, spec.set or {})
-        label = {}
-        for (k, _), v in zip(axes, combo):
-            for sub, value in zip(keys_of[k], v if isinstance(v, tuple) else (v,)):
-                set_key(cfg, sub, value, path, where[sub])
-                label[sub] = value
-        cfg["study"] = f"{name}_{len(cases)}"
-        try:  # every case is valid before anything runs
+        for key, value in combo.items():
+            set_key(cfg, key, value, path, where)
+        cfg["study"] = f"{name}_0"
+        try:
             canonical = canonical_study(cfg, base_path)
+        except ConfigError as err:  # the base alone is valid: with no axis value, set is at fault
+            raise ConfigError(path, where or "set", _reason(err)) from None
+        try:
+            params = load_params(params_spec, parse_study(canonical, base_path)) if spec.mode == "evaluate" else None
         except ConfigError as err:
-            raise ConfigError(path, f"case {len(cases)} {label}", str(err).split(": ", 1)[-1]) from None
-        params = None
-        if spec.mode == "evaluate":
-            try:
-                params = load_params(params_spec, parse_study(canonical, base_path))
-            except ConfigError as err:
-                raise ConfigError(path, "params", str(err)) from None
-        cases.append({"id": len(cases), "key": case_key(canonical, spec.mode, params), "label": label,
-                      "config": canonical, "params": params})
+            raise ConfigError(path, f"params ({where})" if where else "params", str(err)) from None
+        return {"study": canonical, "params": params}
+
+    base_form = form({}, "")
+    groups = _validated_groups(axes, base_form, form)
+    places = [[axes.index(ax) for ax in g.axes] for g in groups]
+    cases = []
+    for combo in itertools.product(*[range(len(a.values)) for a in axes]):
+        case, label = base_form, {}
+        for ax, i in zip(axes, combo):
+            label.update(zip(ax.keys, ax.values[i]))
+        for g, at in zip(groups, places):
+            case = _apply(case, g.changes[tuple(combo[j] for j in at)])
+        canonical = dict(case["study"], study=f"{name}_{len(cases)}")
+        cases.append({"id": len(cases), "key": case_key(canonical, spec.mode, case["params"]), "label": label,
+                      "config": canonical, "params": case["params"]})
     return {"name": name, "mode": spec.mode, "params": spec.params,
-            "axes": [sub for k, _ in axes for sub in keys_of[k]], "cases": cases, "path": str(path),
-            "base": str(base_path)}
+            "axes": [k for a in axes for k in a.keys], "cases": cases, "path": str(path), "base": str(base_path)}
+
+
+class _Axis:
+    """One axis of cases: its keys (several for the joint axis of sampled
+    ranges), its values (one tuple per case, a value per key) and the index
+    in the sweep file's ``axes`` of each key, for messages."""
+
+    def __init__(self, index: int, keys: tuple[str, ...], values: list[tuple], indices: dict | None = None):
+        self.keys, self.values = keys, values
+        self.indices = indices or {k: index for k in keys}
+
+    def where(self, i: int) -> str:
+        return " with ".join(f"axes[{self.indices[k]}] {k} = {v!r}"[:80] for k, v in zip(self.keys, self.values[i]))
+
+
+class _Group:
+    """Axes validated together over the product of their values; ``changes``
+    maps each combination (value indices, in the order of ``axes``) to what it
+    changes in the base's form."""
+
+    def __init__(self, axes: list[_Axis], base_form: dict, form) -> None:
+        self.axes, self.changes = axes, {}
+        for combo in itertools.product(*[range(len(a.values)) for a in axes]):
+            values = {k: v for a, i in zip(axes, combo) for k, v in zip(a.keys, a.values[i])}
+            where = " with ".join(a.where(i) for a, i in zip(axes, combo))
+            self.changes[combo] = _diff(base_form, form(values, where))
+        self.touched = {p for ops in self.changes.values() for p, _ in ops}
+
+    def meets(self, other: "_Group") -> bool:
+        """Some entry of the form (or one inside it) is changed by both."""
+        return any(p[:len(q)] == q or q[:len(p)] == p for p in self.touched for q in other.touched)
+
+
+def _topics(key: str) -> set[str]:
+    """What the checks of a study read when ``key`` changes: a parameter
+    (its bounds, fixed value, reference value), the frequency grid and the
+    bands inside it, the rod (Ar, Ap and the rod-area limit), or ``*`` (the
+    model, its variant and the vehicle decide every other check)."""
+    parts = key.split(".")
+    head, name = parts[0], parts[1] if len(parts) > 1 else None
+    if head in ("model", "variant", "vehicle"):
+        return {"*"}
+    if head in ("tuned", "fixed") or (head == "reference" and name == "optimum"):
+        param = name if head != "reference" else (parts[2] if len(parts) > 2 else None)
+        if param is None:
+            return {"param:*", "rod"}
+        return {f"param:{param}"} | ({"rod"} if param in ("Ar", "Ap") else set())
+    if head == "reference" and name is None:
+        return {"param:*", "rod", "reference"}
+    if head == "multistart" and name in (None, "initial_points"):
+        return {"param:*", "multistart"}  # initial points name and are clipped to every tuned bound
+    topics = set()
+    if head in ("grid", "objective") or (head == "constraints" and name in (None, "travel_ratio", "harshness")):
+        topics.add("frequency")  # the bands lie inside the grid
+    if head == "constraints" and name in (None, "rod_area"):
+        topics.add("rod")
+    return topics or {head}
+
+
+def _interact(a: _Axis, b: _Axis) -> bool:
+    """Two axes are validated together when the checks of one read what the other sets."""
+    ta = set().union(*map(_topics, a.keys))
+    tb = set().union(*map(_topics, b.keys))
+    if "*" in ta or "*" in tb or ta & tb:
+        return True
+    return any(t.startswith("param:") for t in ta) and "param:*" in tb or \
+        any(t.startswith("param:") for t in tb) and "param:*" in ta
+
+
+def _validated_groups(axes: list[_Axis], base_form: dict, form) -> list[_Group]:
+    """The axes in groups that do not interact, each validated over its own
+    product (ConfigError on the first bad combination); groups whose changes
+    meet in the form are merged and validated again together."""
+    parts: list[list[_Axis]] = []
+    for ax in axes:  # the connected sets of interacting axes
+        joined = [p for p in parts if any(_interact(ax, b) for b in p)]
+        parts = [p for p in parts if p not in joined] + [[b for p in joined for b in p] + [ax]]
+    groups = [_Group(sorted(p, key=axes.index), base_form, form) for p in parts]
+    while True:
+        pair = next(((g, h) for i, g in enumerate(groups) for h in groups[i + 1:] if g.meets(h)), None)
+        if pair is None:
+            return groups
+        groups = [g for g in groups if g not in pair] + [_Group(sorted(pair[0].axes + pair[1].axes, key=axes.index),
+                                                                base_form, form)]
+
+
+_GONE = object()  # an entry the changed form does not have
+
+
+def _diff(a: dict, b: dict, at: tuple = ()) -> list[tuple[tuple, Any]]:
+    """The entries of form ``b`` that differ from ``a``: (path, value or _GONE)."""
+    out = []
+    for k in sorted(a.keys() | b.keys(), key=str):
+        x, y = a.get(k, _GONE), b.get(k, _GONE)
+        if isinstance(y, dict) and (isinstance(x, dict) or (x is _GONE and y)):
+            # a section the base lacks is entered too: two axes adding fixed.m2 and fixed.k2r do not meet
+            out += _diff(x if isinstance(x, dict) else {}, y, at + (k,))
+        elif type(x) is not type(y) or x != y:
+            out.append((at + (k,), y))
+    return out
+
+
+def _apply(form: dict, changes: list[tuple[tuple, Any]]) -> dict:
+    """``form`` with ``changes`` made, copying only the mappings on their paths (the rest is shared)."""
+    form = dict(form)
+    for path, value in changes:
+        node = form
+        for k in path[:-1]:
+            node[k] = node = dict(node.get(k, {}))
+        if value is _GONE:
+            del node[path[-1]]
+        else:
+            node[path[-1]] = value
+    return form
+
+
+def _reason(err: ConfigError) -> str:
+    """An error's message without its file (the sweep file is named instead)."""
+    text = str(err)
+    return text[len(err.path) + 2:] if text.startswith(f"{err.path}: ") else text
 
 
 # ----------------------------------------------------------------------------- the store
@@ -255,6 +396,10 @@ def inspect_store(db: Path, folder: Path) -> None:
     if fmt[0] != str(FORMAT):
         raise StoreError(folder, f"sweep.db has store format {fmt[0]}, this dampopt reads format {FORMAT} "
                                  "(written by a newer dampopt?): use that version, or move it away")
+    missing = [c for c in _COLUMNS if c not in columns]
+    if missing:
+        raise StoreError(folder, f"sweep.db's cases table lacks the column{'s' * (len(missing) > 1)} "
+                                 f"{', '.join(missing)} (altered by hand?); {_MOVE_AWAY}")
 
 
 def _version() -> str:
@@ -311,18 +456,23 @@ class Store:
         except BaseException:
             self.db.execute("ROLLBACK")
             raise
-        self.db.execute("COMMIT")
+        try:
+            self.db.execute("COMMIT")
+        except sqlite3.Error:  # a full disk or a file-size limit: the transaction is undone, not left open
+            if self.db.in_transaction:
+                self.db.execute("ROLLBACK")
+            raise
 
-    def rows(self, keys: list[str] | None = None) -> dict[str, dict]:
-        """The rows (parsed) of ``keys`` (every row without)."""
-        sql = f"SELECT {', '.join(_COLUMNS)} FROM cases"
+    def rows(self, keys: Iterable[str] | None = None) -> dict[str, dict]:
+        """The rows of ``keys`` (every row without), each read defensively:
+        a value no dampopt wrote (a flipped byte, a hand edit) is a
+        StoreError naming the case and the column, never a crash later."""
+        wanted = None if keys is None else set(keys)
         out = {}
-        for values in self.db.execute(sql):
+        for values in self.db.execute(f"SELECT {', '.join(_COLUMNS)} FROM cases"):
             row = dict(zip(_COLUMNS, values))
-            if keys is None or row["key"] in keys:
-                row["label"] = json.loads(row["label"])
-                row["result"] = json.loads(row["result"]) if row["result"] else None
-                out[row["key"]] = row
+            if wanted is None or row["key"] in wanted:
+                out[row["key"]] = _parsed(row, self.path.parent)
         return out
 
     def statuses(self) -> dict[str, str]:
@@ -389,6 +539,69 @@ class Store:
                         self.owner)
 
 
+_NULL = type(None)
+#: what a reader relies on in each column (a value of another type is corruption)
+_KINDS = {"status": (str,), "error": (str, _NULL), "seconds": (int, float, _NULL), "host": (str, _NULL),
+          "pid": (int, _NULL), "lease_until": (int, float, _NULL), "attempts": (int,), "computed": (int,),
+          "claimed_at": (int, float, _NULL), "finished_at": (int, float, _NULL)}
+#: the paths into a done case's result.json that the report and SweepResults read
+_RESULT_PATHS = {("objective", "metric"): (str,), ("improvement_pct",): (dict,), ("harshness", "value"): (int, float),
+                 ("constraints", "satisfied"): (bool,), ("constraints", "travel_ratio_max"): (int, float, _NULL),
+                 ("passive", "passive"): (bool,), ("verification",): (dict,), ("parameters",): (dict,)}
+
+
+def _is(value: Any, kinds: tuple) -> bool:
+    """``value`` is of one of ``kinds`` (JSON's true is not a number)."""
+    return isinstance(value, kinds) and (bool in kinds or not isinstance(value, bool))
+
+
+def _kind_names(kinds: tuple) -> str:
+    return " or ".join("NULL" if k is _NULL else k.__name__ for k in kinds)
+
+
+def _parsed(row: dict, folder: Path) -> dict:
+    """A stored row with its label and result parsed, or a StoreError naming
+    the case (its key's first 16 digits) and the column that is not what
+    dampopt writes. ``seconds`` may be NULL: stores written before a killed
+    worker's case was timed by the client hold such rows."""
+    key = row["key"]
+
+    def bad(column: str, why: str) -> StoreError:
+        name = key[:16] if isinstance(key, str) else repr(key)[:20]
+        return StoreError(folder, f"sweep.db is corrupt: case {name}, column {column}: {why}; delete that row or "
+                                  "move the store away, then rerun to recompute it")
+
+    if not isinstance(key, str):
+        raise bad("key", "not text")
+    for column, kinds in _KINDS.items():
+        if not _is(row[column], kinds):
+            raise bad(column, f"{type(row[column]).__name__} {str(row[column])[:20]!r} where dampopt writes "
+                              f"{_kind_names(kinds)}")
+    if row["status"] not in ("claimed", "done", "failed"):
+        raise bad("status", f"{row['status'][:20]!r} is not claimed, done or failed")
+    for column in ("label", "result"):
+        if column == "result" and row["status"] != "done":
+            row["result"] = None  # only a done case's result is read
+            continue
+        try:
+            row[column] = json.loads(row[column])
+        except (TypeError, ValueError) as err:
+            raise bad(column, f"not JSON ({type(err).__name__})") from None
+    if not isinstance(row["label"], dict):
+        raise bad("label", "not a mapping of axis values")
+    if row["status"] == "done":
+        res = row["result"]
+        for path, kinds in _RESULT_PATHS.items():
+            node = res
+            for part in path:
+                node = node.get(part, KeyError) if isinstance(node, dict) else KeyError
+            if not _is(node, kinds):
+                raise bad("result", f"{'.'.join(path)} is missing or not {_kind_names(kinds)}")
+        if not _is(res["improvement_pct"].get(res["objective"]["metric"]), (int, float)):
+            raise bad("result", f"improvement_pct has no number for {res['objective']['metric'][:30]!r}")
+    return row
+
+
 def _reclaimable(host: str | None, pid: int | None, lease: float | None, now: float) -> bool:
     if host == HOST and pid is not None and not alive(int(pid)):
         return True  # its owner, on this host, is gone
@@ -445,8 +658,7 @@ def read_listing(folder: Path) -> dict:
         raise StoreError(folder, "sweep.json is missing, so the sweep's cases are unknown; rerun dampopt sweep "
                                  f"with --out {folder} to write it") from None
     except (OSError, ValueError) as err:
-        raise StoreError(folder, f"sweep.json is not JSON ({type(err).__name__}); rerun dampopt sweep with "
-                                 f"--out {folder} to rewrite it") from None
+        raise StoreError(folder, f"sweep.json is not JSON ({type(err).__name__}); {_RELIST}") from None
     try:
         ok = (all(isinstance(data[k], str) for k in ("name", "mode", "path", "base"))
               and all(isinstance(a, str) for a in data["axes"])
@@ -455,8 +667,13 @@ def read_listing(folder: Path) -> dict:
     except (KeyError, TypeError):
         ok = False
     if not ok:
-        raise StoreError(folder, "sweep.json does not list a sweep's cases with their keys (an older dampopt's?); "
-                                 f"rerun dampopt sweep with --out {folder} to rewrite it")
+        raise StoreError(folder, f"sweep.json does not list a sweep's cases with their keys (an older dampopt's?); "
+                                 f"{_RELIST}")
+    for c in data["cases"]:
+        lost = [a for a in data["axes"] if a not in c["label"]]
+        if lost:
+            raise StoreError(folder, f"sweep.json names the axis {lost[0]!r} but its case {c['id']} has no value "
+                                     f"for it; {_RELIST}")
     return data
 
 
@@ -570,21 +787,43 @@ class _Local:
             self.pool = None
 
 
+#: what a call into a Dask client raises when its scheduler is gone (asyncio's
+#: cancellation, from a reconnection given up, is not an Exception)
+_DASK_FAILURES = (Exception, asyncio.CancelledError)
+
+
 class _Dask:
     """A Dask distributed cluster: as many cases in flight as it has threads;
-    a case lost with a worker is rerun by Dask on another."""
+    a case lost with a worker is rerun by Dask on another. Losing the
+    scheduler itself (its connection, or the cases it cancels with it) is a
+    :class:`ClusterLost`: the sweep stops, its claims are released, and the
+    finished cases stay in the store for the rerun."""
 
-    def __init__(self, client):
-        self.client, self._threads, self._asked = client, 1, 0.0
+    def __init__(self, client, out: Path):
+        self.client, self.out, self._threads, self._asked = client, out, 1, 0.0
+        self.address = getattr(getattr(client, "scheduler", None), "address", None) or "its address"
+
+    def _lost(self, err: BaseException) -> ClusterLost:
+        why = ("the connection was lost and the cases in flight cancelled"
+               if isinstance(err, (cf.CancelledError, asyncio.CancelledError))
+               else f"{type(err).__name__}: {' '.join(str(err).split())[:80]}")
+        return ClusterLost(f"lost the Dask scheduler at {self.address} mid-sweep ({why}); "
+                           f"finished cases are kept in {self.out}/sweep.db: start a scheduler and rerun to resume")
 
     def capacity(self) -> int:
         if time.monotonic() - self._asked > 2.0:
-            self._threads = max(1, sum(self.client.nthreads().values()))
+            try:
+                self._threads = max(1, sum(self.client.nthreads().values()))
+            except _DASK_FAILURES as err:  # any failure to ask the scheduler is its loss
+                raise self._lost(err) from None
             self._asked = time.monotonic()
         return self._threads
 
     def submit(self, job: tuple):
-        return self.client.submit(run_case, job, pure=False)
+        try:
+            return self.client.submit(run_case, job, pure=False)
+        except _DASK_FAILURES as err:
+            raise self._lost(err) from None
 
     def wait(self, pending, timeout: float) -> list:
         from distributed import wait
@@ -593,10 +832,14 @@ class _Dask:
             done, _ = wait(list(pending), timeout=timeout, return_when="FIRST_COMPLETED")
         except TimeoutError:
             return []
+        except _DASK_FAILURES as err:  # the futures were cancelled: "scheduler-connection-lost"
+            raise self._lost(err) from None
         out = []
         for fut in done:
             try:
                 out.append((fut, fut.result(), None))
+            except (cf.CancelledError, asyncio.CancelledError) as err:  # cancelled, not failed: still to compute
+                raise self._lost(err) from None
             except Exception as err:  # e.g. KilledWorker: the case took workers down with it
                 out.append((fut, None, f"{type(err).__name__}: {err}"))
         return out
@@ -605,35 +848,67 @@ class _Dask:
         pass
 
 
-def connect_scheduler(address: str, timeout: float = CONNECT_S):
-    """A Dask client of the scheduler at ``address``, or a ConfigError (one
-    line) within ``timeout`` seconds; distributed's own log lines are kept
-    off stderr meanwhile."""
+#: the loggers of distributed that write to stderr on a connection lost or refused
+_DASK_LOGGERS = ("distributed", "tornado", "asyncio")
+
+
+@contextmanager
+def _dask_logs_off() -> Iterator[None]:
+    """distributed's own log lines (tracebacks on a lost or refused
+    connection) kept off stderr: dampopt says what happened in one line."""
     import logging
 
-    try:
-        from distributed import Client
-        from distributed.comm import get_address_host_port
-    except ImportError:
-        raise ConfigError("--executor", "", "dask needs the distributed package: pip install -e '.[dask]'") from None
-    try:  # a malformed address is refused before a Client exists (a failed one lingers until exit)
-        get_address_host_port(address)
-    except ValueError as err:
-        raise ConfigError("--scheduler", "", f"{address!r} is not a scheduler address ({err}); expected e.g. "
-                          "tcp://HOST:8786") from None
-    loggers = [logging.getLogger(n) for n in ("distributed", "tornado", "asyncio")]
+    # their children too: dask's config gives distributed.client a level of its own
+    names = set(_DASK_LOGGERS) | {n for n in logging.root.manager.loggerDict if n.split(".")[0] in _DASK_LOGGERS}
+    loggers = [logging.getLogger(n) for n in sorted(names)]
     levels = [lg.level for lg in loggers]
     for lg in loggers:
         lg.setLevel(logging.CRITICAL + 1)
     try:
-        return Client(address, timeout=timeout)
-    except Exception as err:
-        why = " ".join(str(err).split())[:120] or type(err).__name__
-        raise ConfigError("--scheduler", "", f"cannot reach a Dask scheduler at {address!r} within {timeout:g} s "
-                          f"({why}); start one (dask scheduler) or give its address, e.g. tcp://HOST:8786") from None
+        yield
     finally:
         for lg, level in zip(loggers, levels):
             lg.setLevel(level)
+
+
+def connect_scheduler(address: str, timeout: float = CONNECT_S):
+    """A Dask client of the scheduler at ``address``, or a ConfigError (one
+    line) within ``timeout`` seconds of the call; a port where nothing
+    listens is refused at once (distributed would retry it for the whole
+    timeout)."""
+    deadline = time.monotonic() + timeout
+    try:
+        from distributed import Client
+        from distributed.comm import get_address_host_port, parse_address
+    except ImportError:
+        raise ConfigError("--executor", "", "dask needs the distributed package: pip install -e '.[dask]'") from None
+
+    def unreachable(why: str) -> ConfigError:
+        return ConfigError("--scheduler", "", f"cannot reach a Dask scheduler at {address!r} within {timeout:g} s "
+                           f"({why}); start one (dask scheduler) or give its address, e.g. tcp://HOST:8786")
+
+    try:  # a malformed address is refused before a Client exists (a failed one lingers until exit)
+        host, port = get_address_host_port(address)
+    except ValueError as err:
+        raise ConfigError("--scheduler", "", f"{address!r} is not a scheduler address ({err}); expected e.g. "
+                          "tcp://HOST:8786") from None
+    if parse_address(address)[0] in ("tcp", "tls"):
+        try:  # one plain TCP connection first: refused or unroutable is known without distributed's retries
+            socket.create_connection((host, port), timeout=max(deadline - time.monotonic(), 0.1)).close()
+        except OSError as err:
+            raise unreachable(err.strerror or type(err).__name__) from None
+    with _dask_logs_off():
+        try:
+            return Client(address, timeout=max(deadline - time.monotonic(), 0.5))
+        except Exception as err:
+            raise unreachable(" ".join(str(err).split())[:120] or type(err).__name__) from None
+
+
+def close_scheduler(client) -> None:
+    """Close a client of :func:`connect_scheduler` without distributed's log
+    lines (a client whose scheduler was lost logs a traceback as it closes)."""
+    with _dask_logs_off():
+        client.close()
 
 
 class _Renewer(threading.Thread):
@@ -663,17 +938,27 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
     sharing the store with any other process working on the same folder.
     Returns a summary: total (distinct cases), computed (by this process),
     done, failed, the first error, and whether there was nothing to do."""
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        # no pool of fewer than one process: it would wait for ever for room to run a case
+        raise argument_error("run_sweep", "workers", f"expected an integer >= 1, got {workers!r}",
+                             wrong_type=not isinstance(workers, (int, np.integer)) or isinstance(workers, bool))
     out = Path(out)
     check_folder(out)
     own_client = client is None and scheduler is not None
     if own_client:
         client = connect_scheduler(scheduler)  # before anything is written
     try:
-        _prepare(out, sweep)
-        return _compute(sweep, out, workers, quiet, _Dask(client) if client is not None else None, retry)
+        try:
+            _prepare(out, sweep)
+        except (OSError, sqlite3.Error) as err:
+            raise _write_failure(out, err) from None
+        if client is None:
+            return _compute(sweep, out, workers, quiet, None, retry)
+        with _dask_logs_off():
+            return _compute(sweep, out, workers, quiet, _Dask(client, out), retry)
     finally:
         if own_client:
-            client.close()
+            close_scheduler(client)
 
 
 def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | None, retry: bool) -> dict:
@@ -684,7 +969,11 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
     total = len(keys)
     store = Store(out / "sweep.db")
     since = time.time()
-    at_start = store.statuses()
+    try:
+        at_start = {k: r["status"] for k, r in store.rows(keys).items()}  # a corrupt row is refused before work
+    except StoreError:
+        store.close()
+        raise
     state = {k: at_start[k] for k in keys if at_start.get(k) == "done"
              or (at_start.get(k) == "failed" and not retry)}  # settled: key -> done | failed
     pending = [k for k in keys if k not in state]
@@ -707,7 +996,7 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
 
     executor = dask or _Local(min(workers, max(len(pending), 1)))
     renewer: _Renewer | None = None
-    in_flight: dict[Any, str] = {}
+    in_flight: dict[Any, tuple[str, float]] = {}  # future -> its case key and when it was sent
     try:
         if pending:
             progress()
@@ -720,7 +1009,8 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
                 others[0] = len(pending) if len(picked) < room else 0  # the rest: claimed by live others
                 for key in picked:
                     c = cases[key]
-                    in_flight[executor.submit((key, c["config"], sweep["base"], sweep["mode"], c["params"]))] = key
+                    job = (key, c["config"], sweep["base"], sweep["mode"], c["params"])
+                    in_flight[executor.submit(job)] = key, time.perf_counter()
                 if picked and renewer is None:  # after the pool forked its workers
                     renewer = _Renewer(out / "sweep.db")
                     renewer.start()
@@ -731,14 +1021,20 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
                 time.sleep(POLL_S)  # the rest are others' to compute: wait for them
                 continue
             for fut, outcome, died in executor.wait(in_flight, POLL_S):
-                key = in_flight.pop(fut)
-                _, result, error, seconds = outcome if outcome else (key, None, died, float("nan"))
+                key, sent = in_flight.pop(fut)
+                # a case whose worker died is timed here, from when it was sent: its row is complete
+                _, result, error, seconds = outcome if outcome else (key, None, died, time.perf_counter() - sent)
                 store.finish(key, result, error, seconds)
                 state[key] = "failed" if error is not None else "done"
                 summary["computed"] += 1
             progress()
-    except BaseException:
-        store.release()  # an interrupted process's cases are free for the next one at once
+    except BaseException as err:
+        try:
+            store.release()  # an interrupted process's cases are free for the next one at once
+        except sqlite3.Error:
+            pass  # the store cannot be written: this process's claims are taken back once it is gone
+        if isinstance(err, sqlite3.Error):
+            raise _write_failure(out, err) from None
         raise
     finally:
         if renewer is not None:
@@ -755,8 +1051,32 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
     return summary
 
 
+#: the errors of a write that found no room: a full disk or quota, or a file-size limit (ulimit -f)
+_NO_ROOM = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+
+
+def _write_failure(out: Path, err: OSError | sqlite3.Error) -> Exception:
+    """One line for a sweep folder that could not be written: no room (the
+    disk, a quota or ``ulimit -f``; SQLite says "disk I/O error" or "database
+    or disk is full") is an OutputFolderError, another SQLite failure a
+    StoreError; what was finished stays in the store either way. Any other
+    OSError is returned as it is."""
+    text = " ".join(str(err).split())[:100]
+    kept = "every finished case is kept in sweep.db"
+    room = f"{kept}: free space (or raise the limit) and rerun to resume"
+    if isinstance(err, OSError):
+        if err.errno not in _NO_ROOM:
+            return err
+        return OutputFolderError(out, f"cannot write {Path(err.filename or '').name or 'a file'}: "
+                                      f"{err.strerror} (the disk is full or a file-size limit is reached); {room}")
+    if isinstance(err, sqlite3.OperationalError) and ("full" in text or "I/O" in text):
+        return OutputFolderError(out, f"cannot write sweep.db (SQLite: {text}: the disk is full or a file-size "
+                                      f"limit, ulimit -f, is reached); {room}")
+    return StoreError(out, f"sweep.db cannot be written (SQLite: {text}); {kept}: rerun to resume")
+
+
 def _pareto_plot(path: Path, cost: np.ndarray, gain: np.ndarray, xlabel: str, ylabel: str, title: str) -> None:
-    """Cases and their Pareto front: least cost, most gain."""
+    """Cases and their Pareto front: least cost, most gain (a PNG at ``path``)."""
     front = sorted((i for i in range(len(gain)) if not any(
         gain[j] >= gain[i] and cost[j] <= cost[i] and (gain[j] > gain[i] or cost[j] < cost[i])
         for j in range(len(gain)))), key=lambda i: cost[i])
@@ -786,16 +1106,16 @@ def write_report(folder: Path, if_changed: bool = False) -> Path:
     with folder_lock(folder):
         check_report_folder(folder)
         meta = read_listing(folder)
+        keys = {c["key"] for c in meta["cases"]}
         store = Store(folder / "sweep.db", readonly=True)
         try:
-            stored = store.rows()
+            stored = store.rows(keys)  # only the rows shown are read: a corrupt row elsewhere is not in the way
+            others = sum(1 for k in store.statuses() if k not in keys)
         finally:
             store.close()
-        keys = {c["key"] for c in meta["cases"]}
-        others = sum(1 for k in stored if k not in keys)
         digest = hashlib.sha256(json.dumps(
-            [meta, others, sorted((k, r["status"], r["finished_at"], r["computed"]) for k, r in stored.items()
-                                  if k in keys)], sort_keys=True, default=str).encode()).hexdigest()[:16]
+            [meta, others, sorted((k, r["status"], r["finished_at"], r["computed"]) for k, r in stored.items())],
+            sort_keys=True, default=str).encode()).hexdigest()[:16]
         stamp = f"<!-- dampopt report of store state {digest} -->"
         report = folder / "report.md"
         if if_changed and report.is_file() and stamp in report.read_text(errors="replace"):
@@ -832,10 +1152,10 @@ def _render(folder: Path, into: Path, meta: dict, stored: dict[str, dict], other
             tr = res["constraints"]["travel_ratio_max"]
             cells += [f"{res['improvement_pct'][metric]:.2f}", f"{res['harshness']['value']:.3f}",
                       "–" if tr is None else f"{tr:.3f}", "yes" if res["passive"]["passive"] else "no",
-                      "yes" if res.get("fair") else "**no**", _verified(res), f"{r['seconds']:.1f}"]
+                      "yes" if res.get("fair") else "**no**", _verified(res), _seconds(r["seconds"])]
         elif r["status"] == "failed":
             why = " ".join(str(r["error"]).split()).replace("|", "\\|")
-            cells += [f"failed: {why}", "", "", "", "", "", f"{r['seconds']:.1f}"]
+            cells += [f"failed: {why}", "", "", "", "", "", _seconds(r["seconds"])]
         else:
             cells += ["being computed" if r["status"] == "claimed" else "not computed yet", "", "", "", "", "", ""]
         lines.append("| " + " | ".join(cells) + " |")
@@ -876,6 +1196,11 @@ def _render(folder: Path, into: Path, meta: dict, stored: dict[str, dict], other
             figures.append((f"Pareto front: improvement against {stem}", f"pareto_{stem}.png"))
     lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures] + [stamp]
     (into / "report.md").write_text("\n".join(lines) + "\n")
+
+
+def _seconds(seconds: float | None) -> str:
+    """A case's time; "–" where a store of an older dampopt recorded none."""
+    return "–" if seconds is None else f"{seconds:.1f}"
 
 
 def _verified(res: dict) -> str:
