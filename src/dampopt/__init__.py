@@ -11,7 +11,7 @@ mount decoupler". The Python API:
   (``.table``, ``.to_frame()``, ``.results()``, ``.plot_improvement(ax=…)``)
 * ``MODELS``: the absorber models by config name
 * errors: ``DampoptError`` and its kinds (``InputError``/``ConfigError``, ``OutputFolderError``, ``StoreError``,
-  ``SolverUnavailable``, ``NoFeasibleStart``), each one line
+  ``SolverUnavailable``, ``ClusterLost``, ``NoFeasibleStart``), each one line
 
 Lower level: ``load_study`` (the typed study the optimiser sees),
 ``optimise``/``evaluate`` (an ``Outcome``), ``summarise`` (Outcome → Result).
@@ -19,8 +19,8 @@ Lower level: ``load_study`` (the typed study the optimiser sees),
 
 from .api import Study, Sweep, SweepResults
 from .config.errors import ConfigError
-from .errors import (DampoptError, InputError, InputTypeError, NoFeasibleStart, OutputFolderError, SolverUnavailable,
-                     StoreError)
+from .errors import (ClusterLost, DampoptError, InputError, InputTypeError, NoFeasibleStart, OutputFolderError,
+                     SolverUnavailable, StoreError)
 from .config.reader import load_study
 from .models import MODELS, Model, Ports
 # the function optimise: as an attribute of dampopt it hides the subpackage of that name, whose
@@ -31,4 +31,4 @@ from .results.result import Result
 
 __all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
            "summarise", "Outcome", "DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
-           "SolverUnavailable", "NoFeasibleStart"]
+           "SolverUnavailable", "ClusterLost", "NoFeasibleStart"]

@@ -10,6 +10,7 @@ status (docs/results.md, "Errors"). ``str(err)`` is the one line shown.
 | sweep store         | :class:`StoreError`        |               | 2    |
 | solver unavailable  | :class:`SolverUnavailable` |               | 3    |
 | cluster lost        | :class:`ClusterLost`       |               | 3    |
+| cluster lost        | :class:`ClusterLost`       |               | 3    |
 | no feasible start   | :class:`NoFeasibleStart`   |               | 1    |
 
 An interrupt stays ``KeyboardInterrupt`` (exit 130).
