@@ -233,6 +233,23 @@ def test_loaded_ipopt_is_a_tested_version(capfd):
         "the header's list")
     assert "running with linear solver ma27" in banner, banner
     assert "running with linear solver MUMPS" in _ipopt_banner(capfd, "mumps")
+    assert kkt.TESTED_CASADI.get(ca.__version__) == version, "kkt.TESTED_CASADI must pair this CasADi with its IPOPT"
+
+
+def test_arrow_only_on_a_verified_ipopt(tmp_path, monkeypatch, capsys, no_work):
+    """On a CasADi whose IPOPT the arrowhead solver was not verified on, auto
+    falls back to MUMPS saying why, and arrow is refused: solver unavailable, exit 3."""
+    monkeypatch.setattr(ca, "__version__", "9.9.9")
+    monkeypatch.setattr(kkt, "_noticed", False)
+    assert kkt.resolve("auto") == "mumps"
+    assert "not verified with the IPOPT of CasADi 9.9.9" in capsys.readouterr().err
+    with pytest.raises(kkt.NotBuilt, match="not verified"):
+        kkt.resolve("arrow")
+    (tmp_path / "s.yaml").write_text(SMALL)
+    assert run_cli(["run", tmp_path / "s.yaml", "--linear-solver", "arrow", "--out", tmp_path / "o"]) == 3
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "not verified with the IPOPT of CasADi 9.9.9" in err[0], err
+    assert not (tmp_path / "o").exists()
 
 
 def test_same_optimum_through_either_solver_to_1e8():

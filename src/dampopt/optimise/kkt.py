@@ -19,6 +19,8 @@ import sys
 from functools import cache
 from pathlib import Path
 
+import casadi
+
 from ..errors import SolverUnavailable
 
 #: ``auto``: the arrowhead solver where built, else MUMPS
@@ -31,6 +33,9 @@ LIBRARY = "libdampopt_arrow" + {"win32": ".dll", "darwin": ".dylib"}.get(sys.pla
 #: arrowhead solver was checked against, as stated in ``arrow_ldl.c``'s header;
 #: tests/test_kkt.py fails on any other (another CasADi's IPOPT)
 TESTED_IPOPT = ("3.14.11", "3.14.19")  # CasADi 3.6.7, 3.8.2
+#: the CasADi releases whose IPOPT is one of TESTED_IPOPT (tests/test_kkt.py checks the pairing on the
+#: installed one): on any other CasADi ``arrow`` is refused and ``auto`` uses MUMPS, saying why
+TESTED_CASADI = {"3.6.7": "3.14.11", "3.8.2": "3.14.19"}
 
 NOT_BUILT = "the arrowhead KKT solver was not built (no C compiler at install)"
 #: the one line ``auto`` prints when it falls back (the speed-up of benchmarks/linear_solver.py, README)
@@ -39,7 +44,15 @@ _noticed = False  # FALLBACK_NOTICE printed in this process
 
 
 class NotBuilt(SolverUnavailable):
-    """``arrow`` asked for where the library was not built."""
+    """``arrow`` asked for where the library was not built, or for an IPOPT it was not verified on."""
+
+
+def _unverified() -> str | None:
+    """Why the arrowhead solver may not be used with this CasADi's IPOPT, or None."""
+    if casadi.__version__ in TESTED_CASADI:
+        return None
+    return (f"the arrowhead KKT solver was not verified with the IPOPT of CasADi {casadi.__version__} "
+            f"(verified: CasADi {', '.join(TESTED_CASADI)})")
 
 
 @cache
@@ -55,15 +68,19 @@ def resolve(linear_solver: str = "auto") -> str:
     global _noticed
     if linear_solver not in LINEAR_SOLVERS:
         raise ValueError(f"linear solver {linear_solver!r}: expected one of {', '.join(LINEAR_SOLVERS)}")
+    unverified = _unverified()
     if linear_solver == "auto":
-        if library():
+        if library() and not unverified:
             return "arrow"
         if not _noticed:
             _noticed = True
-            print(FALLBACK_NOTICE, file=sys.stderr)
+            print(FALLBACK_NOTICE if not library() else f"dampopt: {unverified}; IPOPT uses MUMPS",
+                  file=sys.stderr)
         return "mumps"
     if linear_solver == "arrow" and not library():
         raise NotBuilt(f"{NOT_BUILT}: reinstall dampopt where a C compiler is found, or use auto or mumps")
+    if linear_solver == "arrow" and unverified:
+        raise NotBuilt(f"{unverified}: use auto or mumps")
     return linear_solver
 
 
