@@ -54,11 +54,11 @@ def starts_rows(folder: Path) -> list[list[str]]:
     return [[row[i] for i in keep] for row in rows]
 
 
-def _held_back(job):
+def _held_back(state, job):
     """Screening with the first group held back, so that the second ends first."""
     if job[0] == 0:
         time.sleep(0.3)
-    return _SCREEN(job)
+    return _SCREEN(state, job)
 
 
 def _late(job) -> None:
@@ -66,14 +66,14 @@ def _late(job) -> None:
         time.sleep(0.02)
 
 
-def _late_solve(job):
+def _late_solve(state, job):
     _late(job)
-    return _SOLVE(job)
+    return _SOLVE(state, job)
 
 
-def _late_tunnel(job):
+def _late_tunnel(state, job):
     _late(job)
-    return _TUNNEL(job)
+    return _TUNNEL(state, job)
 
 
 def test_the_same_study_gives_the_same_results_on_1_and_2_workers_in_any_finishing_order(tmp_path, monkeypatch):

@@ -66,11 +66,11 @@ def test_continuation_from_a_screened_start_reaches_the_cold_optimum(root):
     assert same >= 12  # most starts end where a cold solve from them ends (16 of 16 when written)
 
 
-def _first_group_last(job):
+def _first_group_last(state, job):
     """Screening with the first group held back, so that the second ends first."""
     if job[0] == 0:
         time.sleep(0.3)
-    return _SCREEN(job)
+    return _SCREEN(state, job)
 
 
 def test_multistart_does_not_depend_on_the_number_of_workers(root, monkeypatch):

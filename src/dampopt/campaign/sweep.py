@@ -75,21 +75,18 @@ from its labels; the message says to move it away and rerun to recompute.
 
 from __future__ import annotations
 
-import asyncio
 import copy
 import errno
 import fcntl
 import hashlib
 import itertools
 import json
-import multiprocessing as mp
 import os
 import socket
 import sqlite3
 import sys
 import threading
 import time
-from concurrent import futures as cf
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
@@ -102,7 +99,8 @@ from ..config.overrides import merge, set_key
 from ..config.params import load_params
 from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
-from ..errors import ClusterLost, OutputFolderError, StoreError, argument_error
+from ..errors import OutputFolderError, StoreError, argument_error
+from ..executors import DaskCluster, Executor, choose, close_scheduler, connect_scheduler, dask_logs_off
 from ..config.yamlfile import read_yaml_file
 from ..results.output import (BOOKKEEPING, alive, check_owned, check_target, read_manifest, replace_files,
                               write_faults, write_manifest)
@@ -120,8 +118,6 @@ STALE_S = 600.0
 BUSY_S = 120.0
 #: how often a waiting process looks at the store again
 POLL_S = 0.5
-#: how long the client tries to reach a Dask scheduler
-CONNECT_S = 5.0
 HOST = socket.gethostname()
 _SETUP_LEFTOVERS = {"sweep.json.tmp", "sweep.db.new", "sweep.db.new-journal"}
 _MOVE_AWAY = "move it away or delete it, then rerun to recompute"
@@ -744,173 +740,6 @@ def run_case(job: tuple[str, dict, str, str, dict | None]) -> tuple[str, dict | 
         return key, None, f"{type(err).__name__}: {err}", time.perf_counter() - t0
 
 
-def _exit_with_parent(parent: int) -> None:
-    """In a pool worker: end when the sweep process is gone (killed, even
-    by SIGKILL), instead of waiting on its queue forever."""
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(1.0)
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True, name="dampopt-parent-watch").start()
-
-
-class _Local:
-    """A process pool (fork), one case per worker process."""
-
-    def __init__(self, workers: int):
-        self.workers, self.pool = workers, None
-
-    def capacity(self) -> int:
-        return self.workers
-
-    def submit(self, job: tuple):
-        if self.pool is None:
-            self.pool = cf.ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"),
-                                               initializer=_exit_with_parent, initargs=(os.getpid(),))
-        return self.pool.submit(run_case, job)
-
-    def wait(self, pending, timeout: float) -> list:
-        done, _ = cf.wait(pending, timeout, return_when=cf.FIRST_COMPLETED)
-        out = []
-        for fut in done:
-            try:
-                out.append((fut, fut.result(), None))
-            except cf.process.BrokenProcessPool:
-                out.append((fut, None, "a worker process died while this case ran (killed, or out of memory)"))
-                self.close()
-        return out
-
-    def close(self) -> None:
-        if self.pool is not None:
-            self.pool.shutdown(wait=False, cancel_futures=True)
-            self.pool = None
-
-
-#: what a call into a Dask client raises when its scheduler is gone (asyncio's
-#: cancellation, from a reconnection given up, is not an Exception)
-_DASK_FAILURES = (Exception, asyncio.CancelledError)
-
-
-class _Dask:
-    """A Dask distributed cluster: as many cases in flight as it has threads;
-    a case lost with a worker is rerun by Dask on another. Losing the
-    scheduler itself (its connection, or the cases it cancels with it) is a
-    :class:`ClusterLost`: the sweep stops, its claims are released, and the
-    finished cases stay in the store for the rerun."""
-
-    def __init__(self, client, out: Path):
-        self.client, self.out, self._threads, self._asked = client, out, 1, 0.0
-        self.address = getattr(getattr(client, "scheduler", None), "address", None) or "its address"
-
-    def _lost(self, err: BaseException) -> ClusterLost:
-        why = ("the connection was lost and the cases in flight cancelled"
-               if isinstance(err, (cf.CancelledError, asyncio.CancelledError))
-               else f"{type(err).__name__}: {' '.join(str(err).split())[:80]}")
-        return ClusterLost(f"lost the Dask scheduler at {self.address} mid-sweep ({why}); "
-                           f"finished cases are kept in {self.out}/sweep.db: start a scheduler and rerun to resume")
-
-    def capacity(self) -> int:
-        if time.monotonic() - self._asked > 2.0:
-            try:
-                self._threads = max(1, sum(self.client.nthreads().values()))
-            except _DASK_FAILURES as err:  # any failure to ask the scheduler is its loss
-                raise self._lost(err) from None
-            self._asked = time.monotonic()
-        return self._threads
-
-    def submit(self, job: tuple):
-        try:
-            return self.client.submit(run_case, job, pure=False)
-        except _DASK_FAILURES as err:
-            raise self._lost(err) from None
-
-    def wait(self, pending, timeout: float) -> list:
-        from distributed import wait
-
-        try:
-            done, _ = wait(list(pending), timeout=timeout, return_when="FIRST_COMPLETED")
-        except TimeoutError:
-            return []
-        except _DASK_FAILURES as err:  # the futures were cancelled: "scheduler-connection-lost"
-            raise self._lost(err) from None
-        out = []
-        for fut in done:
-            try:
-                out.append((fut, fut.result(), None))
-            except (cf.CancelledError, asyncio.CancelledError) as err:  # cancelled, not failed: still to compute
-                raise self._lost(err) from None
-            except Exception as err:  # e.g. KilledWorker: the case took workers down with it
-                out.append((fut, None, f"{type(err).__name__}: {err}"))
-        return out
-
-    def close(self) -> None:
-        pass
-
-
-#: the loggers of distributed that write to stderr on a connection lost or refused
-_DASK_LOGGERS = ("distributed", "tornado", "asyncio")
-
-
-@contextmanager
-def _dask_logs_off() -> Iterator[None]:
-    """distributed's own log lines (tracebacks on a lost or refused
-    connection) kept off stderr: dampopt says what happened in one line."""
-    import logging
-
-    # their children too: dask's config gives distributed.client a level of its own
-    names = set(_DASK_LOGGERS) | {n for n in logging.root.manager.loggerDict if n.split(".")[0] in _DASK_LOGGERS}
-    loggers = [logging.getLogger(n) for n in sorted(names)]
-    levels = [lg.level for lg in loggers]
-    for lg in loggers:
-        lg.setLevel(logging.CRITICAL + 1)
-    try:
-        yield
-    finally:
-        for lg, level in zip(loggers, levels):
-            lg.setLevel(level)
-
-
-def connect_scheduler(address: str, timeout: float = CONNECT_S):
-    """A Dask client of the scheduler at ``address``, or a ConfigError (one
-    line) within ``timeout`` seconds of the call; a port where nothing
-    listens is refused at once (distributed would retry it for the whole
-    timeout)."""
-    deadline = time.monotonic() + timeout
-    try:
-        from distributed import Client
-        from distributed.comm import get_address_host_port, parse_address
-    except ImportError:
-        raise ConfigError("--executor", "", "dask needs the distributed package: pip install -e '.[dask]'") from None
-
-    def unreachable(why: str) -> ConfigError:
-        return ConfigError("--scheduler", "", f"cannot reach a Dask scheduler at {address!r} within {timeout:g} s "
-                           f"({why}); start one (dask scheduler) or give its address, e.g. tcp://HOST:8786")
-
-    try:  # a malformed address is refused before a Client exists (a failed one lingers until exit)
-        host, port = get_address_host_port(address)
-    except ValueError as err:
-        raise ConfigError("--scheduler", "", f"{address!r} is not a scheduler address ({err}); expected e.g. "
-                          "tcp://HOST:8786") from None
-    if parse_address(address)[0] in ("tcp", "tls"):
-        try:  # one plain TCP connection first: refused or unroutable is known without distributed's retries
-            socket.create_connection((host, port), timeout=max(deadline - time.monotonic(), 0.1)).close()
-        except OSError as err:
-            raise unreachable(err.strerror or type(err).__name__) from None
-    with _dask_logs_off():
-        try:
-            return Client(address, timeout=max(deadline - time.monotonic(), 0.5))
-        except Exception as err:
-            raise unreachable(" ".join(str(err).split())[:120] or type(err).__name__) from None
-
-
-def close_scheduler(client) -> None:
-    """Close a client of :func:`connect_scheduler` without distributed's log
-    lines (a client whose scheduler was lost logs a traceback as it closes)."""
-    with _dask_logs_off():
-        client.close()
-
-
 class _Renewer(threading.Thread):
     """Renews this process's leases every RENEW_S seconds, on its own connection."""
 
@@ -931,37 +760,38 @@ class _Renewer(threading.Thread):
 
 
 def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, scheduler: str | None = None,
-              client=None, retry: bool = True) -> dict:
+              client=None, retry: bool = True, start_method: str | None = None) -> dict:
     """Compute the cases of ``sweep`` not yet ``done`` in out/sweep.db (and
     the failed ones, when ``retry``) on the local pool of ``workers``
-    processes, or on the Dask cluster of ``client`` (or at ``scheduler``),
-    sharing the store with any other process working on the same folder.
-    Returns a summary: total (distinct cases), computed (by this process),
-    done, failed, the first error, and whether there was nothing to do."""
+    processes (started by ``start_method``, ``executors.START_METHODS``), or
+    on the Dask cluster of ``client`` (or at ``scheduler``, connected here
+    before anything is written and closed at the end), sharing the store with
+    any other process working on the same folder; ``executors.choose`` makes
+    the executor. Returns a summary: total (distinct cases), computed (by
+    this process), done, failed, the first error, and whether there was
+    nothing to do."""
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         # no pool of fewer than one process: it would wait for ever for room to run a case
         raise argument_error("run_sweep", "workers", f"expected an integer >= 1, got {workers!r}",
                              wrong_type=not isinstance(workers, (int, np.integer)) or isinstance(workers, bool))
     out = Path(out)
     check_folder(out)
-    own_client = client is None and scheduler is not None
-    if own_client:
-        client = connect_scheduler(scheduler)  # before anything is written
+    executor = choose(client if client is not None else scheduler or "local", workers, method=start_method,
+                      kept=f"finished cases are kept in {out}/sweep.db: start a scheduler and rerun to resume")
     try:
         try:
             _prepare(out, sweep)
         except (OSError, sqlite3.Error) as err:
             raise _write_failure(out, err) from None
-        if client is None:
-            return _compute(sweep, out, workers, quiet, None, retry)
-        with _dask_logs_off():
-            return _compute(sweep, out, workers, quiet, _Dask(client, out), retry)
+        if not isinstance(executor, DaskCluster):
+            return _compute(sweep, out, quiet, executor, retry)
+        with dask_logs_off():
+            return _compute(sweep, out, quiet, executor, retry)
     finally:
-        if own_client:
-            close_scheduler(client)
+        executor.close()  # a pool's workers ended; a scheduler connected here closed quietly
 
 
-def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | None, retry: bool) -> dict:
+def _compute(sweep: dict, out: Path, quiet: bool, executor: Executor, retry: bool) -> dict:
     cases: dict[str, dict] = {}
     for c in sweep["cases"]:
         cases.setdefault(c["key"], c)  # two cases of the same content are computed once
@@ -994,7 +824,7 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
             print(f"\r{line}   ", end="", file=sys.stderr, flush=True)
             shown[0] = line
 
-    executor = dask or _Local(min(workers, max(len(pending), 1)))
+    executor.at_most(len(pending))  # a local pool of no more processes than cases
     renewer: _Renewer | None = None
     in_flight: dict[Any, tuple[str, float]] = {}  # future -> its case key and when it was sent
     try:
@@ -1010,7 +840,7 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
                 for key in picked:
                     c = cases[key]
                     job = (key, c["config"], sweep["base"], sweep["mode"], c["params"])
-                    in_flight[executor.submit(job)] = key, time.perf_counter()
+                    in_flight[executor.submit(run_case, job)] = key, time.perf_counter()
                 if picked and renewer is None:  # after the pool forked its workers
                     renewer = _Renewer(out / "sweep.db")
                     renewer.start()
@@ -1039,7 +869,7 @@ def _compute(sweep: dict, out: Path, workers: int, quiet: bool, dask: _Dask | No
     finally:
         if renewer is not None:
             renewer.stop.set()
-        executor.close()
+        executor.close()  # the pool's workers end (a cluster stays for its owner)
         if not quiet and not summary["nothing_to_compute"]:
             progress(final=True)
             print(file=sys.stderr)

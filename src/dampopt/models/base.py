@@ -95,6 +95,12 @@ class Model:
             raise ValueError(f"{self.name} has no variant {variant!r}")
         self.variant = variant or (self.variants[0] if self.variants else None)
 
+    def __getstate__(self) -> dict:
+        """Pickled without the CasADi expressions it caches (``cached_property``:
+        symbols, coefficients, …), which are rebuilt on first use where it is
+        unpickled (a worker started by spawn or forkserver)."""
+        return {k: v for k, v in self.__dict__.items() if not isinstance(getattr(type(self), k, None), cached_property)}
+
     # ----- what a model writes ---------------------------------------------------
     def equations(self, p: Mapping[str, ca.SX], s: ca.SX) -> tuple[
             list[ca.SX], dict[str, ca.SX], dict[str, ca.SX]]:

@@ -246,7 +246,11 @@ def declared_model(spec: Any, path: str | Path) -> type[Model]:
     def validity_(self, p):
         return {k: e(p) for k, e in validity.items()}
 
+    def reduce_(self):  # its class is made here, not importable: pickled as the spec it is made from
+        return rebuilt, (spec, str(path), self.__getstate__())
+
     cls = type(f"Declared_{spec.name}", (Model,), {
+        "__reduce__": reduce_,
         "name": spec.name, "title": spec.title or spec.name,
         "source": spec.source or f"declared in {path}", "parameters": params,
         "normalised": normalised, "travel_outputs": tuple(travel), "travel_reference": spec.travel_reference,
@@ -263,3 +267,11 @@ def declared_model(spec: Any, path: str | Path) -> type[Model]:
     for name in ("symbols", "x1", "x2", "_eliminated"):
         setattr(cls, name, getattr(first, name))
     return cls
+
+
+def rebuilt(spec: Any, path: str, state: dict) -> Model:
+    """A declared model unpickled (in a worker started by spawn or
+    forkserver): its class made again from its model file's ``spec``."""
+    model = declared_model(spec, path)()
+    model.__dict__.update(state)
+    return model

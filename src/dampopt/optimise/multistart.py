@@ -15,8 +15,15 @@ starts reach the best optimum, against 74 % unscreened;
 ``benchmarks/slsqp_vs_ipopt.py``). Screening time is charged to the starts
 it selects.
 
-The NLPs (CasADi graphs and IPOPT instances) are built once in the parent and
-inherited by forked worker processes, so no worker rebuilds them.
+The NLPs (CasADi graphs and IPOPT instances) are built once, here; the jobs
+get them as their first argument, the executor's state (``dampopt.executors``),
+never from a module global: in this process the object itself, in a pool's
+workers what its initialiser gave them (under ``fork`` the objects as they
+are, the IPOPT instances built here; under ``forkserver`` and ``spawn`` the
+NLPs pickled, CasADi Functions serialised, each worker building the IPOPT
+instances it uses from the same graphs). So two multistarts in two threads
+of one process do not share anything, and results are the same under every
+start method (tests/test_executors.py).
 
 Determinism: a start's point, screening group and index follow from the seed
 and the candidate order, and an IPOPT instance carries nothing from one solve
@@ -28,7 +35,6 @@ holds this on 1 and 2 workers.
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import queue
 import time
@@ -38,6 +44,8 @@ from typing import Callable
 
 import numpy as np
 
+from .. import executors
+from ..executors import Executor
 from .problem import FEASIBLE_ATOL, NLP, Solve, WarmState
 
 
@@ -90,7 +98,36 @@ class StartRecord:
         return self.success and self.violation <= FEASIBLE_ATOL
 
 
-_NLPS: tuple[NLP, NLP | None] | None = None  # (study NLP, screening NLP), set before forking workers
+#: the jobs' state: (the study NLP, its screening NLP or None)
+State = tuple[NLP, NLP | None]
+
+
+def prepare(nlp: NLP, factor: int = 1) -> State:
+    """The jobs' state for a multistart screening ``factor`` × its starts."""
+    return nlp, nlp.coarse if factor > 1 else None
+
+
+def build_solvers(state: State, cold: bool = True, tunnelling: bool = False) -> None:
+    """The IPOPT instances the jobs use (screening's when the state has a
+    screening NLP, the cold solve's with ``cold``, tunnelling's with
+    ``tunnelling``), built now: before a pool that forks starts its
+    workers, so that each is built once and inherited (under spawn and
+    forkserver each worker builds those it uses)."""
+    nlp, coarse = state
+    if coarse:
+        coarse.solver("screen"), coarse.solver("resume", warm=True), nlp.solver("full", warm=True)
+    if cold:
+        nlp.solver("full")
+    if tunnelling:
+        nlp.solver("tunnel"), nlp.solver("full", warm=True)
+
+
+def make_executor(state: State, workers: int = 1, start_method: str | None = None) -> Executor:
+    """The executor of a multistart's jobs: this process for one worker, else
+    a local pool of ``workers`` processes started by ``start_method``
+    (``executors.START_METHODS``), each given ``state``."""
+    return executors.choose("local", workers, state=state, stateful=True, method=start_method, in_process=True)
+
 
 #: final starts per screening group: 32 starts screen in two groups of 48 candidates
 GROUP_STARTS = 16
@@ -98,14 +135,14 @@ GROUP_STARTS = 16
 Screened = list[tuple[int, WarmState, int]]  # (candidate, warm state, screening iterations), best first
 
 
-def _screen(job: tuple[int, list[int], np.ndarray, int]) -> tuple[int, Screened, float]:
+def _screen(state: State, job: tuple[int, list[int], np.ndarray, int]) -> tuple[int, Screened, float]:
     """Screen one group of candidates on the coarse NLP: all of them for the
     first half of the screening iterations, the better half (at least
     ``keep``) for the rest; return the best ``keep`` with their states, after
     the index of the group's first start."""
     first, indices, z0s, keep = job
-    assert _NLPS is not None and _NLPS[1] is not None
-    coarse = _NLPS[1]
+    coarse = state[1]
+    assert coarse is not None
     t0 = time.perf_counter()
     results = {i: coarse.solve(z, stage="screen") for i, z in zip(indices, z0s)}
     iterations = {i: r.iterations for i, r in results.items()}
@@ -118,22 +155,20 @@ def _screen(job: tuple[int, list[int], np.ndarray, int]) -> tuple[int, Screened,
     return first, chosen, time.perf_counter() - t0
 
 
-def _solve(job: tuple[int, np.ndarray, WarmState | None]) -> tuple[int, Solve, float]:
+def _solve(state: State, job: tuple[int, np.ndarray, WarmState | None]) -> tuple[int, Solve, float]:
     """The solve to the end on the study's NLP, from z0 or warm from screening."""
     k, z0, warm = job
-    assert _NLPS is not None
-    nlp, coarse = _NLPS
+    nlp, coarse = state
     t0 = time.perf_counter()
     result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(coarse, warm))
     return k, replace(result, active=nlp.active_set(result.warm)), time.perf_counter() - t0
 
 
-def _tunnel(job: tuple[int, np.ndarray, float]) -> tuple[int, Solve, float]:
+def _tunnel(state: State, job: tuple[int, np.ndarray, float]) -> tuple[int, Solve, float]:
     """A feasibility solve with the epigraph bounded by ``level`` (t ≤ level,
     normalised), then, if it found such a design, the solve to its optimum."""
     k, z0, level = job
-    assert _NLPS is not None
-    nlp = _NLPS[0]
+    nlp = state[0]
     t0 = time.perf_counter()
     result = nlp.solve(z0, stage="tunnel", t_max=level)
     iterations = result.iterations
@@ -157,7 +192,8 @@ def default_workers() -> int:
 
 def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: int = 1,
                  on_record: Callable[[StartRecord], None] | None = None, unscreened: int = 0,
-                 initial: tuple[np.ndarray, ...] = ()) -> tuple[list[StartRecord], int]:
+                 initial: tuple[np.ndarray, ...] = (), executor: Executor | None = None,
+                 start_method: str | None = None) -> tuple[list[StartRecord], int]:
     """Screen ``factor·n_starts`` candidates, solve the best ``n_starts``.
 
     Candidates are screened in fixed groups (``GROUP_STARTS`` final starts
@@ -171,31 +207,40 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     (the same seed, another stream) and the ``initial`` points (unit-scaled)
     are solved to the end cold; their records follow the screened ones.
 
+    The jobs run on ``executor`` (one of :func:`make_executor`, whose state is
+    :func:`prepare`'s for this ``nlp`` and ``factor``), or on one made here
+    of ``workers`` processes started by ``start_method`` and closed at the end.
+
     ``on_record`` sees each record as soon as its start finishes. Returns the
     records (by index) and the number of candidates screened.
     """
-    global _NLPS
-    coarse = nlp.coarse if factor > 1 else None
-    # build the IPOPT instances here, once, for the forked workers to inherit
-    if coarse:
-        coarse.solver("screen"), coarse.solver("resume", warm=True), nlp.solver("full", warm=True)
-    if not coarse or unscreened or initial:
-        nlp.solver("full")
-    _NLPS = (nlp, coarse)
+    own = executor is None
+    if own:
+        state = prepare(nlp, factor)
+        executor = make_executor(state, workers, start_method)
+        if executor.shares_memory:  # built once, here, for the workers to inherit
+            build_solvers(state, cold=factor <= 1 or bool(unscreened or initial))
+    try:
+        return _solve_starts(nlp, n_starts, seed, factor, executor, on_record, unscreened, initial)
+    finally:
+        if own:
+            executor.close()
+
+
+def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Executor,
+                  on_record: Callable[[StartRecord], None] | None, unscreened: int,
+                  initial: tuple[np.ndarray, ...]) -> tuple[list[StartRecord], int]:
+    coarse = factor > 1
     cand = latin_hypercube(n_starts * max(factor, 1), nlp.n, seed)
     n_groups = max(1, n_starts // GROUP_STARTS) if coarse else 0
     keeps = [n_starts // n_groups + (g < n_starts % n_groups) for g in range(n_groups)]
     # (first start index, candidates, starts) per group: start indices do not depend on which group ends first
     groups = [(sum(keeps[:g]), list(range(g, len(cand), n_groups)), keeps[g]) for g in range(n_groups)]
     records: list[StartRecord] = []
-    pool = mp.get_context("fork").Pool(workers) if workers > 1 else None
-    done: queue.SimpleQueue = queue.SimpleQueue()  # the pool's callbacks put results here
+    done: queue.SimpleQueue = queue.SimpleQueue()  # the futures' callbacks put them here as they finish
 
     def submit(fn: Callable, job) -> None:
-        if pool:
-            pool.apply_async(fn, (job,), callback=lambda r: done.put((fn, job, r)), error_callback=done.put)
-        else:
-            done.put((fn, job, fn(job)))
+        executor.submit(fn, job).add_done_callback(lambda fut: done.put((fn, job, fut)))
 
     def finals(first: int, chosen: Screened, screen_cost: float) -> None:
         """Queue the solves of ``chosen`` (best first) as starts first, first + 1, …,
@@ -209,37 +254,30 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     plan: dict[int, tuple[np.ndarray, int, float, Origin]] = {}
     extra = [(z, Origin.UNSCREENED) for z in latin_hypercube(unscreened, nlp.n, (seed, 1))] if unscreened else []
     extra += [(np.asarray(z, dtype=float), Origin.INITIAL) for z in initial]
-    try:
-        if coarse:
-            for first, indices, keep in groups:
-                submit(_screen, (first, indices, cand[indices], keep))
-        else:
-            finals(0, [(i, None, 0) for i in range(n_starts)], 0.0)
-        for k, (z, origin) in enumerate(extra, start=n_starts):
-            plan[k] = (z, 0, 0.0, origin)
-            submit(_solve, (k, z, None))
-        pending = (n_groups if coarse else n_starts) + len(extra)
-        while pending:
-            item = done.get()
-            if isinstance(item, BaseException):
-                raise item
-            fn, job, out = item
-            pending -= 1
-            if fn is _screen:
-                first, chosen, seconds = out
-                finals(first, chosen, seconds / len(chosen))  # screening time charged to the starts it selected
-                pending += len(chosen)
-                continue
-            k, result, seconds = out
-            z0, screen_iterations, screen_cost, origin = plan[k]
-            rec = StartRecord(k, nlp.fns.physical(z0), result, seconds + screen_cost, origin, screen_iterations)
-            records.append(rec)
-            if on_record:
-                on_record(rec)
-    finally:
-        if pool:
-            pool.terminate()
-        _NLPS = None
+    if coarse:
+        for first, indices, keep in groups:
+            submit(_screen, (first, indices, cand[indices], keep))
+    else:
+        finals(0, [(i, None, 0) for i in range(n_starts)], 0.0)
+    for k, (z, origin) in enumerate(extra, start=n_starts):
+        plan[k] = (z, 0, 0.0, origin)
+        submit(_solve, (k, z, None))
+    pending = (n_groups if coarse else n_starts) + len(extra)
+    while pending:
+        fn, job, fut = done.get()
+        out = fut.result()  # a job's exception (or a worker lost) is raised here
+        pending -= 1
+        if fn is _screen:
+            first, chosen, seconds = out
+            finals(first, chosen, seconds / len(chosen))  # screening time charged to the starts it selected
+            pending += len(chosen)
+            continue
+        k, result, seconds = out
+        z0, screen_iterations, screen_cost, origin = plan[k]
+        rec = StartRecord(k, nlp.fns.physical(z0), result, seconds + screen_cost, origin, screen_iterations)
+        records.append(rec)
+        if on_record:
+            on_record(rec)
     return sorted(records, key=lambda r: r.index), len(cand)
 
 
@@ -249,7 +287,7 @@ HOP_SIGMA = 0.5
 
 def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbent: np.ndarray,
            workers: int = 1, on_record: Callable[[StartRecord], None] | None = None,
-           round_: int = 0) -> list[StartRecord]:
+           round_: int = 0, executor: Executor | None = None, start_method: str | None = None) -> list[StartRecord]:
     """Search for a design better than ``below`` (the objective, physical):
     from ``n_starts`` points, IPOPT solves the NLP with its epigraph bounded
     by that level, a feasibility problem whose only solutions lie in better
@@ -261,33 +299,42 @@ def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbe
     bounds with the best one. Successful starts are new basins; if none
     succeeds, the round is evidence that no design better than ``below`` was
     within reach. Only for epigraph (max) objectives. Records are numbered
-    from ``first``; each round (``round_``) draws its own points."""
-    global _NLPS
+    from ``first``; each round (``round_``) draws its own points. The jobs
+    run on ``executor`` (as for :func:`solve_starts`), or on one made here
+    of ``workers`` processes started by ``start_method``."""
     level = (below / nlp.baseline_peak) ** 2
-    nlp.solver("tunnel"), nlp.solver("full", warm=True)
-    _NLPS = (nlp, None)
+    own = executor is None
+    if own:
+        state = prepare(nlp)
+        executor = make_executor(state, workers, start_method)
+        if executor.shares_memory:
+            build_solvers(state, cold=False, tunnelling=True)
     hops = n_starts // 2
     rng = np.random.default_rng((seed, 3, round_))
     cand = np.concatenate([latin_hypercube(n_starts - hops, nlp.n, (seed, 2, round_)),
                            np.clip(incumbent + rng.normal(0.0, HOP_SIGMA, (hops, nlp.n)), 0.0, 1.0)])
-    jobs = [(first + i, z, level) for i, z in enumerate(cand)]
     records: list[StartRecord] = []
+    done: queue.SimpleQueue = queue.SimpleQueue()
+    jobs = iter(enumerate(cand))
 
-    def emit(out: tuple[int, Solve, float]) -> None:
-        records.append(_record(nlp, out, cand[out[0] - first]))
-        if on_record:
-            on_record(records[-1])
+    def submit_next() -> None:
+        i, z = next(jobs, (None, None))
+        if i is not None:
+            executor.submit(_tunnel, (first + i, z, level)).add_done_callback(done.put)
 
     try:
-        if workers > 1:
-            with mp.get_context("fork").Pool(workers) as pool:
-                for out in pool.imap_unordered(_tunnel, jobs):
-                    emit(out)
-        else:
-            for job in jobs:
-                emit(_tunnel(job))
+        # a few jobs ahead of the workers, so that records stream in (in this process too)
+        for _ in range(min(len(cand), 2 * executor.capacity())):
+            submit_next()
+        for _ in cand:
+            out = done.get().result()
+            submit_next()
+            records.append(_record(nlp, out, cand[out[0] - first]))
+            if on_record:
+                on_record(records[-1])
     finally:
-        _NLPS = None
+        if own:
+            executor.close()
     return sorted(records, key=lambda r: r.index)
 
 

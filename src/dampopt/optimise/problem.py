@@ -150,6 +150,12 @@ class StudyFunctions:
         self.derived = ca.Function("derived", [x], [ca.vertcat(*derived.values(), *validity.values())])
         self._baseline_grids: dict[bytes, Response] = {}
 
+    def __reduce__(self):
+        """Pickled as its study (the CasADi expressions are rebuilt from it):
+        an NLP sent to a spawned worker uses these functions for its
+        numbers only (``physical``, the names), never its expressions."""
+        return StudyFunctions, (self.study,)
+
     def abs2_rows(self, x: ca.SX, response: str, omega: np.ndarray | ca.SX) -> ca.SX:
         """|response(jω)|² at every ω (rad/s) for symbolic tuned values x: a
         column, or a matrix with a column per output (``travel``). ``response``
@@ -372,7 +378,9 @@ class NLP:
                 lim2 = ((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2
                 add(d2_slots / (lim2 * fns.baseline_stiffness_abs2(params[-1])), -ca.inf, ca.inf, Rows.HARSHNESS,
                     slot=True)
-        self.p = ca.vertcat(*params) if params else ca.SX(0, 1)
+        p_all = ca.vertcat(*params) if params else ca.SX(0, 1)
+        #: the number of the NLP's parameters (the exchange's slot frequencies)
+        self.n_params = p_all.numel()
         self.baseline_peak = baseline_peak
         self.n = n
         #: the peak of the normalised |H|² over the band (the epigraph's t where it is tight)
@@ -388,7 +396,11 @@ class NLP:
         # expressions afresh; merging them (CSE) cuts the exact Hessian by
         # 12 % (Model A) to 17 % (Model B, with harshness rows)
         f, g_all = ca.cse(ca.SX(f)), ca.cse(ca.vertcat(*g))
-        self._nlp = {"x": variables, "f": f, "g": g_all, "p": self.p}
+        # the problem IPOPT is built from, as a Function (what nlpsol makes of
+        # the expressions itself, bit for bit): it pickles exactly
+        # (serialised), so a worker started by spawn or forkserver builds
+        # the same IPOPT instances from it (``__getstate__``)
+        self._oracle = ca.Function("nlp", [variables, p_all], [f, g_all], ["x", "p"], ["f", "g"])
         self._solvers: dict[tuple[str, bool], ca.Function] = {}
         #: the NLP's functions, for solvers other than IPOPT (benchmarks)
         self.functions = ca.Function("nlp", [variables], [f, g_all]) if not slots else None
@@ -408,6 +420,13 @@ class NLP:
     #: multistart stages: screening (a short cold run), its resumption (a
     #: short warm one), and the solve to the end (cold, or warm from screening)
     STAGES = ("screen", "resume", "full", "exchange", "tunnel")
+
+    def __getstate__(self) -> dict:
+        """What a worker started by spawn or forkserver gets (pickled): every
+        attribute but the IPOPT instances, which it builds from the same
+        ``_oracle`` on first use; CasADi Functions pickle serialised, the
+        study's functions are rebuilt from the study (``StudyFunctions``)."""
+        return {**self.__dict__, "_solvers": {}}
 
     def block(self, kind: Rows, slot: bool = False) -> Block | None:
         """The block of rows of a kind (grid points, or the exchange's slots), if the NLP has it."""
@@ -441,7 +460,7 @@ class NLP:
                                 "ipopt.mu_init": 1e-5 if stage == "full" else 1e-4,
                                 "ipopt.warm_start_bound_push": push, "ipopt.warm_start_mult_bound_push": push,
                                 "ipopt.warm_start_slack_bound_push": push})
-            self._solvers[key] = ca.nlpsol(f"{stage}_{'warm' if warm else 'cold'}", "ipopt", self._nlp,
+            self._solvers[key] = ca.nlpsol(f"{stage}_{'warm' if warm else 'cold'}", "ipopt", self._oracle,
                                            {**self._OPTIONS, **kkt.ipopt_options(self.linear_solver),
                                             **options})
         return self._solvers[key]
@@ -490,7 +509,7 @@ class NLP:
     def slot_inputs(self, points: dict[Rows, np.ndarray]) -> dict:
         """Solver inputs that put ``points`` (Hz, per grid kind) into the slots
         and bound their rows like the grid's; the other slots stay free."""
-        p = np.full(self.p.numel(), float(self.band_hz[0]))
+        p = np.full(self.n_params, float(self.band_hz[0]))
         ubg = self.ubg.copy()
         for kind, freqs in points.items():
             if len(freqs) > self.slots:

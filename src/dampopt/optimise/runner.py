@@ -14,7 +14,8 @@ from ..errors import NoFeasibleStart
 from ..study import Study
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, group, rank
 from .exchange import Exchange, ExchangeResult
-from .multistart import Origin, StartRecord, default_workers, solve_starts, tunnel
+from .multistart import (Origin, StartRecord, build_solvers, default_workers, make_executor, prepare, solve_starts,
+                         tunnel)
 from .problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions, band_grid
 from .verify import Verification, verify
 
@@ -89,7 +90,7 @@ def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = Non
 
 def optimise(study: Study, workers: int | None = None,
              on_record: Callable[[StartRecord], None] | None = None,
-             starts: int | None = None, exchange: bool = True) -> Outcome:
+             starts: int | None = None, exchange: bool = True, start_method: str | None = None) -> Outcome:
     """Multistart IPOPT on the study's NLP (screened, unscreened and given
     starts, then tunnelling below the best), the starts grouped into basins,
     the exchange run from the representative of every basin within
@@ -100,30 +101,41 @@ def optimise(study: Study, workers: int | None = None,
     and its start index, and every choice from the records in start order,
     so the outcome does not depend on ``workers`` or on the order starts
     finish in (docs/results.md, "Determinism"); only ``wall_s``, the
-    starts' times and ``workers`` record the run."""
+    starts' times and ``workers`` record the run. The starts and the
+    tunnelling rounds run on one executor (``multistart.make_executor``):
+    this process for one worker, else a pool of ``workers`` processes
+    started by ``start_method`` (``executors.START_METHODS``; the same
+    results under each)."""
     t_start = time.perf_counter()
     workers = workers or default_workers()
     fns = StudyFunctions(study)
     grids = Grids(study)
     nlp = study_nlp(fns, grids)
     initial = tuple(np.array([t.to_unit(p[t.name]) for t in study.tuned]) for p in study.initial_points)
-    records, candidates = solve_starts(nlp, starts or study.starts, study.seed, study.screen_factor,
-                                       workers, on_record, study.unscreened_starts, initial)
-    basins = group(records)
-    if not basins:
-        raise NoFeasibleStart(f"none of {len(records)} starts reached a feasible point "
-                              f"(statuses: {sorted({r.status for r in records})})")
-    tunnelling = []
-    while nlp.epigraph and study.tunnel_starts and len(tunnelling) < MAX_TUNNEL_ROUNDS:
-        below = basins[0].objective * (1 - TUNNEL_MARGIN)
-        found = tunnel(nlp, below, study.tunnel_starts, study.seed, len(records),
-                       basins[0].representative.result.z, workers, on_record, len(tunnelling))
-        records += found
-        better = sum(1 for r in found if r.feasible and r.objective <= below)
-        tunnelling.append({"below": below, "starts": len(found), "found": better})
+    tunnels = bool(nlp.epigraph and study.tunnel_starts)
+    state = prepare(nlp, study.screen_factor)
+    # one executor for the starts and every tunnelling round: a pool starts once
+    with make_executor(state, workers, start_method) as executor:
+        if executor.shares_memory:  # the IPOPT instances built here, once, for forked workers to inherit
+            build_solvers(state, cold=study.screen_factor <= 1 or bool(study.unscreened_starts or initial),
+                          tunnelling=tunnels)
+        records, candidates = solve_starts(nlp, starts or study.starts, study.seed, study.screen_factor,
+                                           workers, on_record, study.unscreened_starts, initial, executor)
         basins = group(records)
-        if not better:
-            break
+        if not basins:
+            raise NoFeasibleStart(f"none of {len(records)} starts reached a feasible point "
+                                  f"(statuses: {sorted({r.status for r in records})})")
+        tunnelling = []
+        while tunnels and len(tunnelling) < MAX_TUNNEL_ROUNDS:
+            below = basins[0].objective * (1 - TUNNEL_MARGIN)
+            found = tunnel(nlp, below, study.tunnel_starts, study.seed, len(records),
+                           basins[0].representative.result.z, workers, on_record, len(tunnelling), executor)
+            records += found
+            better = sum(1 for r in found if r.feasible and r.objective <= below)
+            tunnelling.append({"below": below, "starts": len(found), "found": better})
+            basins = group(records)
+            if not better:
+                break
     if exchange:
         # a basin's grid optimum is a relaxation of its continuous one (fewer
         # rows), so once the next basin's grid value is no better than the best
