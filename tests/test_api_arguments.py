@@ -30,6 +30,7 @@ from dampopt import OutputFolderError
 from dampopt.config.schema import (MAX_BAND_DECADES, MAX_CASES, MAX_ENTRIES, MAX_FREQUENCY_HZ, MAX_GRID_POINTS,
                                    MAX_STARTS, MAX_VALUE)
 from dampopt.errors import one_line
+from dampopt.executors import available_start_methods
 from refusal import WorkStarted, tree
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,6 +99,10 @@ def _flag(v) -> bool:
     return isinstance(v, (bool, np.bool_))
 
 
+def _start_method(v) -> bool:
+    return v is None or isinstance(v, str) and v in available_start_methods()
+
+
 def _target(v) -> bool:
     """A folder name dampopt may be asked to write (refused later, if at all, for the folder's sake)."""
     return isinstance(v, (str, os.PathLike)) and bool(str(v).strip()) and "\x00" not in str(v)
@@ -157,6 +162,8 @@ PARAMETERS = [
     ("Study.run", "workers", lambda o, v: o["study"].run("out", workers=v), _int(1, MAX_STARTS, True), None),
     ("Study.run", "starts", lambda o, v: o["study"].run("out", starts=v), _int(1, MAX_STARTS, True), None),
     ("Study.run", "progress", lambda o, v: o["study"].run("out", progress=v), _flag, None),
+    ("Study.optimise", "start_method", lambda o, v: o["study"].optimise(start_method=v), _start_method, None),
+    ("Study.run", "start_method", lambda o, v: o["study"].run("out", start_method=v), _start_method, None),
     ("Study.characterise", "params", lambda o, v: o["study"].characterise(v), lambda v: v == "thesis", _file_named),
     ("Study.characterise", "amplitudes_m", lambda o, v: o["study"].characterise(amplitudes_m=v), _amplitudes, None),
     ("Study.characterise", "freq_range_hz", lambda o, v: o["study"].characterise(freq_range_hz=v), _band, None),
@@ -197,6 +204,7 @@ PARAMETERS = [
      lambda v: isinstance(v, str) and (v == "local" or "://" in v), None),
     ("Sweep.run", "retry", lambda o, v: o["sweep"].run("out", retry=v), _flag, None),
     ("Sweep.run", "quiet", lambda o, v: o["sweep"].run("out", quiet=v), _flag, None),
+    ("Sweep.run", "start_method", lambda o, v: o["sweep"].run("out", start_method=v), _start_method, None),
     ("SweepResults.load", "folder", lambda o, v: SweepResults.load(v), _never, None),
     ("SweepResults.load", "folder", lambda o, v: Sweep.load(v), _never, None),  # Sweep.load is SweepResults.load
     ("SweepResults.plot_improvement", "axis", lambda o, v: o["sweep_results"].plot_improvement(v) and work(),

@@ -30,6 +30,7 @@ from .config.schema import (MAX_CASES, MAX_ENTRIES, MAX_FREQUENCY_HZ, MAX_GRID_P
                             MAX_STARTS, MAX_VALUE, Band, StudyConfig)
 from .config.yamlfile import load_yaml, read_yaml_file
 from .errors import argument_error
+from .executors import available_start_methods
 from .optimise import runner
 from .optimise.multistart import StartRecord
 from .physics.dynamometer import AMPLITUDES_M, FREQ_RANGE_HZ, NONLINEAR_POINTS, POINTS
@@ -156,12 +157,17 @@ class Study:
         return f"Study({self.name!r}, model={self.spec.model.name!r}, tuned={list(self.tuned)})"
 
     # ------------------------------------------------------------------ running it
-    def optimise(self, workers: int | None = None, starts: int | None = None, progress: Progress = None) -> Result:
+    def optimise(self, workers: int | None = None, starts: int | None = None, progress: Progress = None,
+                 start_method: str | None = None) -> Result:
         """Multistart IPOPT, tunnelling, the exchange on the continuous
         frequency and the verification; ``workers`` processes (default: every
         core), ``starts`` screened starts (default: the config's
         ``multistart.starts``); ``progress`` is a callable given each finished
-        start, or True for a line per start on stderr.
+        start, or True for a line per start on stderr. ``start_method``
+        starts the worker processes: ``"fork"`` (the default on Linux, the
+        fastest), ``"forkserver"`` or ``"spawn"`` (use one of these in a
+        process that runs threads of its own); the results are the same.
+        Nothing is shared between calls: two in two threads do not interfere.
 
         Raises
         ------
@@ -172,10 +178,12 @@ class Study:
         """
         workers, starts = _workers("Study.optimise", workers), _starts("Study.optimise", starts)
         progress = arguments.progress("Study.optimise", "progress", progress)
+        start_method = _start_method("Study.optimise", start_method)
         s = self.spec
         if progress is True:
             progress = progress_printer(s.planned_starts(starts))
-        return summarise(runner.optimise(s, workers, on_record=progress or None, starts=starts))
+        return summarise(runner.optimise(s, workers, on_record=progress or None, starts=starts,
+                                         start_method=start_method))
 
     def evaluate(self, params: str | Mapping[str, float] = "thesis") -> Result:
         """Verify given tuned values: ``"thesis"`` (the config's
@@ -183,10 +191,11 @@ class Study:
         return summarise(runner.evaluate(self.spec, self._params("Study.evaluate", params)))
 
     def run(self, out: str | Path, workers: int | None = None, starts: int | None = None,
-            progress: bool = False) -> Result:
+            progress: bool = False, start_method: str | None = None) -> Result:
         """Optimise into the results folder ``out`` (what ``dampopt run`` does):
         starts.csv gains a row as each start finishes, and the folder appears
         whole at the end, so an interrupted run leaves ``out`` as it was.
+        ``start_method`` as for :meth:`optimise`.
 
         Raises
         ------
@@ -200,7 +209,9 @@ class Study:
         out = arguments.path("Study.run", "out", out)
         workers, starts = _workers("Study.run", workers), _starts("Study.run", starts)
         progress = arguments.flag("Study.run", "progress", progress)
-        return run_to_folder(self.spec, out, workers=workers, starts=starts, quiet=not progress)
+        start_method = _start_method("Study.run", start_method)
+        return run_to_folder(self.spec, out, workers=workers, starts=starts, quiet=not progress,
+                             start_method=start_method)
 
     def characterise(self, params: str | Mapping[str, float] = "thesis", amplitudes_m: tuple[float, ...] = AMPLITUDES_M,
                      freq_range_hz: tuple[float, float] = FREQ_RANGE_HZ, points: int = POINTS,
@@ -252,6 +263,12 @@ class Study:
 def _workers(call: str, workers: Any) -> int | None:
     """None (every core) or 1 … ``MAX_STARTS`` processes (no multistart has more starts)."""
     return arguments.optional_integer(call, "workers", workers, 1, MAX_STARTS)
+
+
+def _start_method(call: str, start_method: Any) -> str | None:
+    """None (the default, ``executors.DEFAULT_START_METHOD``) or a start method this platform has."""
+    return None if start_method is None else arguments.text(call, "start_method", start_method,
+                                                            available_start_methods())
 
 
 def _starts(call: str, starts: Any) -> int | None:
@@ -330,8 +347,11 @@ class SweepResults:
     its store: one row per case with its axis values and headline numbers, and
     each finished case's :class:`Result`."""
 
-    def __init__(self, folder: Path, meta: dict, rows: list[dict]):
+    def __init__(self, folder: Path, meta: dict, rows: list[dict], summary: dict | None = None):
         self.folder, self.meta, self._rows = folder, meta, rows
+        #: what the run that returned this did (``Sweep.run``): total (distinct cases), cases, computed
+        #: (by that run), done, failed, first_error, nothing_to_compute; None when only loaded
+        self.summary = summary
 
     @classmethod
     def load(cls, folder: str | Path) -> "SweepResults":
@@ -439,9 +459,11 @@ class Sweep:
         return len(self.spec["cases"])
 
     def run(self, out: str | Path | None = None, workers: int | None = None, executor: Any = "local",
-            retry: bool = True, quiet: bool = True) -> SweepResults:
+            retry: bool = True, quiet: bool = True, start_method: str | None = None) -> SweepResults:
         """Compute the cases not yet in ``out``'s store (default
-        runs/sweeps/<name>, ignored by git), write the report, and read the folder back.
+        runs/sweeps/<name>, ignored by git), write the report, and read the
+        folder back (what ``dampopt sweep`` does); the returned results'
+        ``summary`` says what this run computed.
 
         Parameters
         ----------
@@ -453,6 +475,9 @@ class Sweep:
             here), or a ``distributed.Client`` you own (left open)
         retry : compute the stored failed cases again
         quiet : no progress line on stderr
+        start_method : how the local pool starts its processes (``"fork"``,
+            the default on Linux, ``"forkserver"`` or ``"spawn"``; see
+            :meth:`Study.optimise`)
 
         Every argument is checked, naming it, before the folder is looked at.
         """
@@ -460,27 +485,32 @@ class Sweep:
         out = RUNS / "sweeps" / self.name if out is None else arguments.path(call, "out", out)
         workers = arguments.optional_integer(call, "workers", workers, 1, MAX_CASES)
         retry, quiet = arguments.flag(call, "retry", retry), arguments.flag(call, "quiet", quiet)
+        start_method = _start_method(call, start_method)
         if not (isinstance(executor, str) and (executor == "local" or "://" in executor)
                 or not isinstance(executor, str) and hasattr(executor, "submit")):
             raise argument_error(call, "executor", f"expected 'local', a Dask scheduler address such as "
                                  f"'tcp://HOST:8786' or a distributed.Client, got {short(executor)}",
                                  wrong_type=not isinstance(executor, str))
         from .optimise.multistart import default_workers
-        from .campaign.sweep import check_folder, close_scheduler, connect_scheduler, run_sweep, write_report
+        from .campaign.sweep import check_folder, run_sweep, write_report
 
         check_folder(out)  # a sweep folder of dampopt's (its store intact), or absent or empty
-        own = isinstance(executor, str) and executor != "local"
-        try:
-            client = connect_scheduler(executor) if own else (None if executor == "local" else executor)
-        except ConfigError as err:  # its message is the command line's ("--scheduler: …"): name the argument
+        local = isinstance(executor, str) and executor == "local"
+        try:  # run_sweep chooses the executor (executors.choose): a scheduler is connected there, first
+            summary = run_sweep(self.spec, out, workers or default_workers(), quiet,
+                                scheduler=executor if isinstance(executor, str) and not local else None,
+                                client=None if isinstance(executor, str) else executor, retry=retry,
+                                start_method=start_method)
+        except ConfigError as err:
+            if err.path not in ("--scheduler", "--executor"):
+                raise
+            # its message is the command line's ("--scheduler: …"): name the argument (the CLI
+            # reads the original back from __context__)
             raise argument_error(call, "executor", str(err).split(": ", 1)[-1]) from None
-        try:
-            run_sweep(self.spec, out, workers or default_workers(), quiet, client=client, retry=retry)
-        finally:
-            if own:
-                close_scheduler(client)  # a lost scheduler stays one line
         write_report(out, if_changed=True)
-        return SweepResults.load(out)
+        results = SweepResults.load(out)
+        results.summary = summary
+        return results
 
     @staticmethod
     def load(folder: str | Path) -> SweepResults:

@@ -22,6 +22,7 @@ from .api import Study
 from .config.errors import ConfigError
 from .config.schema import MAX_CASES, MAX_STARTS
 from .errors import DampoptError, InputError
+from .executors import DEFAULT_START_METHOD, available_start_methods, check_address
 from .errors import NoFeasibleStart as NoFeasibleStartError
 from .optimise import kkt
 from .optimise.multistart import default_workers
@@ -81,6 +82,13 @@ def _parser() -> argparse.ArgumentParser:
                      "more needs --oversubscribe)")
     run.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
     run.add_argument("--starts", type=_count(MAX_STARTS), default=None, help="override multistart.starts")
+    start_methods = available_start_methods()
+
+    def start_method(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--start-method", choices=start_methods, default=None,
+                       help=f"how worker processes start (default: {DEFAULT_START_METHOD}, the fastest; "
+                       "forkserver or spawn in a process running threads of its own); the same results")
+    start_method(run)
     ev = sub.add_parser("evaluate", help="verify given parameters without optimising")
     common(ev, "evaluate")
     ev.add_argument("--params", required=True, metavar="thesis|FILE.json",
@@ -106,6 +114,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="local process pool (default) or a Dask distributed cluster (the default with --scheduler)")
     sw.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786; "
                     "the workers need dampopt installed, not the sweep's files")
+    start_method(sw)
     sc = sub.add_parser("schema", help="print the JSON Schema of an input file (for editors; see docs/config.md)")
     sc.add_argument("kind", nargs="?", default="study", choices=("study", "model", "sweep", "params", "related"),
                     help="which input (default: study)")
@@ -128,14 +137,13 @@ def _check_workers(args) -> None:
 
 
 def _sweep_commands(args) -> int:
-    from .campaign.sweep import (check_folder, check_report_folder, close_scheduler, connect_scheduler, load_sweep,
-                                 run_sweep, write_report)
+    from .api import Sweep
+    from .campaign.sweep import check_report_folder, load_sweep, write_report
 
     if args.command == "report":
         check_report_folder(Path(args.folder))
         print(f"wrote {write_report(Path(args.folder))}")
         return 0
-    client = None
     sweep = load_sweep(args.config)
     _check_workers(args)
     executor = args.executor or ("dask" if args.scheduler else "local")
@@ -144,20 +152,22 @@ def _sweep_commands(args) -> int:
     if executor == "local" and args.scheduler:
         raise ConfigError("--scheduler", "", "a scheduler is for --executor dask, not the local pool")
     out = Path(args.out) if args.out is not None else output.RUNS / "sweeps" / sweep["name"]
-    check_folder(out)  # not a sweep folder of dampopt's, or a broken store: refused before anything is written
-    if executor == "dask":
-        client = connect_scheduler(args.scheduler)  # so is a scheduler that cannot be reached
-    try:
-        summary = run_sweep(sweep, out, args.workers or default_workers(), args.quiet, client=client,
-                            retry=not args.no_retry)
-        write_report(out, if_changed=True)
+    where = "local"
+    if executor == "dask":  # the flag's text read as distributed reads it: a malformed one refused, as --scheduler
+        check_address(args.scheduler)
+        where = args.scheduler if "://" in args.scheduler else f"tcp://{args.scheduler}"  # distributed's default
+    try:  # the API's Sweep.run: the folder checked, then the scheduler reached, before anything is written
+        summary = Sweep(sweep).run(out, args.workers or default_workers(), where, retry=not args.no_retry,
+                                   quiet=args.quiet, start_method=args.start_method).summary
+    except InputError as err:
+        # the scheduler's refusal in the command line's terms (--scheduler, --executor), as it was raised
+        if err.path == "Sweep.run" and isinstance(err.__context__, ConfigError):
+            raise err.__context__ from None
+        raise
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; finished cases are kept in {out}/sweep.db, rerun to resume",
               file=sys.stderr)
         return EXIT_INTERRUPTED
-    finally:
-        if client is not None:
-            close_scheduler(client)
     name, total, failed = sweep["name"], summary["total"], summary["failed"]
     if failed and failed == total:
         why = " ".join(str(summary["first_error"]).split())[:150]
@@ -213,7 +223,8 @@ def _main(argv: list[str] | None) -> int:
         elif args.command == "evaluate":
             done = api.evaluate(params)
         else:
-            done = api.run(out, workers=args.workers, starts=args.starts, progress=not args.quiet)
+            done = api.run(out, workers=args.workers, starts=args.starts, progress=not args.quiet,
+                           start_method=args.start_method)
         if args.command != "run":
             done.save(out)
     except KeyboardInterrupt:

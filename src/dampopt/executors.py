@@ -68,12 +68,16 @@ _WORKER: dict[str, Any] = {}
 NO_STATE = None
 
 
+def available_start_methods() -> tuple[str, ...]:
+    """The start methods of :data:`START_METHODS` this platform has."""
+    return tuple(m for m in START_METHODS if m in mp.get_all_start_methods())
+
+
 def start_method(name: str | None) -> str:
     """``name`` (None: the default) checked against the methods this platform has."""
     name = name or DEFAULT_START_METHOD
-    if name not in START_METHODS or name not in mp.get_all_start_methods():
-        have = [m for m in START_METHODS if m in mp.get_all_start_methods()]
-        raise ValueError(f"start method {name!r}: expected one of {', '.join(have)}")
+    if name not in available_start_methods():
+        raise ValueError(f"start method {name!r}: expected one of {', '.join(available_start_methods())}")
     return name
 
 
@@ -307,28 +311,36 @@ def dask_logs_off() -> Iterator[None]:
             lg.setLevel(level)
 
 
+def check_address(address: str) -> tuple[str, str, int]:
+    """(protocol, host, port) of a Dask scheduler's address (a protocol
+    left out is distributed's default, tcp), or a ConfigError (one line)
+    naming ``--scheduler`` (``--executor`` without distributed installed)."""
+    try:
+        from distributed.comm import get_address_host_port, parse_address
+    except ImportError:
+        raise ConfigError("--executor", "", "dask needs the distributed package: pip install -e '.[dask]'") from None
+    try:  # a malformed address is refused before a Client exists (a failed one lingers until exit)
+        host, port = get_address_host_port(address)
+    except ValueError as err:
+        raise ConfigError("--scheduler", "", f"{address!r} is not a scheduler address ({err}); expected e.g. "
+                          "tcp://HOST:8786") from None
+    return parse_address(address)[0], host, port
+
+
 def connect_scheduler(address: str, timeout: float = CONNECT_S):
     """A Dask client of the scheduler at ``address``, or a ConfigError (one
     line) within ``timeout`` seconds of the call; a port where nothing
     listens is refused at once (distributed would retry it for the whole
     timeout)."""
     deadline = time.monotonic() + timeout
-    try:
-        from distributed import Client
-        from distributed.comm import get_address_host_port, parse_address
-    except ImportError:
-        raise ConfigError("--executor", "", "dask needs the distributed package: pip install -e '.[dask]'") from None
+    protocol, host, port = check_address(address)
+    from distributed import Client
 
     def unreachable(why: str) -> ConfigError:
         return ConfigError("--scheduler", "", f"cannot reach a Dask scheduler at {address!r} within {timeout:g} s "
                            f"({why}); start one (dask scheduler) or give its address, e.g. tcp://HOST:8786")
 
-    try:  # a malformed address is refused before a Client exists (a failed one lingers until exit)
-        host, port = get_address_host_port(address)
-    except ValueError as err:
-        raise ConfigError("--scheduler", "", f"{address!r} is not a scheduler address ({err}); expected e.g. "
-                          "tcp://HOST:8786") from None
-    if parse_address(address)[0] in ("tcp", "tls"):
+    if protocol in ("tcp", "tls"):
         try:  # one plain TCP connection first: refused or unroutable is known without distributed's retries
             socket.create_connection((host, port), timeout=max(deadline - time.monotonic(), 0.1)).close()
         except OSError as err:

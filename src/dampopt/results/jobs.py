@@ -30,8 +30,10 @@ def progress_printer(total: int) -> Callable[[StartRecord], None]:
 
 
 def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = None,
-                  workers: int | None = None, starts: int | None = None, quiet: bool = True) -> Result:
-    """Optimise the study (or evaluate ``params``) and write ``out`` atomically:
+                  workers: int | None = None, starts: int | None = None, quiet: bool = True,
+                  start_method: str | None = None) -> Result:
+    """Optimise the study (or evaluate ``params``) on ``workers`` processes
+    started by ``start_method`` and write ``out`` atomically:
     result.json, starts.csv (appended as starts finish, then rewritten in
     start order) and the plots;
     refused (``TargetError``) if ``out`` holds anything dampopt did not write."""
@@ -40,7 +42,7 @@ def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = Non
             csv = CsvAppender(stage / "starts.csv", report.starts_header([t.name for t in study.tuned]))
             show = None if quiet else progress_printer(study.planned_starts(starts))
             try:
-                outcome = runner.optimise(study, workers, starts=starts,
+                outcome = runner.optimise(study, workers, starts=starts, start_method=start_method,
                                           on_record=lambda r: (csv.append(report.starts_row(r)), show and show(r)))
             finally:
                 csv.close()

@@ -1,0 +1,132 @@
+"""Issue 19, item 6: state passed, not shared, one executor.
+
+The multistart's workers get their NLPs from the pool's initialiser (no
+module global), so the results are the same whichever way the workers are
+started (fork, forkserver, spawn) and two optimisations in two threads of one
+process do not interfere; ``executors.choose`` is the one place an executor
+is made, for the multistart and for sweeps."""
+
+import json
+import threading
+from pathlib import Path
+
+import pytest
+
+from dampopt import Study, executors
+from dampopt.optimise import multistart
+from test_determinism import starts_rows, without_run
+
+ROOT = Path(__file__).resolve().parents[1]
+#: screening (one group), unscreened and tunnelling starts on 2 workers: ~2 s a run under fork
+SMALL = {"multistart.starts": 16, "multistart.unscreened": 4, "multistart.tunnelling": 4, "multistart.seed": 5}
+
+
+def _study(config: str = "configs/modelA.yaml", **overrides) -> Study:
+    return Study.from_yaml(ROOT / config).with_overrides({**SMALL, **overrides})
+
+
+def test_fork_forkserver_and_spawn_give_the_same_results(tmp_path):
+    """result.json (without the fields docs/results.md lists as recording
+    the run) and starts.csv (without its time column) are the same whichever
+    way the two workers were started, and as on one worker in this process."""
+    study = _study()
+    methods = {"one": None, **{m: m for m in executors.available_start_methods()}}
+    assert {"fork", "spawn"} <= set(methods)
+    for name, method in methods.items():
+        study.run(tmp_path / name, workers=1 if name == "one" else 2, start_method=method)
+    docs = {name: json.loads((tmp_path / name / "result.json").read_text()) for name in methods}
+    one = docs["one"]
+    assert one["multistart"]["tunnelling_starts"] and one["multistart"]["unscreened_starts"]
+    assert [d["multistart"]["workers"] for d in docs.values()] == [1] + [2] * (len(methods) - 1)
+    for name in methods:
+        assert without_run(docs[name]) == without_run(one), name
+        assert starts_rows(tmp_path / name) == starts_rows(tmp_path / "one"), name
+    assert not executors._WORKER, "a pool's state was set in the process that made it"
+
+
+def test_two_optimisations_in_two_threads_give_what_each_gives_alone():
+    """Nothing is shared between calls: two studies optimised at once in two
+    threads (one in this process, one on a pool of spawned workers) give
+    the results each gives run alone."""
+    a = _study()
+    b = _study("configs/modelB_relaxed.yaml", **{"multistart.seed": 3})
+    alone = {"a": without_run(a.optimise(workers=1).to_dict()),
+             "b": without_run(b.optimise(workers=1).to_dict())}
+    together: dict[str, dict] = {}
+    errors: list[BaseException] = []
+
+    def run(name: str, study: Study, **kw) -> None:
+        try:
+            together[name] = without_run(study.optimise(**kw).to_dict())
+        except BaseException as err:  # noqa: BLE001 — reported below, in the test's thread
+            errors.append(err)
+
+    threads = [threading.Thread(target=run, args=("a", a), kwargs={"workers": 1}),
+               threading.Thread(target=run, args=("b", b), kwargs={"workers": 2, "start_method": "spawn"})]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(300)
+    assert not errors, errors
+    assert together == alone
+    assert alone["a"]["objective"] != alone["b"]["objective"]  # two different problems
+
+
+def test_the_multistart_keeps_no_state_in_its_module():
+    assert not hasattr(multistart, "_NLPS")
+    # no module-level slot a multistart could set (None) or fill (a container)
+    slots = [n for n, v in vars(multistart).items() if not n.startswith("__")
+             and (v is None or isinstance(v, (list, dict, set, tuple)))]
+    assert slots == [], slots
+
+
+def _add(state, job):
+    return state["base"] + job
+
+
+def _twice(job):
+    return 2 * job
+
+
+@pytest.mark.parametrize("method", executors.available_start_methods())
+def test_a_local_pool_gives_every_worker_its_state(method):
+    """Under each start method a pool's jobs get fn(state, job), the state
+    from the initialiser (pickled once for forkserver and spawn)."""
+    with executors.choose("local", 2, state={"base": 10}, stateful=True, method=method) as ex:
+        assert isinstance(ex, executors.LocalPool) and ex.shares_memory == (method == "fork")
+        futures = [ex.submit(_add, k) for k in range(6)]
+        assert sorted(f.result(timeout=120) for f in futures) == list(range(10, 16))
+    with executors.choose("local", 1, method=method) as ex:  # a sweep's pool: stateless, a process even for one
+        assert isinstance(ex, executors.LocalPool)
+        [(_, result, died)] = ex.wait([ex.submit(_twice, 21)], 120)
+        assert (result, died) == (42, None)
+
+
+def test_choose_is_the_one_place_an_executor_is_made():
+    one = executors.choose("local", 1, state={"base": 1}, stateful=True, in_process=True)
+    other = executors.choose("local", 1, state={"base": 2}, stateful=True, in_process=True)
+    assert isinstance(one, executors.InProcess) and one.shares_memory
+    assert (one.submit(_add, 1).result(), other.submit(_add, 1).result()) == (2, 3)  # each its own state
+    assert isinstance(executors.choose("local", 2, in_process=True), executors.LocalPool)
+
+    class Client:  # what a distributed.Client looks like to the executor
+        def submit(self, fn, job, pure):
+            return fn(job)
+
+    dask = executors.choose(Client(), kept="finished cases are kept")
+    assert isinstance(dask, executors.DaskCluster) and not dask.owned and dask.submit(_twice, 2) == 4
+    with pytest.raises(ValueError, match="without state"):
+        executors.choose(Client(), state={}, stateful=True)
+    with pytest.raises(ValueError, match="start method 'threads'"):
+        executors.choose("local", 2, method="threads")
+    assert executors.DEFAULT_START_METHOD in executors.available_start_methods()
+
+
+def test_the_start_method_is_an_argument_checked_by_name(tmp_path):
+    from dampopt.errors import InputError
+
+    with pytest.raises(InputError, match=r"^Study\.optimise: start_method: expected one of 'fork'"):
+        _study().optimise(start_method="thread")
+    with pytest.raises(InputError, match=r"^Study\.run: start_method: expected one of"):
+        _study().run(tmp_path / "out", start_method=3)
+    assert not (tmp_path / "out").exists()
