@@ -130,3 +130,27 @@ def test_the_start_method_is_an_argument_checked_by_name(tmp_path):
     with pytest.raises(InputError, match=r"^Study\.run: start_method: expected one of"):
         _study().run(tmp_path / "out", start_method=3)
     assert not (tmp_path / "out").exists()
+
+
+def test_a_sweep_gives_the_same_cases_under_fork_and_spawn(tmp_path):
+    """``dampopt sweep`` (through ``api.Sweep.run``) on a pool started by
+    fork and by spawn: the same cases, the same stored results."""
+    import sqlite3
+    import subprocess
+    import sys
+
+    from test_dask_sweep import ENV, evaluate_sweep
+
+    f = evaluate_sweep(tmp_path, [24.0, 30.0, 36.0], str(ROOT / "configs/modelA.yaml"))
+    stored = {}
+    for method in ("fork", "spawn"):
+        r = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", method, "--workers", "2",
+                            "--start-method", method, "--quiet"], cwd=tmp_path, env=ENV, capture_output=True,
+                           text=True, timeout=300)
+        assert r.returncode == 0 and r.stderr == "", r.stderr
+        assert r.stdout.startswith(f"s: 3 cases in {method}/ (3 computed now, 0 failed)"), r.stdout
+        with sqlite3.connect(tmp_path / method / "sweep.db") as db:
+            stored[method] = {k: (s, without_run(json.loads(res))) for k, s, res in
+                              db.execute("SELECT key, status, result FROM cases")}
+    assert len(stored["fork"]) == 3 and {s for s, _ in stored["fork"].values()} == {"done"}
+    assert stored["spawn"] == stored["fork"]
