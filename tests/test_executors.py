@@ -154,3 +154,46 @@ def test_a_sweep_gives_the_same_cases_under_fork_and_spawn(tmp_path):
                               db.execute("SELECT key, status, result FROM cases")}
     assert len(stored["fork"]) == 3 and {s for s, _ in stored["fork"].values()} == {"done"}
     assert stored["spawn"] == stored["fork"]
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc to find the pool's workers")
+def test_a_killed_multistart_worker_is_one_line_and_nothing_is_written(tmp_path):
+    """SIGKILL of a pool worker mid-run (as the OOM killer would): one line,
+    WorkerLost's exit status 3, no traceback, no results folder."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text("model: modelA\ntuned:\n  AL: [0.001, 0.1]\n  mL: [0, 0.5]\n  CL: [1.0e-11, 1.0e-7]\n"
+                   "objective: {metric: relative_position, band_hz: [12, 16]}\n"
+                   "constraints: {travel_ratio: {limit: 2}, rod_area: {k: 0.625}}\n"
+                   "multistart: {starts: 400, unscreened: 200, tunnelling: 200}\n")
+    proc = subprocess.Popen([sys.executable, "-m", "dampopt", "run", str(cfg), "--workers", "2", "--quiet",
+                             "--out", str(tmp_path / "out"), "--start-method", "fork"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    deadline = time.monotonic() + 60
+    while not (workers := _children(proc.pid)) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert workers, "the run started no pool"
+    os.kill(workers[0], signal.SIGKILL)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 3, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dampopt: a worker process died"), err
+    assert not (tmp_path / "out").exists()

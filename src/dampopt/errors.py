@@ -10,7 +10,9 @@ status (docs/results.md, "Errors"). ``str(err)`` is the one line shown.
 | sweep store         | :class:`StoreError`        |               | 2    |
 | solver unavailable  | :class:`SolverUnavailable` |               | 3    |
 | cluster lost        | :class:`ClusterLost`       |               | 3    |
+| worker lost         | :class:`WorkerLost`        |               | 3    |
 | cluster lost        | :class:`ClusterLost`       |               | 3    |
+| worker lost         | :class:`WorkerLost`        |               | 3    |
 | no feasible start   | :class:`NoFeasibleStart`   |               | 1    |
 
 An interrupt stays ``KeyboardInterrupt`` (exit 130).
@@ -100,6 +102,14 @@ class ClusterLost(DampoptError):
     exit_code = 3
 
 
+class WorkerLost(DampoptError):
+    """A local worker process of a multistart died (killed, or out of
+    memory): like a lost cluster, something the run needed and did not have;
+    nothing was written, and the same command runs again."""
+
+    exit_code = 3
+
+
 class NoFeasibleStart(DampoptError):
     """No start reached a feasible (or fair) design."""
 
@@ -107,4 +117,4 @@ class NoFeasibleStart(DampoptError):
 
 
 __all__ = ["DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
-           "SolverUnavailable", "ClusterLost", "NoFeasibleStart", "argument_error", "one_line"]
+           "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart", "argument_error", "one_line"]

@@ -53,7 +53,7 @@ from contextlib import contextmanager
 from typing import Any, Callable, Iterator
 
 from .config.errors import ConfigError
-from .errors import ClusterLost
+from .errors import ClusterLost, WorkerLost
 
 #: the ways a local pool can start its workers
 START_METHODS = ("fork", "forkserver", "spawn")
@@ -79,6 +79,16 @@ def start_method(name: str | None) -> str:
     if name not in available_start_methods():
         raise ValueError(f"start method {name!r}: expected one of {', '.join(available_start_methods())}")
     return name
+
+
+def result(fut) -> Any:
+    """A finished job's result, its own exception raised as it is; a pool whose
+    worker died (killed, or out of memory) is one line (:class:`WorkerLost`)."""
+    try:
+        return fut.result()
+    except cf.process.BrokenProcessPool:
+        raise WorkerLost("a worker process died (killed, or out of memory); nothing was written: "
+                         "rerun, with fewer --workers if memory is short") from None
 
 
 Outcome = tuple[Any, Any, str | None]  # (future, its result or None, why its worker died or None)

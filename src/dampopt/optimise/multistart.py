@@ -265,7 +265,7 @@ def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Exe
     pending = (n_groups if coarse else n_starts) + len(extra)
     while pending:
         fn, job, fut = done.get()
-        out = fut.result()  # a job's exception (or a worker lost) is raised here
+        out = executors.result(fut)  # a job's exception (or a worker lost: one line) is raised here
         pending -= 1
         if fn is _screen:
             first, chosen, seconds = out
@@ -327,7 +327,7 @@ def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbe
         for _ in range(min(len(cand), 2 * executor.capacity())):
             submit_next()
         for _ in cand:
-            out = done.get().result()
+            out = executors.result(done.get())
             submit_next()
             records.append(_record(nlp, out, cand[out[0] - first]))
             if on_record:
