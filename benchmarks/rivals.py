@@ -46,6 +46,10 @@ dampopt, the run's wall time ÷ its independent cold random starts (origin
 starts give a best with 95 % probability; the rival's n95 time is n95 × its
 time per start.
 
+Apart, after the one-core table (``--no-multicore`` leaves it out): the
+quick start, ``dampopt run configs/modelB_relaxed.yaml --workers 2``, median
+of the repetitions (item 1's 2-core line; never the headline).
+
 ``python benchmarks/rivals.py --process CONFIG --seed S --starts N`` is the
 rival's own multistart process (what the benchmark times as a subprocess);
 it prints its best answer as JSON.
@@ -231,11 +235,11 @@ def timed(cmd: list[str]) -> tuple[float, str]:
     return seconds, out.stdout
 
 
-def cli_run(config: str) -> float:
-    """The whole CLI process: ``dampopt run CONFIG --workers 1 --out TMP --quiet``."""
+def cli_run(config: str, workers: int = 1) -> float:
+    """The whole CLI process: ``dampopt run CONFIG --workers W --out TMP --quiet``."""
     tmp = Path(tempfile.mkdtemp(prefix="rivals_cli_"))
     try:
-        seconds, _ = timed([sys.executable, "-m", "dampopt", "run", config, "--workers", "1",
+        seconds, _ = timed([sys.executable, "-m", "dampopt", "run", config, "--workers", str(workers),
                             "--out", str(tmp / "out"), "--quiet"])
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -353,7 +357,8 @@ def report(r: dict, out) -> None:
         f"{'n95 s':>8}{'grid 1e-6':>11}")
     cold = f"{d0['cold_at']}/{d0['cold']}"
     share = d0["cold_at"] / d0["cold"] if d0["cold"] else math.nan
-    out(f"{'dampopt optimise(1 core)':<26}{wall:>9.2f}{'':>9}{cold:>11}{share:>8.3f}{t_best_d:>11.3f}")
+    per = wall / sum(n for _, n in d0["by_origin"].values())
+    out(f"{'dampopt optimise(1 core)':<26}{wall:>9.2f}{per:>9.4f}{cold:>11}{share:>8.3f}{t_best_d:>11.3f}")
     rival = {}
     for key in ("exact", "fd"):
         if not runs[key]:
@@ -370,9 +375,18 @@ def report(r: dict, out) -> None:
         name = r[key].name
         out(f"{name:<26}{med(runs[key]):>9.2f}{tps:>9.4f}{f'{hits}/{len(a)}':>11}{p:>8.3f}"
             f"{rival[key]['t_best']:>11.3f}{n:>6}{n * tps:>8.2f}{f'{grid_hits}/{len(a)}':>11}")
+    out("  at best: dampopt's cold random (unscreened) starts within 1e-6 of its best; a rival's answers passing "
+        "the dense-grid check. s/start: dampopt's wall ÷ all its starts. grid 1e-6: rival answers within 1e-6 of "
+        "the best grid objective (information)")
     out(f"{'dampopt run (CLI process)':<26}{cli:>9.2f}")
-    out(f"{'SLSQP-exact process':<26}{proc:>9.2f}   ({r['starts']} starts: import, build, starts, best answer)")
     pb = r["process_best"]
+    loop, build = (float(np.median([b[k] for b in pb])) for k in ("loop_s", "build_s"))
+    out(f"{'SLSQP-exact process':<26}{proc:>9.2f}   ({r['starts']} starts {loop:.2f} s, build {build:.2f} s, "
+        f"the rest interpreter start and imports)")
+    rng = lambda xs: f"{min(xs):.2f}-{max(xs):.2f}"  # noqa: E731
+    out(f"  ranges over the repetitions (s): dampopt {rng([x['wall'] for x in d])}, CLI {rng(runs['cli'])}, "
+        f"rival process {rng(runs['process'])}, SLSQP-exact {rng(runs['exact'])}"
+        + (f", SLSQP-FD {rng(runs['fd'])}" if runs["fd"] else ""))
     pchecks = [check(r["exact"], np.array(b["x"])) for b in pb]
     passing = sum(1 for c in pchecks if c.ok and c.improvement >= r["best_impr"] - IMPROVEMENT_PP)
     out(f"  the process's best answer passes the dense-grid check in {passing}/{len(pb)} repetitions")
@@ -391,7 +405,8 @@ def report(r: dict, out) -> None:
         if key in rival:
             ratio = rival[key]["t_best"] / t_best_d
             out(f"  2. time to a best >= {bar}x shorter than {r[key].name}: {rival[key]['t_best']:.3f} s / "
-                f"{t_best_d:.3f} s = {ratio:.2f}x -> {verdict(ratio >= bar)}")
+                f"{t_best_d:.3f} s = {ratio:.2f}x -> {verdict(ratio >= bar)}"
+                + (f" (dampopt {1 / ratio:.1f}x longer)" if 0 < ratio < 1 else ""))
     for key in ("exact", "fd"):
         if key in rival:
             ratio = wall / rival[key]["n95_s"]
@@ -400,12 +415,30 @@ def report(r: dict, out) -> None:
                 + ("" if key == "exact" else " (information: the goal names the exact rival)"))
 
 
+QUICKSTART = "configs/modelB_relaxed.yaml"
+
+
+def quickstart(repeat: int, out, log) -> None:
+    """Item 1's multi-core line, apart from the one-core table: the quick start on 2 cores."""
+    secs = []
+    for rep in range(repeat):
+        secs.append(cli_run(QUICKSTART, workers=2))
+        log(f"  quick start {rep + 1}/{repeat}: {secs[-1]:.2f} s")
+    wall = float(np.median(secs))
+    out(f"\n== multi-core (not the headline): dampopt run {QUICKSTART} --workers 2 --quiet, "
+        f"{repeat} repetitions: median {wall:.2f} s (range {min(secs):.2f}-{max(secs):.2f})")
+    out(f"  1. quick start <= 4 s on 2 cores with a warm cache (dampopt has no compiled cache yet): "
+        f"{wall:.2f} s, ratio {wall / 4:.2f} -> {verdict(wall <= 4)}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("configs", nargs="*", default=["configs/modelA.yaml", "configs/modelB_relaxed.yaml"])
     ap.add_argument("--repeat", type=int, default=5, help="interleaved repetitions (median; default 5)")
     ap.add_argument("--starts", type=int, default=64, help="rival starts per repetition (default 64)")
     ap.add_argument("--no-fd", action="store_true", help="leave out SLSQP-FD")
+    ap.add_argument("--no-multicore", action="store_true",
+                    help="leave out the multi-core quick start (dampopt run QUICKSTART --workers 2)")
     ap.add_argument("--process", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=1, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -419,6 +452,8 @@ def main() -> None:
     results = [bench(c, args.repeat, args.starts, not args.no_fd, log) for c in args.configs]
     for r in results:
         report(r, print)
+    if not args.no_multicore:
+        quickstart(args.repeat, print, log)
     load = os.getloadavg()
     print(f"\nload average at end {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
