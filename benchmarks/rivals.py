@@ -93,8 +93,9 @@ VALIDITY_ATOL = 1e-6
 IMPROVEMENT_PP = 0.01
 #: dampopt's starts count at the best within this of the run's best objective (relative)
 SAME_BEST_RTOL = 1e-6
-#: SLSQP's options (the careful user's: see docs/benchmarks.md, "Rivals", for the choice)
-SLSQP_OPTIONS = {"maxiter": 500, "ftol": 1e-8}
+#: SLSQP's options: SciPy's default ftol, the shortest time to a best on both studies of 1e-6 ... 1e-12
+#: (``--ftol-scan``; docs/benchmarks.md, "Rivals"); maxiter above SciPy's 100 so that no start is cut short
+SLSQP_OPTIONS = {"maxiter": 500, "ftol": 1e-6}
 
 
 def latin_hypercube(n: int, dim: int, seed: int) -> np.ndarray:
@@ -302,7 +303,7 @@ def bench(config: str, repeat: int, starts: int, with_fd: bool, log) -> dict:
         f"SLSQP-FD {fd.build_s:.2f} s); {exact.nlp.n} + 1 variables, {exact.rows} constraint rows")
     runs = {"dampopt": [], "cli": [], "process": [], "exact": [], "fd": []}
     answers = {"exact": [], "fd": []}
-    process_best = []
+    process_best, inprocess_best = [], []
     for rep in range(repeat):
         seed = spec.seed + rep
         d = dampopt_run(config)
@@ -310,6 +311,7 @@ def bench(config: str, repeat: int, starts: int, with_fd: bool, log) -> dict:
         a, wall = exact.multistart(starts, seed)
         runs["exact"].append(wall)
         answers["exact"] += a
+        inprocess_best.append(min((x for x in a if x.grid_feasible), key=lambda x: x.objective, default=None))
         runs["cli"].append(cli_run(config))
         secs, best = rival_process(config, starts, seed)
         runs["process"].append(secs)
@@ -331,7 +333,8 @@ def bench(config: str, repeat: int, starts: int, with_fd: bool, log) -> dict:
     # gain a little more improvement by using the 0.2 % of travel it is allowed, and still counts
     best_impr = d0["improvement"] if d0["verified"] else rival_best
     return {"spec": spec, "exact": exact, "fd": fd, "runs": runs, "answers": answers, "checks": checks,
-            "best_impr": best_impr, "rival_best": rival_best, "process_best": process_best, "starts": starts,
+            "best_impr": best_impr, "rival_best": rival_best, "process_best": process_best,
+            "inprocess_best": inprocess_best, "starts": starts,
             "repeat": repeat}
 
 
@@ -389,7 +392,10 @@ def report(r: dict, out) -> None:
         + (f", SLSQP-FD {rng(runs['fd'])}" if runs["fd"] else ""))
     pchecks = [check(r["exact"], np.array(b["x"])) for b in pb]
     passing = sum(1 for c in pchecks if c.ok and c.improvement >= r["best_impr"] - IMPROVEMENT_PP)
-    out(f"  the process's best answer passes the dense-grid check in {passing}/{len(pb)} repetitions")
+    same_answer = all(i is not None and abs(b["objective"] - i.objective) <= 1e-12 * abs(i.objective)
+                      for b, i in zip(pb, r["inprocess_best"]))
+    out(f"  the process's best answer passes the dense-grid check in {passing}/{len(pb)} repetitions "
+        f"(the same answer as the in-process SLSQP-exact run of that seed: {same_answer})")
     iters = {k: np.mean([x.iterations for x in r["answers"][k]]) for k in ("exact", "fd") if r["answers"][k]}
     out("  SLSQP iterations per start (mean): " + ", ".join(f"{r[k].name} {v:.1f}" for k, v in iters.items()))
     # goals (issue 19 items 1-2)
@@ -413,6 +419,29 @@ def report(r: dict, out) -> None:
             out(f"  2. whole verified run <= 2x {r[key].name}'s n95 time: {wall:.2f} s / "
                 f"{rival[key]['n95_s']:.2f} s = {ratio:.2f}x -> {verdict(ratio <= 2)}"
                 + ("" if key == "exact" else " (information: the goal names the exact rival)"))
+
+
+FTOL_SCAN = (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-12)
+
+
+def ftol_scan(config: str, starts: int, out) -> None:
+    """The choice of SLSQP's ftol: each rival at each ftol from the same
+    hypercube, judged as in the benchmark against dampopt's verified optimum."""
+    from dampopt import Study, load_study
+
+    spec = load_study(config)
+    res = Study.from_yaml(config).optimise(workers=1)
+    best = res.improvement_pct[res.objective.metric]
+    out(f"\n== ftol scan, {spec.name}: {starts} starts (seed {spec.seed}), against {best:.4f} %")
+    out(f"{'rival':<13}{'ftol':>8}{'s/start':>9}{'iter':>7}{'at best':>10}{'s to best':>11}{'n95 s':>8}")
+    for exact in (True, False):
+        for ftol in FTOL_SCAN:
+            rival = Rival(spec, exact=exact, options={**SLSQP_OPTIONS, "ftol": ftol})
+            answers, wall = rival.multistart(starts, spec.seed)
+            hits = sum(1 for a in answers if (c := check(rival, a.x)).ok and c.improvement >= best - IMPROVEMENT_PP)
+            tps, p = wall / starts, hits / starts
+            out(f"{rival.name:<13}{ftol:>8.0e}{tps:>9.4f}{np.mean([a.iterations for a in answers]):>7.1f}"
+                f"{f'{hits}/{starts}':>10}{tps / p if p else math.inf:>11.3f}{n95(p) * tps:>8.2f}")
 
 
 QUICKSTART = "configs/modelB_relaxed.yaml"
@@ -439,11 +468,17 @@ def main() -> None:
     ap.add_argument("--no-fd", action="store_true", help="leave out SLSQP-FD")
     ap.add_argument("--no-multicore", action="store_true",
                     help="leave out the multi-core quick start (dampopt run QUICKSTART --workers 2)")
+    ap.add_argument("--ftol-scan", action="store_true",
+                    help="instead of the benchmark: each rival at several SLSQP ftol values (how ftol was chosen)")
     ap.add_argument("--process", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=1, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.process:
         process_main(args.configs[0], args.starts, args.seed)
+        return
+    if args.ftol_scan:
+        for c in args.configs:
+            ftol_scan(c, args.starts, print)
         return
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     load = os.getloadavg()
