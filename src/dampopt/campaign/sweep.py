@@ -101,7 +101,6 @@ from ..config.reader import canonical_study, parse_study
 from ..config.schema import Axis, SweepConfig
 from ..errors import OutputFolderError, StoreError, argument_error
 from ..executors import DaskCluster, Executor, choose, dask_logs_off
-from ..executors import close_scheduler, connect_scheduler  # noqa: F401 (their home before executors.py)
 from ..config.yamlfile import read_yaml_file
 from ..results.output import (BOOKKEEPING, alive, check_owned, check_target, read_manifest, replace_files,
                               write_faults, write_manifest)
