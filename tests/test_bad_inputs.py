@@ -522,15 +522,22 @@ def test_params_outside_the_bounds_with_a_finite_response_accepted(tmp_path):
 
 def test_verify_refuses_a_design_whose_response_is_not_finite(tmp_path):
     """The last guard behind the --params probe: never "satisfied", never NaN in result.json."""
-    from dampopt.errors import InputError
+    from dampopt.errors import InputError, NonFiniteDesign
+    from dampopt.optimise import runner
     from dampopt.optimise.problem import StudyFunctions
     from dampopt.optimise.verify import verify
 
     study = load_study(copy_config(tmp_path))
     fns = StudyFunctions(study)
-    x = np.array([{**study.reference["optimum"], "CL": 1e-300}[n] for n in fns.names])
-    with pytest.raises(InputError, match="not finite at .*CL = 1e-300"):
+    values = {**study.reference["optimum"], "CL": 1e-300}
+    x = np.array([values[n] for n in fns.names])
+    # inside a search: no feasible design (exit 1), never bad input
+    with pytest.raises(NonFiniteDesign, match="not finite at .*CL = 1e-300") as found:
         verify(fns, x, 100)
+    assert not isinstance(found.value, InputError) and found.value.exit_code == 1
+    # given by the user (evaluate): bad input naming the values (exit 2)
+    with pytest.raises(InputError, match="tuned values: .*not finite at .*CL = 1e-300"):
+        runner.evaluate(study, values)
 
 
 def test_duplicate_key_in_params_json_refused(here, capsys, no_work):

@@ -20,7 +20,7 @@ Lower level: ``load_study`` (the typed study the optimiser sees),
 from .api import Study, Sweep, SweepResults
 from .config.errors import ConfigError
 from .errors import (ClusterLost, DampoptError, InputError, InputTypeError, NoFeasibleStart, OutputFolderError,
-                     SolverUnavailable, StoreError, WorkerLost)
+                     SolverUnavailable, StoreError, WorkerLost, NonFiniteDesign)
 from .config.reader import load_study
 from .models import MODELS, Model, Ports
 # the function optimise: as an attribute of dampopt it hides the subpackage of that name, whose
@@ -31,4 +31,4 @@ from .results.result import Result
 
 __all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
            "summarise", "Outcome", "DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
-           "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart"]
+           "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart", "NonFiniteDesign"]

@@ -1,6 +1,6 @@
 """The one error root: every failure dampopt reports on purpose is a
 :class:`DampoptError` of one kind, and each kind has its command-line exit
-status (docs/results.md, "Errors"). ``str(err)`` is the one line shown.
+status (the README's table, "The command line"). ``str(err)`` is the one line shown.
 
 | kind                | class                      | also a        | exit |
 |---------------------|----------------------------|---------------|------|
@@ -11,9 +11,8 @@ status (docs/results.md, "Errors"). ``str(err)`` is the one line shown.
 | solver unavailable  | :class:`SolverUnavailable` |               | 3    |
 | cluster lost        | :class:`ClusterLost`       |               | 3    |
 | worker lost         | :class:`WorkerLost`        |               | 3    |
-| cluster lost        | :class:`ClusterLost`       |               | 3    |
-| worker lost         | :class:`WorkerLost`        |               | 3    |
 | no feasible start   | :class:`NoFeasibleStart`   |               | 1    |
+|  (a non-finite one) | :class:`NonFiniteDesign`   |               | 1    |
 
 An interrupt stays ``KeyboardInterrupt`` (exit 130).
 """
@@ -116,5 +115,11 @@ class NoFeasibleStart(DampoptError):
     exit_code = 1
 
 
+class NonFiniteDesign(NoFeasibleStart):
+    """A design to verify whose responses or reported numbers are not finite:
+    found by a search, no feasible design (exit 1); given by the user
+    (``evaluate``), the caller raises it as bad input instead."""
+
+
 __all__ = ["DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
-           "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart", "argument_error", "one_line"]
+           "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart", "NonFiniteDesign", "argument_error", "one_line"]

@@ -10,7 +10,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import NoFeasibleStart
+from ..errors import InputError, NoFeasibleStart, NonFiniteDesign
 from ..study import Study
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, group, rank
 from .exchange import Exchange, ExchangeResult
@@ -168,6 +168,9 @@ def evaluate(study: Study, values: dict[str, float]) -> Outcome:
     fns = StudyFunctions(study)
     x = np.array([values[name] for name in fns.names], dtype=float)
     grids = Grids(study)
-    ver = verify(fns, x, grids.points)
+    try:
+        ver = verify(fns, x, grids.points)
+    except NonFiniteDesign as err:  # the values were given: bad input, not a failed search
+        raise InputError(study.path, "tuned values", str(err)) from None
     return Outcome(study, "evaluate", x, ver, wall_s=time.perf_counter() - t_start,
                    optimiser_grid=grids.describe())

@@ -24,7 +24,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import NonFiniteDesign
 from ..models.passivity import PASSIVITY_RTOL, passivity
 from ..models.peaks import Peaks, refine
 from ..physics.response import Response, magnitude
@@ -202,5 +202,4 @@ def _finite(fns: StudyFunctions, x: np.ndarray, what: str | None) -> None:
     written (a parameter makes det A(jω) vanish or Rh infinite)."""
     if what is not None:
         at = ", ".join(f"{n} = {v:g}" for n, v in zip(fns.names, x))
-        raise InputError(fns.study.path, "tuned values", f"{what} is not finite at {at}: a parameter makes "
-                         "det A(jω) vanish or Rh infinite")
+        raise NonFiniteDesign(f"{what} is not finite at {at}: a parameter makes det A(jω) vanish or Rh infinite")
