@@ -8,8 +8,8 @@ of names) is refused as a target. A folder dampopt wrote and nobody changed
 since (the committed results/, unchanged in git) is upgraded by this script:
 it checksums the files the old manifest names, and refuses a folder holding a
 file it does not name, or missing one (move such a folder away instead).
-Sub-folders (a campaign's studies) are upgraded before their parent. Exit
-status 1 if any folder was refused.
+Sub-folders (a campaign's studies) are upgraded before their parent. A folder already upgraded is left as
+it is, so a rerun changes nothing. Exit status 1 if any folder was refused.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from dampopt.results.output import MANIFEST, TargetError, upgrade_manifest
+from dampopt.results.output import MANIFEST, TargetError, read_manifest, upgrade_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,6 +31,12 @@ def main(argv: list[str] | None = None) -> int:
              if m.is_file()}
     refused = 0
     for folder in sorted(found, key=lambda f: (-len(f.parts), f)):  # the deepest first
+        try:
+            if read_manifest(folder) is not None:  # the current format: a rerun changes nothing
+                print(f"{folder}: already upgraded")
+                continue
+        except TargetError:  # the old format, which read_manifest refuses: upgrade it
+            pass
         try:
             print(f"{folder}: upgraded ({upgrade_manifest(folder)})")
         except TargetError as err:

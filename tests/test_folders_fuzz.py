@@ -316,6 +316,10 @@ def test_old_format_manifests_upgrade_once_and_only_when_intact(made, tmp_path):
     assert check_target(good) == good and tree(bad) == before
     assert json.loads((good / MANIFEST).read_text())["files"] == json.loads(
         (made / "study" / MANIFEST).read_text())["files"]
+    upgraded = tree(good)  # once: a rerun leaves an upgraded folder as it is, and succeeds
+    r = subprocess.run([sys.executable, str(ROOT / "studies" / "upgrade_manifests.py"), str(good)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and "good: already upgraded" in r.stdout and tree(good) == upgraded
 
 
 # ----------------------------------------------------------------------------- faults while writing
