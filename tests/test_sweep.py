@@ -591,7 +591,7 @@ def test_run_sweep_refuses_a_pool_of_no_workers_before_its_folder(tmp_path, work
     from dampopt.errors import InputError
 
     sweep = sweep_mod.load_sweep(evaluate_sweep(tmp_path, [24.0]))
-    with pytest.raises(InputError, match=r"^run_sweep: workers: expected an integer >= 1, got ") as err:
+    with pytest.raises(InputError, match=r"^run_sweep: workers: expected an integer from 1 to 10000, got ") as err:
         sweep_mod.run_sweep(sweep, tmp_path / "out", workers=workers)
     assert isinstance(err.value, TypeError) == (not isinstance(workers, int) or workers is True)
     assert not (tmp_path / "out").exists()

@@ -15,15 +15,13 @@ import argparse
 import json
 import shlex
 import sys
-from importlib import metadata
 from pathlib import Path
 
 from .api import Study
 from .config.errors import ConfigError
 from .config.schema import MAX_CASES, MAX_STARTS
-from .errors import DampoptError, InputError
+from .errors import DampoptError, InputError, NoFeasibleStart
 from .executors import DEFAULT_START_METHOD, available_start_methods, check_address
-from .errors import NoFeasibleStart as NoFeasibleStartError
 from .optimise import kkt
 from .optimise.multistart import default_workers
 from .results import output
@@ -54,17 +52,10 @@ def _count(high: int):
     return parse
 
 
-def _version() -> str:
-    try:
-        return metadata.version("dampopt")
-    except metadata.PackageNotFoundError:
-        return "not installed"
-
-
 def _parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="dampopt", description="Design optimisation of frequency-dependent "
                  "shock absorbers (Urbaniak 2006).")
-    ap.add_argument("--version", action="version", version=f"dampopt {_version()}")
+    ap.add_argument("--version", action="version", version=f"dampopt {output.dampopt_version()}")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def common(p: argparse.ArgumentParser, command: str) -> None:
@@ -230,7 +221,7 @@ def _main(argv: list[str] | None) -> int:
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except NoFeasibleStartError as err:
+    except NoFeasibleStart as err:
         raise type(err)(f"{study.path}: {err}") from None
     print(done.summary(str(out)))
     return 0

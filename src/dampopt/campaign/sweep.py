@@ -76,7 +76,6 @@ from its labels; the message says to move it away and rerun to recompute.
 from __future__ import annotations
 
 import copy
-import errno
 import fcntl
 import hashlib
 import itertools
@@ -88,7 +87,6 @@ import sys
 import threading
 import time
 from contextlib import contextmanager
-from importlib import metadata
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
@@ -98,11 +96,12 @@ from ..config.errors import ConfigError, validate
 from ..config.overrides import merge, set_key
 from ..config.params import load_params
 from ..config.reader import canonical_study, parse_study
-from ..config.schema import Axis, SweepConfig
-from ..errors import OutputFolderError, StoreError, argument_error
+from .. import arguments
+from ..config.schema import MAX_CASES, Axis, SweepConfig
+from ..errors import OutputFolderError, StoreError
 from ..executors import DaskCluster, Executor, choose, dask_logs_off
 from ..config.yamlfile import read_yaml_file
-from ..results.output import (BOOKKEEPING, alive, check_owned, check_target, read_manifest, replace_files,
+from ..results.output import (BOOKKEEPING, FULL, dampopt_version, alive, check_owned, check_target, read_manifest, replace_files,
                               write_faults, write_manifest)
 from ..results.plots import new_axes
 from .versioning import RESULTS_VERSION
@@ -160,11 +159,11 @@ def load_sweep(path: str | Path) -> dict:
     clipping one initial point) are merged and validated together, so the
     composed form is always the one ``canonical_study`` gives."""
     path = Path(path)
-    spec = validate(SweepConfig, read_yaml_file(path), path)
+    spec = validate(SweepConfig, read_yaml_file(path, "sweep"), path)
     base_path = path.parent / spec.base
     if not base_path.is_file():
         raise ConfigError(path, "base", f"no such study config {base_path}")
-    base = read_yaml_file(base_path)  # a malformed base is named by its own path
+    base = read_yaml_file(base_path, "study")  # a malformed base is named by its own path
     parse_study(base, base_path)      # so is a base that is not a valid study
     merge(base, spec.set or {})
     params_spec = spec.params if spec.params == "thesis" else str(path.parent / spec.params)
@@ -398,13 +397,6 @@ def inspect_store(db: Path, folder: Path) -> None:
                                  f"{', '.join(missing)} (altered by hand?); {_MOVE_AWAY}")
 
 
-def _version() -> str:
-    try:
-        return metadata.version("dampopt")
-    except metadata.PackageNotFoundError:
-        return "not installed"
-
-
 def _create_store(db: Path) -> None:
     """A new, empty store at ``db``, built beside it and linked into place, so
     no reader ever sees a half-made store and an existing one is never
@@ -416,7 +408,7 @@ def _create_store(db: Path) -> None:
     with con:
         con.executescript(SCHEMA)
         con.executemany("INSERT INTO meta VALUES (?, ?)", [
-            ("format", str(FORMAT)), ("created_by", f"dampopt {_version()}"),
+            ("format", str(FORMAT)), ("created_by", f"dampopt {dampopt_version()}"),
             ("results_version", RESULTS_VERSION), ("created", time.strftime("%Y-%m-%dT%H:%M:%S%z"))])
     con.close()
     try:
@@ -770,10 +762,8 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
     the executor. Returns a summary: total (distinct cases), computed (by
     this process), done, failed, the first error, and whether there was
     nothing to do."""
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        # no pool of fewer than one process: it would wait for ever for room to run a case
-        raise argument_error("run_sweep", "workers", f"expected an integer >= 1, got {workers!r}",
-                             wrong_type=not isinstance(workers, (int, np.integer)) or isinstance(workers, bool))
+    # no pool of fewer than one process: it would wait for ever for room to run a case
+    workers = arguments.integer("run_sweep", "workers", workers, 1, MAX_CASES)
     out = Path(out)
     check_folder(out)
     executor = choose(client if client is not None else scheduler or "local", workers, method=start_method,
@@ -881,8 +871,6 @@ def _compute(sweep: dict, out: Path, quiet: bool, executor: Executor, retry: boo
     return summary
 
 
-#: the errors of a write that found no room: a full disk or quota, or a file-size limit (ulimit -f)
-_NO_ROOM = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
 
 
 def _write_failure(out: Path, err: OSError | sqlite3.Error) -> Exception:
@@ -895,7 +883,7 @@ def _write_failure(out: Path, err: OSError | sqlite3.Error) -> Exception:
     kept = "every finished case is kept in sweep.db"
     room = f"{kept}: free space (or raise the limit) and rerun to resume"
     if isinstance(err, OSError):
-        if err.errno not in _NO_ROOM:
+        if err.errno not in FULL:
             return err
         return OutputFolderError(out, f"cannot write {Path(err.filename or '').name or 'a file'}: "
                                       f"{err.strerror} (the disk is full or a file-size limit is reached); {room}")

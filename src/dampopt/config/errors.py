@@ -25,7 +25,8 @@ _REPR.maxlist, _REPR.maxdict, _REPR.maxlevel = 4, 3, 2
 #: what each kind of input file is (the keys of ``schema.SCHEMAS``), for the
 #: message refusing a file of another shape or kind
 KINDS = {"study": "a study config", "model": "a model file", "sweep": "a sweep file",
-         "params": "a JSON object of parameter values", "related": "a relations file (pairs:)"}
+         "params": "a JSON object of parameter values", "related": "a relations file (pairs:)",
+         "result": "a result.json object"}
 
 
 class ConfigError(InputError):

@@ -119,7 +119,7 @@ def _mapping(data: Any, path: str | Path, kind: str | None, empty: str = "empty 
         return data
     what = empty if data is None or data == {} else (
         "a list" if isinstance(data, list) else f"a single value ({short(data)})")
-    expected = KINDS[kind] if kind == "params" else f"{KINDS[kind]}, a mapping of keys" if kind else "a mapping of keys"
+    expected = KINDS[kind] if kind in ("params", "result") else f"{KINDS[kind]}, a mapping of keys" if kind else "a mapping of keys"
     raise ConfigError(path, "", f"the file is {what}; expected {expected}")
 
 

@@ -73,7 +73,8 @@ def sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def _version() -> str:
+def dampopt_version() -> str:
+    """The installed dampopt's version, as manifests, stores and ``--version`` record it."""
     try:
         return metadata.version("dampopt")
     except metadata.PackageNotFoundError:
@@ -93,7 +94,7 @@ def write_manifest(folder: Path, names: Iterable[str] | None = None, command: st
     for name in (_files(folder) if names is None else names):
         files[name] = sha256(folder / name)
     data = {"format": MANIFEST_FORMAT, "kind": kind or (old or {}).get("kind", "study"),
-            "written_by": {"program": "dampopt", "version": _version(), "command": command or COMMAND},
+            "written_by": {"program": "dampopt", "version": dampopt_version(), "command": command or COMMAND},
             "files": dict(sorted(files.items()))}
     if data["kind"] == "campaign":
         data["studies"] = sorted(set(studies if studies is not None else (old or {}).get("studies", ())))

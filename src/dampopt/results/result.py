@@ -176,9 +176,7 @@ def read_result_json(folder: str | Path, call: str = "Result.load") -> dict:
         what = ("is a sweep's folder: read it with Sweep.load" if (folder / "sweep.db").exists()
                 else "holds no result.json: not a study's results folder")
         raise argument_error(call, "folder", f"{folder} {what}")
-    doc = read_json_file(path)
-    if not isinstance(doc, dict):
-        raise ConfigError(path, "", f"expected a result.json object, got {type(doc).__name__}")
+    doc = read_json_file(path, "result")
     try:
         Result.model_validate(doc)
     except ValidationError as err:
