@@ -39,8 +39,9 @@ import os
 import queue
 import time
 import enum
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -190,10 +191,23 @@ def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
+@contextmanager
+def executor_for(nlp: NLP, workers: int, start_method: str | None = None, factor: int = 1, cold: bool = True,
+                 tunnelling: bool = False) -> Iterator[Executor]:
+    """The one way a multistart gets its executor: :func:`make_executor` of
+    :func:`prepare`'s state for ``nlp`` and ``factor``, its IPOPT instances
+    (``cold`` finishes, ``tunnelling``) built here once when the workers share
+    this process's memory (in-process, fork), closed at the end."""
+    state = prepare(nlp, factor)
+    with make_executor(state, workers, start_method) as executor:
+        if executor.shares_memory:
+            build_solvers(state, cold=cold, tunnelling=tunnelling)
+        yield executor
+
+
 def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: int = 1,
                  on_record: Callable[[StartRecord], None] | None = None, unscreened: int = 0,
-                 initial: tuple[np.ndarray, ...] = (), executor: Executor | None = None,
-                 start_method: str | None = None) -> tuple[list[StartRecord], int]:
+                 initial: tuple[np.ndarray, ...] = (), executor: Executor | None = None) -> tuple[list[StartRecord], int]:
     """Screen ``factor·n_starts`` candidates, solve the best ``n_starts``.
 
     Candidates are screened in fixed groups (``GROUP_STARTS`` final starts
@@ -207,24 +221,17 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     (the same seed, another stream) and the ``initial`` points (unit-scaled)
     are solved to the end cold; their records follow the screened ones.
 
-    The jobs run on ``executor`` (one of :func:`make_executor`, whose state is
-    :func:`prepare`'s for this ``nlp`` and ``factor``), or on one made here
-    of ``workers`` processes started by ``start_method`` and closed at the end.
+    The jobs run on ``executor`` (one of :func:`executor_for` this ``nlp``
+    and ``factor``), or on one made here of ``workers`` processes and closed
+    at the end.
 
     ``on_record`` sees each record as soon as its start finishes. Returns the
     records (by index) and the number of candidates screened.
     """
-    own = executor is None
-    if own:
-        state = prepare(nlp, factor)
-        executor = make_executor(state, workers, start_method)
-        if executor.shares_memory:  # built once, here, for the workers to inherit
-            build_solvers(state, cold=factor <= 1 or bool(unscreened or initial))
-    try:
-        return _solve_starts(nlp, n_starts, seed, factor, executor, on_record, unscreened, initial)
-    finally:
-        if own:
-            executor.close()
+    if executor is None:
+        with executor_for(nlp, workers, factor=factor, cold=factor <= 1 or bool(unscreened or initial)) as own:
+            return _solve_starts(nlp, n_starts, seed, factor, own, on_record, unscreened, initial)
+    return _solve_starts(nlp, n_starts, seed, factor, executor, on_record, unscreened, initial)
 
 
 def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Executor,
@@ -287,7 +294,7 @@ HOP_SIGMA = 0.5
 
 def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbent: np.ndarray,
            workers: int = 1, on_record: Callable[[StartRecord], None] | None = None,
-           round_: int = 0, executor: Executor | None = None, start_method: str | None = None) -> list[StartRecord]:
+           round_: int = 0, executor: Executor | None = None) -> list[StartRecord]:
     """Search for a design better than ``below`` (the objective, physical):
     from ``n_starts`` points, IPOPT solves the NLP with its epigraph bounded
     by that level, a feasibility problem whose only solutions lie in better
@@ -301,14 +308,11 @@ def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbe
     within reach. Only for epigraph (max) objectives. Records are numbered
     from ``first``; each round (``round_``) draws its own points. The jobs
     run on ``executor`` (as for :func:`solve_starts`), or on one made here
-    of ``workers`` processes started by ``start_method``."""
+    of ``workers`` processes."""
+    if executor is None:
+        with executor_for(nlp, workers, cold=False, tunnelling=True) as own:
+            return tunnel(nlp, below, n_starts, seed, first, incumbent, workers, on_record, round_, own)
     level = (below / nlp.baseline_peak) ** 2
-    own = executor is None
-    if own:
-        state = prepare(nlp)
-        executor = make_executor(state, workers, start_method)
-        if executor.shares_memory:
-            build_solvers(state, cold=False, tunnelling=True)
     hops = n_starts // 2
     rng = np.random.default_rng((seed, 3, round_))
     cand = np.concatenate([latin_hypercube(n_starts - hops, nlp.n, (seed, 2, round_)),
@@ -322,19 +326,15 @@ def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbe
         if i is not None:
             executor.submit(_tunnel, (first + i, z, level)).add_done_callback(done.put)
 
-    try:
-        # a few jobs ahead of the workers, so that records stream in (in this process too)
-        for _ in range(min(len(cand), 2 * executor.capacity())):
-            submit_next()
-        for _ in cand:
-            out = executors.result(done.get())
-            submit_next()
-            records.append(_record(nlp, out, cand[out[0] - first]))
-            if on_record:
-                on_record(records[-1])
-    finally:
-        if own:
-            executor.close()
+    # a few jobs ahead of the workers, so that records stream in (in this process too)
+    for _ in range(min(len(cand), 2 * executor.capacity())):
+        submit_next()
+    for _ in cand:
+        out = executors.result(done.get())
+        submit_next()
+        records.append(_record(nlp, out, cand[out[0] - first]))
+        if on_record:
+            on_record(records[-1])
     return sorted(records, key=lambda r: r.index)
 
 

@@ -14,8 +14,7 @@ from ..errors import InputError, NoFeasibleStart, NonFiniteDesign
 from ..study import Study
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, group, rank
 from .exchange import Exchange, ExchangeResult
-from .multistart import (Origin, StartRecord, build_solvers, default_workers, make_executor, prepare, solve_starts,
-                         tunnel)
+from .multistart import Origin, StartRecord, default_workers, executor_for, solve_starts, tunnel
 from .problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions, band_grid
 from .verify import Verification, verify
 
@@ -102,7 +101,7 @@ def optimise(study: Study, workers: int | None = None,
     so the outcome does not depend on ``workers`` or on the order starts
     finish in (docs/results.md, "Determinism"); only ``wall_s``, the
     starts' times and ``workers`` record the run. The starts and the
-    tunnelling rounds run on one executor (``multistart.make_executor``):
+    tunnelling rounds run on one executor (``multistart.executor_for``):
     this process for one worker, else a pool of ``workers`` processes
     started by ``start_method`` (``executors.START_METHODS``; the same
     results under each)."""
@@ -113,12 +112,9 @@ def optimise(study: Study, workers: int | None = None,
     nlp = study_nlp(fns, grids)
     initial = tuple(np.array([t.to_unit(p[t.name]) for t in study.tuned]) for p in study.initial_points)
     tunnels = bool(nlp.epigraph and study.tunnel_starts)
-    state = prepare(nlp, study.screen_factor)
     # one executor for the starts and every tunnelling round: a pool starts once
-    with make_executor(state, workers, start_method) as executor:
-        if executor.shares_memory:  # the IPOPT instances built here, once, for forked workers to inherit
-            build_solvers(state, cold=study.screen_factor <= 1 or bool(study.unscreened_starts or initial),
-                          tunnelling=tunnels)
+    with executor_for(nlp, workers, start_method, study.screen_factor, tunnelling=tunnels,
+                      cold=study.screen_factor <= 1 or bool(study.unscreened_starts or initial)) as executor:
         records, candidates = solve_starts(nlp, starts or study.starts, study.seed, study.screen_factor,
                                            workers, on_record, study.unscreened_starts, initial, executor)
         basins = group(records)
