@@ -267,6 +267,21 @@ def test_a_report_killed_while_replacing_files_loses_nothing(made, tmp_path, cap
     assert data["files"]["report.md"] == output.sha256(out / "report.md")
 
 
+def test_a_report_killed_before_its_new_file_moved_in_loses_nothing(made, tmp_path):
+    """Killed inside replace_files after the manifest named a NEW file (a
+    first report.md, say) and before it moved in: the folder is still the
+    sweep's (the file may be absent), and the next report settles the manifest."""
+    out = copy(made, "sweep", tmp_path / "out")
+    data = output.read_manifest(out)
+    data["replacing"] = {"report.md": data["files"]["report.md"], "extra.png": None}
+    data["files"]["extra.png"] = "0" * 64  # named by the manifest, never moved in
+    (out / MANIFEST).write_text(json.dumps(data))
+    assert check_target(out, "sweep") == out
+    assert cli.main(["report", str(out)]) == 0
+    data = output.read_manifest(out)
+    assert "replacing" not in data and "extra.png" not in data["files"] and check_target(out, "sweep") == out
+
+
 def test_campaign_refreshes_only_its_own_studies(made, tmp_path):
     """A campaign folder: refused if a study inside changed or a folder not
     one of its studies was added; its manifest keeps the studies it named."""

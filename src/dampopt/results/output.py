@@ -135,7 +135,9 @@ def read_manifest(folder: Path) -> dict | None:
     files, studies = data.get("files"), data.get("studies", [])
     ok = (data.get("format") == MANIFEST_FORMAT and data.get("kind") in KINDS and isinstance(files, dict)
           and all(isinstance(k, str) and isinstance(v, str) for k, v in files.items())
-          and isinstance(data.get("replacing", {}), dict) and isinstance(studies, list)
+          and isinstance(data.get("replacing", {}), dict)
+          and all(v is None or isinstance(v, str) for v in data.get("replacing", {}).values())
+          and isinstance(studies, list)
           and all(isinstance(s, str) for s in studies))
     return data if ok else None
 
@@ -206,7 +208,7 @@ def _changed(folder: Path, data: dict, studies: set[str]) -> str | None:
                 return f"{rel} was changed since dampopt wrote it (its checksum is not the manifest's): {_MOVE}"
             else:
                 seen.add(rel)
-    missing = sorted(set(files) - seen)
+    missing = sorted(set(files) - seen - {n for n, digest in replacing.items() if digest is None})
     return f"{missing[0]}, which dampopt wrote there, is missing: {_MOVE}" if missing else None
 
 
@@ -368,14 +370,17 @@ def replace_files(folder: Path, write: Callable[[Path], None]) -> None:
     if data is None:
         raise TargetError(folder, f"has no {MANIFEST}; dampopt writes files only into its own folders")
     for name, digest in data.pop("replacing", {}).items():  # a killed replacement: keep what is on disk
-        if (folder / name).is_file() and sha256(folder / name) == digest:
+        if digest is None and not (folder / name).is_file():  # a new file the kill kept from its place
+            data["files"].pop(name, None)
+        elif (folder / name).is_file() and sha256(folder / name) == digest:
             data["files"][name] = digest
     with write_faults(folder):
         stage = _new_stage(folder, FILES_STAGE)
         try:
             write(stage)
             new = {p.name: sha256(p) for p in sorted(stage.iterdir()) if p.name != OWNER and p.is_file()}
-            data["replacing"] = {n: data["files"][n] for n in new if n in data["files"]}
+            # each file's checksum before (None for a new file, which may still be absent after a kill)
+            data["replacing"] = {n: data["files"].get(n) for n in new}
             data["files"] = dict(sorted({**data["files"], **new}.items()))
             _write_manifest_data(folder, data)
             for name in new:
