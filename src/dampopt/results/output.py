@@ -23,6 +23,7 @@ import hashlib
 import json
 import os
 import re
+import secrets
 import shlex
 import shutil
 import socket
@@ -307,17 +308,21 @@ def write_faults(folder: Path) -> Iterator[None]:
                                   "kept as it was, nothing half-written") from None
 
 
-def _umask() -> int:
-    mask = os.umask(0o22)
-    os.umask(mask)
-    return mask
+#: the characters of a staging folder's random part (mkdtemp's, so that STAGE matches either)
+_RANDOM = "abcdefghijklmnopqrstuvwxyz0123456789_"
 
 
 def _new_stage(parent: Path, name: str) -> Path:
     """A staging folder ``.NAME.<random>.partial`` in ``parent``, with the
-    umask's permissions (mkdtemp's are 0700) and its owner recorded."""
-    stage = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".partial", dir=parent))
-    os.chmod(stage, 0o777 & ~_umask())
+    umask's permissions (os.mkdir applies it; mkdtemp's are 0700, and reading
+    the umask means setting it, which races with other threads) and its owner recorded."""
+    while True:
+        stage = parent / f".{name}.{''.join(secrets.choice(_RANDOM) for _ in range(8))}.partial"
+        try:
+            os.mkdir(stage, 0o777)
+            break
+        except FileExistsError:
+            continue
     (stage / OWNER).write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname()}) + "\n")
     return stage
 
