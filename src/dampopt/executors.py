@@ -209,7 +209,10 @@ class LocalPool(Executor):
 
     def close(self) -> None:
         if self.pool is not None:
-            self.pool.shutdown(wait=False, cancel_futures=True)
+            # wait for the jobs already running (queued ones are cancelled): a pool left to wind
+            # down on its own races concurrent.futures' exit hook, which then writes to its closed
+            # wake-up pipe ("Exception ignored … Bad file descriptor", a traceback after the one line)
+            self.pool.shutdown(wait=True, cancel_futures=True)
             self.pool = None
 
 
