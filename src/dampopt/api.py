@@ -35,7 +35,7 @@ from .optimise import runner
 from .optimise.multistart import StartRecord
 from .physics.dynamometer import AMPLITUDES_M, FREQ_RANGE_HZ, NONLINEAR_POINTS, POINTS
 from .results.analyses import SENSITIVITY_POINTS, Characterisation, SensitivityResult, characterise, sensitivity
-from .results.jobs import progress_printer, run_to_folder
+from .results.jobs import progress_printer, run_to_folder, stage_printer
 from .results.output import RUNS
 from .results.plots import new_axes
 from .results.postprocess import summarise
@@ -233,7 +233,7 @@ class Study:
         progress = arguments.progress(call, "progress", progress)
         params = self._params(call, params)
         return characterise(self.spec, params, amplitudes_m, freq_range_hz, points, nonlinear_points,
-                            progress=_stage_printer(self.name) if progress is True else progress or None)
+                            progress=stage_printer(self.name) if progress is True else progress or None)
 
     def sensitivity(self, params: str | Mapping[str, float] = "thesis",
                     points: int = SENSITIVITY_POINTS) -> SensitivityResult:
@@ -283,13 +283,6 @@ def _band(call: str, name: str, value: Any) -> tuple[float, float]:
         return TypeAdapter(Band).validate_python(band)
     except ValidationError as err:
         raise argument_error(call, name, err.errors(include_url=False)[0]["msg"]) from None
-
-
-def _stage_printer(name: str) -> Callable[[str], None]:
-    """A characterisation's stages as lines on stderr."""
-    import sys
-
-    return lambda stage: print(f"{name}: {stage}", file=sys.stderr, flush=True)
 
 
 #: what a config's text reads as: plain PyYAML leaves ``4.0e8`` text, dampopt's reader a float

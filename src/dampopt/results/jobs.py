@@ -29,6 +29,11 @@ def progress_printer(total: int) -> Callable[[StartRecord], None]:
     return show
 
 
+def stage_printer(name: str) -> Callable[[str], None]:
+    """A progress line on stderr per stage of a long computation (a characterisation's)."""
+    return lambda stage: print(f"{name}: {stage}", file=sys.stderr, flush=True)
+
+
 def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = None,
                   workers: int | None = None, starts: int | None = None, quiet: bool = True,
                   start_method: str | None = None) -> Result:
