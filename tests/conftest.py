@@ -11,6 +11,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 # miss it there and fall back to whichever dampopt is installed
 os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"),
                                            *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))])
+# every test study is a graph of its own: compiling each (optimise.compiled)
+# would cost more than it saves; tests/test_compiled.py switches it on
+os.environ["DAMPOPT_COMPILE"] = "off"
 
 
 @pytest.fixture

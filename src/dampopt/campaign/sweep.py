@@ -726,7 +726,9 @@ def run_case(job: tuple[str, dict, str, str, dict | None]) -> tuple[str, dict | 
         if mode == "evaluate":
             outcome = runner.evaluate(study, dict(params))
         else:
-            outcome = runner.optimise(study, workers=1)
+            # no compiled functions: each case's numbers are constants of its own
+            # graph, so a build per case would cost more than it saves
+            outcome = runner.optimise(study, workers=1, compile=False)
         return key, summarise(outcome).to_dict(), None, time.perf_counter() - t0
     except Exception as err:  # a failed case is recorded, the sweep goes on
         return key, None, f"{type(err).__name__}: {err}", time.perf_counter() - t0

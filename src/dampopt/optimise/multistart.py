@@ -47,7 +47,7 @@ import numpy as np
 
 from .. import executors
 from ..executors import Executor
-from .problem import FEASIBLE_ATOL, NLP, Solve, WarmState
+from .problem import FEASIBLE_ATOL, NLP, Solve, WarmState, load_libraries
 
 
 def latin_hypercube(n_points: int, dim: int, seed: int) -> np.ndarray:
@@ -199,6 +199,8 @@ def executor_for(nlp: NLP, workers: int, start_method: str | None = None, factor
     (``cold`` finishes, ``tunnelling``) built here once when the workers share
     this process's memory (in-process, fork), closed at the end."""
     state = prepare(nlp, factor)
+    # the compiled libraries found (or built) here, once, before any worker starts
+    load_libraries([each for each in state if each is not None])
     with make_executor(state, workers, start_method) as executor:
         if executor.shares_memory:
             build_solvers(state, cold=cold, tunnelling=tunnelling)

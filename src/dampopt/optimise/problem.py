@@ -19,11 +19,12 @@ import enum
 import math
 from dataclasses import dataclass, replace
 from functools import cached_property
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from . import kkt
+from . import compiled, kkt
 from ..models.rational import Rational, abs2_on_axis
 from ..physics.response import Response, ResponseFunction
 from ..study import Study
@@ -292,11 +293,17 @@ class NLP:
     the NLP (``Slots``): the exchange (``exchange.py``) puts the worst
     frequencies of the continuous problem there without rebuilding the NLP.
     Unused slots have no bounds, so they constrain nothing.
+
+    ``compile``: IPOPT evaluates the NLP's functions from a compiled library
+    (``compiled``: built on first use, cached by the graph) rather than in
+    CasADi's virtual machine, with the same results; for the NLPs that solve
+    hundreds of starts (the study's and its ``coarse`` screening NLP), not the
+    exchange's few solves, which would not repay a build.
     """
 
     def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, travel_hz: np.ndarray | None,
                  baseline_peak: float, screen_iterations: int = 20, harshness_hz: np.ndarray | None = None,
-                 linear_solver: str = "auto", slots: int = 0):
+                 linear_solver: str = "auto", slots: int = 0, compile: bool = False):
         study = fns.study
         self.fns = fns
         #: IPOPT's KKT solver (``kkt.LINEAR_SOLVERS``), resolved to ``arrow`` or ``mumps``
@@ -402,6 +409,9 @@ class NLP:
         # the same IPOPT instances from it (``__getstate__``)
         self._oracle = ca.Function("nlp", [variables, p_all], [f, g_all], ["x", "p"], ["f", "g"])
         self._solvers: dict[tuple[str, bool], ca.Function] = {}
+        self.compile = compile
+        #: the compiled library IPOPT's instances load (``compiled.library``; "" for none), found on first use
+        self._library: str | None = None
         #: the NLP's functions, for solvers other than IPOPT (benchmarks)
         self.functions = ca.Function("nlp", [variables], [f, g_all]) if not slots else None
         peak_or_mean = ca.mmax(h2) if self.epigraph else f
@@ -460,10 +470,20 @@ class NLP:
                                 "ipopt.mu_init": 1e-5 if stage == "full" else 1e-4,
                                 "ipopt.warm_start_bound_push": push, "ipopt.warm_start_mult_bound_push": push,
                                 "ipopt.warm_start_slack_bound_push": push})
-            self._solvers[key] = ca.nlpsol(f"{stage}_{'warm' if warm else 'cold'}", "ipopt", self._oracle,
+            self._solvers[key] = ca.nlpsol(f"{stage}_{'warm' if warm else 'cold'}", "ipopt", self.source(),
                                            {**self._OPTIONS, **kkt.ipopt_options(self.linear_solver),
                                             **options})
         return self._solvers[key]
+
+    def source(self) -> ca.Function | str:
+        """What IPOPT's instances are built from: the compiled library's path,
+        or the oracle Function (compiling off, no compiler, a failed build).
+        The path is found (or the library built) once, before a pool forks,
+        and pickled with the NLP, so that a spawned worker loads the library
+        instead of compiling (or hashing the graph) again."""
+        if self._library is None or (self._library and not Path(self._library).is_file()):
+            load_libraries([self])
+        return self._library or self._oracle
 
     @cached_property
     def coarse(self) -> "NLP":
@@ -475,7 +495,7 @@ class NLP:
         def half(f: np.ndarray | None) -> np.ndarray | None:
             return None if f is None else np.unique(np.append(f[::2], f[-1]))
         return NLP(self.fns, self.band_hz, half(self.travel_hz), self.baseline_peak,
-                   self.screen_iterations, half(self.harshness_hz), self.linear_solver)
+                   self.screen_iterations, half(self.harshness_hz), self.linear_solver, compile=self.compile)
 
     def shared_rows(self, other: "NLP") -> np.ndarray:
         """For each constraint row of ``other`` (an NLP on a subset of this
@@ -583,3 +603,16 @@ class NLP:
         if self.road_scale is not None:  # back to the RMS response on the road
             return math.sqrt(max(merit, 0.0) * self.road_scale)
         return merit * self.baseline_peak ** self.fns.study.objective.power
+
+
+def load_libraries(nlps: list[NLP]) -> None:
+    """Find the compiled libraries of ``nlps`` (those that ``compile``), the
+    missing ones built side by side (``compiled.libraries``)."""
+    todo = [n for n in nlps if n.compile]
+    if not todo:
+        return
+    rows = " and ".join(str(len(n.lbg)) for n in todo)
+    paths = compiled.libraries([n._oracle for n in todo],
+                               f"{todo[0].fns.study.name}'s NLP{'s' * (len(todo) > 1)} ({rows} rows)")
+    for n, path in zip(todo, paths):
+        n._library = path or ""

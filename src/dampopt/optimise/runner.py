@@ -78,18 +78,20 @@ def _baseline_peak(fns: StudyFunctions, freqs: np.ndarray) -> float:
     return float(fns.baseline_on(freqs).magnitude(fns.study.objective.metric).max())
 
 
-def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = None) -> NLP:
+def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = None, compile: bool = True) -> NLP:
     """The NLP ``optimise`` solves: the study's objective, travel and harshness
     grids, normalised by the baseline's peak over the band; IPOPT factorizing
-    with ``linear_solver`` (``kkt.LINEAR_SOLVERS``; default: the study's)."""
+    with ``linear_solver`` (``kkt.LINEAR_SOLVERS``; default: the study's),
+    evaluating compiled functions with ``compile`` (``NLP``)."""
     study = fns.study
     return NLP(fns, grids.band, grids.travel, _baseline_peak(fns, grids.band), study.screen_iterations,
-               grids.harshness, linear_solver or study.linear_solver)
+               grids.harshness, linear_solver or study.linear_solver, compile=compile)
 
 
 def optimise(study: Study, workers: int | None = None,
              on_record: Callable[[StartRecord], None] | None = None,
-             starts: int | None = None, exchange: bool = True, start_method: str | None = None) -> Outcome:
+             starts: int | None = None, exchange: bool = True, start_method: str | None = None,
+             compile: bool = True) -> Outcome:
     """Multistart IPOPT on the study's NLP (screened, unscreened and given
     starts, then tunnelling below the best), the starts grouped into basins,
     the exchange run from the representative of every basin within
@@ -104,12 +106,13 @@ def optimise(study: Study, workers: int | None = None,
     tunnelling rounds run on one executor (``multistart.executor_for``):
     this process for one worker, else a pool of ``workers`` processes
     started by ``start_method`` (``executors.START_METHODS``; the same
-    results under each)."""
+    results under each). ``compile``: the multistart's NLPs evaluate
+    compiled functions (``optimise.compiled``; the same results)."""
     t_start = time.perf_counter()
     workers = workers or default_workers()
     fns = StudyFunctions(study)
     grids = Grids(study)
-    nlp = study_nlp(fns, grids)
+    nlp = study_nlp(fns, grids, compile=compile)
     initial = tuple(np.array([t.to_unit(p[t.name]) for t in study.tuned]) for p in study.initial_points)
     tunnels = bool(nlp.epigraph and study.tunnel_starts)
     # one executor for the starts and every tunnelling round: a pool starts once

@@ -1,0 +1,164 @@
+"""The NLP's functions compiled to C once, kept in the user's cache directory.
+
+IPOPT spends a third of a Model A solve in CasADi's virtual machine (the
+Hessian of the Lagrangian most of it); the same functions as generated C
+(``Function.generate_dependencies``, CasADi's own route to a compiled NLP)
+evaluate 2–5× faster. A library is built on first use, with one progress
+line, and kept in ``cache_dir()``, named by a key of everything that decides
+its code: the NLP's graph (its serialisation), CasADi's version, the
+compiler's identity and ``FLAGS``. So a later run, a worker process or a
+sweep case with the same graph loads it instead of compiling.
+
+Bit-identical results: the flags never let the compiler contract a·b + c
+into one rounding (``-ffp-contract=off``, FMA being the baseline of some
+targets) or reorder arithmetic (no ``-ffast-math``, no ``-O3 -march=native``,
+which moved 30 of 36 shipped objectives beyond 1e-9), so the compiled
+functions round as the virtual machine does (tests/test_compiled.py).
+
+Safe under concurrent writers: each build happens in a folder of its own
+inside the cache and its library is renamed into place in one step, so a
+reader sees a whole library or none; two processes building the same key at
+once each write the same bytes. Without a C compiler, or where a build
+fails, dampopt uses the virtual machine, saying so once per process.
+``DAMPOPT_COMPILE=off`` chooses the virtual machine (the test suite does,
+where every study is a new graph).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from functools import cache
+from pathlib import Path
+
+import casadi as ca
+
+#: ``-O0``: a Model B relaxed run 4.5 s against 6.7 s in the virtual machine
+#: and 4.2 s at ``-O1``, for 10 s of compiling its two NLPs against 89 s at
+#: ``-O1`` (docs/benchmarks.md, "Compiled functions")
+FLAGS = ("-O0", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
+#: bumped when the way a library is generated changes (a new key for every graph)
+FORMAT = 1
+#: the environment variable that switches compiling off (``off``, ``0``, ``no``)
+SWITCH = "DAMPOPT_COMPILE"
+SUFFIX = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+
+_noticed: set[str] = set()  # notices printed in this process
+
+
+def enabled() -> bool:
+    """Whether dampopt compiles (``DAMPOPT_COMPILE`` is not ``off``/``0``/``no``/``false``)."""
+    return os.environ.get(SWITCH, "").strip().lower() not in ("off", "0", "no", "false")
+
+
+def cache_dir() -> Path:
+    """Where libraries are kept: ``$DAMPOPT_CACHE_DIR``, else the platform's
+    user cache (``$XDG_CACHE_HOME`` or ``~/.cache`` on Linux,
+    ``~/Library/Caches`` on macOS, ``%LOCALAPPDATA%`` on Windows) / dampopt;
+    never inside a checkout."""
+    if os.environ.get("DAMPOPT_CACHE_DIR"):
+        return Path(os.environ["DAMPOPT_CACHE_DIR"]).expanduser()
+    if sys.platform == "darwin":
+        base = Path.home() / "Library" / "Caches"
+    elif sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "dampopt" / "compiled"
+
+
+@cache
+def compiler() -> tuple[str, str] | None:
+    """(the C compiler's command, its identity: the first line of ``--version``),
+    or None where there is none. ``$CC`` if set, else ``cc``, ``gcc``, ``clang``."""
+    for name in ([os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]):
+        path = shutil.which(name)
+        if not path:
+            continue
+        try:
+            out = subprocess.run([path, "--version"], capture_output=True, text=True, timeout=30)
+        except (OSError, subprocess.SubprocessError):
+            continue
+        if out.returncode == 0 and out.stdout.strip():
+            return path, out.stdout.splitlines()[0].strip()
+    return None
+
+
+def key(oracle: ca.Function) -> str:
+    """The cache key of an NLP's library: sha256 of the graph, CasADi's
+    version, the compiler's identity, the flags and ``FORMAT``."""
+    cc = compiler()
+    h = hashlib.sha256()
+    for part in (str(FORMAT), ca.__version__, cc[1] if cc else "", " ".join(FLAGS)):
+        h.update(part.encode() + b"\0")
+    h.update(oracle.serialize().encode())
+    return h.hexdigest()[:32]
+
+
+def _notice(text: str) -> None:
+    if text not in _noticed:
+        _noticed.add(text)
+        print(f"dampopt: {text}", file=sys.stderr, flush=True)
+
+
+def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
+    """The paths of the compiled libraries (IPOPT's functions of an NLP: f, g,
+    their derivatives and the Hessian of the Lagrangian) of ``oracles``, those
+    the cache lacks built now, side by side, with one progress line naming
+    them as ``label``; None for each where compiling is off, no compiler is
+    found or the build failed (the virtual machine is used then)."""
+    if not enabled() or not oracles:
+        return [None] * len(oracles)
+    cc = compiler()
+    if cc is None:
+        _notice("no C compiler found: the NLP's functions run in CasADi's virtual machine (2–5× slower)")
+        return [None] * len(oracles)
+    folder = cache_dir()
+    targets = [folder / f"nlp_{key(oracle)}{SUFFIX}" for oracle in oracles]
+    missing = [i for i, t in enumerate(targets) if not t.is_file()]
+    if missing:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            _build([oracles[i] for i in missing], cc[0], folder, [targets[i] for i in missing], label)
+        except (OSError, subprocess.SubprocessError, RuntimeError) as err:
+            _notice(f"compiling {label} failed ({str(err).strip().splitlines()[0][:200]}): "
+                    "their functions run in CasADi's virtual machine")
+    return [str(t) if t.is_file() else None for t in targets]
+
+
+def _build(oracles: list[ca.Function], cc: str, folder: Path, targets: list[Path], label: str) -> None:
+    """Generate each library's C in a folder of this build's own, compile them
+    side by side (one compiler process each), rename each into place."""
+    t0 = time.perf_counter()
+    print(f"dampopt: compiling {label} to C, once (cached in {folder}) …", end="", file=sys.stderr, flush=True)
+    work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
+    try:
+        jobs = []
+        for i, oracle in enumerate(oracles):
+            # what ``generate_dependencies`` writes (the oracle and the
+            # functions IPOPT's interface evaluates), into this build's folder
+            # rather than the working directory
+            cg = ca.CodeGenerator(f"nlp{i}.c", {"with_header": False})
+            cg.add(oracle)
+            solver = ca.nlpsol("nlp", "ipopt", oracle)
+            for name in solver.get_function():
+                cg.add(solver.get_function(name))
+            cg.generate(f"{work}{os.sep}")
+            jobs.append(subprocess.Popen([cc, *FLAGS, f"nlp{i}.c", "-o", f"nlp{i}{SUFFIX}", "-lm"], cwd=work,
+                                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
+        for i, job in enumerate(jobs):
+            out, _ = job.communicate(timeout=3600)
+            if job.returncode != 0:
+                raise RuntimeError((out or f"{cc} exited {job.returncode}").strip())
+            os.replace(work / f"nlp{i}{SUFFIX}", targets[i])
+    except BaseException:
+        print(file=sys.stderr, flush=True)
+        raise
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    print(f" {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)

@@ -1,0 +1,119 @@
+"""Issue 19, item 7: the compiled cache.
+
+The NLP's functions compiled to C give the same results bit for bit as
+CasADi's virtual machine; the cache lives in the user's cache directory,
+keyed by the graph; concurrent builders of one key each get a whole library;
+without a working compiler dampopt says so once and runs in the virtual
+machine. The rest of the suite runs with ``DAMPOPT_COMPILE=off``
+(conftest.py), where every study would be a new build."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import casadi as ca
+import pytest
+
+from dampopt import Study
+from dampopt.optimise import compiled
+from test_determinism import starts_rows, without_run
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = {"multistart.starts": 16, "multistart.unscreened": 4, "multistart.tunnelling": 4, "multistart.seed": 5}
+pytestmark = pytest.mark.skipif(compiled.compiler() is None, reason="no C compiler")
+
+
+def _env(cache: Path, **extra: str) -> dict:
+    return {**os.environ, "DAMPOPT_COMPILE": "on", "DAMPOPT_CACHE_DIR": str(cache), **extra}
+
+
+def test_compiled_functions_give_the_virtual_machines_results_and_workers_load_the_library(tmp_path):
+    """A run with compiled functions (built now, then loaded by two spawned
+    workers) writes the result.json and starts.csv of a run in the virtual
+    machine, but for the fields that record the run; the build is announced
+    in one line and happens once."""
+    cache = tmp_path / "cache"
+    Study.from_yaml(ROOT / "configs/modelA.yaml").with_overrides(SMALL).run(tmp_path / "vm", workers=1)
+    code = textwrap.dedent(f"""
+        from dampopt import Study
+        s = Study.from_yaml({str(ROOT / 'configs/modelA.yaml')!r}).with_overrides({SMALL!r})
+        s.run({str(tmp_path / 'c1')!r}, workers=1)
+        s.run({str(tmp_path / 'c2')!r}, workers=2, start_method="spawn")
+    """)
+    out = subprocess.run([sys.executable, "-c", code], env=_env(cache), capture_output=True, text=True,
+                         timeout=600, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert out.stderr.count("compiling") == 1 and "modelA's NLPs" in out.stderr, out.stderr
+    assert len(list(cache.glob("nlp_*" + compiled.SUFFIX))) == 2  # the study's NLP and its screening NLP
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c1", "c2", "cache", "vm"]  # nothing in the cwd
+    vm = without_run(json.loads((tmp_path / "vm" / "result.json").read_text()))
+    for run in ("c1", "c2"):
+        assert without_run(json.loads((tmp_path / run / "result.json").read_text())) == vm, run
+        assert starts_rows(tmp_path / run) == starts_rows(tmp_path / "vm"), run
+
+
+def _tiny() -> ca.Function:
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
+    return ca.Function("nlp", [x, p], [(x[0] - p) ** 2 + x[1] ** 2, x[0] * x[1]], ["x", "p"], ["f", "g"])
+
+
+def test_two_processes_building_one_key_at_once_each_get_a_whole_library(tmp_path):
+    code = textwrap.dedent("""
+        import casadi as ca, sys
+        sys.path.insert(0, %r)
+        from test_compiled import _tiny
+        from dampopt.optimise import compiled
+        [path] = compiled.libraries([_tiny()], "tiny")
+        s = ca.nlpsol("s", "ipopt", path, {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"})
+        print(path, float(s(x0=[1, 1], p=2, lbg=-1, ubg=1)["x"][0]))
+    """ % str(Path(__file__).parent))
+    cache = tmp_path / "cache"
+    jobs = [subprocess.Popen([sys.executable, "-c", code], env=_env(cache), stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, cwd=tmp_path) for _ in range(2)]
+    outs = [j.communicate(timeout=300) for j in jobs]
+    assert [j.returncode for j in jobs] == [0, 0], outs
+    answers = {o.split()[0] for o, _ in outs}
+    assert len(answers) == 1 and all(abs(float(o.split()[1]) - 2) < 1e-6 for o, _ in outs)
+    assert sorted(p.name for p in cache.iterdir()) == [Path(answers.pop()).name]  # no build folder left
+
+
+def test_the_cache_is_the_users_and_keyed_by_graph_casadi_and_compiler(monkeypatch, tmp_path):
+    monkeypatch.delenv("DAMPOPT_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    if sys.platform.startswith("linux"):
+        assert compiled.cache_dir() == tmp_path / "xdg" / "dampopt" / "compiled"
+    a, b = _tiny(), _tiny()
+    assert compiled.key(a) == compiled.key(b)
+    x = ca.SX.sym("x", 2)
+    other = ca.Function("nlp", [x, ca.SX.sym("p")], [x[0] ** 2, x[0] * x[1]], ["x", "p"], ["f", "g"])
+    assert compiled.key(other) != compiled.key(a)
+    before = compiled.key(a)
+    monkeypatch.setattr(ca, "__version__", "0.0.0")
+    assert compiled.key(b) != before
+
+
+@pytest.mark.parametrize("cc", ["missing", "failing"])
+def test_without_a_working_compiler_one_notice_and_the_virtual_machine(tmp_path, cc):
+    """No compiler (``CC`` names none) or a build that fails: one line on
+    stderr, the optimisation runs in the virtual machine, nothing is left
+    in the cache."""
+    fake = tmp_path / "fakecc"
+    fake.write_text("#!/bin/sh\n[ \"$1\" = --version ] && echo 'fakecc 1.0' && exit 0\necho 'nope' >&2; exit 1\n")
+    fake.chmod(0o755)
+    code = textwrap.dedent(f"""
+        from dampopt import Study
+        s = Study.from_yaml({str(ROOT / 'configs/modelA.yaml')!r}).with_overrides({SMALL!r})
+        print(s.optimise(workers=1).objective.value)
+        print(s.optimise(workers=1).objective.value)
+    """)
+    env = _env(tmp_path / "cache", CC=str(fake) if cc == "failing" else str(tmp_path / "no-such-cc"))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    notices = [line for line in out.stderr.splitlines() if "virtual machine" in line]
+    assert len(notices) == 1, out.stderr
+    assert ("no C compiler" if cc == "missing" else "failed (nope)") in notices[0]
+    assert len(set(out.stdout.split())) == 1, out.stdout
+    assert not (tmp_path / "cache").exists() or not any((tmp_path / "cache").iterdir())
