@@ -84,7 +84,7 @@ def place(tmp_path, monkeypatch):
     for target in (runner, "optimise"), (runner, "evaluate"), (dampopt.api, "characterise"), \
             (dampopt.api, "sensitivity"), (dampopt.api, "run_to_folder"), (dampopt.campaign.sweep, "run_sweep"), \
             (dampopt.executors, "connect_scheduler"), (dampopt.results.result, "save_folder"), \
-            (dampopt.results.analyses, "save_folder"), (dampopt.results.result, "write_plots"), \
+            (dampopt.results.analyses, "save_folder"), (dampopt.results.result, "plot_jobs"), \
             (dampopt.results.analyses, "write_fv_plots"), (dampopt.results.analyses, "CsvAppender"):
         monkeypatch.setattr(*target, work)
     return tmp_path

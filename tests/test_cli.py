@@ -126,7 +126,7 @@ def test_failed_run_leaves_no_folder(tmp_path, monkeypatch):
     def boom(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("dampopt.results.result.write_plots", boom)
+    monkeypatch.setattr("dampopt.results.result.plot_jobs", boom)
     cfg = write(tmp_path, GOOD)
     monkeypatch.chdir(tmp_path)
     assert cli.main(["run", str(cfg), "--quiet", "--workers", "1"]) == 130

@@ -366,7 +366,7 @@ def test_a_full_disk_is_one_line_and_keeps_the_previous_folder(made, tmp_path, c
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
     copy(made, "study", tmp_path / "out")
     copy(made, "sweep", tmp_path / "sw")
-    monkeypatch.setattr("dampopt.results.result.write_plots", full)
+    monkeypatch.setattr("dampopt.results.result.plot_jobs", full)
     monkeypatch.setattr(sweep_mod, "_pareto_plot", full)
     for argv in (["evaluate", MODEL_A, "--params", "thesis", "--quiet", "--out", "out"], ["report", "sw"]):
         refused(capsys, tmp_path, argv, "could not be written (No space left on device); the previous folder")

@@ -8,7 +8,8 @@ import sys
 from pathlib import Path
 from typing import Callable
 
-from . import report
+from . import plots, report
+from .. import executors
 from ..optimise import runner
 from ..optimise.multistart import StartRecord
 from ..study import Study
@@ -34,6 +35,10 @@ def stage_printer(name: str) -> Callable[[str], None]:
     return lambda stage: print(f"{name}: {stage}", file=sys.stderr, flush=True)
 
 
+#: processes that draw a run's plots
+PAINTERS = 2
+
+
 def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = None,
                   workers: int | None = None, starts: int | None = None, quiet: bool = True,
                   start_method: str | None = None) -> Result:
@@ -41,8 +46,13 @@ def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = Non
     started by ``start_method`` and write ``out`` atomically:
     result.json, starts.csv (appended as starts finish, then rewritten in
     start order) and the plots;
-    refused (``TargetError``) if ``out`` holds anything dampopt did not write."""
-    with staged_folder(out) as stage:
+    refused (``TargetError``) if ``out`` holds anything dampopt did not write.
+    The plots are drawn by ``PAINTERS`` painter processes started now, which
+    import matplotlib (0.5 s) while the search runs, then draw the plots
+    side by side (0.1–0.2 s each)."""
+    with staged_folder(out) as stage, executors.choose("local", PAINTERS) as painter:
+        for _ in range(PAINTERS):
+            painter.submit(plots.preload, None)
         if params is None:
             csv = CsvAppender(stage / "starts.csv", report.starts_header([t.name for t in study.tuned]))
             show = None if quiet else progress_printer(study.planned_starts(starts))
@@ -55,5 +65,5 @@ def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = Non
             outcome = runner.evaluate(study, params)
         result = summarise(outcome)
         # starts.csv was appended in the order starts finished; the folder's is in start order
-        result.write(stage)
+        result.write(stage, painter=painter)
     return result

@@ -32,6 +32,13 @@ def new_axes(figsize: tuple[float, float] = (6.4, 4.0)):
     return Figure(figsize=figsize, dpi=110).subplots()
 
 
+def preload(_: object = None) -> None:
+    """Import matplotlib's Figure and its Agg canvas: what a painter process
+    (``results.jobs.run_to_folder``) does while the search runs."""
+    from matplotlib.backends import backend_agg  # noqa: F401
+    from matplotlib.figure import Figure  # noqa: F401
+
+
 def _new():
     ax = new_axes()
     return ax.figure, ax
@@ -80,17 +87,25 @@ def draw(ax, ver: Verification, kind: str, study_name: str, band_hz: tuple[float
     return ax
 
 
-def write_plots(folder: Path, study_name: str, ver: Verification, band_hz: tuple[float, float],
-                travel_limit: float | None, metrics: tuple[str, ...]) -> list[str]:
-    """Write every response plot that applies (``kinds``); return the file names."""
-    written = []
-    for kind in kinds(ver, metrics):
-        fig, ax = _new()
-        draw(ax, ver, kind, study_name, band_hz, travel_limit)
-        fig.tight_layout()
-        fig.savefig(folder / f"{kind}.png")
-        written.append(f"{kind}.png")
-    return written
+#: one response plot to write: (folder, kind, study name, verification,
+#: objective band (Hz), travel limit); plain data, so that a painter process can take it
+PlotJob = tuple[Path, str, str, Verification, tuple[float, float], float | None]
+
+
+def plot_jobs(folder: Path, study_name: str, ver: Verification, band_hz: tuple[float, float],
+              travel_limit: float | None, metrics: tuple[str, ...]) -> list[PlotJob]:
+    """The response plots that apply (``kinds``), each a job for :func:`write_plot`."""
+    return [(folder, kind, study_name, ver, band_hz, travel_limit) for kind in kinds(ver, metrics)]
+
+
+def write_plot(job: PlotJob) -> str:
+    """Write one response plot as ``<kind>.png``; return its file name."""
+    folder, kind, study_name, ver, band_hz, travel_limit = job
+    fig, ax = _new()
+    draw(ax, ver, kind, study_name, band_hz, travel_limit)
+    fig.tight_layout()
+    fig.savefig(folder / f"{kind}.png")
+    return f"{kind}.png"
 
 
 SENSITIVITY_FIGURES = {"F": ("dynamic stiffness", "Fig. 5-5"), "F/s": ("dynamic damping", "Fig. 5-6"),

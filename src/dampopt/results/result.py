@@ -16,12 +16,13 @@ from typing import Any, Iterable, Literal, Mapping
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from . import report
-from .. import arguments
+from .. import arguments, executors
 from ..config.errors import ConfigError, translate
 from ..config.yamlfile import read_json_file
-from ..errors import argument_error
+from ..errors import WorkerLost, argument_error
+from ..executors import Executor
 from .output import CsvAppender, save_folder, write_json
-from .plots import draw, kinds, new_axes, write_plots
+from .plots import draw, kinds, new_axes, plot_jobs, write_plot
 
 Number = float | None
 
@@ -326,20 +327,28 @@ class Result(BaseModel):
         columns = ["objective", "converged_objective", "exchange_converged", "starts", "active"] + self.tuned
         return Table(({**{k: b[k] for k in columns[:5]}, **b["representative"]} for b in self.basins), columns)
 
-    def write(self, folder: Path, document: bool = True) -> None:
+    def write(self, folder: Path, document: bool = True, painter: Executor | None = None) -> None:
         """Write the folder's files into ``folder`` (no staging: see :meth:`save`),
         starts.csv in start order; ``document=False`` leaves result.json to a
-        caller that extends it."""
+        caller that extends it. The plots are drawn by ``painter`` (an
+        executor whose processes imported matplotlib while the search ran,
+        ``results.jobs.run_to_folder``), one job each, while the rest is
+        written, or here."""
         folder = arguments.path("Result.write", "folder", folder)
         document = arguments.flag("Result.write", "document", document)
         o = self._computed("write()")
+        jobs = plot_jobs(folder, o.study.name, o.verification, o.study.objective.band_hz, o.study.travel_limit,
+                         o.study.metrics())
+        drawn = [painter.submit(write_plot, job) for job in jobs] if painter else []
         if o.records:
             csv = CsvAppender(folder / "starts.csv", report.starts_header(self.tuned))
             for r in o.records:
                 csv.append(report.starts_row(r))
             csv.close()
-        self.plots = write_plots(folder, o.study.name, o.verification, o.study.objective.band_hz,
-                                 o.study.travel_limit, o.study.metrics())
+        try:
+            self.plots = [executors.result(d) for d in drawn] if drawn else [write_plot(job) for job in jobs]
+        except WorkerLost:  # a painter process died: drawn here instead
+            self.plots = [write_plot(job) for job in jobs]
         if document:
             write_json(folder / "result.json", self.to_dict())
 
