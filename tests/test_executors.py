@@ -188,12 +188,36 @@ def test_a_killed_multistart_worker_is_one_line_and_nothing_is_written(tmp_path)
                              "--out", str(tmp_path / "out"), "--start-method", "fork"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     deadline = time.monotonic() + 60
-    while not (workers := _children(proc.pid)) and proc.poll() is None and time.monotonic() < deadline:
+    # the run's two painter processes start first, then the multistart's two workers
+    while len(workers := _children(proc.pid)) < 4 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert workers, "the run started no pool"
-    os.kill(workers[0], signal.SIGKILL)
+    assert len(workers) == 4, "the run started no pool"
+    os.kill(max(workers), signal.SIGKILL)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 3, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("dampopt: a worker process died"), err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_killed_painter_costs_nothing_but_its_plots_drawn_here(tmp_path):
+    """SIGKILL of a painter process (``results.jobs.PAINTERS``) while the
+    search runs: the run completes and writes every plot itself."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "dampopt", "run", str(ROOT / "configs/modelA.yaml"), "--workers",
+                             "1", "--quiet", "--starts", "16", "--out", str(tmp_path / "out")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    deadline = time.monotonic() + 60
+    while not (painters := _children(proc.pid)) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert painters, "the run started no painter"
+    os.kill(min(painters), signal.SIGKILL)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    plots = json.loads((tmp_path / "out" / "result.json").read_text())["plots"]
+    assert len(plots) == 6 and all((tmp_path / "out" / p).stat().st_size > 1000 for p in plots)

@@ -642,7 +642,8 @@ def test_composed_cases_equal_cases_built_one_by_one(tmp_path, mode, axes):
                     + "\nmultistart: {starts: 2, initial_points: [{AL: 0.05, Ap: 0.002, Ar: 0.0005, CL: 0.001, "
                       "kB: 5000, mL: 0.4, RL: 1.0e6}]}\n")
     f = tmp_path / "s.yaml"
-    f.write_text(f"sweep: s\nbase: base.yaml\nmode: {mode}\nset: {{multistart: {{seed: 3}}}}\naxes:\n{axes}")
+    # warm: off: the cases as the axes make them (a later wave's search is the warm-start plan's, tests/test_sweep_warm.py)
+    f.write_text(f"sweep: s\nbase: base.yaml\nmode: {mode}\nset: {{multistart: {{seed: 3}}}}\nwarm: off\naxes:\n{axes}")
     sweep = sweep_mod.load_sweep(f)
     assert len(sweep["cases"]) in (24, 16)
     assert [(c["key"], c["config"], c["params"]) for c in sweep["cases"]] == direct_cases(f, sweep)

@@ -81,14 +81,18 @@ def start_method(name: str | None) -> str:
     return name
 
 
+#: what a run says when a worker of its pool died
+LOST = ("a worker process died (killed, or out of memory); nothing was written: "
+        "rerun, with fewer --workers if memory is short")
+
+
 def result(fut) -> Any:
     """A finished job's result, its own exception raised as it is; a pool whose
     worker died (killed, or out of memory) is one line (:class:`WorkerLost`)."""
     try:
         return fut.result()
     except cf.process.BrokenProcessPool:
-        raise WorkerLost("a worker process died (killed, or out of memory); nothing was written: "
-                         "rerun, with fewer --workers if memory is short") from None
+        raise WorkerLost(LOST) from None
 
 
 Outcome = tuple[Any, Any, str | None]  # (future, its result or None, why its worker died or None)
@@ -194,7 +198,10 @@ class LocalPool(Executor):
             state = pickle.dumps(self.state, protocol=pickle.HIGHEST_PROTOCOL) if pickled else self.state
             self.pool = cf.ProcessPoolExecutor(self.workers, mp_context=mp.get_context(self.method),
                                                initializer=_start_worker, initargs=(self.stateful, state, pickled))
-        return self.pool.submit(_with_state, fn, job) if self.stateful else self.pool.submit(fn, job)
+        try:
+            return self.pool.submit(_with_state, fn, job) if self.stateful else self.pool.submit(fn, job)
+        except cf.process.BrokenProcessPool:
+            raise WorkerLost(LOST) from None
 
     def wait(self, pending, timeout: float) -> list[Outcome]:
         done, _ = cf.wait(pending, timeout, return_when=cf.FIRST_COMPLETED)

@@ -76,6 +76,7 @@ from its labels; the message says to move it away and rerun to recompute.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import fcntl
 import hashlib
 import itertools
@@ -99,7 +100,11 @@ from ..config.reader import canonical_study, parse_study
 from .. import arguments
 from ..config.schema import MAX_CASES, Axis, SweepConfig
 from ..errors import OutputFolderError, StoreError
-from ..executors import DaskCluster, Executor, choose, dask_logs_off
+from ..executors import NO_STATE, DaskCluster, Executor, choose, dask_logs_off
+from ..optimise import runner
+from ..optimise.exchange import Exchange
+from ..optimise.problem import load_libraries
+from ..optimise.runner import Structures
 from ..config.yamlfile import read_yaml_file
 from ..results.output import (BOOKKEEPING, FULL, dampopt_version, alive, check_owned, check_target, read_manifest, replace_files,
                               write_faults, write_manifest)
@@ -142,6 +147,23 @@ def case_key(canonical: dict, mode: str, params: dict | None) -> str:
             "params": params if mode == "evaluate" else None, "results_version": RESULTS_VERSION}
     text = json.dumps(blob, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+#: a case's numbers that its NLP takes as parameters, not as constants of its graph
+NLP_NUMBERS = {"limit", "k", "epsilon"}
+
+
+def structure_key(canonical: dict, study) -> str:
+    """The structure of a case's NLP (``optimise.runner.Structures``): its
+    canonical study without what the NLP takes as numbers (the tuned bounds,
+    whose names and scaling stay, and the constraints' limits) or does not
+    use (name, description, reference, the search settings other than the
+    screening iterations)."""
+    rest = {k: v for k, v in canonical.items() if k not in ("study", "description", "reference", "tuned", "multistart")}
+    rest["constraints"] = {name: {k: v for k, v in c.items() if k not in NLP_NUMBERS} if isinstance(c, dict) else c
+                           for name, c in (canonical.get("constraints") or {}).items()}
+    blob = [rest, [(t.name, t.log) for t in study.tuned], study.screen_iterations]
+    return hashlib.sha256(json.dumps(blob, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
 def load_sweep(path: str | Path) -> dict:
@@ -208,9 +230,51 @@ def load_sweep(path: str | Path) -> dict:
             case = _apply(case, g.changes[tuple(combo[j] for j in at)])
         canonical = dict(case["study"], study=f"{name}_{len(cases)}")
         cases.append({"id": len(cases), "key": case_key(canonical, spec.mode, case["params"]), "label": label,
-                      "config": canonical, "params": case["params"]})
+                      "config": canonical, "params": case["params"], "wave": 0, "seeds": []})
+    if spec.mode == "optimise" and spec.warm not in ("off", False):
+        _plan_waves(cases, spec.warm, base_form["study"], base_path, path)
     return {"name": name, "mode": spec.mode, "params": spec.params,
             "axes": [k for a in axes for k in a.keys], "cases": cases, "path": str(path), "base": str(base_path)}
+
+
+def _plan_waves(cases: list[dict], warm, base: dict, base_path: Path, path: Path) -> None:
+    """The warm-start schedule (``warm`` of the sweep file): each case's wave
+    (``warm.wave`` cases by case order) and seeds (the ids of its
+    ``warm.seeds`` nearest cases of earlier waves); a case of a later wave
+    searches with ``warm.multistart``, which is part of its config (and key).
+    The schedule follows from the file alone, never from timing, so a
+    resumed sweep gives the table of an uninterrupted one."""
+    cfg = copy.deepcopy(base)
+    for key, value in warm.multistart.items():
+        set_key(cfg, f"multistart.{key}", value, path, f"warm.multistart.{key}")
+    try:  # the seeded search validated once, on the base: no other key changes what it may be
+        seeded = canonical_study(cfg, base_path)["multistart"]
+    except ConfigError as err:
+        raise ConfigError(path, "warm.multistart", _reason(err)) from None
+    overrides = {k: seeded[k] for k in warm.multistart}
+    # each numeric axis scaled by its range: a case's neighbours along every axis count alike
+    numbers: dict[str, list[float]] = {}
+    for c in cases:
+        for k, v in c["label"].items():
+            if _is_number(v):
+                numbers.setdefault(k, []).append(v)
+    spans = {k: (max(v) - min(v)) or 1.0 for k, v in numbers.items()}
+
+    def distance(a: dict, b: dict) -> float:
+        return sum(((a["label"][k] - b["label"][k]) / spans[k]) ** 2 if k in spans and _is_number(a["label"][k])
+                   and _is_number(b["label"][k]) else float(a["label"][k] != b["label"][k]) for k in a["label"])
+
+    for c in cases:
+        c["wave"] = c["id"] // warm.wave
+        if c["wave"]:
+            c["config"] = dict(c["config"], multistart={**c["config"]["multistart"], **overrides})
+            c["key"] = case_key(c["config"], "optimise", c["params"])
+            earlier = cases[:c["wave"] * warm.wave]
+            c["seeds"] = [e["id"] for e in sorted(earlier, key=lambda e: (distance(c, e), e["id"]))[:warm.seeds]]
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 class _Axis:
@@ -463,6 +527,16 @@ class Store:
                 out[row["key"]] = _parsed(row, self.path.parent)
         return out
 
+    def designs(self, keys: list[str]) -> dict[str, dict[str, float]]:
+        """The tuned values of the ``done`` cases among ``keys`` (a seeded case's starts)."""
+        out = {}
+        marks = ", ".join("?" * len(keys))
+        for values in self.db.execute(f"SELECT {', '.join(_COLUMNS)} FROM cases WHERE status = 'done' "
+                                      f"AND key IN ({marks})", keys):
+            row = _parsed(dict(zip(_COLUMNS, values)), self.path.parent)
+            out[row["key"]] = {name: float(row["result"]["parameters"][name]) for name in row["result"]["tuned"]}
+        return out
+
     def statuses(self) -> dict[str, str]:
         return dict(self.db.execute("SELECT key, status FROM cases"))
 
@@ -710,28 +784,52 @@ def _prepare(out: Path, sweep: dict) -> None:
 
 
 # ----------------------------------------------------------------------------- running cases
-def run_case(job: tuple[str, dict, str, str, dict | None]) -> tuple[str, dict | None, str | None, float]:
+#: a case as its worker gets it: key, canonical study, label path, mode, parameter values, seeds
+Job = tuple[str, dict, str, str, "dict | None", "tuple[dict[str, float], ...]"]
+
+
+def run_case(structures: Structures, job: Job) -> tuple[str, dict | None, str | None, float]:
     """One case, from plain data only (so any executor can ship it, and a
     worker never reads the client's files): its key, canonical study (model
-    inlined), a label for its path, the mode and the parameter values. The
-    worker parses the study and builds its CasADi graph once, for all its
-    starts."""
-    from ..optimise import runner
+    inlined), a label for its path, the mode, the parameter values and the
+    seeds (the tuned values of earlier cases' optima it also starts from,
+    each clipped to its bounds). The worker parses the study; its NLP is a
+    view of the one ``structures`` (this worker's, ``Structures``) holds for
+    the case's structure, built at the first case of that structure."""
     from ..results.postprocess import summarise
 
-    key, config, label_path, mode, params = job
+    key, config, label_path, mode, params, seeds = job
     t0 = time.perf_counter()
     try:
         study = parse_study(config, label_path)
+        if seeds:
+            study = dataclasses.replace(study, initial_points=study.initial_points + tuple(
+                {t.name: min(max(seed[t.name], t.lower), t.upper) for t in study.tuned} for seed in seeds))
         if mode == "evaluate":
             outcome = runner.evaluate(study, dict(params))
         else:
-            # no compiled functions: each case's numbers are constants of its own
-            # graph, so a build per case would cost more than it saves
-            outcome = runner.optimise(study, workers=1, compile=False)
+            outcome = runner.optimise(study, workers=1, nlp=structures.nlp(study, structure_key(config, study)))
         return key, summarise(outcome).to_dict(), None, time.perf_counter() - t0
     except Exception as err:  # a failed case is recorded, the sweep goes on
         return key, None, f"{type(err).__name__}: {err}", time.perf_counter() - t0
+
+
+def run_fresh_case(job: Job) -> tuple[str, dict | None, str | None, float]:
+    """:func:`run_case` where a worker keeps no state (a Dask cluster's)."""
+    return run_case(Structures(), job)
+
+
+def _prebuild(structures: Structures, case: dict, label_path: str) -> None:
+    """The NLP of the first case's structure built here, its compiled library
+    found or built, before the pool starts: workers started by fork inherit
+    them, others get the library's path with the NLP, so no two workers
+    compile the same graph at once."""
+    try:
+        study = parse_study(case["config"], label_path)
+        nlp = structures.nlp(study, structure_key(case["config"], study))
+    except Exception:  # noqa: BLE001 — a case that cannot be built fails as a case, in its worker
+        return
+    load_libraries([nlp, nlp.coarse, Exchange(nlp, 0).slot_nlp()])
 
 
 class _Renewer(threading.Thread):
@@ -768,7 +866,10 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
     workers = arguments.integer("run_sweep", "workers", workers, 1, MAX_CASES)
     out = Path(out)
     check_folder(out)
+    local = client is None and not scheduler
+    # a local pool's workers each keep the NLPs of the structures they met (``run_case``)
     executor = choose(client if client is not None else scheduler or "local", workers, method=start_method,
+                      state=Structures() if local else NO_STATE, stateful=local,
                       kept=f"finished cases are kept in {out}/sweep.db: start a scheduler and rerun to resume")
     try:
         try:
@@ -799,6 +900,21 @@ def _compute(sweep: dict, out: Path, quiet: bool, executor: Executor, retry: boo
     state = {k: at_start[k] for k in keys if at_start.get(k) == "done"
              or (at_start.get(k) == "failed" and not retry)}  # settled: key -> done | failed
     pending = [k for k in keys if k not in state]
+    wave = {k: cases[k]["wave"] for k in keys}
+    key_of = {c["id"]: c["key"] for c in sweep["cases"]}
+
+    def ready() -> list[str]:
+        """The pending cases of the earliest wave not settled: a wave starts
+        once every case of the waves before it is (``_plan_waves``)."""
+        current = min((wave[k] for k in keys if k not in state), default=0)
+        return [k for k in pending if wave[k] <= current]
+
+    def seeds(key: str) -> tuple[dict[str, float], ...]:
+        """The optima of the case's seed cases that are done, in seed order."""
+        want = [key_of[i] for i in cases[key]["seeds"]]
+        found = store.designs(want) if want else {}
+        return tuple(found[k] for k in want if k in found)
+
     summary = {"total": total, "cases": len(sweep["cases"]), "computed": 0, "nothing_to_compute": not pending}
     t0, settled_at_start, shown, others = time.perf_counter(), len(state), [None], [0]
 
@@ -817,6 +933,8 @@ def _compute(sweep: dict, out: Path, quiet: bool, executor: Executor, retry: boo
             shown[0] = line
 
     executor.at_most(len(pending))  # a local pool of no more processes than cases
+    if pending and sweep["mode"] == "optimise" and not isinstance(executor, DaskCluster):
+        _prebuild(executor.state, cases[pending[0]], sweep["base"])
     renewer: _Renewer | None = None
     in_flight: dict[Any, tuple[str, float]] = {}  # future -> its case key and when it was sent
     try:
@@ -824,15 +942,19 @@ def _compute(sweep: dict, out: Path, quiet: bool, executor: Executor, retry: boo
             progress()
         while pending or in_flight:
             room = executor.capacity() - len(in_flight)
-            if room > 0 and pending:
-                picked, settled = store.claim(pending, room, since, retry, cases)
+            now_ready = ready()
+            if room > 0 and now_ready:
+                picked, settled = store.claim(now_ready, room, since, retry, cases)
                 state.update(settled)
                 pending = [k for k in pending if k not in settled and k not in picked]
-                others[0] = len(pending) if len(picked) < room else 0  # the rest: claimed by live others
+                # the rest of this wave: claimed by live others
+                others[0] = len([k for k in now_ready if k not in settled and k not in picked]) \
+                    if len(picked) < room else 0
                 for key in picked:
                     c = cases[key]
-                    job = (key, c["config"], sweep["base"], sweep["mode"], c["params"])
-                    in_flight[executor.submit(run_case, job)] = key, time.perf_counter()
+                    job = (key, c["config"], sweep["base"], sweep["mode"], c["params"], seeds(key))
+                    fn = run_fresh_case if isinstance(executor, DaskCluster) else run_case
+                    in_flight[executor.submit(fn, job)] = key, time.perf_counter()
                 if picked and renewer is None:  # after the pool forked its workers
                     renewer = _Renewer(out / "sweep.db")
                     renewer.start()

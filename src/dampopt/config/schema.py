@@ -445,6 +445,20 @@ class Axis(Section):
         return self
 
 
+class WarmStarts(Section):
+    """Warm starts across a sweep's cases (optimise mode): the cases in waves
+    of ``wave`` by case order; a case of a later wave starts from the optima
+    of its ``seeds`` nearest cases of earlier waves (by axis values, each axis
+    scaled to its range) with the search ``multistart`` gives (overrides of
+    its study's ``multistart``); the first wave searches as its study says."""
+
+    wave: Count(1, MAX_CASES) = Field(10, description="cases per wave")
+    seeds: Count(1, MAX_INITIAL_POINTS) = Field(2, description="optima of earlier cases a case starts from")
+    multistart: Annotated[dict[Name, Any], Field(min_length=1)] = Field(
+        default_factory=lambda: {"starts": 8, "screen_factor": 1, "unscreened": 0, "tunnelling": 0},
+        description="the search of a seeded case (overrides of its study's multistart)")
+
+
 class SweepConfig(Section):
     """A sweep: a base study and axes of overrides; the cases are the axes' product."""
 
@@ -457,6 +471,8 @@ class SweepConfig(Section):
     axes: Annotated[list[Axis], Field(min_length=1, max_length=MAX_AXES)]
     samples: Count(1, MAX_CASES) | None = Field(None, description="space-filling samples of the range axes")
     seed: Count(0, MAX_SEED) = 0
+    warm: _switchable(WarmStarts) = Field(WarmStarts.model_construct(),
+                                          description="warm starts from earlier cases (optimise mode), or off")
 
     @model_validator(mode="after")
     def _distinct_keys(self) -> "SweepConfig":

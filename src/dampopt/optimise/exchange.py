@@ -81,17 +81,16 @@ class Exchange:
     def __init__(self, nlp: NLP, optimiser_points: int):
         self.nlp = nlp
         self.optimiser_points = optimiser_points
-        self._slot_nlps: dict[tuple[bytes, int], NLP] = {}
 
     def slot_nlp(self, band_hz: np.ndarray | None = None, slots: int = SLOTS) -> NLP:
         """The NLP on ``band_hz`` (Hz; default the study's band) with ``slots`` slots per grid."""
         base = self.nlp
         band = base.band_hz if band_hz is None else np.asarray(band_hz)
         key = (band.tobytes(), slots)
-        if key not in self._slot_nlps:
-            self._slot_nlps[key] = NLP(base.fns, band, base.travel_hz, base.baseline_peak, base.screen_iterations,
-                                       base.harshness_hz, base.linear_solver, slots=slots)
-        return self._slot_nlps[key]
+        if key not in base.slot_nlps:  # built once per structure (``NLP.slot_nlps``), viewed for this study
+            base.slot_nlps[key] = NLP(base.fns, band, base.travel_hz, base.baseline_peak, base.screen_iterations,
+                                      base.harshness_hz, base.linear_solver, slots=slots, compile=base.compile_slots)
+        return base.slot_nlps[key].for_study(base.fns)
 
     def _gaps(self, nlp: NLP, ver: Verification, t: float | None, x: np.ndarray) -> tuple[float, dict[str, float]]:
         study = nlp.fns.study

@@ -15,6 +15,7 @@ derivatives (IPOPT sees the CasADi Hessian of the Lagrangian).
 
 from __future__ import annotations
 
+import copy
 import enum
 import math
 from dataclasses import dataclass, replace
@@ -182,15 +183,32 @@ class StudyFunctions:
         z2 = self._baseline_stiffness2.map(n)(2 * np.pi * ca.reshape(f, 1, n)).T
         return z2 if isinstance(freqs_hz, ca.SX) else np.array(z2).ravel()
 
-    def physical(self, z: ca.SX | np.ndarray):
-        """Map unit-scaled variables to physical parameter values."""
+    def unit_bounds(self) -> tuple[list[float], list[float]]:
+        """Per tuned parameter, the start and length of its unit-scaled range:
+        (lower, upper − lower), in decades (log10) for one scaled by decades."""
+        lo, span = [], []
+        for t in self.study.tuned:
+            a, b = (math.log10(t.lower), math.log10(t.upper)) if t.log else (t.lower, t.upper)
+            lo.append(a)
+            span.append(b - a)
+        return lo, span
+
+    def physical(self, z: ca.SX | np.ndarray, bounds: tuple | None = None):
+        """Map unit-scaled variables to physical parameter values, on the
+        study's bounds or on ``bounds`` (``unit_bounds``' form; symbols in the NLP)."""
+        lo, span = self.unit_bounds() if bounds is None else bounds
         out = []
         for i, t in enumerate(self.study.tuned):
-            if t.log:
-                out.append(10 ** (math.log10(t.lower) + (math.log10(t.upper) - math.log10(t.lower)) * z[i]))
-            else:
-                out.append(t.lower + (t.upper - t.lower) * z[i])
+            u = lo[i] + span[i] * z[i]
+            out.append(10 ** u if t.log else u)
         return ca.vertcat(*out) if isinstance(z, (ca.SX, ca.MX)) else np.array(out, dtype=float)
+
+    def for_study(self, study: Study) -> "StudyFunctions":
+        """These functions for a study of the same structure (``structure``):
+        the same CasADi graphs, the study's bounds and limits."""
+        other = copy.copy(self)
+        other.study = study
+        return other
 
     def evaluate(self, x: np.ndarray, freqs_hz: np.ndarray) -> Response:
         """The study's responses at tuned values x over a frequency grid (Hz)."""
@@ -298,12 +316,13 @@ class NLP:
     (``compiled``: built on first use, cached by the graph) rather than in
     CasADi's virtual machine, with the same results; for the NLPs that solve
     hundreds of starts (the study's and its ``coarse`` screening NLP), not the
-    exchange's few solves, which would not repay a build.
+    exchange's few solves, which would not repay a build unless many studies
+    share it (``compile_slots``: a sweep's, ``runner.Structures``).
     """
 
     def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, travel_hz: np.ndarray | None,
                  baseline_peak: float, screen_iterations: int = 20, harshness_hz: np.ndarray | None = None,
-                 linear_solver: str = "auto", slots: int = 0, compile: bool = False):
+                 linear_solver: str = "auto", slots: int = 0, compile: bool = False, compile_slots: bool = False):
         study = fns.study
         self.fns = fns
         #: IPOPT's KKT solver (``kkt.LINEAR_SOLVERS``), resolved to ``arrow`` or ``mumps``
@@ -320,7 +339,12 @@ class NLP:
         n = len(fns.names)
         z = ca.SX.sym("z", n)
         t = ca.SX.sym("t")
-        x = fns.physical(z)
+        # the case's numbers are parameters of the NLP, not constants of its
+        # graph, so that studies of one structure (a sweep's cases) share the
+        # graph, its compiled library and its IPOPT instances (``for_study``)
+        bounds = ca.SX.sym("lo", n), ca.SX.sym("span", n)
+        case: list[ca.SX] = list(bounds)
+        x = fns.physical(z, bounds)
         obj = study.objective
         g, lbg, ubg = [], [], []
         excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
@@ -362,15 +386,20 @@ class NLP:
         if self.travel_hz is not None and study.travel_limit is not None:
             # each frequency's decouplers together; limits backed off by FEASIBILITY_MARGIN
             tr2, tr2_slots = rows(Rows.TRAVEL, "travel", self.travel_hz)
-            lim2 = (study.travel_limit * (1 - FEASIBILITY_MARGIN)) ** 2
-            add(ca.vec(tr2.T) / lim2, -ca.inf, 1.0, Rows.TRAVEL, self.travel_hz)
+            travel_lim2 = ca.SX.sym("travel_lim2")  # (limit·(1 − margin))²
+            case.append(travel_lim2)
+            add(ca.vec(tr2.T) / travel_lim2, -ca.inf, 1.0, Rows.TRAVEL, self.travel_hz)
         if self.harshness_hz is not None and study.harshness_epsilon is not None:
             d2, d2_slots = rows(Rows.HARSHNESS, "stiffness", self.harshness_hz)
-            lim2 = ((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2
-            add(d2 / (lim2 * fns.baseline_stiffness_abs2(self.harshness_hz)), -ca.inf, 1.0, Rows.HARSHNESS, self.harshness_hz)
+            harsh_lim2 = ca.SX.sym("harshness_lim2")  # ((1 + ε)·(1 − margin))²
+            case.append(harsh_lim2)
+            add(d2 / (harsh_lim2 * fns.baseline_stiffness_abs2(self.harshness_hz)), -ca.inf, 1.0, Rows.HARSHNESS,
+                self.harshness_hz)
         if study.rod_area_k is not None:
+            rod_k = ca.SX.sym("rod_k")  # k·(1 − margin)
+            case.append(rod_k)
             p = dict(study.values); p.update({nm: x[i] for i, nm in enumerate(fns.names)})
-            add((p["Ar"] - study.rod_area_k * (1 - FEASIBILITY_MARGIN) * p["Ap"]) / p["Ap"], -ca.inf, 0.0, Rows.ROD_AREA)
+            add((p["Ar"] - rod_k * p["Ap"]) / p["Ap"], -ca.inf, 0.0, Rows.ROD_AREA)
         k = len(fns.derived_names)
         validity = fns.derived(x)[k:k + len(fns.validity_names)]
         if validity.numel():
@@ -379,19 +408,20 @@ class NLP:
             if self.epigraph:
                 add(h2_slots / baseline_peak**2 - t, -ca.inf, ca.inf, Rows.BAND, slot=True)
             if self.block(Rows.TRAVEL):
-                lim2 = (study.travel_limit * (1 - FEASIBILITY_MARGIN)) ** 2
-                add(ca.vec(tr2_slots.T) / lim2, -ca.inf, ca.inf, Rows.TRAVEL, slot=True)
+                add(ca.vec(tr2_slots.T) / travel_lim2, -ca.inf, ca.inf, Rows.TRAVEL, slot=True)
             if self.block(Rows.HARSHNESS):
-                lim2 = ((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2
-                add(d2_slots / (lim2 * fns.baseline_stiffness_abs2(params[-1])), -ca.inf, ca.inf, Rows.HARSHNESS,
-                    slot=True)
-        p_all = ca.vertcat(*params) if params else ca.SX(0, 1)
-        #: the number of the NLP's parameters (the exchange's slot frequencies)
+                add(d2_slots / (harsh_lim2 * fns.baseline_stiffness_abs2(params[-1])), -ca.inf, ca.inf,
+                    Rows.HARSHNESS, slot=True)
+        #: the number of the exchange's slot frequencies, the first of the NLP's parameters
+        self.n_slot_params = sum(q.numel() for q in params)
+        case_p = ca.vertcat(*case)
+        p_all = ca.vertcat(*params, case_p)
+        #: the number of the NLP's parameters (the slot frequencies, then the case's numbers)
         self.n_params = p_all.numel()
         self.baseline_peak = baseline_peak
         self.n = n
-        #: the peak of the normalised |H|² over the band (the epigraph's t where it is tight)
-        self.peak2 = ca.Function("peak2", [z], [ca.mmax(h2)])
+        #: the peak of the normalised |H|² over the band (the epigraph's t where it is tight), at (z, case)
+        self._peak2 = ca.Function("peak2", [z, case_p], [ca.mmax(h2)])
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         lbx, ubx = np.zeros(n), np.ones(n)
         if self.epigraph:
@@ -409,14 +439,58 @@ class NLP:
         # the same IPOPT instances from it (``__getstate__``)
         self._oracle = ca.Function("nlp", [variables, p_all], [f, g_all], ["x", "p"], ["f", "g"])
         self._solvers: dict[tuple[str, bool], ca.Function] = {}
-        self.compile = compile
+        self.compile, self.compile_slots = compile, compile_slots
         #: the compiled library IPOPT's instances load (``compiled.library``; "" for none), found on first use
         self._library: str | None = None
-        #: the NLP's functions, for solvers other than IPOPT (benchmarks)
-        self.functions = ca.Function("nlp", [variables], [f, g_all]) if not slots else None
         peak_or_mean = ca.mmax(h2) if self.epigraph else f
-        #: (objective normalised by the baseline, constraint excess) at z (grid rows only)
-        self.merit = ca.Function("merit", [z], [peak_or_mean, ca.mmax(ca.vertcat(*excess))])
+        #: (objective normalised by the baseline, constraint excess) at (z, case) (grid rows only)
+        self._merit = ca.Function("merit", [z, case_p], [peak_or_mean, ca.mmax(ca.vertcat(*excess))])
+        self._case = ca.DM(self.case_values())
+        #: the slot NLPs of the exchange (``exchange.Exchange.slot_nlp``), built
+        #: once per structure and shared by every study's view (``for_study``)
+        self.slot_nlps: dict[tuple[bytes, int], NLP] = {}
+
+    def case_values(self) -> np.ndarray:
+        """The NLP's case parameters for its study: the tuned bounds
+        (``StudyFunctions.unit_bounds``), then the squared travel and
+        harshness limits and the rod-area ratio k, each backed off by
+        ``FEASIBILITY_MARGIN``, where the NLP has their rows."""
+        study = self.fns.study
+        lo, span = self.fns.unit_bounds()
+        values = [*lo, *span]
+        if self.block(Rows.TRAVEL):
+            values.append((study.travel_limit * (1 - FEASIBILITY_MARGIN)) ** 2)
+        if self.block(Rows.HARSHNESS):
+            values.append(((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2)
+        if self.block(Rows.ROD_AREA):
+            values.append(study.rod_area_k * (1 - FEASIBILITY_MARGIN))
+        return np.array(values, dtype=float)
+
+    def for_study(self, fns: StudyFunctions) -> "NLP":
+        """This NLP for the functions of a study of the same structure
+        (``StudyFunctions.for_study``: other tuned bounds and limits): the
+        same graph, compiled library and IPOPT instances (and screening and
+        slot NLPs, in views of their own), that study's numbers as parameters."""
+        other = copy.copy(self)
+        other.fns = fns
+        other._case = ca.DM(other.case_values())
+        if "coarse" in self.__dict__:
+            other.__dict__["coarse"] = self.coarse.for_study(fns)
+        return other
+
+    def peak2(self, z: np.ndarray) -> float:
+        """The peak of the normalised |H|² over the band at unit-scaled z."""
+        return float(self._peak2(z, self._case))
+
+    def merit(self, z: np.ndarray) -> tuple[float, float]:
+        """(the objective normalised by the baseline, the design-constraint excess) at z (grid rows)."""
+        m, e = self._merit(z, self._case)
+        return float(m), float(e)
+
+    def functions(self, v):
+        """(f, g) at the NLP's variables v (numbers or CasADi symbols), for
+        solvers other than IPOPT (benchmarks); without the exchange's slots."""
+        return self._oracle(v, ca.vertcat(ca.DM.ones(self.n_slot_params) * float(self.band_hz[0]), self._case))
 
     # tol 1e-6: tighter tolerances make IPOPT stall in the degenerate optimum
     # (several band peaks and bounds active) and report failure. The linear
@@ -523,13 +597,14 @@ class NLP:
         lam[self.shared_rows(other)] = warm.lam_g
         x = warm.x.copy()
         if self.epigraph:
-            x[-1] = max(x[-1], float(self.peak2(np.clip(x[:self.n], 0.0, 1.0))))
+            x[-1] = max(x[-1], self.peak2(np.clip(x[:self.n], 0.0, 1.0)))
         return WarmState(x, warm.lam_x, lam)
 
     def slot_inputs(self, points: dict[Rows, np.ndarray]) -> dict:
         """Solver inputs that put ``points`` (Hz, per grid kind) into the slots
         and bound their rows like the grid's; the other slots stay free."""
         p = np.full(self.n_params, float(self.band_hz[0]))
+        p[self.n_slot_params:] = np.array(self._case).ravel()
         ubg = self.ubg.copy()
         for kind, freqs in points.items():
             if len(freqs) > self.slots:
@@ -546,7 +621,7 @@ class NLP:
         from a previous run's ``warm`` state (from z0 if that state is not
         finite), with ``points`` in the slots and the epigraph bounded by
         ``t_max`` (tunnelling). The result's ``warm`` is the primal–dual point reached."""
-        inputs = {**self._bounds, **(self.slot_inputs(points) if self.slots else {})}
+        inputs = {**self._bounds, **(self.slot_inputs(points) if self.slots else {"p": self._case})}
         if t_max is not None:
             ubx = np.array(inputs["ubx"]).ravel()
             ubx[-1] = t_max
@@ -557,12 +632,12 @@ class NLP:
         else:
             solver = self.solver(stage)
             z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
-            x0 = np.append(z0, min(float(self.peak2(z0)), t_max or np.inf)) if self.epigraph else z0
+            x0 = np.append(z0, min(self.peak2(z0), t_max or np.inf)) if self.epigraph else z0
             sol = solver(x0=x0, **inputs)
         stats = solver.stats()
         state = WarmState(*(np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")))
         zopt = np.clip(state.x[: self.n], 0.0, 1.0)
-        merit, excess = (float(v) for v in self.merit(zopt))
+        merit, excess = self.merit(zopt)
         x = self.fns.physical(zopt)
         finite = all(math.isfinite(v) for v in (merit, excess)) and bool(np.all(np.isfinite(x)))
         # a non-finite response or metric is never a result: the start is recorded as failed

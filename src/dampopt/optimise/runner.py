@@ -78,20 +78,49 @@ def _baseline_peak(fns: StudyFunctions, freqs: np.ndarray) -> float:
     return float(fns.baseline_on(freqs).magnitude(fns.study.objective.metric).max())
 
 
-def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = None, compile: bool = True) -> NLP:
+def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = None, compile: bool = True,
+              compile_slots: bool = False) -> NLP:
     """The NLP ``optimise`` solves: the study's objective, travel and harshness
     grids, normalised by the baseline's peak over the band; IPOPT factorizing
     with ``linear_solver`` (``kkt.LINEAR_SOLVERS``; default: the study's),
-    evaluating compiled functions with ``compile`` (``NLP``)."""
+    evaluating compiled functions with ``compile`` (``NLP``; its exchange's
+    slot NLPs too with ``compile_slots``)."""
     study = fns.study
     return NLP(fns, grids.band, grids.travel, _baseline_peak(fns, grids.band), study.screen_iterations,
-               grids.harshness, linear_solver or study.linear_solver, compile=compile)
+               grids.harshness, linear_solver or study.linear_solver, compile=compile, compile_slots=compile_slots)
+
+
+class Structures:
+    """The study NLPs built in one process, by the structure of their study:
+    what decides the graph (model, vehicle, fixed values, objective, grids,
+    which constraints are on), not the numbers the NLP takes as parameters
+    (tuned bounds, travel and harshness limits, rod-area ratio). A study of
+    a structure met before gets a view of its NLP (``NLP.for_study``): no
+    graph built, no library compiled or loaded, no IPOPT instance made
+    again. A sweep's workers each hold one, given by their pool's
+    initialiser (``campaign.sweep``); the caller names the structure."""
+
+    def __init__(self, compile: bool = True):
+        self.compile = compile
+        self._nlps: dict[str, NLP] = {}
+
+    def nlp(self, study: Study, structure: str) -> NLP:
+        """The NLP of ``study``, whose structure ``structure`` names."""
+        if structure not in self._nlps:
+            # many studies share the exchange's slot NLPs too: their compiled library repays its build
+            self._nlps[structure] = study_nlp(StudyFunctions(study), Grids(study), compile=self.compile,
+                                              compile_slots=self.compile)
+        base = self._nlps[structure]
+        return base.for_study(base.fns.for_study(study))
+
+    def __len__(self) -> int:
+        return len(self._nlps)
 
 
 def optimise(study: Study, workers: int | None = None,
              on_record: Callable[[StartRecord], None] | None = None,
              starts: int | None = None, exchange: bool = True, start_method: str | None = None,
-             compile: bool = True) -> Outcome:
+             compile: bool = True, nlp: NLP | None = None) -> Outcome:
     """Multistart IPOPT on the study's NLP (screened, unscreened and given
     starts, then tunnelling below the best), the starts grouped into basins,
     the exchange run from the representative of every basin within
@@ -107,12 +136,14 @@ def optimise(study: Study, workers: int | None = None,
     this process for one worker, else a pool of ``workers`` processes
     started by ``start_method`` (``executors.START_METHODS``; the same
     results under each). ``compile``: the multistart's NLPs evaluate
-    compiled functions (``optimise.compiled``; the same results)."""
+    compiled functions (``optimise.compiled``; the same results). ``nlp``:
+    the study's NLP as built before (``Structures``), instead of a new one."""
     t_start = time.perf_counter()
     workers = workers or default_workers()
-    fns = StudyFunctions(study)
     grids = Grids(study)
-    nlp = study_nlp(fns, grids, compile=compile)
+    if nlp is None:
+        nlp = study_nlp(StudyFunctions(study), grids, compile=compile)
+    fns = nlp.fns
     initial = tuple(np.array([t.to_unit(p[t.name]) for t in study.tuned]) for p in study.initial_points)
     tunnels = bool(nlp.epigraph and study.tunnel_starts)
     # one executor for the starts and every tunnelling round: a pool starts once

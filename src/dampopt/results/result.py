@@ -339,7 +339,10 @@ class Result(BaseModel):
         o = self._computed("write()")
         jobs = plot_jobs(folder, o.study.name, o.verification, o.study.objective.band_hz, o.study.travel_limit,
                          o.study.metrics())
-        drawn = [painter.submit(write_plot, job) for job in jobs] if painter else []
+        try:
+            drawn = [painter.submit(write_plot, job) for job in jobs] if painter else []
+        except WorkerLost:  # a painter process died: drawn here instead
+            drawn = []
         if o.records:
             csv = CsvAppender(folder / "starts.csv", report.starts_header(self.tuned))
             for r in o.records:
