@@ -42,6 +42,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import contextlib  # noqa: E402
 import io  # noqa: E402
+import math  # noqa: E402
 import re  # noqa: E402
 import time  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
@@ -80,30 +81,45 @@ def flops(f: ca.Function) -> int:
     return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in DATA_MOVES)
 
 
-def kkt_flops(jac_g: ca.Sparsity, equality: np.ndarray) -> tuple[float, float]:
+def kkt_flops(jac_g: ca.Sparsity, equality: np.ndarray, ns: int | None = None) -> tuple[float, float]:
     """(one factorisation, one solve) of IPOPT's augmented system by the
-    arrowhead LDLᵀ of ``arrow_ldl.c``, in flops. The system's nodes are the
-    variables x (nx, with the epigraph t), a slack s and a multiplier y per
-    inequality row, a multiplier per equality row; the variables are the
-    dense set D (nd = nx: each couples to many rows, the Hessian couples them
-    among themselves), each row's nodes a component c of k = 2 (inequality) or
-    1 (equality) nodes coupled only to D through the row's Jacobian. As
-    ``ma27ad_`` counts it (its OPS), the factorisation costs
+    arrowhead LDLᵀ of ``arrow_ldl.c``, in flops, with S of order ns (default
+    nd: no component delayed). The system's nodes are the variables x (nx,
+    with the epigraph t), a slack s and a multiplier y per inequality row, a
+    multiplier per equality row; the variables are the dense set D (nd = nx:
+    each couples to many rows, the Hessian couples them among themselves),
+    each row's nodes a component c of k = 2 (inequality) or 1 (equality)
+    nodes coupled only to D through the row's Jacobian. As ``ma27ad_`` counts
+    it (its OPS, for ns = nd), a factorisation costs
 
-        nd³/3 + Σ_c (k³/3 + k²·nd + k·nd²)
+        ns³/3 + Σ_c (k³/3 + k²·nd + k·nd²)
 
     (A_cc's LDLᵀ, F_c = A_cc⁻¹A_cD, the Schur update of S = A_DD − Σ A_Dc F_c,
-    S's LDLᵀ), and one solve as ``ma27cd_`` does it
+    S's LDLᵀ; a delayed component's is paid before it is delayed), and a
+    solve as ``ma27cd_`` does it
 
-        2·nd² + Σ_c (2k² + 4k·nd)
+        2ns² − ns + Σ_c (4k·nd + 2k² − k)
 
-    (b_D −= F_cᵀb_c, A_cc⁻¹b_c, S⁻¹b_D, b_c −= F_c b_D). MUMPS, where it is
-    used, factorizes the same structure: the same count is its floor."""
+    (b_D −= F_cᵀb_c, A_cc⁻¹b_c, S⁻¹b_D, b_c −= F_c b_D; 2k² − k for the
+    forward, diagonal and backward passes of a k×k factor)."""
     nd = float(jac_g.size2())
+    ns = nd if ns is None else float(ns)
     k = np.where(equality, 1.0, 2.0)
-    factor = nd**3 / 3 + float(np.sum(k**3 / 3 + k**2 * nd + k * nd**2))
-    solve = 2 * nd**2 + float(np.sum(2 * k**2 + 4 * k * nd))
+    factor = ns**3 / 3 + float(np.sum(k**3 / 3 + k**2 * nd + k * nd**2))
+    solve = 2 * ns**2 - ns + float(np.sum(4 * k * nd + 2 * k**2 - k))
     return factor, solve
+
+
+def schur_orders(printed: str, nd: int, nodes: int) -> list[int]:
+    """The order ns of S in each factorisation of an IPOPT run printed at
+    ``CENSUS``: IPOPT prints the doubles ``ma27bd_`` needed, INFO(9) = NZ +
+    the components' blocks + ns² + 1, and the ones ``ma27ad_`` recommended,
+    the same with ns at its estimate nd + min(nodes − nd, 2nd + 16)
+    (``arrow_ldl.c``), so ns² = INFO(9) − recommended + estimate²."""
+    recommended = int(re.search(r"Size of doublespace recommended by MA27 is (\d+)", printed).group(1))
+    estimate = nd + min(nodes - nd, 2 * nd + 16)
+    return [round(math.sqrt(int(v) - recommended + estimate**2))
+            for v in re.findall(r"\(INFO\(9\)\) = (\d+)", printed)]
 
 
 def clock_hz() -> float:
@@ -120,39 +136,63 @@ def clock_hz() -> float:
 @dataclass(frozen=True)
 class Count:
     """The counted arithmetic of an NLP's IPOPT instance: flops of one call
-    of each function IPOPT evaluates, SX instructions of each, and one KKT
-    factorisation and solve."""
+    of each function IPOPT evaluates, SX instructions of each, and the
+    structure of its KKT system (``kkt_flops``)."""
 
     flops: dict[str, int]
     instructions: dict[str, int]
-    kkt_factor: float
-    kkt_solve: float
+    jac_g: ca.Sparsity
+    equality: np.ndarray
+
+    def kkt(self, ns: int | None = None) -> tuple[float, float]:
+        return kkt_flops(self.jac_g, self.equality, ns)
 
 
-def _timing_twin(nlp: NLP) -> ca.Function:
-    """The "full" instance's twin that prints IPOPT's timing statistics."""
-    return ca.nlpsol("timing", "ipopt", nlp._oracle,
-                     {**NLP._OPTIONS, **kkt.ipopt_options(nlp.linear_solver), "ipopt.max_iter": 1000,
-                      "ipopt.print_level": 3, "ipopt.print_timing_statistics": "yes"})
+#: twins' options: IPOPT's timing statistics; every MA27BD return (INFO(9)) printed
+TIMING = {"ipopt.print_level": 3, "ipopt.print_timing_statistics": "yes"}
+CENSUS = {"ipopt.print_level": 6}
 
 
-def count(nlp: NLP, twin: ca.Function) -> Count:
-    """The counts of ``NLP.solver("full")``'s own functions; of its timing
-    twin's (built from the same oracle: the same SX algorithms) where the
+def twin(nlp: NLP, options: dict) -> ca.Function:
+    """The "full" instance's twin (the same oracle and options) that prints what ``options`` ask."""
+    return ca.nlpsol("twin", "ipopt", nlp._oracle,
+                     {**NLP._OPTIONS, **kkt.ipopt_options(nlp.linear_solver), "ipopt.max_iter": 1000, **options})
+
+
+def count(nlp: NLP, fallback: ca.Function) -> Count:
+    """The counts of ``NLP.solver("full")``'s own functions; of a twin's
+    (built from the same oracle: the same SX algorithms) where the
     instance's are compiled (External Functions have no instructions)."""
     solver = nlp.solver("full")
     fns = {}
     for name in FUNCTIONS:
         f = solver.get_function(name)
-        fns[name] = f if f.is_a("SXFunction") else twin.get_function(name)
-    factor, solve = kkt_flops(fns["nlp_jac_g"].sparsity_out(1), nlp.lbg == nlp.ubg)
+        fns[name] = f if f.is_a("SXFunction") else fallback.get_function(name)
     return Count({k: flops(f) for k, f in fns.items()}, {k: f.n_instructions() for k, f in fns.items()},
-                 factor, solve)
+                 fns["nlp_jac_g"].sparsity_out(1), nlp.lbg == nlp.ubg)
+
+
+def kkt_size(nlp: NLP) -> tuple[int, int]:
+    """(nd, nodes) of the NLP's KKT system: its variables; all its nodes
+    (``kkt_flops``: the variables, two per inequality row, one per equality row)."""
+    nd = nlp.n + int(nlp.epigraph)
+    return nd, nd + int(np.sum(np.where(nlp.lbg == nlp.ubg, 1, 2)))
 
 
 def _x0(nlp: NLP, z0: np.ndarray) -> np.ndarray:
     """A cold start's initial point, as ``NLP.solve`` makes it (t at the start's peak)."""
     return np.append(z0, float(nlp.peak2(z0))) if nlp.epigraph else z0
+
+
+def printed(solver: ca.Function, nlp: NLP, x0: np.ndarray, iterations: int) -> str:
+    """What a twin prints from x0 (CasADi prints IPOPT's output to
+    sys.stdout); it must take the instance's iterations."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        solver(x0=x0, **nlp._bounds)
+    if solver.stats()["iter_count"] != iterations:
+        raise RuntimeError("a twin took other iterations than NLP.solver('full')")
+    return out.getvalue()
 
 
 def _kkt_seconds(printed: str) -> float:
@@ -169,25 +209,26 @@ def _kkt_seconds(printed: str) -> float:
 @dataclass(frozen=True)
 class Sample:
     """One repetition over the starts: iterations, wall seconds of the
-    instance's calls, of its function evaluations and of the twin's KKT work,
-    the calls of each function, the iterations whose step needed IPOPT's
-    inertia correction (a second factorisation at least), and the starts
-    IPOPT reported solved."""
+    instance's calls, of its function evaluations and of the timing twin's
+    KKT work, the calls of each function, the starts IPOPT reported solved,
+    and the order of S in each factorisation (the census twin's)."""
 
     iterations: int
     wall: float
     functions: float
     kkt: float
     calls: dict[str, int]
-    perturbed: int
     succeeded: int
+    schur: list[int]
 
 
-def sample(nlp: NLP, starts: np.ndarray, twin: ca.Function | None = None) -> Sample:
-    """The starts solved cold by ``NLP.solver("full")`` (and by its timing twin, if given)."""
+def sample(nlp: NLP, starts: np.ndarray, timing: ca.Function | None = None,
+           census: ca.Function | None = None) -> Sample:
+    """The starts solved cold by ``NLP.solver("full")`` (and by the twins given)."""
     solver = nlp.solver("full")
-    iterations, perturbed, succeeded, wall, functions, kkt_s = 0, 0, 0, 0.0, 0.0, 0.0
+    iterations, succeeded, wall, functions, kkt_s = 0, 0, 0.0, 0.0, 0.0
     calls = dict.fromkeys(FUNCTIONS, 0)
+    schur: list[int] = []
     for z0 in starts:
         x0 = _x0(nlp, z0)
         t0 = time.perf_counter()
@@ -196,18 +237,14 @@ def sample(nlp: NLP, starts: np.ndarray, twin: ca.Function | None = None) -> Sam
         stats = solver.stats()
         iterations += stats["iter_count"]
         succeeded += bool(stats["success"])
-        perturbed += int(np.count_nonzero(np.asarray(stats["iterations"]["regularization_size"]) > 0))
         functions += sum(stats[f"t_wall_{name}"] for name in FUNCTIONS)
         for name in FUNCTIONS:
             calls[name] += stats[f"n_call_{name}"]
-        if twin is not None:
-            printed = io.StringIO()
-            with contextlib.redirect_stdout(printed):  # CasADi prints IPOPT's output to sys.stdout
-                twin(x0=x0, **nlp._bounds)
-            if twin.stats()["iter_count"] != stats["iter_count"]:
-                raise RuntimeError("the timing twin took other iterations than NLP.solver('full')")
-            kkt_s += _kkt_seconds(printed.getvalue())
-    return Sample(iterations, wall, functions, kkt_s, calls, perturbed, succeeded)
+        if timing is not None:
+            kkt_s += _kkt_seconds(printed(timing, nlp, x0, stats["iter_count"]))
+        if census is not None:
+            schur += schur_orders(printed(census, nlp, x0, stats["iter_count"]), *kkt_size(nlp))
+    return Sample(iterations, wall, functions, kkt_s, calls, succeeded, schur)
 
 
 @dataclass(frozen=True)
@@ -242,31 +279,42 @@ def iteration_cost(configs: list[str], n_starts: int, repeat: int) -> list[Cost]
     costs = []
     for study in studies:
         nlp = study_nlp(StudyFunctions(study), Grids(study))
+        if nlp.linear_solver != "arrow":
+            raise SystemExit(f"iteration_cost: {study.name}: IPOPT factorizes with {nlp.linear_solver}; the "
+                             "count is the arrowhead solver's (dampopt.optimise.kkt)")
         starts = latin_hypercube(n_starts, nlp.n, study.seed)
-        twin = _timing_twin(nlp)
-        counted = count(nlp, twin)
-        samples = [sample(nlp, starts, twin) for _ in range(repeat)]
-        first = samples[0]  # the counts are the same every repetition (deterministic)
+        timing = twin(nlp, TIMING)
+        counted = count(nlp, timing)
+        # the counts are the same every repetition (deterministic): the census twin runs once
+        first = sample(nlp, starts, timing, twin(nlp, CENSUS))
+        samples = [first] + [sample(nlp, starts, timing) for _ in range(repeat - 1)]
         its = first.iterations
         calls = {k: v / its for k, v in first.calls.items()}
-        factorisations = 1 + first.perturbed / its
+        nd, _ = kkt_size(nlp)
+        done = [counted.kkt(ns) for ns in first.schur]
+        floor_factor, floor_solve = counted.kkt()
         med = {k: float(np.median([getattr(s, k) for s in samples])) / its * 1e6 for k in ("wall", "functions", "kkt")}
+        # one solve per iteration (the fewest IPOPT does), at the mean of the factorisations' solve counts
+        kkt_counted = (sum(f for f, _ in done) / its + float(np.mean([s for _, s in done]))) * us
         cost = Cost(study.name, med["wall"], med["functions"], med["kkt"],
-                    sum(counted.flops[k] * calls[k] for k in FUNCTIONS) * us,
-                    (factorisations * counted.kkt_factor + counted.kkt_solve) * us)
+                    sum(counted.flops[k] * calls[k] for k in FUNCTIONS) * us, kkt_counted)
+        delayed = [ns for ns in first.schur if ns > nd]
         print(f"\n== {study.name}: {nlp.n} tuned parameters{' + t' if nlp.epigraph else ''}, "
               f"{len(nlp.lbg)} rows, KKT solver {nlp.linear_solver}; {its / n_starts:.1f} iterations and "
-              f"{cost.wall * its / n_starts / 1e3:.1f} ms per start")
+              f"{cost.wall * its / n_starts / 1e3:.1f} ms per start, {first.succeeded}/{n_starts} solved")
         print(f"{'function':<12}{'instructions':>13}{'flops':>9}{'calls/it':>9}")
         for k in FUNCTIONS:
             print(f"{k:<12}{counted.instructions[k]:>13}{counted.flops[k]:>9}{calls[k]:>9.2f}")
-        print(f"KKT (arrowhead LDLᵀ, nd = {nlp.n + int(nlp.epigraph)}, {len(nlp.lbg)} components): "
-              f"{counted.kkt_factor:.0f} flops a factorisation, {factorisations:.2f} per iteration "
-              f"(1 + the {first.perturbed / its:.0%} of iterations with an inertia correction), "
-              f"{counted.kkt_solve:.0f} flops a solve, 1 per iteration")
+        print(f"KKT (arrowhead LDLᵀ, nd = {nd}, {len(nlp.lbg)} components): {floor_factor:.0f} flops a "
+              f"factorisation and {floor_solve:.0f} a solve with no component delayed; "
+              f"{len(first.schur) / its:.2f} factorisations per iteration, {len(delayed)} of {len(first.schur)} "
+              f"with delayed components (S of order up to {max(first.schur, default=nd)}, "
+              f"{sum(f for f, _ in done) / len(done):.0f} flops on average); one solve per iteration")
         print(f"{'per iteration, µs':<28}{'measured':>10}{'counted':>10}{'ratio':>8}")
+        floor = (len(first.schur) / its * floor_factor + floor_solve) * us
         for label, m, c in (("function evaluations", cost.functions, cost.functions_counted),
                             ("KKT factorise + solve", cost.kkt, cost.kkt_counted),
+                            ("  … had none been delayed", cost.kkt, floor),
                             ("model-dependent part", cost.functions + cost.kkt, cost.functions_counted + cost.kkt_counted)):
             print(f"{label:<28}{m:>10.1f}{c:>10.1f}{m / c:>8.2f}")
         print(f"{'IPOPT overhead (the rest)':<28}{cost.overhead:>10.1f}")

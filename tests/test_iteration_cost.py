@@ -27,7 +27,7 @@ from dampopt.optimise.runner import Grids, study_nlp  # noqa: E402
 def model_a():
     study = load_study(ROOT / "configs/modelA.yaml")
     nlp = study_nlp(StudyFunctions(study), Grids(study))
-    twin = iteration_cost._timing_twin(nlp)
+    twin = iteration_cost.twin(nlp, iteration_cost.TIMING)
     return nlp, twin, iteration_cost.count(nlp, twin)
 
 
@@ -48,7 +48,7 @@ def test_counts_are_positive_and_the_same_from_the_twin(model_a):
     nlp, twin, counted = model_a
     for name in ("nlp_g", "nlp_jac_g", "nlp_hess_l"):
         assert 0 < counted.flops[name] <= counted.instructions[name]
-    assert counted.kkt_factor > 0 and counted.kkt_solve > 0
+    assert all(v > 0 for v in counted.kkt())
     # the twin the counts fall back on (compiled instances) has the instance's SX algorithms
     solver = nlp.solver("full")
     for name in iteration_cost.FUNCTIONS:
@@ -65,6 +65,7 @@ def test_the_kkt_count_is_the_arrowhead_solvers_own(model_a):
     jr, jc = solver.get_function("nlp_jac_g").sparsity_out(1).get_triplet()
     hr, hc = solver.get_function("nlp_hess_l").sparsity_out(0).get_triplet()
     nx, m = nlp.n + int(nlp.epigraph), len(nlp.lbg)
+    assert iteration_cost.kkt_size(nlp) == (nx, nx + 2 * m)
     assert not np.any(nlp.lbg == nlp.ubg)  # inequality rows only: nodes s_i = nx + 2i, y_i = nx + 2i + 1
     s, y = nx + 2 * np.arange(m), nx + 2 * np.arange(m) + 1
     irn = np.concatenate([np.arange(nx), hr, s, y, y, y[jr]])
@@ -79,7 +80,7 @@ def test_the_kkt_count_is_the_arrowhead_solvers_own(model_a):
                 ctypes.byref(ctypes.c_int(1)), ikeep, iw1, ctypes.byref(ctypes.c_int()), ctypes.byref(ctypes.c_int()),
                 icntl, cntl, info, ctypes.byref(ops))
     assert info[0] == 0
-    assert ops.value == pytest.approx(counted.kkt_factor, rel=1e-12)
+    assert ops.value == pytest.approx(counted.kkt()[0], rel=1e-12)
 
 
 def test_the_commands_print_their_checks(capsys):
