@@ -11,19 +11,24 @@ default configs are configs/modelA.yaml and configs/modelB_relaxed.yaml;
 Per study: STARTS cold starts (``multistart.latin_hypercube``, the study's
 seed) of the IPOPT instance every cold start of a multistart runs,
 ``NLP.solver("full")``, timed around the instance's call; REPEAT repetitions,
-each figure the median over them. Per IPOPT iteration it prints
+each time the median over them. Per IPOPT iteration it prints
 
 * measured: the call's wall time; the function evaluations (IPOPT's stats
   ``t_wall_nlp_*``); the KKT factorisations and solves, from IPOPT's timing
-  statistics (``LinearSystemFactorization`` + ``LinearSystemBackSolve``, wall)
-  of a twin instance on the same starts (the same oracle and options plus
-  ``print_timing_statistics``; its iterations are checked equal to the
-  instance's); IPOPT's own overhead, the rest;
+  statistics (``LinearSystemFactorization`` + ``LinearSystemBackSolve``,
+  wall) of a timing twin on the same starts (the same oracle and options plus
+  ``TIMING``; every twin's iterations are checked equal to the instance's);
+  IPOPT's own overhead, the rest;
 * counted: the flops of the functions IPOPT evaluated (``flops``: every
   instruction of the instance's SX Functions but constants, inputs and
-  outputs, one each; ``n_call_nlp_*`` calls of each) and of one KKT
-  factorisation and one solve (``kkt_flops``), at one flop per cycle of the
-  clock in /proc/cpuinfo (the mean of its ``cpu MHz`` lines);
+  outputs, one each; ``n_call_nlp_*`` calls of each), and of the KKT
+  system's structure (``kkt_flops`` with no component delayed): the
+  factorisations IPOPT asked for (a census twin, ``CENSUS``, prints each one;
+  inertia corrections make ~2 an iteration) and one solve an iteration; at
+  one flop per cycle of the clock in /proc/cpuinfo (the mean of its
+  ``cpu MHz`` lines). Apart, the KKT count as the solver did it: components
+  it delayed into a dense Schur complement S (``schur_orders``) cost S's
+  order ns cubed;
 * the check: model-dependent part (functions + KKT) measured ÷ counted ≤ 3.
 
 ``--growth``: the time per cold start (median over REPEAT repetitions of the
@@ -294,10 +299,13 @@ def iteration_cost(configs: list[str], n_starts: int, repeat: int) -> list[Cost]
         done = [counted.kkt(ns) for ns in first.schur]
         floor_factor, floor_solve = counted.kkt()
         med = {k: float(np.median([getattr(s, k) for s in samples])) / its * 1e6 for k in ("wall", "functions", "kkt")}
-        # one solve per iteration (the fewest IPOPT does), at the mean of the factorisations' solve counts
-        kkt_counted = (sum(f for f, _ in done) / its + float(np.mean([s for _, s in done]))) * us
+        # the count of the structure (no component delayed): the factorisations IPOPT asked for, one
+        # solve per iteration (the fewest it does); the delays are the solver's choice, printed apart
+        factorisations = len(first.schur) / its
         cost = Cost(study.name, med["wall"], med["functions"], med["kkt"],
-                    sum(counted.flops[k] * calls[k] for k in FUNCTIONS) * us, kkt_counted)
+                    sum(counted.flops[k] * calls[k] for k in FUNCTIONS) * us,
+                    (factorisations * floor_factor + floor_solve) * us)
+        as_done = (sum(f for f, _ in done) / its + float(np.mean([s for _, s in done]))) * us
         delayed = [ns for ns in first.schur if ns > nd]
         print(f"\n== {study.name}: {nlp.n} tuned parameters{' + t' if nlp.epigraph else ''}, "
               f"{len(nlp.lbg)} rows, KKT solver {nlp.linear_solver}; {its / n_starts:.1f} iterations and "
@@ -306,19 +314,19 @@ def iteration_cost(configs: list[str], n_starts: int, repeat: int) -> list[Cost]
         for k in FUNCTIONS:
             print(f"{k:<12}{counted.instructions[k]:>13}{counted.flops[k]:>9}{calls[k]:>9.2f}")
         print(f"KKT (arrowhead LDLᵀ, nd = {nd}, {len(nlp.lbg)} components): {floor_factor:.0f} flops a "
-              f"factorisation and {floor_solve:.0f} a solve with no component delayed; "
-              f"{len(first.schur) / its:.2f} factorisations per iteration, {len(delayed)} of {len(first.schur)} "
-              f"with delayed components (S of order up to {max(first.schur, default=nd)}, "
-              f"{sum(f for f, _ in done) / len(done):.0f} flops on average); one solve per iteration")
-        print(f"{'per iteration, µs':<28}{'measured':>10}{'counted':>10}{'ratio':>8}")
-        floor = (len(first.schur) / its * floor_factor + floor_solve) * us
+              f"factorisation, {floor_solve:.0f} a solve; {factorisations:.2f} factorisations and one solve per "
+              f"iteration. Delayed components (S of order ns > nd): {len(delayed)} of {len(first.schur)} "
+              f"factorisations, ns up to {max(first.schur, default=nd)}, "
+              f"{sum(f for f, _ in done) / len(done):.0f} flops a factorisation on average")
+        print(f"{'per iteration, µs':<32}{'measured':>10}{'counted':>10}{'ratio':>8}")
         for label, m, c in (("function evaluations", cost.functions, cost.functions_counted),
                             ("KKT factorise + solve", cost.kkt, cost.kkt_counted),
-                            ("  … had none been delayed", cost.kkt, floor),
-                            ("model-dependent part", cost.functions + cost.kkt, cost.functions_counted + cost.kkt_counted)):
-            print(f"{label:<28}{m:>10.1f}{c:>10.1f}{m / c:>8.2f}")
-        print(f"{'IPOPT overhead (the rest)':<28}{cost.overhead:>10.1f}")
-        print(f"{'whole iteration':<28}{cost.wall:>10.1f}")
+                            ("  … as done, with the delays", cost.kkt, as_done),
+                            ("model-dependent part", cost.functions + cost.kkt,
+                             cost.functions_counted + cost.kkt_counted)):
+            print(f"{label:<32}{m:>10.1f}{c:>10.1f}{m / c:>8.2f}")
+        print(f"{'IPOPT overhead (the rest)':<32}{cost.overhead:>10.1f}")
+        print(f"{'whole iteration':<32}{cost.wall:>10.1f}")
         print(f"{study.name}: model-dependent part within {WITHIN:g}× of its count: "
               f"{'met' if cost.ratio <= WITHIN else 'NOT met'} (ratio {cost.ratio:.2f})", flush=True)
         costs.append(cost)
