@@ -361,16 +361,24 @@ def growth(configs: list[str], n_starts: int, repeat: int) -> float:
     return b
 
 
+def _positive(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 1")
+    return int(text)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("configs", nargs="*", help=f"default {' '.join(DEFAULT_CONFIGS)}; with --growth the Model H "
                     "family configs/scaling/modelH_5..11.yaml")
-    ap.add_argument("--starts", type=int, default=16, help="cold starts per repetition")
-    ap.add_argument("--repeat", type=int, default=5, help="repetitions (the median is printed)")
+    ap.add_argument("--starts", type=_positive, default=16, help="cold starts per repetition")
+    ap.add_argument("--repeat", type=_positive, default=5, help="repetitions (the median is printed)")
     ap.add_argument("--quick", action="store_true", help="2 starts, 1 repetition (tests)")
     ap.add_argument("--growth", action="store_true", help="the growth exponent over the Model H family")
     args = ap.parse_args(argv)
     n_starts, repeat = (2, 1) if args.quick else (args.starts, args.repeat)
+    if args.growth and len(args.configs) == 1:
+        ap.error("--growth fits an exponent: give two configs or more (default: the Model H family)")
     if args.growth:
         growth(args.configs or [str(ROOT / p) for p in FAMILY], n_starts, repeat)
     else:
