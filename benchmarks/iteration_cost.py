@@ -220,19 +220,23 @@ class Sample:
 
     iterations: int
     wall: float
-    functions: float
+    seconds: dict[str, float]  # of each function's evaluations
     kkt: float
     calls: dict[str, int]
     succeeded: int
     schur: list[int]
+
+    @property
+    def functions(self) -> float:
+        return sum(self.seconds.values())
 
 
 def sample(nlp: NLP, starts: np.ndarray, timing: ca.Function | None = None,
            census: ca.Function | None = None) -> Sample:
     """The starts solved cold by ``NLP.solver("full")`` (and by the twins given)."""
     solver = nlp.solver("full")
-    iterations, succeeded, wall, functions, kkt_s = 0, 0, 0.0, 0.0, 0.0
-    calls = dict.fromkeys(FUNCTIONS, 0)
+    iterations, succeeded, wall, kkt_s = 0, 0, 0.0, 0.0
+    calls, seconds = dict.fromkeys(FUNCTIONS, 0), dict.fromkeys(FUNCTIONS, 0.0)
     schur: list[int] = []
     for z0 in starts:
         x0 = _x0(nlp, z0)
@@ -242,14 +246,14 @@ def sample(nlp: NLP, starts: np.ndarray, timing: ca.Function | None = None,
         stats = solver.stats()
         iterations += stats["iter_count"]
         succeeded += bool(stats["success"])
-        functions += sum(stats[f"t_wall_{name}"] for name in FUNCTIONS)
         for name in FUNCTIONS:
             calls[name] += stats[f"n_call_{name}"]
+            seconds[name] += stats[f"t_wall_{name}"]
         if timing is not None:
             kkt_s += _kkt_seconds(printed(timing, nlp, x0, stats["iter_count"]))
         if census is not None:
             schur += schur_orders(printed(census, nlp, x0, stats["iter_count"]), *kkt_size(nlp))
-    return Sample(iterations, wall, functions, kkt_s, calls, succeeded, schur)
+    return Sample(iterations, wall, seconds, kkt_s, calls, succeeded, schur)
 
 
 @dataclass(frozen=True)
@@ -310,9 +314,12 @@ def iteration_cost(configs: list[str], n_starts: int, repeat: int) -> list[Cost]
         print(f"\n== {study.name}: {nlp.n} tuned parameters{' + t' if nlp.epigraph else ''}, "
               f"{len(nlp.lbg)} rows, KKT solver {nlp.linear_solver}; {its / n_starts:.1f} iterations and "
               f"{cost.wall * its / n_starts / 1e3:.1f} ms per start, {first.succeeded}/{n_starts} solved")
-        print(f"{'function':<12}{'instructions':>13}{'flops':>9}{'calls/it':>9}")
+        print(f"{'function':<12}{'instructions':>13}{'flops':>9}{'calls/it':>9}{'µs/it':>8}{'counted':>9}{'ratio':>7}")
         for k in FUNCTIONS:
-            print(f"{k:<12}{counted.instructions[k]:>13}{counted.flops[k]:>9}{calls[k]:>9.2f}")
+            m = float(np.median([s.seconds[k] for s in samples])) / its * 1e6
+            c = counted.flops[k] * calls[k] * us
+            print(f"{k:<12}{counted.instructions[k]:>13}{counted.flops[k]:>9}{calls[k]:>9.2f}{m:>8.1f}{c:>9.1f}"
+                  + (f"{m / c:>7.2f}" if c else f"{'-':>7}"))
         print(f"KKT (arrowhead LDLᵀ, nd = {nd}, {len(nlp.lbg)} components): {floor_factor:.0f} flops a "
               f"factorisation, {floor_solve:.0f} a solve; {factorisations:.2f} factorisations and one solve per "
               f"iteration. Delayed components (S of order ns > nd): {len(delayed)} of {len(first.schur)} "
