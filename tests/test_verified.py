@@ -15,7 +15,7 @@ from dampopt import evaluate, load_study, optimise
 from dampopt.config.errors import ConfigError
 from dampopt.config.reader import parse_study
 from dampopt.models.peaks import refine
-from dampopt.optimise.basins import SearchEvidence
+from dampopt.optimise.basins import DETECT_STARTS, UNSEEN_LIMIT, SearchEvidence
 from dampopt.optimise.verify import FEASIBILITY_RTOL, Violation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,16 +53,40 @@ def test_violation_is_reported_with_its_size():
 
 def test_boender_rinnooy_kan_estimate():
     """Boender & Rinnooy Kan (1987): posterior expected unseen share
-    w(w+1)/(n(n-1)) and expected number of basins w(n-1)/(n-w-2)."""
+    w(w+1)/(n(n-1)) and expected number of basins w(n-1)/(n-w-2); a share
+    within the limit is not enough for a verdict on 16 starts."""
     e = SearchEvidence(16, 2)
-    assert e.unseen_probability == pytest.approx(6 / 240)
+    assert e.unseen_probability == pytest.approx(6 / 240) and e.unseen_probability <= UNSEEN_LIMIT
     assert e.expected_basins == pytest.approx(2 * 15 / 12)
-    assert e.conclusive
+    assert not e.conclusive and e.starts_needed() == 299
     e = SearchEvidence(16, 4)
     assert e.unseen_probability == pytest.approx(20 / 240) and not e.conclusive
-    assert e.starts_needed() == 21  # 20/(21·20) ≤ 0.05 < 20/(20·19)
     assert SearchEvidence(1, 1).unseen_probability == 1.0
     assert SearchEvidence(5, 3).expected_basins is None
+
+
+def test_conclusive_only_when_a_one_percent_basin_would_have_been_seen():
+    """The rule: 1 − 0.99^n ≥ 0.95, i.e. n ≥ 299 (0.99^298 = 0.05004), and the
+    expected unseen share within its limit; 16 starts see a 1 % basin with
+    15 % probability and only basins of 17 % of the space with 95 %."""
+    assert DETECT_STARTS == 299
+    assert not SearchEvidence(298, 1).conclusive and SearchEvidence(299, 1).conclusive
+    assert SearchEvidence(298, 1).seen_probability == pytest.approx(1 - 0.99 ** 298)
+    assert SearchEvidence(298, 1).seen_probability < 0.95 <= SearchEvidence(299, 1).seen_probability
+    assert SearchEvidence(299, 1).detectable_share == pytest.approx(1 - 0.05 ** (1 / 299))
+    assert SearchEvidence(299, 1).detectable_share <= 0.01
+    assert SearchEvidence(298, 1).detectable_share > 0.01
+    assert SearchEvidence(16, 1).seen_probability == pytest.approx(0.1485, abs=1e-4)
+    assert SearchEvidence(16, 1).detectable_share == pytest.approx(0.1707, abs=1e-4)
+    assert SearchEvidence(0, 0).detectable_share == 1.0 and SearchEvidence(0, 0).seen_probability == 0.0
+    # enough starts, too many basins: 70·71/(299·298) = 5.6 % > 5 %, conclusive from 316 on
+    many = SearchEvidence(299, 70)
+    assert many.unseen_probability > UNSEEN_LIMIT and not many.conclusive
+    assert many.starts_needed() == 316 and SearchEvidence(316, 70).conclusive
+    assert not SearchEvidence(315, 70).conclusive
+    d = SearchEvidence(16, 1).to_dict()
+    assert d["sample_starts_needed"] == 299 and "299" in d["rule"] and "1 %" in d["rule"] and "95 %" in d["rule"]
+    assert d["detectable_share"] == SearchEvidence(16, 1).detectable_share
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,5 @@
-"""Evidence about the global search: distinct local optima and the chance of
-one not yet seen.
+"""Evidence about the global search: distinct local optima, the share of the
+space in basins not yet seen, and when the search may stop.
 
 A basin is a local optimum as the finished starts see it: the same objective
 and the same active set of constraints (``NLP.active_set``), not the same
@@ -9,24 +9,33 @@ starts at many points. Starts are grouped on the NLP's grid to
 exchanged, and basins whose converged objectives agree to ``BASIN_RTOL``
 (1e-6) with the same active set are merged (``rank``).
 
-The chance that a further start would find an unseen basin is Boender and
-Rinnooy Kan's Bayesian estimate (Boender, C. G. E., Rinnooy Kan, A. H. G.,
-"Bayesian stopping rules for multistart global optimization methods",
-Mathematical Programming 37 (1987) 59–80): after n independent uniform starts
-that found w distinct basins, the posterior expectation of the total
-relative size of the regions of attraction not yet seen is
+What the sample says about basins not yet seen is Boender and Rinnooy Kan's
+Bayesian estimate (Boender, C. G. E., Rinnooy Kan, A. H. G., "Bayesian
+stopping rules for multistart global optimization methods", Mathematical
+Programming 37 (1987) 59–80): after n independent uniform starts that found
+w distinct basins, the posterior expectation of the total relative size of
+the regions of attraction not yet seen (the expected unseen *share of the
+space*, kept in result.json as ``unseen_probability``) is
 
-    P_unseen = w (w + 1) / (n (n − 1)),
+    w (w + 1) / (n (n − 1)),
 
 and the posterior expected number of basins is w (n − 1)/(n − w − 2)
-(n ≥ w + 3). It assumes uniform, independent starts each run to its local
-optimum, so it is computed on the multistart's unscreened sample only (the
-screened survivors are selected, not drawn). ``SearchEvidence`` can be
-updated start by start, so it can later serve as an adaptive stopping rule.
+(n ≥ w + 3). That share is not the chance that a better design exists: with
+one basin in 16 starts it is 0.8 %, yet 16 starts miss a basin of 1 % of the
+space 85 % of the time. So a search is conclusive only when, besides that
+share being at most ``UNSEEN_LIMIT``, its sample would have seen a basin of
+``DETECT_SHARE`` of the space with ``DETECT_PROBABILITY``:
+1 − (1 − DETECT_SHARE)^n ≥ DETECT_PROBABILITY, n ≥ ``DETECT_STARTS`` (299).
+Both assume uniform, independent starts each run to its local optimum, so
+they are computed on the multistart's unscreened sample only (the screened
+survivors are selected, not drawn). The runner draws that sample in batches
+and stops when the search is conclusive or its budget is spent
+(``SearchStop``).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Iterable
 
@@ -41,8 +50,19 @@ BASIN_RTOL = 1e-6
 #: optimality error) leaves the starts of one degenerate optimum up to ~1e-5
 #: apart in objective (Model A's "decoupler off": 4.53301 … 4.53307)
 GRID_RTOL = 1e-4
-#: above this chance of an unseen basin the search is not conclusive
+#: above this expected unseen share (Boender–Rinnooy Kan) the search is not conclusive
 UNSEEN_LIMIT = 0.05
+#: a conclusive sample would have seen a basin of this share of the space …
+DETECT_SHARE = 0.01
+#: … with this probability
+DETECT_PROBABILITY = 0.95
+#: the smallest such sample: 1 − (1 − DETECT_SHARE)^n ≥ DETECT_PROBABILITY (299)
+DETECT_STARTS = math.ceil(math.log(1 - DETECT_PROBABILITY) / math.log(1 - DETECT_SHARE))
+#: the rule, as result.json and the summary state it
+RULE = (f"conclusive when the independent sample would have seen a basin of {100 * DETECT_SHARE:g} % of the "
+        f"space with {100 * DETECT_PROBABILITY:g} % probability (1 - (1 - {DETECT_SHARE:g})^n >= "
+        f"{DETECT_PROBABILITY:g}: n >= {DETECT_STARTS} finished feasible starts) and the Boender-Rinnooy Kan "
+        f"expected unseen share w(w+1)/(n(n-1)) is at most {100 * UNSEEN_LIMIT:g} %")
 #: basins whose objective is within this of the best are exchanged and ranked
 EXCHANGE_WITHIN = 0.01
 
@@ -122,15 +142,18 @@ def rank(basins: list[Basin], rtol: float = BASIN_RTOL) -> list[Basin]:
 
 @dataclass(frozen=True)
 class SearchEvidence:
-    """Boender–Rinnooy Kan on an independent sample: n starts, w basins."""
+    """What an independent sample of n finished starts in w basins says (the
+    rule: ``RULE``)."""
 
     n: int
     w: int
 
     @property
     def unseen_probability(self) -> float:
-        """Posterior expected relative size of the unseen regions of attraction
-        (1 where the sample is too small to say anything)."""
+        """Boender–Rinnooy Kan's posterior expected share of the space in
+        basins not yet seen (a share, not a probability that a better design
+        exists; the name is result.json's contract), 1 where the sample is
+        too small to say anything."""
         if self.n < 2 or self.w == 0:
             return 1.0
         return min(1.0, self.w * (self.w + 1) / (self.n * (self.n - 1)))
@@ -141,12 +164,24 @@ class SearchEvidence:
         return self.w * (self.n - 1) / (self.n - self.w - 2) if self.n >= self.w + 3 else None
 
     @property
+    def seen_probability(self) -> float:
+        """The probability that the sample would have seen a basin of
+        ``DETECT_SHARE`` of the space: 1 − (1 − DETECT_SHARE)^n."""
+        return 1 - (1 - DETECT_SHARE) ** self.n
+
+    @property
+    def detectable_share(self) -> float:
+        """The smallest share of the space a basin must have for the sample to
+        have seen it with ``DETECT_PROBABILITY``: 1 − (1 − DETECT_PROBABILITY)^(1/n)."""
+        return 1 - (1 - DETECT_PROBABILITY) ** (1 / self.n) if self.n else 1.0
+
+    @property
     def conclusive(self) -> bool:
-        return self.unseen_probability <= UNSEEN_LIMIT
+        return self.n >= DETECT_STARTS and self.unseen_probability <= UNSEEN_LIMIT
 
     def starts_needed(self) -> int:
         """The smallest sample at which w basins would be conclusive."""
-        n = max(self.n, 2)
+        n = max(self.n, 2, DETECT_STARTS)
         while self.w * (self.w + 1) / (n * (n - 1)) > UNSEEN_LIMIT:
             n += 1
         return n
@@ -163,4 +198,24 @@ class SearchEvidence:
                 "sample": "unscreened starts", "sample_starts": self.n, "sample_basins": self.w,
                 "unseen_probability": self.unseen_probability, "expected_basins": self.expected_basins,
                 "limit": UNSEEN_LIMIT, "conclusive": self.conclusive,
-                "sample_starts_needed": self.starts_needed()}
+                "sample_starts_needed": self.starts_needed(), "rule": RULE, "detect_share": DETECT_SHARE,
+                "detect_probability": DETECT_PROBABILITY, "seen_probability": self.seen_probability,
+                "detectable_share": self.detectable_share}
+
+
+@dataclass(frozen=True)
+class SearchStop:
+    """Where the batched unscreened sample stopped: after ``batches`` batches
+    of ``batch`` starts, because the search was conclusive (``rule met``) or
+    ``budget`` starts had run (``budget spent``)."""
+
+    batch: int
+    budget: int
+    batches: int
+    reason: str
+
+    RULE_MET = "rule met"
+    BUDGET_SPENT = "budget spent"
+
+    def to_dict(self) -> dict:
+        return {"batch": self.batch, "budget": self.budget, "batches": self.batches, "reason": self.reason}
