@@ -33,8 +33,8 @@ def main(out: Path, quick: bool) -> None:
         print(f"  {name:<8} improvement {r.improvement_pct['relative_position']:6.2f} %, "
               f"travel ratio {r.constraints.travel_ratio_max:.3f} (limit {r.constraints.travel_ratio_limit:g}), "
               f"verified {r.verified}, fair {r.fair}")
-    print(f"  basins found: {len(best.basins)}; chance of an unseen one "
-          f"{100 * best.search['unseen_probability']:.1f} %")
+    print(f"  basins found: {len(best.basins)}; expected share of the space in unseen ones "
+          f"{100 * best.search.unseen_probability:.1f} %, conclusive {best.search.conclusive}")
 
     # the committed sweep (`dampopt sweep configs/sweeps/modelA_robustness.yaml` computes it;
     # Sweep.from_yaml(...).run(out) does the same from Python)

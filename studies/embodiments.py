@@ -115,7 +115,7 @@ def main() -> None:
              "that the static wheel rate stays k12, the min–max converged by exchange on the continuous "
              "frequency.", "",
              "| model | relative position | travel max | harshness (30–150 Hz) | passive | fair | exchange converged "
-             "| basins | unseen basin (BRK) | starts at best |",
+             "| basins | expected unseen share (BRK) | starts at best |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for study, res, _ in rows:
         c, ms, se = res["constraints"], res["multistart"], res["search"]

@@ -183,6 +183,7 @@ BIG = 100_000_000
     ("modelA.yaml", "grid", "band_points"),
     ("modelA.yaml", "multistart", "starts"),
     ("modelA.yaml", "multistart", "unscreened"),
+    ("modelA.yaml", "multistart", "batch"),
     ("modelA.yaml", "multistart", "tunnelling"),
     ("modelB.yaml", "constraints.harshness", "points"),
 ])

@@ -38,6 +38,7 @@ BAD = {
     "tuning Rh": (GOOD.replace("mL: [0, 0.5]", "Rh: [1, 1e9]"), "tuned.Rh", "quasi-static"),
     "unknown parameter": (GOOD.replace("mL: [0, 0.5]", "mLL: [0, 0.5]"), "tuned.mLL", "did you mean 'mL'"),
     "not a number": (GOOD.replace("limit: 2", "limit: two"), "constraints.travel_ratio.limit", "expected a number"),
+    "zero batch": (GOOD.replace("tunnelling: 4}", "tunnelling: 4, batch: 0}"), "multistart.batch", ">= 1"),
     "variant without variants": (GOOD + "variant: published\n", "variant", "has no variants"),
     "unknown variant": (GOOD.replace("model: modelA", "model: modelB\nvariant: publised").replace("AL:", "kT: [10, 1e4]\n  AL:"),
                         "variant", "did you mean 'published'"),

@@ -132,3 +132,74 @@ def test_basins_and_representatives_do_not_depend_on_the_order_records_come_in()
         basins = group(order)
         assert [sorted(r.index for r in b.records) for b in basins] == [[1, 2, 3], [4], [0]]
         assert [b.representative.index for b in basins] == [1, 4, 0]
+
+
+#: the unscreened sample of a two-parameter study in batches of 3: no screening, no tunnelling; ~1 s a run
+BATCHED = ("model: modelA\ntuned: {AL: [0.001, 0.1], mL: [0, 0.5]}\n"
+           "objective: {metric: relative_position, band_hz: [12, 16]}\n"
+           "constraints: {travel_ratio: {limit: 2}, rod_area: {k: 0.625}}\n"
+           "multistart: {starts: 2, seed: 3, screen_factor: 1, unscreened: BUDGET, batch: 3, tunnelling: 0}\n")
+
+
+def _batched(tmp_path: Path, budget: int, workers: int = 1):
+    from dampopt import load_study
+    from dampopt.optimise.runner import optimise
+
+    path = tmp_path / f"batched_{budget}.yaml"
+    path.write_text(BATCHED.replace("BUDGET", str(budget)))
+    return optimise(load_study(path), workers=workers)
+
+
+def _sample(outcome) -> list[tuple]:
+    """The budget's starts (after the 2 plain ones, also unscreened with screen_factor 1)."""
+    return [(r.index, tuple(r.x0), r.status, r.objective) for r in outcome.records
+            if r.origin is multistart.Origin.UNSCREENED and r.index >= 2]
+
+
+def _search_line(outcome) -> str:
+    from dampopt.results.postprocess import summarise
+    from dampopt.results.report import summary
+
+    doc = summarise(outcome).to_dict()
+    return next(line for line in summary(doc, "out").splitlines() if line.startswith("  search:"))
+
+
+def test_the_unscreened_sample_stops_at_its_budget_and_its_points_do_not_depend_on_the_batches_run(tmp_path):
+    """A budget of two batches: both run (299 starts are far off), the stop
+    and the summary say so, and the records are the same on 1 and 2 workers;
+    with a budget of three batches the first two batches' starts are the same
+    starts."""
+    two = _batched(tmp_path, 6)
+    assert two.stop.to_dict() == {"batch": 3, "budget": 6, "batches": 2, "reason": "budget spent"}
+    e = two.evidence
+    assert not e.conclusive and e.n == 8  # the 2 plain starts (screen_factor 1) are a sample too
+    assert _search_line(two) == (
+        f"  search: 8 independent starts, {e.w} basin{'s' if e.w > 1 else ''}; expected unseen share "
+        f"{100 * e.unseen_probability:.1f} % (Boender–Rinnooy Kan); a 1 % basin would have been seen with 8 % "
+        f"probability: NOT conclusive (299 starts needed, budget of 6 spent)")
+    assert [k for k, *_ in _sample(two)] == list(range(2, 8))
+    assert _sample(_batched(tmp_path, 6, workers=2)) == _sample(two)
+    three = _batched(tmp_path, 9)
+    assert three.stop.batches == 3 and _sample(three)[:6] == _sample(two)
+    first = multistart.unscreened_points(3, 0, 3, 2)
+    assert np.allclose([t.to_unit(x) for t, x in zip(three.study.tuned, _sample(three)[0][1])], first[0])
+
+
+def test_the_unscreened_sample_stops_after_the_first_batch_where_the_rule_holds(tmp_path, monkeypatch):
+    """With the rule's sample size lowered to 3 starts, the search stops after
+    the first batch at which the expected unseen share is within its limit,
+    whatever the workers, before its budget of 30, and the summary says so."""
+    from dampopt.optimise import basins
+
+    monkeypatch.setattr(basins, "DETECT_STARTS", 3)
+    runs = [_batched(tmp_path, 30, workers) for workers in (1, 2)]
+    stop = runs[0].stop
+    assert stop.reason == "rule met" and 2 <= stop.batches < 10 and runs[0].evidence.conclusive
+    assert _sample(runs[1]) == _sample(runs[0]) and runs[1].stop == stop
+    assert len(_sample(runs[0])) == 3 * stop.batches
+    assert _search_line(runs[0]).endswith(f"probability: conclusive (rule met after {stop.batches} batches of 3)")
+
+    def evidence(batches: int):
+        return basins.SearchEvidence.of(group([r for r in runs[0].records if r.index < 2 + 3 * batches]),
+                                        multistart.Origin.UNSCREENED)
+    assert evidence(stop.batches).conclusive and not evidence(stop.batches - 1).conclusive

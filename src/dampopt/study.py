@@ -78,9 +78,11 @@ class Study:
     static_stiffness: str
     #: extra starting points (tuned name → value), solved to the end unscreened
     initial_points: tuple[dict[str, float], ...]
-    #: unscreened Latin-hypercube starts run beside the screened ones: the
-    #: independent sample the estimate of unseen basins needs
+    #: at most this many unscreened Latin-hypercube starts, run beside the
+    #: screened ones: the independent sample the estimate of unseen basins needs
     unscreened_starts: int
+    #: unscreened starts per batch: the search stops after a batch if it is conclusive
+    unscreened_batch: int
     #: starts of each tunnelling round below the best found (0: none)
     tunnel_starts: int
     #: IPOPT's KKT solver as asked for (``kkt.LINEAR_SOLVERS``: auto, arrow, mumps); ``kkt.resolve`` says which runs
@@ -95,7 +97,7 @@ class Study:
 
     def planned_starts(self, starts: int | None = None) -> int:
         """The starts a multistart plans: screened (``starts`` overrides),
-        unscreened, given, and one tunnelling round (further rounds come on
+        unscreened (its budget: it may stop earlier), given, and one tunnelling round (further rounds come on
         top when a round finds a better design)."""
         return ((starts or self.starts) + self.unscreened_starts + len(self.initial_points)
                 + (self.tunnel_starts if self.objective.aggregate == "max" else 0))

@@ -183,7 +183,8 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
                  harshness_band_hz=harshness.band_hz, harshness_epsilon=harshness.epsilon if on else None,
                  harshness_points=harshness.points, orifice=orifice, road=road, reference=reference,
                  description=cfg.description, static_stiffness=cfg.fairness.static_stiffness,
-                 initial_points=initial_points, unscreened_starts=ms.unscreened, tunnel_starts=ms.tunnelling,
+                 initial_points=initial_points, unscreened_starts=ms.unscreened,
+                 unscreened_batch=ms.batch, tunnel_starts=ms.tunnelling,
                  linear_solver=cfg.linear_solver)
 
 

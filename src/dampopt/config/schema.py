@@ -261,6 +261,11 @@ InitialPoint = Annotated[Union[Annotated[Text, Tag("~file")],
                          Field(description="a result.json file (relative to the config) or {name: value}")]
 
 
+#: the default budget of unscreened starts (``multistart.unscreened``) and their batch (``multistart.batch``)
+UNSCREENED_BUDGET = 16
+UNSCREENED_BATCH = 16
+
+
 class Multistart(Section):
     """Starts of the search and its evidence."""
 
@@ -268,7 +273,11 @@ class Multistart(Section):
     seed: Count(0, MAX_SEED) = Field(0, description="seed of the Latin hypercubes and tunnelling points")
     screen_factor: Count(1, MAX_SCREEN_FACTOR) = Field(3, description="candidates screened per start")
     screen_iterations: Count(1, MAX_ITERATIONS) = Field(20, description="IPOPT iterations of each screening solve")
-    unscreened: Count(0, MAX_STARTS) = Field(16, description="unscreened starts (the basin estimate's sample)")
+    unscreened: Count(0, MAX_STARTS) = Field(UNSCREENED_BUDGET, description=(
+        "the budget of unscreened starts, the basin estimate's independent sample: at most this many, run in "
+        "batches until the search is conclusive"))
+    batch: Count(1, MAX_STARTS) = Field(UNSCREENED_BATCH, description=(
+        "unscreened starts per batch: after each, the search stops if it is conclusive"))
     tunnelling: Count(0, MAX_STARTS) = Field(64, description="starts per tunnelling round (0: none)")
     initial_points: Annotated[list[InitialPoint], Field(max_length=MAX_INITIAL_POINTS)] = []
 

@@ -205,6 +205,15 @@ def executor_for(nlp: NLP, workers: int, start_method: str | None = None, factor
         yield executor
 
 
+def unscreened_points(seed: int, batch: int, size: int, dim: int) -> np.ndarray:
+    """The unit-scaled points of batch ``batch`` of the unscreened sample: a
+    Latin hypercube of ``size`` points on a stream of its own, so a start's
+    point follows from the seed, its batch and its place in it, however many
+    batches run. Batch 0 is on the stream the whole sample was drawn from
+    before it came in batches, so a sample of one batch keeps its points."""
+    return latin_hypercube(size, dim, (seed, 1) if batch == 0 else (seed, 1, batch))
+
+
 def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: int = 1,
                  on_record: Callable[[StartRecord], None] | None = None, unscreened: int = 0,
                  initial: tuple[np.ndarray, ...] = (), executor: Executor | None = None) -> tuple[list[StartRecord], int]:
@@ -217,9 +226,10 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     solves are queued as soon as its screening ends, its worse-ranked (longer)
     ones first.
 
-    Beside them, ``unscreened`` starts from a Latin hypercube of their own
-    (the same seed, another stream) and the ``initial`` points (unit-scaled)
-    are solved to the end cold; their records follow the screened ones.
+    Beside them, the first batch of the unscreened sample (``unscreened``
+    starts, :func:`unscreened_points` batch 0) and the ``initial`` points
+    (unit-scaled) are solved to the end cold; their records follow the
+    screened ones. Further batches: :func:`solve_unscreened`.
 
     The jobs run on ``executor`` (one of :func:`executor_for` this ``nlp``
     and ``factor``), or on one made here of ``workers`` processes and closed
@@ -228,15 +238,28 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     ``on_record`` sees each record as soon as its start finishes. Returns the
     records (by index) and the number of candidates screened.
     """
+    cold = [(z, Origin.UNSCREENED) for z in unscreened_points(seed, 0, unscreened, nlp.n)]
+    cold += [(np.asarray(z, dtype=float), Origin.INITIAL) for z in initial]
     if executor is None:
-        with executor_for(nlp, workers, factor=factor, cold=factor <= 1 or bool(unscreened or initial)) as own:
-            return _solve_starts(nlp, n_starts, seed, factor, own, on_record, unscreened, initial)
-    return _solve_starts(nlp, n_starts, seed, factor, executor, on_record, unscreened, initial)
+        with executor_for(nlp, workers, factor=factor, cold=factor <= 1 or bool(cold)) as own:
+            return _solve_starts(nlp, n_starts, seed, factor, own, on_record, cold, n_starts)
+    return _solve_starts(nlp, n_starts, seed, factor, executor, on_record, cold, n_starts)
+
+
+def solve_unscreened(nlp: NLP, seed: int, batch: int, size: int, first: int, executor: Executor,
+                     on_record: Callable[[StartRecord], None] | None = None) -> list[StartRecord]:
+    """Batch ``batch`` (≥ 1) of the unscreened sample, ``size`` starts solved
+    to the end cold on ``executor`` (the multistart's), numbered from
+    ``first``; the records in start order."""
+    cold = [(z, Origin.UNSCREENED) for z in unscreened_points(seed, batch, size, nlp.n)]
+    return _solve_starts(nlp, 0, seed, 1, executor, on_record, cold, first)[0]
 
 
 def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Executor,
-                  on_record: Callable[[StartRecord], None] | None, unscreened: int,
-                  initial: tuple[np.ndarray, ...]) -> tuple[list[StartRecord], int]:
+                  on_record: Callable[[StartRecord], None] | None, cold: list[tuple[np.ndarray, Origin]],
+                  first_cold: int) -> tuple[list[StartRecord], int]:
+    """``n_starts`` screened (or, for ``factor`` 1, plain) starts numbered from
+    0 and the ``cold`` points, solved to the end cold, numbered from ``first_cold``."""
     coarse = factor > 1
     cand = latin_hypercube(n_starts * max(factor, 1), nlp.n, seed)
     n_groups = max(1, n_starts // GROUP_STARTS) if coarse else 0
@@ -259,17 +282,15 @@ def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Exe
 
     # start → (unit-scaled start point, screening iterations, cost, origin)
     plan: dict[int, tuple[np.ndarray, int, float, Origin]] = {}
-    extra = [(z, Origin.UNSCREENED) for z in latin_hypercube(unscreened, nlp.n, (seed, 1))] if unscreened else []
-    extra += [(np.asarray(z, dtype=float), Origin.INITIAL) for z in initial]
     if coarse:
         for first, indices, keep in groups:
             submit(_screen, (first, indices, cand[indices], keep))
     else:
         finals(0, [(i, None, 0) for i in range(n_starts)], 0.0)
-    for k, (z, origin) in enumerate(extra, start=n_starts):
+    for k, (z, origin) in enumerate(cold, start=first_cold):
         plan[k] = (z, 0, 0.0, origin)
         submit(_solve, (k, z, None))
-    pending = (n_groups if coarse else n_starts) + len(extra)
+    pending = (n_groups if coarse else n_starts) + len(cold)
     while pending:
         fn, job, fut = done.get()
         out = executors.result(fut)  # a job's exception (or a worker lost: one line) is raised here

@@ -12,9 +12,9 @@ import numpy as np
 
 from ..errors import InputError, NoFeasibleStart, NonFiniteDesign
 from ..study import Study
-from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, group, rank
+from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, SearchStop, group, rank
 from .exchange import Exchange, ExchangeResult
-from .multistart import Origin, StartRecord, default_workers, executor_for, solve_starts, tunnel
+from .multistart import Origin, StartRecord, default_workers, executor_for, solve_starts, solve_unscreened, tunnel
 from .problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions, band_grid
 from .verify import Verification, verify
 
@@ -40,6 +40,8 @@ class Outcome:
     #: the distinct local optima, best first (the exchanged ones ranked by their converged objective)
     basins: list[Basin] = field(default_factory=list)
     evidence: SearchEvidence | None = None
+    #: where the batched unscreened sample stopped
+    stop: SearchStop | None = None
     #: the exchange of the reported design (None when it was not run)
     exchange: ExchangeResult | None = None
     #: tunnelling rounds: the level searched below, starts, how many found a better design
@@ -91,7 +93,9 @@ def optimise(study: Study, workers: int | None = None,
              on_record: Callable[[StartRecord], None] | None = None,
              starts: int | None = None, exchange: bool = True, start_method: str | None = None) -> Outcome:
     """Multistart IPOPT on the study's NLP (screened, unscreened and given
-    starts, then tunnelling below the best), the starts grouped into basins,
+    starts, the unscreened sample in batches until the search is conclusive
+    or its budget is spent, then tunnelling below the best), the starts
+    grouped into basins,
     the exchange run from the representative of every basin within
     ``EXCHANGE_WITHIN`` of the best (and of any further basin whose grid
     optimum is below the best converged one), and the best converged one
@@ -115,9 +119,21 @@ def optimise(study: Study, workers: int | None = None,
     # one executor for the starts and every tunnelling round: a pool starts once
     with executor_for(nlp, workers, start_method, study.screen_factor, tunnelling=tunnels,
                       cold=study.screen_factor <= 1 or bool(study.unscreened_starts or initial)) as executor:
+        budget, size = study.unscreened_starts, study.unscreened_batch
         records, candidates = solve_starts(nlp, starts or study.starts, study.seed, study.screen_factor,
-                                           workers, on_record, study.unscreened_starts, initial, executor)
+                                           workers, on_record, min(size, budget), initial, executor)
         basins = group(records)
+        batches, sampled = int(budget > 0), min(size, budget)
+        evidence = SearchEvidence.of(basins, Origin.UNSCREENED)
+        # each decision on the records of the batches so far, in start order
+        while sampled < budget and not evidence.conclusive:
+            n = min(size, budget - sampled)
+            records += solve_unscreened(nlp, study.seed, batches, n, len(records), executor, on_record)
+            basins = group(records)
+            evidence = SearchEvidence.of(basins, Origin.UNSCREENED)
+            batches, sampled = batches + 1, sampled + n
+        stop = SearchStop(size, budget, batches,
+                          SearchStop.RULE_MET if evidence.conclusive else SearchStop.BUDGET_SPENT)
         if not basins:
             raise NoFeasibleStart(f"none of {len(records)} starts reached a feasible point "
                                   f"(statuses: {sorted({r.status for r in records})})")
@@ -155,7 +171,7 @@ def optimise(study: Study, workers: int | None = None,
     at_best = sum(1 for r in records if r.feasible and r.objective <= best.objective * (1 + SAME_OPTIMUM_RTOL))
     return Outcome(study, "optimise", np.asarray(x), ver, records, time.perf_counter() - t_start,
                    workers, grids.describe(), at_best, candidates, basins,
-                   SearchEvidence.of(basins, Origin.UNSCREENED), result, tunnelling, nlp.linear_solver)
+                   SearchEvidence.of(basins, Origin.UNSCREENED), stop, result, tunnelling, nlp.linear_solver)
 
 
 def evaluate(study: Study, values: dict[str, float]) -> Outcome:

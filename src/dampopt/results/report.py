@@ -131,7 +131,8 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
         },
         "multistart": multistart,
         "basins": [_basin(b, s) for b in o.basins],
-        "search": None if o.evidence is None else {**o.evidence.to_dict(), "tunnelling": o.tunnelling},
+        "search": None if o.evidence is None else {**o.evidence.to_dict(), "stop": o.stop.to_dict(),
+                                                   "tunnelling": o.tunnelling},
         "reference": reference,
         "versions": versions(o.linear_solver or s.linear_solver),
     }
@@ -255,11 +256,16 @@ def summary(result: dict, folder: str) -> str:
                      + (" …" if len(basins) > 5 else ""))
     se = result["search"]
     if se:
-        verdict = ("conclusive" if se["conclusive"] else
-                   f"NOT conclusive: more starts advised (multistart.unscreened ≥ {se['sample_starts_needed']})")
-        lines.append(f"  search: chance of an unseen basin {100 * se['unseen_probability']:.1f} % "
-                     f"({se['sample_basins']} basins in {se['sample_starts']} unscreened starts, "
-                     f"limit {100 * se['limit']:g} %): {verdict}")
+        st = se["stop"]
+        batches = f"{st['batches']} batch{'es' if st['batches'] != 1 else ''} of {st['batch']}"
+        verdict = (f"conclusive (rule met after {batches})" if se["conclusive"] else
+                   f"NOT conclusive ({se['sample_starts_needed']} starts needed, "
+                   + (f"budget of {st['budget']} spent)" if st["reason"] == "budget spent" else
+                      f"the rule held after {batches}, not on the basins after tunnelling)"))
+        lines.append(f"  search: {se['sample_starts']} independent starts, {se['sample_basins']} "
+                     f"basin{'s' if se['sample_basins'] != 1 else ''}; expected unseen share "
+                     f"{100 * se['unseen_probability']:.1f} % (Boender–Rinnooy Kan); a {100 * se['detect_share']:g} % "
+                     f"basin would have been seen with {100 * se['seen_probability']:.0f} % probability: {verdict}")
         for t in se["tunnelling"]:
             lines.append(f"  tunnelling below {t['below']:.6g}: {t['found']} of {t['starts']} starts found a better design")
     return "\n".join(lines)

@@ -89,6 +89,42 @@ class MultistartResult(_Section):
     workers: int
 
 
+class StopResult(_Section):
+    batch: int = Field(description="unscreened starts per batch (multistart.batch)")
+    budget: int = Field(description="at most this many unscreened starts (multistart.unscreened)")
+    batches: int = Field(description="the batches run")
+    reason: Literal["rule met", "budget spent"] = Field(description="why the sample stopped there")
+
+
+#: added with the adaptive stop: absent from result.json written before it
+_SINCE_STOP = "; absent in result.json written before the adaptive stop"
+
+
+class SearchResult(_Section):
+    estimator: str
+    sample: str
+    sample_starts: int = Field(description="n: the independent (unscreened) starts that finished feasible")
+    sample_basins: int = Field(description="w: the basins they reached")
+    unseen_probability: float = Field(description=(
+        "Boender-Rinnooy Kan's posterior expected share of the space in basins not yet seen, w(w+1)/(n(n-1)): "
+        "a share, not the chance that a better design exists (the name is kept as a contract)"))
+    expected_basins: Number = Field(description="posterior expected number of basins, w(n-1)/(n-w-2)")
+    limit: float = Field(description="the largest expected unseen share of a conclusive search")
+    conclusive: bool = Field(description="the rule (`rule`) holds")
+    sample_starts_needed: int = Field(description="the smallest sample at which w basins would be conclusive")
+    rule: str | None = Field(None, description="the rule a conclusive search meets, with its numbers" + _SINCE_STOP)
+    detect_share: Number = Field(None, description="the share of the space of the basin a conclusive sample "
+                                                   "would have seen" + _SINCE_STOP)
+    detect_probability: Number = Field(None, description="… with this probability" + _SINCE_STOP)
+    seen_probability: Number = Field(None, description="the probability that this sample would have seen a basin "
+                                                       "of `detect_share`, 1 - (1 - detect_share)^n" + _SINCE_STOP)
+    detectable_share: Number = Field(None, description=(
+        "the smallest share of the space a basin must have for this sample to have seen it with "
+        "`detect_probability`, 1 - (1 - detect_probability)^(1/n)" + _SINCE_STOP))
+    stop: StopResult | None = Field(None, description="where the batched sample stopped" + _SINCE_STOP)
+    tunnelling: list[dict[str, Any]]
+
+
 #: what installs pandas for ``to_frame()`` (pyproject.toml's extra of that name)
 DATAFRAME_EXTRA = "pip install 'dampopt[dataframe]'"
 
@@ -232,7 +268,7 @@ class Result(BaseModel):
     verification: dict[str, Any]
     multistart: MultistartResult
     basins: list[dict[str, Any]]
-    search: dict[str, Any] | None
+    search: SearchResult | None
     reference: dict[str, Any]
     versions: dict[str, str]
     plots: list[str] = []
