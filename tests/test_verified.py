@@ -96,7 +96,7 @@ def model_a():
 
 def test_model_a_optimum_is_verified(model_a):
     """Exchange converged on the continuous frequency, every constraint to
-    1e-6, the basins and the chance of an unseen one reported."""
+    1e-6, the basins, the expected unseen share and the verdict reported."""
     o = model_a
     ex = o.exchange
     assert ex.converged and ex.iterations >= 1
@@ -110,6 +110,9 @@ def test_model_a_optimum_is_verified(model_a):
     assert best.exchanged is ex and best.starts >= 30
     assert "travel ratio" in best.active and "rod area" in best.active
     assert o.evidence.n >= 12 and 0 < o.evidence.unseen_probability < 1
+    # the default budget of 16 unscreened starts is far below the rule's 299: one batch, then tunnelling
+    assert not o.evidence.conclusive and o.evidence.starts_needed() == 299
+    assert o.stop.to_dict() == {"batch": 16, "budget": 16, "batches": 1, "reason": "budget spent"}
 
 
 def test_tightened_travel_limit_is_met_exactly(root):
