@@ -197,7 +197,7 @@ def test_the_unscreened_sample_stops_after_the_first_batch_where_the_rule_holds(
     assert stop.reason == "rule met" and 2 <= stop.batches < 10 and runs[0].evidence.conclusive
     assert _sample(runs[1]) == _sample(runs[0]) and runs[1].stop == stop
     assert len(_sample(runs[0])) == 3 * stop.batches
-    assert _search_line(runs[0]).endswith(f"probability: conclusive (rule met after {stop.batches} batches of 3)")
+    assert _search_line(runs[0]).endswith(f"probability: conclusive ({stop.batches} batches of 3, rule met)")
 
     def evidence(batches: int):
         return basins.SearchEvidence.of(group([r for r in runs[0].records if r.index < 2 + 3 * batches]),

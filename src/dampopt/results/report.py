@@ -11,6 +11,7 @@ import casadi
 import numpy as np
 
 from ..optimise import kkt
+from ..optimise.basins import SearchStop
 from ..optimise.multistart import Origin, StartRecord
 from ..optimise.runner import Outcome
 from ..optimise.verify import FEASIBILITY_RTOL, VALIDITY_ATOL
@@ -257,11 +258,10 @@ def summary(result: dict, folder: str) -> str:
     se = result["search"]
     if se:
         st = se["stop"]
-        batches = f"{st['batches']} batch{'es' if st['batches'] != 1 else ''} of {st['batch']}"
-        verdict = (f"conclusive (rule met after {batches})" if se["conclusive"] else
+        where = f"{st['batches']} batch{'es' if st['batches'] != 1 else ''} of {st['batch']}, {st['reason']}"
+        verdict = (f"conclusive ({where})" if se["conclusive"] else
                    f"NOT conclusive ({se['sample_starts_needed']} starts needed, "
-                   + (f"budget of {st['budget']} spent)" if st["reason"] == "budget spent" else
-                      f"the rule held after {batches}, not on the basins after tunnelling)"))
+                   + (f"budget of {st['budget']} spent)" if st["reason"] == SearchStop.BUDGET_SPENT else f"{where})"))
         lines.append(f"  search: {se['sample_starts']} independent starts, {se['sample_basins']} "
                      f"basin{'s' if se['sample_basins'] != 1 else ''}; expected unseen share "
                      f"{100 * se['unseen_probability']:.1f} % (Boender–Rinnooy Kan); a {100 * se['detect_share']:g} % "

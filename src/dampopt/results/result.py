@@ -16,6 +16,7 @@ from typing import Any, Iterable, Literal, Mapping
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from . import report
+from ..optimise.basins import SearchStop
 from .. import arguments
 from ..config.errors import ConfigError, translate
 from ..config.yamlfile import read_json_file
@@ -93,7 +94,7 @@ class StopResult(_Section):
     batch: int = Field(description="unscreened starts per batch (multistart.batch)")
     budget: int = Field(description="at most this many unscreened starts (multistart.unscreened)")
     batches: int = Field(description="the batches run")
-    reason: Literal["rule met", "budget spent"] = Field(description="why the sample stopped there")
+    reason: Literal[SearchStop.RULE_MET, SearchStop.BUDGET_SPENT] = Field(description="why the sample stopped there")
 
 
 #: added with the adaptive stop: absent from result.json written before it
