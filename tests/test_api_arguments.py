@@ -330,6 +330,9 @@ def _edited(change: Callable[[dict], None]) -> str:
     (_edited(lambda d: d.update(fair=False)), "fair"),
     (_edited(lambda d: d["verification"]["exchange"].update(objective_gap_relative=0.5)),
      "verification.exchange.converged"),
+    # 16 starts cannot have seen a 1 % basin with 95 % probability
+    (_edited(lambda d: d["search"].update(detect_share=0.01, detect_probability=0.95, conclusive=True)),
+     "search.conclusive"),
     (json.dumps({"study": "mine", "values": [1, 2, 3]}), "model"),  # foreign JSON: pydantic's error, translated
     (_edited(lambda d: d.pop("constraints")), "constraints"),
     ("[1, 2, 3]", ""),

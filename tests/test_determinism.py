@@ -186,12 +186,14 @@ def test_the_unscreened_sample_stops_at_its_budget_and_its_points_do_not_depend_
 
 
 def test_the_unscreened_sample_stops_after_the_first_batch_where_the_rule_holds(tmp_path, monkeypatch):
-    """With the rule's sample size lowered to 3 starts, the search stops after
+    """With the rule's sample size lowered to 3 starts (a basin of 70 % of the
+    space seen with 95 %: 1 − 0.3³ = 0.973), the search stops after
     the first batch at which the expected unseen share is within its limit,
     whatever the workers, before its budget of 30, and the summary says so."""
     from dampopt.optimise import basins
 
-    monkeypatch.setattr(basins, "DETECT_STARTS", 3)
+    monkeypatch.setattr(basins, "DETECT_SHARE", 0.7)
+    monkeypatch.setattr(basins, "DETECT_STARTS", 3)  # what DETECT_SHARE gives: starts_needed's floor
     runs = [_batched(tmp_path, 30, workers) for workers in (1, 2)]
     stop = runs[0].stop
     assert stop.reason == "rule met" and 2 <= stop.batches < 10 and runs[0].evidence.conclusive

@@ -140,6 +140,14 @@ def rank(basins: list[Basin], rtol: float = BASIN_RTOL) -> list[Basin]:
     return merged
 
 
+def meets_rule(n: int, unseen_share: float, share: float, probability: float, limit: float) -> bool:
+    """The rule: n independent finished starts would have seen a basin of
+    ``share`` of the space with ``probability``, and the expected unseen
+    share is at most ``limit`` (``SearchEvidence.conclusive`` with this
+    module's constants; ``Result.load`` with a document's own)."""
+    return 1 - (1 - share) ** n >= probability and unseen_share <= limit
+
+
 @dataclass(frozen=True)
 class SearchEvidence:
     """What an independent sample of n finished starts in w basins says (the
@@ -177,7 +185,7 @@ class SearchEvidence:
 
     @property
     def conclusive(self) -> bool:
-        return self.n >= DETECT_STARTS and self.unseen_probability <= UNSEEN_LIMIT
+        return meets_rule(self.n, self.unseen_probability, DETECT_SHARE, DETECT_PROBABILITY, UNSEEN_LIMIT)
 
     def starts_needed(self) -> int:
         """The smallest sample at which w basins would be conclusive."""

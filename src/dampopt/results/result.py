@@ -16,7 +16,7 @@ from typing import Any, Iterable, Literal, Mapping
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from . import report
-from ..optimise.basins import SearchStop
+from ..optimise.basins import SearchStop, meets_rule
 from .. import arguments
 from ..config.errors import ConfigError, translate
 from ..config.yamlfile import read_json_file
@@ -191,6 +191,12 @@ def _inconsistency(doc: dict) -> tuple[str, str] | None:
         return _breaches(doc)[0][0], _breaches(doc)[0][1] + ", yet constraints.satisfied is true"
     if not (doc["fair"] == fairness["fair"] == (not fairness["reasons"])):
         return "fair", f"{doc['fair']} does not match fairness.fair and its reasons"
+    se = doc["search"]
+    # results written before the rule have no detect_share, and their own verdict
+    if se is not None and se.get("detect_share") is not None and se["conclusive"] != meets_rule(
+            se["sample_starts"], se["unseen_probability"], se["detect_share"], se["detect_probability"], se["limit"]):
+        return "search.conclusive", (f"{str(se['conclusive']).lower()}, yet its rule gives the opposite for "
+                                     f"{se['sample_starts']} starts and an unseen share {se['unseen_probability']:.3g}")
     ex = doc["verification"].get("exchange")
     if ex is not None and ex.get("converged") and not _exchange_converged(ex):
         return ("verification.exchange.converged", f"true, yet its gap {ex['objective_gap_relative']:.3g} is "
