@@ -369,6 +369,17 @@ def test_verified_follows_from_the_numbers(objects):
     assert doc["constraints"]["satisfied"] and not Result.of(doc).verified  # the verdict says so, the number not
 
 
+def test_a_result_written_before_the_detection_rule_loads_and_says_what_its_verdict_rests_on(place):
+    """Its search has no stop and no detect_share: it keeps its verdict (the
+    share alone, 2.5 % <= 5 %), which the summary names as such."""
+    new_keys = ("rule", "detect_share", "detect_probability", "seen_probability", "detectable_share", "stop")
+    folder = _folder_with(place, "old", _edited(lambda d: [d["search"].pop(k, None) for k in new_keys]
+                                                and d["search"].update(conclusive=True)))
+    line = next(l for l in Result.load(folder).summary().splitlines() if l.startswith("  search:"))
+    assert line == ("  search: 16 independent starts, 2 basins; expected unseen share 2.5 % (Boender–Rinnooy Kan): "
+                    "conclusive on the share alone (written before the detection rule)")
+
+
 def test_every_committed_result_loads_and_its_verdicts_hold():
     for f in sorted(ROOT.glob("results/**/result.json")):
         Result.load(f.parent)

@@ -257,15 +257,21 @@ def summary(result: dict, folder: str) -> str:
                      + (" …" if len(basins) > 5 else ""))
     se = result["search"]
     if se:
+        share = (f"  search: {se['sample_starts']} independent starts, {se['sample_basins']} "
+                 f"basin{'s' if se['sample_basins'] != 1 else ''}; expected unseen share "
+                 f"{100 * se['unseen_probability']:.1f} % (Boender–Rinnooy Kan)")
         st = se["stop"]
-        where = f"{st['batches']} batch{'es' if st['batches'] != 1 else ''} of {st['batch']}, {st['reason']}"
-        verdict = (f"conclusive ({where})" if se["conclusive"] else
-                   f"NOT conclusive ({se['sample_starts_needed']} starts needed, "
-                   + (f"budget of {st['budget']} spent)" if st["reason"] == SearchStop.BUDGET_SPENT else f"{where})"))
-        lines.append(f"  search: {se['sample_starts']} independent starts, {se['sample_basins']} "
-                     f"basin{'s' if se['sample_basins'] != 1 else ''}; expected unseen share "
-                     f"{100 * se['unseen_probability']:.1f} % (Boender–Rinnooy Kan); a {100 * se['detect_share']:g} % "
-                     f"basin would have been seen with {100 * se['seen_probability']:.0f} % probability: {verdict}")
+        if st is None:  # a result.json written before the detection rule: its verdict rests on the share alone
+            lines.append(f"{share}: {'conclusive' if se['conclusive'] else 'NOT conclusive'} on the share alone "
+                         f"(written before the detection rule)")
+        else:
+            where = f"{st['batches']} batch{'es' if st['batches'] != 1 else ''} of {st['batch']}, {st['reason']}"
+            verdict = (f"conclusive ({where})" if se["conclusive"] else
+                       f"NOT conclusive ({se['sample_starts_needed']} starts needed, "
+                       + (f"budget of {st['budget']} spent)" if st["reason"] == SearchStop.BUDGET_SPENT
+                          else f"{where})"))
+            lines.append(f"{share}; a {100 * se['detect_share']:g} % basin would have been seen with "
+                         f"{100 * se['seen_probability']:.0f} % probability: {verdict}")
         for t in se["tunnelling"]:
             lines.append(f"  tunnelling below {t['below']:.6g}: {t['found']} of {t['starts']} starts found a better design")
     return "\n".join(lines)
