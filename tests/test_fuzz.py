@@ -204,14 +204,14 @@ PARAM_NAMES = set().union(*(load_study(CONFIGS / n).parameters for n in STUDY_BA
 SCHEMA_KEYS = set(TOP_KEYS) | set(ORIFICE_KEYS) | set(METRICS) | {
     "lower", "upper", "scale", "range_hz", "points", "band_points", "metric", "band_hz", "aggregate", "power",
     "travel_ratio", "rod_area", "harshness", "limit", "k", "epsilon", "starts", "seed", "screen_factor",
-    "screen_iterations", "unscreened", "tunnelling", "initial_points", "static_stiffness", "class",
+    "screen_iterations", "unscreened", "batch", "tunnelling", "initial_points", "static_stiffness", "class",
     "speed_m_s", "source", "improvement_pct", "optimum", "travel_ratio_max"}
 KNOWN = SCHEMA_KEYS | PARAM_NAMES
 STUDY_FREE = {"tuned", "fixed", "reference.optimum", "reference.improvement_pct"}
 REQUIRED = [("model",), ("tuned",), ("objective",), ("objective", "metric"), ("objective", "band_hz")]
 COUNTS = {"grid.points": 10, "grid.band_points": 3, "multistart.starts": 1, "multistart.seed": 0,
           "multistart.screen_factor": 1, "multistart.screen_iterations": 1, "multistart.unscreened": 0,
-          "multistart.tunnelling": 0, "constraints.harshness.points": 2}
+          "multistart.batch": 1, "multistart.tunnelling": 0, "constraints.harshness.points": 2}
 NUMBERS = {"tuned.*[]", "objective.band_hz[]", "objective.power", "grid.range_hz[]", "constraints.travel_ratio.limit",
            "constraints.travel_ratio.range_hz[]", "constraints.rod_area.k", "constraints.harshness.epsilon",
            "constraints.harshness.band_hz[]", "reference.optimum.*", "reference.improvement_pct.*",
