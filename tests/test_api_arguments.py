@@ -330,6 +330,9 @@ def _edited(change: Callable[[dict], None]) -> str:
     (_edited(lambda d: d.update(fair=False)), "fair"),
     (_edited(lambda d: d["verification"]["exchange"].update(objective_gap_relative=0.5)),
      "verification.exchange.converged"),
+    # 16 starts cannot have seen a 1 % basin with 95 % probability
+    (_edited(lambda d: d["search"].update(detect_share=0.01, detect_probability=0.95, conclusive=True)),
+     "search.conclusive"),
     (json.dumps({"study": "mine", "values": [1, 2, 3]}), "model"),  # foreign JSON: pydantic's error, translated
     (_edited(lambda d: d.pop("constraints")), "constraints"),
     ("[1, 2, 3]", ""),
@@ -364,6 +367,17 @@ def test_verified_follows_from_the_numbers(objects):
     assert Result.of(doc).verified
     doc["constraints"]["travel_ratio_max"] = doc["constraints"]["travel_ratio_limit"] * 1.01
     assert doc["constraints"]["satisfied"] and not Result.of(doc).verified  # the verdict says so, the number not
+
+
+def test_a_result_written_before_the_detection_rule_loads_and_says_what_its_verdict_rests_on(place):
+    """Its search has no stop and no detect_share: it keeps its verdict (the
+    share alone, 2.5 % <= 5 %), which the summary names as such."""
+    new_keys = ("rule", "detect_share", "detect_probability", "seen_probability", "detectable_share", "stop")
+    folder = _folder_with(place, "old", _edited(lambda d: [d["search"].pop(k, None) for k in new_keys]
+                                                and d["search"].update(conclusive=True)))
+    line = next(l for l in Result.load(folder).summary().splitlines() if l.startswith("  search:"))
+    assert line == ("  search: 16 independent starts, 2 basins; expected unseen share 2.5 % (Boender–Rinnooy Kan): "
+                    "conclusive on the share alone (written before the detection rule)")
 
 
 def test_every_committed_result_loads_and_its_verdicts_hold():

@@ -11,6 +11,7 @@ import casadi
 import numpy as np
 
 from ..optimise import kkt
+from ..optimise.basins import SearchStop
 from ..optimise.multistart import Origin, StartRecord
 from ..optimise.runner import Outcome
 from ..optimise.verify import FEASIBILITY_RTOL, VALIDITY_ATOL
@@ -131,7 +132,8 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
         },
         "multistart": multistart,
         "basins": [_basin(b, s) for b in o.basins],
-        "search": None if o.evidence is None else {**o.evidence.to_dict(), "tunnelling": o.tunnelling},
+        "search": None if o.evidence is None else {**o.evidence.to_dict(), "stop": o.stop.to_dict(),
+                                                   "tunnelling": o.tunnelling},
         "reference": reference,
         "versions": versions(o.linear_solver or s.linear_solver),
     }
@@ -255,11 +257,21 @@ def summary(result: dict, folder: str) -> str:
                      + (" …" if len(basins) > 5 else ""))
     se = result["search"]
     if se:
-        verdict = ("conclusive" if se["conclusive"] else
-                   f"NOT conclusive: more starts advised (multistart.unscreened ≥ {se['sample_starts_needed']})")
-        lines.append(f"  search: chance of an unseen basin {100 * se['unseen_probability']:.1f} % "
-                     f"({se['sample_basins']} basins in {se['sample_starts']} unscreened starts, "
-                     f"limit {100 * se['limit']:g} %): {verdict}")
+        share = (f"  search: {se['sample_starts']} independent starts, {se['sample_basins']} "
+                 f"basin{'s' if se['sample_basins'] != 1 else ''}; expected unseen share "
+                 f"{100 * se['unseen_probability']:.1f} % (Boender–Rinnooy Kan)")
+        st = se["stop"]
+        if st is None:  # a result.json written before the detection rule: its verdict rests on the share alone
+            lines.append(f"{share}: {'conclusive' if se['conclusive'] else 'NOT conclusive'} on the share alone "
+                         f"(written before the detection rule)")
+        else:
+            where = f"{st['batches']} batch{'es' if st['batches'] != 1 else ''} of {st['batch']}, {st['reason']}"
+            verdict = (f"conclusive ({where})" if se["conclusive"] else
+                       f"NOT conclusive ({se['sample_starts_needed']} starts needed, "
+                       + (f"budget of {st['budget']} spent)" if st["reason"] == SearchStop.BUDGET_SPENT
+                          else f"{where})"))
+            lines.append(f"{share}; a {100 * se['detect_share']:g} % basin would have been seen with "
+                         f"{100 * se['seen_probability']:.0f} % probability: {verdict}")
         for t in se["tunnelling"]:
             lines.append(f"  tunnelling below {t['below']:.6g}: {t['found']} of {t['starts']} starts found a better design")
     return "\n".join(lines)
