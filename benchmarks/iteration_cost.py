@@ -194,7 +194,7 @@ def printed(solver: ca.Function, nlp: NLP, x0: np.ndarray, iterations: int) -> s
     sys.stdout); it must take the instance's iterations."""
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
-        solver(x0=x0, **nlp._bounds)
+        solver(x0=x0, **nlp.inputs())
     if solver.stats()["iter_count"] != iterations:
         raise RuntimeError("a twin took other iterations than NLP.solver('full')")
     return out.getvalue()
@@ -241,7 +241,7 @@ def sample(nlp: NLP, starts: np.ndarray, timing: ca.Function | None = None,
     for z0 in starts:
         x0 = _x0(nlp, z0)
         t0 = time.perf_counter()
-        solver(x0=x0, **nlp._bounds)
+        solver(x0=x0, **nlp.inputs())
         wall += time.perf_counter() - t0
         stats = solver.stats()
         iterations += stats["iter_count"]

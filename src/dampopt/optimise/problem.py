@@ -615,13 +615,19 @@ class NLP:
             ubg[b.start:b.start + per * len(freqs)] = 0.0 if kind is Rows.BAND else 1.0
         return {"p": ca.DM(p), "ubg": ca.DM(ubg)}
 
+    def inputs(self, points: dict[Rows, np.ndarray] | None = None) -> dict:
+        """An IPOPT instance's inputs but the start: the bounds of the
+        variables and rows, and the parameters (the case's numbers; with
+        slots, ``points`` in them, ``slot_inputs``)."""
+        return {**self._bounds, **(self.slot_inputs(points or {}) if self.slots else {"p": self._case})}
+
     def solve(self, z0: np.ndarray | None = None, warm: WarmState | None = None, stage: str = "full",
               points: dict[Rows, np.ndarray] | None = None, t_max: float | None = None) -> Solve:
         """One IPOPT run of a stage (``STAGES``) from unit-scaled start z0, or
         from a previous run's ``warm`` state (from z0 if that state is not
         finite), with ``points`` in the slots and the epigraph bounded by
         ``t_max`` (tunnelling). The result's ``warm`` is the primal–dual point reached."""
-        inputs = {**self._bounds, **(self.slot_inputs(points) if self.slots else {"p": self._case})}
+        inputs = self.inputs(points)
         if t_max is not None:
             ubx = np.array(inputs["ubx"]).ravel()
             ubx[-1] = t_max
