@@ -39,10 +39,8 @@ log t = a + b log n, against n^1.5 (measured at 7591565).
 
 from __future__ import annotations
 
-import os
-
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[_var] = "1"  # before NumPy is imported
+import _pinned  # noqa: F401 — first: BLAS pinned to one thread before NumPy is imported
+import os  # noqa: E402
 
 import argparse  # noqa: E402
 import contextlib  # noqa: E402

@@ -57,10 +57,8 @@ it prints its best answer as JSON.
 
 from __future__ import annotations
 
-import os
-
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[_var] = "1"  # before NumPy is imported, here and in every subprocess
+import _pinned  # noqa: F401 — first: BLAS pinned to one thread before NumPy is imported
+import os  # noqa: E402
 
 import argparse  # noqa: E402
 import json  # noqa: E402
@@ -456,7 +454,7 @@ def quickstart(repeat: int, out, log) -> None:
     wall = float(np.median(secs))
     out(f"\n== multi-core (not the headline): dampopt run {QUICKSTART} --workers 2 --quiet, "
         f"{repeat} repetitions: median {wall:.2f} s (range {min(secs):.2f}-{max(secs):.2f})")
-    out(f"  1. quick start <= 4 s on 2 cores with a warm cache (dampopt has no compiled cache yet): "
+    out(f"  1. quick start <= 4 s on 2 cores with a warm cache: "
         f"{wall:.2f} s, ratio {wall / 4:.2f} -> {verdict(wall <= 4)}")
 
 

@@ -461,7 +461,7 @@ class WarmStarts(Section):
     scaled to its range) with the search ``multistart`` gives (overrides of
     its study's ``multistart``); the first wave searches as its study says."""
 
-    wave: Count(1, MAX_CASES) = Field(10, description="cases per wave")
+    wave: Count(1, MAX_CASES) = Field(4, description="cases per wave (raise it to at least the workers of a cluster)")
     seeds: Count(1, MAX_INITIAL_POINTS) = Field(2, description="optima of earlier cases a case starts from")
     multistart: Annotated[dict[Name, Any], Field(min_length=1)] = Field(
         default_factory=lambda: {"starts": 8, "screen_factor": 1, "unscreened": 0, "tunnelling": 0},
