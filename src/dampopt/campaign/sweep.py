@@ -900,14 +900,17 @@ def _compute(sweep: dict, out: Path, quiet: bool, executor: Executor, retry: boo
     state = {k: at_start[k] for k in keys if at_start.get(k) == "done"
              or (at_start.get(k) == "failed" and not retry)}  # settled: key -> done | failed
     pending = [k for k in keys if k not in state]
-    wave = {k: cases[k]["wave"] for k in keys}
+    wave = {k: cases[k]["wave"] for k in keys}  # non-decreasing along keys (case order)
     key_of = {c["id"]: c["key"] for c in sweep["cases"]}
+    first_open = [0]  # keys[:first_open] are settled
 
     def ready() -> list[str]:
         """The pending cases of the earliest wave not settled: a wave starts
         once every case of the waves before it is (``_plan_waves``)."""
-        current = min((wave[k] for k in keys if k not in state), default=0)
-        return [k for k in pending if wave[k] <= current]
+        while first_open[0] < total and keys[first_open[0]] in state:
+            first_open[0] += 1
+        current = wave[keys[first_open[0]]] if first_open[0] < total else 0
+        return list(itertools.takewhile(lambda k: wave[k] <= current, pending))
 
     def seeds(key: str) -> tuple[dict[str, float], ...]:
         """The optima of the case's seed cases that are done, in seed order."""

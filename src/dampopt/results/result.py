@@ -379,6 +379,9 @@ class Result(BaseModel):
         written, or here."""
         folder = arguments.path("Result.write", "folder", folder)
         document = arguments.flag("Result.write", "document", document)
+        if painter is not None and not isinstance(painter, Executor):
+            raise argument_error("Result.write", "painter", f"expected a dampopt executor or None, got "
+                                 f"{type(painter).__name__}", wrong_type=True)
         o = self._computed("write()")
         jobs = plot_jobs(folder, o.study.name, o.verification, o.study.objective.band_hz, o.study.travel_limit,
                          o.study.metrics())
