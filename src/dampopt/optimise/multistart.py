@@ -99,28 +99,28 @@ class StartRecord:
         return self.success and self.violation <= FEASIBLE_ATOL
 
 
-#: the jobs' state: (the study NLP, its screening NLP or None)
+#: the jobs' state: (the study NLP, its coarse NLP (screening, tunnelling) or None)
 State = tuple[NLP, NLP | None]
 
 
-def prepare(nlp: NLP, factor: int = 1) -> State:
-    """The jobs' state for a multistart screening ``factor`` × its starts."""
-    return nlp, nlp.coarse if factor > 1 else None
+def prepare(nlp: NLP, factor: int = 1, tunnelling: bool = False) -> State:
+    """The jobs' state for a multistart screening ``factor`` × its starts
+    (and tunnelling, which solves its feasibility problems on the coarse NLP)."""
+    return nlp, nlp.coarse if factor > 1 or tunnelling else None
 
 
-def build_solvers(state: State, cold: bool = True, tunnelling: bool = False) -> None:
-    """The IPOPT instances the jobs use (screening's when the state has a
-    screening NLP, the cold solve's with ``cold``, tunnelling's with
-    ``tunnelling``), built now: before a pool that forks starts its
-    workers, so that each is built once and inherited (under spawn and
-    forkserver each worker builds those it uses)."""
+def build_solvers(state: State, screening: bool = False, cold: bool = True, tunnelling: bool = False) -> None:
+    """The IPOPT instances the jobs use (screening's with ``screening``, the
+    cold solve's with ``cold``, tunnelling's with ``tunnelling``), built now:
+    before a pool that forks starts its workers, so that each is built once
+    and inherited (under spawn and forkserver each worker builds those it uses)."""
     nlp, coarse = state
-    if coarse:
+    if screening:
         coarse.solver("screen"), coarse.solver("resume", warm=True), nlp.solver("full", warm=True)
     if cold:
         nlp.solver("full")
     if tunnelling:
-        nlp.solver("tunnel"), nlp.solver("full", warm=True)
+        coarse.solver("tunnel"), nlp.solver("full", warm=True)
 
 
 def make_executor(state: State, workers: int = 1, start_method: str | None = None) -> Executor:
@@ -167,18 +167,25 @@ def _solve(state: State, job: tuple[int, np.ndarray, WarmState | None]) -> tuple
 
 def _tunnel(state: State, job: tuple[int, np.ndarray, float]) -> tuple[int, Solve, float]:
     """A feasibility solve with the epigraph bounded by ``level`` (t ≤ level,
-    normalised), then, if it found such a design, the solve to its optimum."""
+    normalised) on the coarse NLP, then, if it found such a design, the solve
+    to its optimum on the study's NLP from there. The coarse NLP (every other
+    travel and harshness point, the whole band) is a relaxation: its bounded
+    problem is solved sooner and more often, and only the polished design
+    on the study's grid counts as found (``tunnel``). Model A's run 3.07 →
+    2.70 s; embodiment G's 6.42 → 4.79 s, 3 starts of 64 finding its best
+    basin instead of 1 (docs/benchmarks.md)."""
     k, z0, level = job
-    nlp = state[0]
+    nlp, coarse = state
+    assert coarse is not None
     t0 = time.perf_counter()
-    result = nlp.solve(z0, stage="tunnel", t_max=level)
-    iterations = result.iterations
+    result = coarse.solve(z0, stage="tunnel", t_max=level)
     # a design below the level: IPOPT solved the bounded problem (so its band
     # rows hold too), within the design constraints
     if result.success and result.violation <= FEASIBLE_ATOL and result.warm.x[-1] <= level * (1 + FEASIBLE_ATOL):
-        result = nlp.solve(None, warm=result.warm)
-        result = replace(result, iterations=result.iterations + iterations)
-    return k, replace(result, active=nlp.active_set(result.warm)), time.perf_counter() - t0
+        polished = nlp.solve(None, warm=nlp.warm_from(coarse, result.warm))
+        polished = replace(polished, iterations=polished.iterations + result.iterations)
+        return k, replace(polished, active=nlp.active_set(polished.warm)), time.perf_counter() - t0
+    return k, replace(result, active=coarse.active_set(result.warm)), time.perf_counter() - t0
 
 
 def _ranked(results: dict[int, Solve]) -> list[int]:
@@ -198,12 +205,12 @@ def executor_for(nlp: NLP, workers: int, start_method: str | None = None, factor
     :func:`prepare`'s state for ``nlp`` and ``factor``, its IPOPT instances
     (``cold`` finishes, ``tunnelling``) built here once when the workers share
     this process's memory (in-process, fork), closed at the end."""
-    state = prepare(nlp, factor)
+    state = prepare(nlp, factor, tunnelling)
     # the compiled libraries found (or built) here, once, before any worker starts
     load_libraries([each for each in state if each is not None])
     with make_executor(state, workers, start_method) as executor:
         if executor.shares_memory:
-            build_solvers(state, cold=cold, tunnelling=tunnelling)
+            build_solvers(state, screening=factor > 1, cold=cold, tunnelling=tunnelling)
         yield executor
 
 
