@@ -1,9 +1,10 @@
 """The NLP's functions compiled to C once, kept in the user's cache directory.
 
-IPOPT spends a third of a Model A solve in CasADi's virtual machine (the
-Hessian of the Lagrangian most of it); the same functions as generated C
-(``Function.generate_dependencies``, CasADi's own route to a compiled NLP)
-evaluate 2–5× faster. A library is built on first use, with one progress
+IPOPT spends much of a solve evaluating the NLP's functions in CasADi's
+virtual machine (the Hessian of the Lagrangian most of it); the same
+functions as generated C (``Function.generate_dependencies``, CasADi's own
+route to a compiled NLP) evaluate several times faster (docs/benchmarks.md,
+"Compiled functions"). A library is built on first use, with one progress
 line, and kept in ``cache_dir()``, named by a key of everything that decides
 its code: the NLP's graph (its serialisation), CasADi's version, the
 compiler's identity and ``FLAGS``. So a later run, a worker process or a
@@ -38,9 +39,8 @@ from pathlib import Path
 
 import casadi as ca
 
-#: ``-O0``: a Model B relaxed run 4.5 s against 6.7 s in the virtual machine
-#: and 4.2 s at ``-O1``, for 10 s of compiling its two NLPs against 89 s at
-#: ``-O1`` (docs/benchmarks.md, "Compiled functions")
+#: ``-O0``: nearly all of ``-O1``'s run time for a fraction of its build time
+#: (docs/benchmarks.md, "Compiled functions"); never ``-O3 -march=native``
 FLAGS = ("-O0", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
 #: bumped when the way a library is generated changes (a new key for every graph)
 FORMAT = 1
@@ -116,7 +116,7 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
         return [None] * len(oracles)
     cc = compiler()
     if cc is None:
-        _notice("no C compiler found: the NLP's functions run in CasADi's virtual machine (2–5× slower)")
+        _notice("no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)")
         return [None] * len(oracles)
     folder = cache_dir()
     targets = [folder / f"nlp_{key(oracle)}{SUFFIX}" for oracle in oracles]

@@ -171,9 +171,8 @@ def _tunnel(state: State, job: tuple[int, np.ndarray, float]) -> tuple[int, Solv
     to its optimum on the study's NLP from there. The coarse NLP (every other
     travel and harshness point, the whole band) is a relaxation: its bounded
     problem is solved sooner and more often, and only the polished design
-    on the study's grid counts as found (``tunnel``). Model A's run 3.07 →
-    2.70 s; embodiment G's 6.42 → 4.79 s, 3 starts of 64 finding its best
-    basin instead of 1 (docs/benchmarks.md)."""
+    on the study's grid counts as found (``tunnel``; its measured gain in
+    docs/benchmarks.md)."""
     k, z0, level = job
     nlp, coarse = state
     assert coarse is not None

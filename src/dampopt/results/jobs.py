@@ -48,8 +48,7 @@ def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = Non
     start order) and the plots;
     refused (``TargetError``) if ``out`` holds anything dampopt did not write.
     The plots are drawn by ``PAINTERS`` painter processes started now, which
-    import matplotlib (0.5 s) while the search runs, then draw the plots
-    side by side (0.1–0.2 s each)."""
+    import matplotlib while the search runs, then draw the plots side by side."""
     with staged_folder(out) as stage, executors.choose("local", PAINTERS) as painter:
         for _ in range(PAINTERS):
             painter.submit(plots.preload, None)
