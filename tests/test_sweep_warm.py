@@ -51,6 +51,8 @@ def test_studies_of_one_structure_share_one_nlp_and_give_what_a_fresh_build_give
     key = "modelA"  # the caller names the structure (a sweep: ``structure_key``)
     nlp_a, nlp_b = structures.nlp(a, key), structures.nlp(b, key)
     assert len(structures) == 1 and nlp_a._oracle is nlp_b._oracle
+    # the screening NLP too is built once and viewed for each study
+    assert nlp_a.coarse._oracle is nlp_b.coarse._oracle and nlp_b.coarse.fns.study is b
     assert not np.allclose(nlp_a.case_values(), nlp_b.case_values())
     for study, nlp in ((a, nlp_a), (b, nlp_b)):
         shared = runner.optimise(study, workers=1, nlp=nlp, compile=False)

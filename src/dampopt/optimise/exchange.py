@@ -87,10 +87,10 @@ class Exchange:
         base = self.nlp
         band = base.band_hz if band_hz is None else np.asarray(band_hz)
         key = (band.tobytes(), slots)
-        if key not in base.slot_nlps:  # built once per structure (``NLP.slot_nlps``), viewed for this study
-            base.slot_nlps[key] = NLP(base.fns, band, base.travel_hz, base.baseline_peak, base.screen_iterations,
-                                      base.harshness_hz, base.linear_solver, slots=slots, compile=base.compile_slots)
-        return base.slot_nlps[key].for_study(base.fns)
+        if key not in base.shared:  # built once per structure (``NLP.shared``), viewed for this study
+            base.shared[key] = NLP(base.fns, band, base.travel_hz, base.baseline_peak, base.screen_iterations,
+                                    base.harshness_hz, base.linear_solver, slots=slots, compile=base.compile_slots)
+        return base.shared[key].for_study(base.fns)
 
     def _gaps(self, nlp: NLP, ver: Verification, t: float | None, x: np.ndarray) -> tuple[float, dict[str, float]]:
         study = nlp.fns.study

@@ -440,15 +440,15 @@ class NLP:
         self._oracle = ca.Function("nlp", [variables, p_all], [f, g_all], ["x", "p"], ["f", "g"])
         self._solvers: dict[tuple[str, bool], ca.Function] = {}
         self.compile, self.compile_slots = compile, compile_slots
-        #: the compiled library IPOPT's instances load (``compiled.library``; "" for none), found on first use
-        self._library: str | None = None
         peak_or_mean = ca.mmax(h2) if self.epigraph else f
         #: (objective normalised by the baseline, constraint excess) at (z, case) (grid rows only)
         self._merit = ca.Function("merit", [z, case_p], [peak_or_mean, ca.mmax(ca.vertcat(*excess))])
         self._case = ca.DM(self.case_values())
-        #: the slot NLPs of the exchange (``exchange.Exchange.slot_nlp``), built
-        #: once per structure and shared by every study's view (``for_study``)
-        self.slot_nlps: dict[tuple[bytes, int], NLP] = {}
+        #: what every study's view of this NLP (``for_study``) shares, made
+        #: once per structure: the NLPs derived from it (``coarse``; the
+        #: exchange's slot NLPs, ``exchange.Exchange.slot_nlp``), each viewed
+        #: for its study, and the compiled library's path (``source``)
+        self.shared: dict = {}
 
     def case_values(self) -> np.ndarray:
         """The NLP's case parameters for its study: the tuned bounds
@@ -474,8 +474,7 @@ class NLP:
         other = copy.copy(self)
         other.fns = fns
         other._case = ca.DM(other.case_values())
-        if "coarse" in self.__dict__:
-            other.__dict__["coarse"] = self.coarse.for_study(fns)
+        other.__dict__.pop("coarse", None)  # this study's view of it, made on first use
         return other
 
     def peak2(self, z: np.ndarray) -> float:
@@ -555,9 +554,10 @@ class NLP:
         The path is found (or the library built) once, before a pool forks,
         and pickled with the NLP, so that a spawned worker loads the library
         instead of compiling (or hashing the graph) again."""
-        if self._library is None or (self._library and not Path(self._library).is_file()):
+        library = self.shared.get("library")
+        if library is None or (library and not Path(library).is_file()):
             load_libraries([self])
-        return self._library or self._oracle
+        return self.shared["library"] or self._oracle
 
     @cached_property
     def coarse(self) -> "NLP":
@@ -565,11 +565,15 @@ class NLP:
         harshness; ends kept), for ranking candidates cheaply. The objective
         band keeps every point: where a design can gain only ~1 % (Model C),
         a coarser band misjudges peaks by as much and ranks "decoupler off"
-        starts first (23 of 64 starts at the best optimum against 64 of 64)."""
+        starts first (23 of 64 starts at the best optimum against 64 of 64).
+        Built once per structure (``shared``), viewed for this study."""
         def half(f: np.ndarray | None) -> np.ndarray | None:
             return None if f is None else np.unique(np.append(f[::2], f[-1]))
-        return NLP(self.fns, self.band_hz, half(self.travel_hz), self.baseline_peak,
-                   self.screen_iterations, half(self.harshness_hz), self.linear_solver, compile=self.compile)
+        if "coarse" not in self.shared:
+            self.shared["coarse"] = NLP(self.fns, self.band_hz, half(self.travel_hz), self.baseline_peak,
+                                         self.screen_iterations, half(self.harshness_hz), self.linear_solver,
+                                         compile=self.compile)
+        return self.shared["coarse"].for_study(self.fns)
 
     def shared_rows(self, other: "NLP") -> np.ndarray:
         """For each constraint row of ``other`` (an NLP on a subset of this
@@ -690,10 +694,13 @@ def load_libraries(nlps: list[NLP]) -> None:
     """Find the compiled libraries of ``nlps`` (those that ``compile``), the
     missing ones built side by side (``compiled.libraries``)."""
     todo = [n for n in nlps if n.compile]
+    for n in nlps:
+        if not n.compile:
+            n.shared["library"] = ""  # the oracle is used
     if not todo:
         return
     rows = " and ".join(str(len(n.lbg)) for n in todo)
     paths = compiled.libraries([n._oracle for n in todo],
                                f"{todo[0].fns.study.name}'s NLP{'s' * (len(todo) > 1)} ({rows} rows)")
     for n, path in zip(todo, paths):
-        n._library = path or ""
+        n.shared["library"] = path or ""
