@@ -67,3 +67,26 @@ def test_published_model_b_poles_are_unstable_corrected_stable(root):
         M, _ = study.model.transfer_polys(values)
         roots = np.roots([float(c) for c in M][::-1])
         assert (roots.real.max() > 0) == unstable
+
+
+def test_periodic_state_is_where_stepping_from_rest_ends(root):
+    """The linear rig's periodic state, solved for directly, is the state
+    that stepping the same recurrence from rest settles to."""
+    from dampopt.physics.timedomain import _BDF2
+    study = load_study(root / "configs/modelA.yaml")
+    values = {k: float(v) for k, v in study.model.normalise({**study.values, **study.reference["optimum"]}).items()}
+    dyno = Dyno(study.model, values)
+    steps, f = 200, 12.7
+    h = 1 / (f * steps)
+    t = (np.arange(steps) + 1) * h
+    b = np.outer(0.005 * np.sin(2 * np.pi * f * t), dyno.m["B"][0][:, 1])  # the stroke's own term only
+    bdf = _BDF2(dyno.m["A"], h)
+    direct = bdf.periodic_state(b)
+    state = np.zeros(4 * bdf.n)
+    for _ in range(3000):
+        start = state
+        for bj in b:
+            state = bdf.T @ state + bdf.E @ bj
+        if np.max(np.abs(state - start)) <= 1e-13 * np.max(np.abs(state)):
+            break
+    np.testing.assert_allclose(direct, state, rtol=1e-8, atol=1e-12 * np.max(np.abs(state)))

@@ -12,8 +12,11 @@ with exact derivatives.
 
 The rig (thesis Sections 2.1.5, 4.4.5): x1 = 0, x2 = a·sin(2πft); the force
 F2 on the cylinder is recorded over a periodic steady state (successive
-periods agreeing to a relative 1e-9), and the force at peak velocity (t = kT,
-where the stroke crosses zero) is the F–v point, for each frequency.
+periods agreeing to a relative 1e-9; the linear rig's periodic state is
+solved for as the fixed point of the period's step map rather than by
+running lightly damped transients out, hundreds of periods), and the force
+at peak velocity (t = kT, where the stroke crosses zero) is the F–v point,
+for each frequency.
 """
 
 from __future__ import annotations
@@ -59,30 +62,50 @@ def _matrices(model: Model, values: Mapping[str, float]):
 
 
 class _BDF2:
-    """BDF2 on Σ_k A_k s^k u = rhs with a constant step h: s acting on y becomes
+    """BDF2 on Σ_k A_k s^k u = b with a constant step h, as a linear map of
+    the state S = (u_{n−1}, u_n, d1_{n−1}, d1_n): s acting on y becomes
     (3y_{n+1} − 4y_n + y_{n−1})/2h, applied once for s and twice for s², so
     d1 = α·u_{n+1} + β1 and d2 = α·d1_{n+1} + β2 with α = 3/2h, and each step
-    solves K·u_{n+1} = rhs − A1·β1 − A2·(α·β1 + β2), K = A0 + α·A1 + α²·A2."""
+    solves K·u_{n+1} = b − A1·β1 − A2·(α·β1 + β2), K = A0 + α·A1 + α²·A2.
 
-    def __init__(self, A: np.ndarray, h: float):
-        self.A1, self.A2, self.h = A[1], A[2], h
-        self.alpha = 3.0 / (2.0 * h)
-        self.K = A[0] + self.alpha * A[1] + self.alpha**2 * A[2]
-        self.K_inv = np.linalg.inv(self.K)  # constant step: factor once (n ≤ ~12)
+    One step is S' = T·S + E·b (+ e·φ, a force φ added to one row, the
+    nonlinear orifice), and [u, d1, d2] at the new step are ``W`` · [S; b]."""
+
+    def __init__(self, A: np.ndarray, h: float, row: int | None = None):
         n = A.shape[1]
-        self.u, self.d1 = [np.zeros(n), np.zeros(n)], [np.zeros(n), np.zeros(n)]  # at rest
+        self.n, self.h = n, h
+        self.alpha = alpha = 3.0 / (2.0 * h)
+        K_inv = np.linalg.inv(A[0] + alpha * A[1] + alpha**2 * A[2])  # constant step: factor once (n ≤ ~12)
+        eye, zero = np.eye(n), np.zeros((n, n))
+        beta1 = np.hstack([eye, -4 * eye, zero, zero]) / (2 * h)  # β1, β2 as maps of S
+        beta2 = np.hstack([zero, zero, eye, -4 * eye]) / (2 * h)
+        U = np.hstack([-K_inv @ (A[1] @ beta1 + A[2] @ (alpha * beta1 + beta2)), K_inv])  # u_{n+1} of [S; b]
+        D1 = alpha * U + np.hstack([beta1, zero])
+        self.W = np.stack([U, D1, alpha * D1 + np.hstack([beta2, zero])])  # u, d1, d2 of [S; b]
+        shift = np.zeros((2 * n, 5 * n))  # u_n and d1_n move down a place
+        shift[:n, n:2 * n] = shift[n:, 3 * n:4 * n] = eye
+        TE = np.vstack([shift[:n], U, shift[n:], D1])
+        self.T, self.E = TE[:, :4 * n], TE[:, 4 * n:]
+        #: where a force on equation ``row`` enters: u, d1, d2 and the state
+        self.w = None if row is None else np.stack([K_inv[:, row], alpha * K_inv[:, row], alpha**2 * K_inv[:, row]])
+        self.e = None if row is None else np.concatenate([np.zeros(n), self.w[0], np.zeros(n), self.w[1]])
 
-    def prepare(self, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The step's right-hand side and the history terms β1, β2."""
-        beta1 = (-4 * self.u[1] + self.u[0]) / (2 * self.h)
-        beta2 = (-4 * self.d1[1] + self.d1[0]) / (2 * self.h)
-        return rhs - self.A1 @ beta1 - self.A2 @ (self.alpha * beta1 + beta2), beta1, beta2
+    def spectral_radius(self) -> float:
+        return float(np.max(np.abs(np.linalg.eigvals(self.T))))
 
-    def advance(self, un: np.ndarray, beta1: np.ndarray, beta2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Accept u_{n+1}; return its first and second derivatives."""
-        d1n = self.alpha * un + beta1
-        self.u, self.d1 = [self.u[1], un], [self.d1[1], d1n]
-        return d1n, self.alpha * d1n + beta2
+    def periodic_state(self, b: np.ndarray) -> np.ndarray | None:
+        """The state at the start of a period of the linear recurrence's
+        periodic steady state under the period's forcing ``b`` (steps × n),
+        (I − T^N)·S = Σ_j T^(N−1−j)·E·b_j, found directly instead of by
+        running the transient out; None where the transient decays too
+        slowly over a period for that solve to be well conditioned."""
+        c = np.zeros(4 * self.n)
+        for bj in b:
+            c = self.T @ c + self.E @ bj
+        M = np.linalg.matrix_power(self.T, len(b))
+        if np.max(np.abs(np.linalg.eigvals(M))) > 1 - 1e-6:
+            return None
+        return np.linalg.solve(np.eye(4 * self.n) - M, c)
 
 
 @dataclass
@@ -98,6 +121,7 @@ class Dyno:
 
     def __post_init__(self):
         self.m, self.outputs = _matrices(self.model, self.values)
+        self.linear_A = self.m["A"].copy()  # with the model's linear orifice: the start of a nonlinear run
         self.nonlinear = None
         if self.orifice is not None:
             term = self.model.orifice_term
@@ -125,29 +149,51 @@ class Dyno:
 
     def steady_period(self, amplitude: float, freq_hz: float, steps_per_period: int = 400,
                       max_periods: int = 400, output: str = "F2") -> tuple[np.ndarray, np.ndarray]:
-        """One period of the output at periodic steady state, from rest at t = 0."""
+        """One period of the output at periodic steady state.
+
+        The linear rig's periodic state is solved for directly
+        (``_BDF2.periodic_state``), after checking that its transients decay
+        (a spectral radius of the step map above 1 is an unstable model,
+        whose periodic solution never occurs); the nonlinear rig starts from
+        the linear orifice's. Periods are then stepped until two agree to a
+        relative 1e-9, as from rest (the linear rig's first two agree)."""
         B, C, D = (self.m[k] for k in "BCD")
         w = 2 * np.pi * freq_hz
         h = 1.0 / (freq_hz * steps_per_period)
-        bdf = _BDF2(self.m["A"], h)
         iy = self.outputs.index(output)
-
-        def x_derivs(t: float) -> list[np.ndarray]:
-            # x1 = 0, x2 = a sin(ωt): the k-th derivative is a ω^k sin(ωt + kπ/2)
-            return [np.array([0.0, amplitude * w**k * np.sin(w * t + k * np.pi / 2)]) for k in range(DEGREES)]
-
+        # x1 = 0, x2 = a sin(ωt) at the period's steps t = (j + 1)h: the k-th derivative is a ω^k sin(ωt + kπ/2)
+        t = (np.arange(steps_per_period) + 1) * h
+        xs = [np.stack([np.zeros_like(t), amplitude * w**k * np.sin(w * t + k * np.pi / 2)], axis=1)
+              for k in range(DEGREES)]
+        b = sum(x @ Bk.T for x, Bk in zip(xs, B))
+        dx = sum(x @ Dk[iy] for x, Dk in zip(xs, D))
+        linear = _BDF2(self.linear_A, h)
+        unstable = linear.spectral_radius() > 1 + 1e-9
+        if unstable and self.nonlinear is None:
+            raise NoSteadyState(f"the response grows without bound at {freq_hz:g} Hz: the model's internal "
+                                f"dynamics are unstable on the rig")
+        state = None if unstable else linear.periodic_state(b)
+        state = np.zeros(4 * linear.n) if state is None else state
+        bdf = linear if self.nonlinear is None else _BDF2(self.m["A"], h, row=self.nonlinear[0])
+        TE = np.hstack([bdf.T, bdf.E])
+        Y = sum(C[k][iy] @ bdf.W[k] for k in range(DEGREES))  # the output of [S; b], less D·x
+        if self.nonlinear is not None:
+            row, col, area, Rh = self.nonlinear
+            gain = Rh * area / (self.orifice.low_speed_rate * self.orifice.control(amplitude * w * np.cos(w * t)))
+            flow = bdf.W[1][col]  # the orifice flow q = d1[col] of [S; b], less the force's share
+            q_phi = bdf.w[1][col]  # and per unit force
+            y_phi = sum(C[k][iy] @ bdf.w[k] for k in range(DEGREES))
         previous = None
         for period in range(max_periods):
             y = np.empty(steps_per_period)
             for j in range(steps_per_period):
-                t = (period * steps_per_period + j + 1) * h
-                xs = x_derivs(t)
-                rhs, beta1, beta2 = bdf.prepare(sum(Bk @ xk for Bk, xk in zip(B, xs)))
-                un = (bdf.K_inv @ rhs if self.nonlinear is None
-                      else self._newton(bdf, rhs, beta1, amplitude * w * np.cos(w * t)))
-                d1n, d2n = bdf.advance(un, beta1, beta2)
-                y[j] = (C[0][iy] @ un + C[1][iy] @ d1n + C[2][iy] @ d2n
-                        + sum(Dk[iy] @ xk for Dk, xk in zip(D, xs)))
+                sb = np.concatenate([state, b[j]])
+                y[j] = Y @ sb + dx[j]
+                state = TE @ sb
+                if self.nonlinear is not None:
+                    phi = gain[j] * self._orifice_law(flow @ sb, q_phi * gain[j], area, sb[3 * bdf.n + col])
+                    y[j] += y_phi * phi
+                    state += bdf.e * phi
             if not np.all(np.isfinite(y)) or (previous is not None and np.max(np.abs(y)) > 1e6 * np.max(np.abs(previous))):
                 raise NoSteadyState(f"the response grows without bound at {freq_hz:g} Hz: the model's internal "
                                     f"dynamics are unstable on the rig")
@@ -160,27 +206,18 @@ class Dyno:
         y = np.roll(y, 1)
         return np.arange(steps_per_period) * h, y
 
-
-    def _newton(self, bdf: _BDF2, rhs, beta1, stroke_rate):
-        """Solve K·u − e_row·Φ(q(u)) = rhs, q = α·u[col] + β1[col] (the orifice
-        flow), from the previous step's u."""
-        row, col, area, Rh = self.nonlinear
+    def _orifice_law(self, q_linear: float, c: float, area: float, q: float) -> float:
+        """The orifice law F(q/area) (times the step's gain: the force Φ on
+        the orifice's equation) at the flow q solving q = q_linear + c·F(q/area),
+        the step's one nonlinear equation (the flow is linear in the force),
+        by Newton's method from the previous step's flow ``q``."""
         o = self.orifice
-        K, alpha = bdf.K, bdf.alpha
-        gain = Rh * area / (o.low_speed_rate * float(o.control(stroke_rate)))
-        u = bdf.u[1].copy()
         for _ in range(50):
-            q = alpha * u[col] + beta1[col]
-            phi = gain * o.passive_force(q / area)
-            dphi = gain * o.passive_slope(q / area) / area
-            G = K @ u - rhs
-            G[row] -= phi
-            J = K.copy()
-            J[row, col] -= alpha * dphi
-            du = np.linalg.solve(J, -G)
-            u += du
-            if np.max(np.abs(du)) <= 1e-12 * max(np.max(np.abs(u)), 1e-300):
-                return u
+            residual = q - q_linear - c * o.passive_force(q / area)
+            dq = -residual / (1.0 - c * o.passive_slope(q / area) / area)
+            q += dq
+            if abs(dq) <= 1e-12 * max(abs(q), 1e-300):
+                return float(o.passive_force(q / area))
         raise NoSteadyState("Newton's method did not converge on the orifice law; increase its smoothing")
 
 
@@ -224,10 +261,11 @@ def simulate_linear(AA: np.ndarray, BB: np.ndarray, xr: np.ndarray, h: float) ->
     if np.any(BB[1:]):
         raise ValueError("input derivatives are not supported here")
     bdf = _BDF2(AA, h)
+    TE = np.hstack([bdf.T, bdf.E])
     U, acc = np.empty((len(xr), AA.shape[1])), np.empty((len(xr), AA.shape[1]))
-    b = BB[0][:, 0]
+    state, b = np.zeros(4 * bdf.n), BB[0][:, 0]
     for j, x in enumerate(xr):
-        rhs, beta1, beta2 = bdf.prepare(b * x)
-        U[j] = bdf.K_inv @ rhs
-        _, acc[j] = bdf.advance(U[j], beta1, beta2)
+        sb = np.concatenate([state, b * x])
+        U[j], acc[j] = bdf.W[0] @ sb, bdf.W[2] @ sb
+        state = TE @ sb
     return U, acc
