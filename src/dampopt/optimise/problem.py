@@ -447,7 +447,8 @@ class NLP:
         #: what every study's view of this NLP (``for_study``) shares, made
         #: once per structure: the NLPs derived from it (``coarse``; the
         #: exchange's slot NLPs, ``exchange.Exchange.slot_nlp``), each viewed
-        #: for its study, and the compiled library's path (``source``)
+        #: for its study, the compiled library's path (``source``) and the
+        #: functions IPOPT's instances evaluate, derived by the first (``solver``)
         self.shared: dict = {}
 
     def case_values(self) -> np.ndarray:
@@ -543,9 +544,16 @@ class NLP:
                                 "ipopt.mu_init": 1e-5 if stage == "full" else 1e-4,
                                 "ipopt.warm_start_bound_push": push, "ipopt.warm_start_mult_bound_push": push,
                                 "ipopt.warm_start_slack_bound_push": push})
-            self._solvers[key] = ca.nlpsol(f"{stage}_{'warm' if warm else 'cold'}", "ipopt", self.source(),
-                                           {**self._OPTIONS, **kkt.ipopt_options(self.linear_solver),
-                                            **options})
+            # the derivatives (Hessian of the Lagrangian, Jacobians) are those
+            # of the first instance: derived once per graph, not per stage
+            # (Model A 80 ms, its road objective 0.56 s each, docs/benchmarks.md)
+            derived = self.shared.get("derived", {})
+            solver = ca.nlpsol(f"{stage}_{'warm' if warm else 'cold'}", "ipopt", self.source(),
+                               {**self._OPTIONS, **kkt.ipopt_options(self.linear_solver), **options,
+                                "cache": derived})
+            if not derived:
+                self.shared["derived"] = {name: solver.get_function(name) for name in solver.get_function()}
+            self._solvers[key] = solver
         return self._solvers[key]
 
     def source(self) -> ca.Function | str:
