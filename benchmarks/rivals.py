@@ -191,13 +191,7 @@ def check(rival: Rival, x: np.ndarray) -> Check:
     runs it, passivity left out) and judge the constraints with the rivals' tolerance."""
     spec = rival.spec
     ver = verify(rival.fns, x, rival.grids.points, physics=False)
-    ratios = {}
-    if spec.travel_limit is not None and ver.travel_max is not None:
-        ratios["travel"] = ver.travel_max / spec.travel_limit
-    if spec.harshness_epsilon is not None:
-        ratios["harshness"] = ver.harshness["value"] / (1 + spec.harshness_epsilon)
-    if spec.rod_area_k is not None and ver.rod_area_ratio is not None:
-        ratios["rod area"] = ver.rod_area_ratio / spec.rod_area_k
+    ratios = {c.label: ver.measured[c.quantity.key].value / c.limit for c in spec.constraints}
     ok = all(np.isfinite(r) and r <= 1 + CONSTRAINT_RTOL for r in ratios.values())
     ok = ok and all(v >= -VALIDITY_ATOL for v in ver.validity.values())
     ok = ok and not any("finite" in str(v.constraint) for v in ver.violations)

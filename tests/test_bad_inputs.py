@@ -405,7 +405,7 @@ def test_travel_ratio_off_accepted(tmp_path):
     cfg = replace_line(copy_config(tmp_path), CONSTRAINTS,
                        "constraints:\n  travel_ratio: off\n  rod_area: {k: 0.625}")
     study = load_study(cfg)
-    assert study.travel_limit is None and study.rod_area_k == 0.625
+    assert [(c.quantity.key, c.limit) for c in study.constraints] == [("rod_area", 0.625)]
 
 
 # ----------------------------------------------------------------------------- 9. broken sweep stores

@@ -43,7 +43,8 @@ def test_declared_model_a_study_gives_the_builtin_result(root):
     builtin = optimise(replace(load_study(root / "configs/modelA.yaml"), **quick), workers=2)
     for m, x in builtin.verification.improvement_pct.items():
         assert declared.verification.improvement_pct[m] == pytest.approx(x, abs=1e-4)
-    assert declared.verification.travel_max == pytest.approx(builtin.verification.travel_max, rel=1e-6)
+    assert (declared.verification.measured["travel_ratio"].value
+            == pytest.approx(builtin.verification.measured["travel_ratio"].value, rel=1e-6))
 
 
 GOOD = (

@@ -53,7 +53,7 @@ def test_chapter_3_tables_reproduced(root, config, expected, travel):
     for m, x in expected.items():
         assert v.improvement_pct[m] == pytest.approx(x, abs=0.1), m
     if travel is not None:
-        assert v.travel_max == pytest.approx(travel, abs=0.15)
+        assert v.measured["travel_ratio"].value == pytest.approx(travel, abs=0.15)
 
 
 def test_external_quasi_static_damping_is_reported_not_normalised(root):

@@ -82,7 +82,8 @@ def test_table_4_7_reproduced_with_published_equations(root):
     assert v.improvement_pct["absolute_position"] == pytest.approx(12.0, abs=0.1)
     assert v.improvement_pct["absolute_acceleration"] == pytest.approx(9.1, abs=0.1)
     assert v.improvement_pct["relative_position"] == pytest.approx(11.1, abs=0.1)
-    assert v.travel_max == pytest.approx(2.00, abs=0.01) and 10.3 < v.travel_at_hz < 10.9
+    travel = v.measured["travel_ratio"]
+    assert travel.value == pytest.approx(2.00, abs=0.01) and 10.3 < travel.at_hz < 10.9
     assert v.passive["passive"] is False
 
 
@@ -98,11 +99,12 @@ def test_corrected_study_holds_harshness_and_b12(root):
     from dampopt import optimise
 
     study = load_study(root / "configs/modelB.yaml")
-    assert study.harshness_epsilon == 0.01 and study.model.variant == "corrected"
+    assert {c.quantity.key: c.limit for c in study.constraints}["harshness"] == 1.01
+    assert study.model.variant == "corrected"
     out = optimise(replace(study, unscreened_starts=4, tunnel_starts=8), workers=2, starts=8)
     v = out.verification
     assert v.feasible, v.violations
-    assert v.harshness["value"] <= 1.01 * (1 + 1e-6)
+    assert v.measured["harshness"].value <= 1.01 * (1 + 1e-6)
     assert v.passive["passive"]
     assert v.derived["quasi_static_damping"] == pytest.approx(500, rel=1e-6)
     # its one "gain" was the static spring of a locked decoupler (0.85 %); with

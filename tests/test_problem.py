@@ -38,8 +38,8 @@ def test_coarse_constraints_are_the_full_ones_at_shared_points(root, config):
         g_full = np.array(nlp.functions(v)[1]).ravel()
         g_coarse = np.array(coarse.functions(v)[1]).ravel()
         np.testing.assert_allclose(g_full[rows], g_coarse, rtol=1e-12, atol=1e-14)
-    if nlp.block(Rows.TRAVEL):  # both grid ends are kept
-        freqs, full = coarse.block(Rows.TRAVEL).freqs_hz, nlp.block(Rows.TRAVEL).freqs_hz
+    if nlp.block("travel ratio"):  # both grid ends are kept
+        freqs, full = coarse.block("travel ratio").freqs_hz, nlp.block("travel ratio").freqs_hz
         assert freqs[0] == full[0] and freqs[-1] == full[-1]
 
 

@@ -3,6 +3,7 @@ docs/config.md are what the schema generates, the shipped inputs satisfy the
 published JSON Schema, and the canonical form of a study parses anywhere and
 means the same study."""
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -62,11 +63,13 @@ def test_canonical_form_parses_anywhere_and_is_the_same_study(root, tmp_path, co
     json.dumps(form)  # plain JSON
     elsewhere = parse_study(form, tmp_path / "nowhere" / "x.yaml")  # no model file next to it
     original = load_study(path)
-    for field in ("values", "tuned", "objective", "travel_limit", "rod_area_k", "grid_range_hz", "grid_points",
-                  "band_points", "starts", "harshness_epsilon", "harshness_band_hz", "static_stiffness",
-                  "initial_points", "orifice", "road"):
-        assert getattr(elsewhere, field) == getattr(original, field), field
-    assert elsewhere.model.name == original.model.name
+    for field in dataclasses.fields(original):  # every field: a new one cannot escape
+        if field.name == "path":  # where it was read from: the one that differs
+            continue
+        mine, theirs = getattr(elsewhere, field.name), getattr(original, field.name)
+        if field.name == "model":  # a class per model file: the same by name and parameters
+            mine, theirs = (mine.name, mine.parameters), (theirs.name, theirs.parameters)
+        assert mine == theirs, field.name
     assert canonical_study(form, tmp_path / "x.yaml") == form  # a fixed point
 
 

@@ -48,7 +48,7 @@ CASES = [("modelA", 11.8, 2.0, 0.5), ("modelA_mass", 14.1, 2.0, 1.0),
 def test_optimum_beats_thesis_and_holds_on_dense_grid(root, name, beat, limit, mL_max):
     api = Study.from_yaml(root / f"configs/{name}.yaml")
     study = api.spec
-    assert study.travel_limit == limit
+    assert {c.quantity.key: c.limit for c in study.constraints}["travel_ratio"] == limit
     r = api.optimise(workers=2)
     x = {t: r.parameters[t] for t in r.tuned}
     for t in study.tuned:  # within bounds

@@ -60,7 +60,8 @@ def test_studies_of_one_structure_share_one_nlp_and_give_what_a_fresh_build_give
         assert shared.verification.objective_value == pytest.approx(fresh.verification.objective_value, rel=1e-9)
         assert np.allclose(shared.x, fresh.x, rtol=1e-6)
         assert shared.verification.feasible
-    assert nlp_b.fns.study.travel_limit == 3 and b.tuned[-2].upper == 0.3
+    assert [c.limit for c in nlp_b.fns.study.constraints if c.quantity.key == "travel_ratio"] == [3]
+    assert b.tuned[-2].upper == 0.3
 
 
 def test_the_schedule_follows_from_the_file(tmp_path):

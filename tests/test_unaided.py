@@ -29,6 +29,6 @@ def test_looser_model_b_finds_the_bounded_optimum_unaided(model_b_bounded, seed)
     bounded = model_b_bounded
     assert bounded == pytest.approx(4.3743, rel=1e-4)
     study = Study.from_yaml(ROOT / "configs/modelB_relaxed_no_harshness.yaml")
-    assert study.spec.harshness_epsilon is None and not study.spec.initial_points
+    assert "harshness" not in [c.quantity.key for c in study.spec.constraints] and not study.spec.initial_points
     value = study.with_overrides({"multistart.seed": seed}).optimise(workers=2).objective.value
     assert value <= bounded * (1 + 1e-6), (value, bounded)

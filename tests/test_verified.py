@@ -103,8 +103,8 @@ def test_model_a_optimum_is_verified(model_a):
     assert ex.objective_gap <= 1e-6 and all(e <= 1e-6 for e in ex.constraint_excess.values())
     v = o.verification
     assert v.feasible
-    assert v.travel_max <= 2 * (1 + FEASIBILITY_RTOL)
-    assert v.rod_area_ratio <= 0.625 * (1 + FEASIBILITY_RTOL)
+    assert v.measured["travel_ratio"].value <= 2 * (1 + FEASIBILITY_RTOL)
+    assert v.measured["rod_area"].value <= 0.625 * (1 + FEASIBILITY_RTOL)
     assert v.objective_value == pytest.approx(3.995629, rel=1e-5)  # 11.91 %
     best = o.basins[0]
     assert best.exchanged is ex and best.starts >= 30
@@ -121,7 +121,7 @@ def test_tightened_travel_limit_is_met_exactly(root):
     study = load_study(root / "configs/modelA_relaxed.yaml")
     o = optimise(replace(study, starts=8, unscreened_starts=4, tunnel_starts=8), workers=2)
     assert o.exchange.converged
-    assert o.verification.travel_max <= 3 * (1 + FEASIBILITY_RTOL)
+    assert o.verification.measured["travel_ratio"].value <= 3 * (1 + FEASIBILITY_RTOL)
 
 
 def test_initial_points_are_solved_as_extra_starts(root, tmp_path, model_a):

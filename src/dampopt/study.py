@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any, Mapping
 
+from .constraints import Constraint, Quantity
 from .models import Model
 from .models.parameters import VEHICLE, Parameter
 from .physics.orifice import Orifice
@@ -55,9 +56,10 @@ class Study:
     values: dict[str, float]
     tuned: tuple[Tuned, ...]
     objective: Objective
-    travel_limit: float | None
-    travel_range_hz: tuple[float, float] | None
-    rod_area_k: float | None
+    #: the design quantities verification measures and reports (``constraints.KINDS``), in NLP row order
+    quantities: tuple[Quantity, ...]
+    #: the limits on them the design must meet, in the same order; a constraint that is off is absent
+    constraints: tuple[Constraint, ...]
     grid_range_hz: tuple[float, float]
     grid_points: int
     band_points: int
@@ -65,9 +67,6 @@ class Study:
     seed: int
     screen_factor: int
     screen_iterations: int
-    harshness_band_hz: tuple[float, float]
-    harshness_epsilon: float | None  # harshness <= 1 + ε when set, None when off
-    harshness_points: int
     orifice: Orifice
     road: Road
     reference: dict[str, Any]
@@ -87,6 +86,14 @@ class Study:
     tunnel_starts: int
     #: IPOPT's KKT solver as asked for (``kkt.LINEAR_SOLVERS``: auto, arrow, mumps); ``kkt.resolve`` says which runs
     linear_solver: str
+
+    def limit(self, quantity: Quantity) -> float | None:
+        """The limit on ``quantity`` (None: measured, not bounded)."""
+        return next((c.limit for c in self.constraints if c.quantity == quantity), None)
+
+    def gridded(self) -> tuple[Constraint, ...]:
+        """The constraints sampled over frequency (the NLP's grids, the exchange's slots)."""
+        return tuple(c for c in self.constraints if c.quantity.gridded)
 
     @property
     def parameters(self) -> dict[str, Parameter]:

@@ -67,15 +67,15 @@ def load_params(spec: "str | Mapping[str, float]", study: Study) -> dict[str, fl
 
 
 def _probe(study: Study, values: dict[str, float], source: str, where: str) -> None:
-    """The responses at ``values`` over the study's grid range, its harshness
-    band and the passivity band (what verification evaluates) must be finite:
+    """The responses at ``values`` over the study's grid range, the bands its
+    quantities measure beyond it (the harshness band) and the passivity band (what verification evaluates) must be finite:
     a value far outside the tuned bounds (CL = 1e-300, Ar = Ap, every value
     1e15) is refused here, naming it, not after the work with NaN results."""
     from ..physics.modelcheck import CHECK_HZ
     from ..physics.response import ResponseFunction
 
-    hz = np.concatenate([np.geomspace(*study.grid_range_hz, PROBE_POINTS),
-                         np.geomspace(*study.harshness_band_hz, PROBE_POINTS), CHECK_HZ])
+    bands = [study.grid_range_hz, *filter(None, (q.probe_band_hz() for q in study.quantities))]
+    hz = np.concatenate([*(np.geomspace(*band, PROBE_POINTS) for band in bands), CHECK_HZ])
     point = {**study.values, **values}
     with np.errstate(all="ignore"):
         derived = study.resolved(point)

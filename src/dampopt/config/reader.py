@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from ..constraints import KINDS, Constraint, Setting
 from ..models import MODELS, Model
 from ..models.declared import ModelFileError, declared_model
 from ..physics.modelcheck import check_model
@@ -19,7 +20,7 @@ from ..physics.quarter_car import METRICS, metrics_available
 from ..physics.road import Road
 from ..study import Objective, Study, Tuned
 from .errors import ConfigError, suggest, validate
-from .schema import Constraints, Harshness, ModelFile, Params, StudyConfig
+from .schema import Constraints, ModelFile, Params, StudyConfig
 from .yamlfile import read_json_file, read_yaml_file
 
 __all__ = ["load_study", "parse_study", "canonical_study", "read_model_file", "load_model_file"]
@@ -129,24 +130,15 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
     objective = Objective(obj.metric, within(obj.band_hz, "objective.band_hz"), obj.aggregate, obj.power)
 
     cons = cfg.constraints or Constraints.model_construct()
-    travel_limit = travel_range = rod_k = None
-    if cons.travel_ratio != "off" and cons.travel_ratio is not False:
-        if not model.travel_outputs:
-            raise fail("constraints.travel_ratio", f"{model.name} has no decoupler travel output")
-        travel_limit = cons.travel_ratio.limit
-        travel_range = within(cons.travel_ratio.range_hz or grid.range_hz, "constraints.travel_ratio.range_hz")
-    if cons.rod_area != "off" and cons.rod_area is not False:
-        if not {"Ar", "Ap"} <= set(params):
-            raise fail("constraints.rod_area", f"{model.name} has no piston rod (Ar, Ap)")
-        rod_k = cons.rod_area.k
-        if not {"Ar", "Ap"} & {t.name for t in tuned} and values["Ar"] > rod_k * values["Ap"]:
-            raise fail("constraints.rod_area.k", f"the fixed Ar = {values['Ar']:g} m^2 exceeds "
-                       f"{rod_k:g}·Ap = {rod_k * values['Ap']:g} m^2")
-    harsh = cons.harshness
-    if harsh is None:  # the model's default
-        harsh = Harshness.model_construct() if model.harshness_by_default else "off"
-    on = harsh != "off" and harsh is not False
-    harshness = harsh if on else Harshness.model_construct()
+    setting = Setting(model, cfg.vehicle, values, frozenset(params), frozenset(t.name for t in tuned),
+                      grid.range_hz, grid.points, fail, within)
+    quantities, constraints = [], []
+    for kind in KINDS:  # each reads its own section
+        quantity, limit = kind.read(getattr(cons, kind.key), setting)
+        if quantity is not None:
+            quantities.append(quantity)
+            if limit is not None:
+                constraints.append(Constraint(quantity, limit))
 
     ms = cfg.multistart
     initial_points = tuple(_initial_point(p, f"multistart.initial_points[{i}]", tuned, path)
@@ -176,12 +168,11 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
         if ref.travel_ratio_max is not None:
             reference["travel_ratio_max"] = ref.travel_ratio_max
     return Study(name=cfg.study or Path(path).stem, path=str(path), model=model, vehicle=cfg.vehicle,
-                 values=values, tuned=tuple(tuned), objective=objective, travel_limit=travel_limit,
-                 travel_range_hz=travel_range, rod_area_k=rod_k, grid_range_hz=grid.range_hz,
+                 values=values, tuned=tuple(tuned), objective=objective, quantities=tuple(quantities),
+                 constraints=tuple(constraints), grid_range_hz=grid.range_hz,
                  grid_points=grid.points, band_points=grid.band_points, starts=ms.starts, seed=ms.seed,
                  screen_factor=ms.screen_factor, screen_iterations=ms.screen_iterations,
-                 harshness_band_hz=harshness.band_hz, harshness_epsilon=harshness.epsilon if on else None,
-                 harshness_points=harshness.points, orifice=orifice, road=road, reference=reference,
+                 orifice=orifice, road=road, reference=reference,
                  description=cfg.description, static_stiffness=cfg.fairness.static_stiffness,
                  initial_points=initial_points, unscreened_starts=ms.unscreened,
                  unscreened_batch=ms.batch, tunnel_starts=ms.tunnelling,

@@ -18,6 +18,7 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Di
                       Strict, StringConstraints, Tag, model_validator)
 from pydantic_core import PydanticCustomError
 
+from ..constraints import harshness
 from ..optimise.kkt import LINEAR_SOLVERS
 from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, VEHICLES
@@ -213,9 +214,19 @@ class RodArea(Section):
 class Harshness(Section):
     """Transmitted force above the wheel hop, relative to the baseline: <= 1 + epsilon."""
 
-    epsilon: NonNegative = Field(0.01, description="allowed relative increase over the baseline")
-    band_hz: Band = (30.0, 150.0)
-    points: Count(2, MAX_HARSHNESS_POINTS) = Field(40, description="NLP points (verification refines every peak)")
+    epsilon: NonNegative = Field(harshness.EPSILON, description="allowed relative increase over the baseline")
+    band_hz: Band = harshness.BAND_HZ
+    points: Count(2, MAX_HARSHNESS_POINTS) = Field(harshness.POINTS, description="NLP points (verification "
+                                                                              "refines every peak)")
+
+
+class WorkingSpace(Section):
+    """Suspension working space on the free vehicle: max |X2 − X1|/|Xr| over a band <= limit."""
+
+    limit: Positive
+    band_hz: Band | None = Field(None, description="default: the grid's range")
+    points: Count(2, MAX_GRID_POINTS) = Field(100, description="NLP points over the band (verification "
+                                                                "refines every peak)")
 
 
 class Constraints(Section):
@@ -226,6 +237,7 @@ class Constraints(Section):
     harshness: _switchable(Harshness) | None = Field(
         None, description="default: on (its defaults) for models whose thesis study bounds it (Model B), "
         "else off")
+    working_space: _switchable(WorkingSpace) = "off"
 
     @model_validator(mode="before")
     @classmethod

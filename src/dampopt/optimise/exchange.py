@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import GRIDS, NLP, Rows, Solve, WarmState
+from .problem import NLP, Rows, Solve, WarmState
 from .verify import Verification, aggregate, verify
 
 #: the exchange has converged when gaps and excesses are below this (relative)
@@ -56,12 +56,12 @@ class ExchangeResult:
     #: per constraint: (converged maximum − limit)/limit (≤ 0 holds)
     constraint_excess: dict[str, float]
     #: frequencies (Hz) the exchange added, per grid
-    added_hz: dict[Rows, list[float]]
+    added_hz: dict[str, list[float]]
     #: points per grid at the end (grid + added)
-    grid_points: dict[Rows, int]
+    grid_points: dict[str, int]
     statuses: list[str] = field(default_factory=list)
     #: per iteration, the frequencies (Hz) it added, per grid
-    rounds: list[dict[Rows, list[float]]] = field(default_factory=list)
+    rounds: list[dict[str, list[float]]] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return {"converged": self.converged, "iterations": self.iterations,
@@ -88,8 +88,8 @@ class Exchange:
         band = base.band_hz if band_hz is None else np.asarray(band_hz)
         key = (band.tobytes(), slots)
         if key not in base.shared:  # built once per structure (``NLP.shared``), viewed for this study
-            base.shared[key] = NLP(base.fns, band, base.travel_hz, base.baseline_peak, base.screen_iterations,
-                                    base.harshness_hz, base.linear_solver, slots=slots, compile=base.compile_slots)
+            base.shared[key] = NLP(base.fns, band, base.grids, base.baseline_peak, base.screen_iterations,
+                                    base.linear_solver, slots=slots, compile=base.compile_slots)
         return base.shared[key].for_study(base.fns)
 
     def _gaps(self, nlp: NLP, ver: Verification, t: float | None, x: np.ndarray) -> tuple[float, dict[str, float]]:
@@ -99,13 +99,7 @@ class Exchange:
             gap = (ver.objective_value - level) / ver.objective_value
         else:
             gap = self._quadrature_change(nlp, x)
-        excess: dict[str, float] = {}
-        if Rows.TRAVEL in ver.peaks and study.travel_limit is not None:
-            excess[Rows.TRAVEL] = ver.peaks[Rows.TRAVEL].max / study.travel_limit - 1
-        if Rows.HARSHNESS in ver.peaks:
-            excess[Rows.HARSHNESS] = ver.peaks[Rows.HARSHNESS].max / (1 + study.harshness_epsilon) - 1
-        if ver.rod_area_ratio is not None and study.rod_area_k is not None:
-            excess[Rows.ROD_AREA] = ver.rod_area_ratio / study.rod_area_k - 1
+        excess = {c.label: c.excess(ver.measured[c.quantity.key]) for c in study.constraints}
         for name, v in ver.validity.items():
             excess[f"{Rows.VALIDITY}: {name}"] = -v
         return gap, excess
@@ -155,9 +149,9 @@ class Exchange:
         x, z = result.x, result.z
         t = float(result.warm.x[-1]) if base.epigraph else None
         ver = verify(fns, x, self.optimiser_points, physics=False)
-        added: dict[Rows, list[float]] = {kind: [] for kind in GRIDS if kind in nlp.slot_params}
+        added: dict[str, list[float]] = {kind: [] for kind in nlp.slot_params}
         statuses: list[str] = []
-        rounds: list[dict[Rows, list[float]]] = []
+        rounds: list[dict[str, list[float]]] = []
         gap, excess = self._gaps(nlp, ver, t, x)
         iterations = 0
         while iterations < MAX_EXCHANGE_ITERATIONS and not self._converged(gap, ver):
@@ -196,24 +190,17 @@ class Exchange:
             gap, excess = self._gaps(nlp, ver, t, x)
         converged = self._converged(gap, ver)
         ver = verify(fns, x, self.optimiser_points)
-        sizes = {Rows.BAND: len(nlp.band_hz) + len(added.get(Rows.BAND, []))}
-        if nlp.travel_hz is not None:
-            sizes[Rows.TRAVEL] = len(nlp.travel_hz) + len(added.get(Rows.TRAVEL, []))
-        if nlp.harshness_hz is not None and Rows.HARSHNESS in nlp.slot_params:
-            sizes[Rows.HARSHNESS] = len(nlp.harshness_hz) + len(added.get(Rows.HARSHNESS, []))
+        sizes = {Rows.BAND: len(nlp.band_hz) + len(added.get(Rows.BAND, [])),
+                 **{k: len(f) + len(added.get(k, [])) for k, f in nlp.grids.items()}}
         return ExchangeResult(np.asarray(x), np.asarray(z), ver, converged, iterations, gap, excess,
                               added, sizes, statuses, rounds)
 
-    def _new_points(self, nlp: NLP, ver: Verification, t: float | None) -> dict[Rows, list[float]]:
+    def _new_points(self, nlp: NLP, ver: Verification, t: float | None) -> dict[str, list[float]]:
         """Peaks at or near the NLP's level, each with its two neighbours."""
-        study = nlp.fns.study
         levels = {}
         if nlp.epigraph:
             levels[Rows.BAND] = math.sqrt(max(t, 0.0)) * nlp.baseline_peak
-        if Rows.TRAVEL in nlp.slot_params:
-            levels[Rows.TRAVEL] = study.travel_limit
-        if Rows.HARSHNESS in nlp.slot_params:
-            levels[Rows.HARSHNESS] = 1 + study.harshness_epsilon
+        levels.update({c.label: c.limit for c in nlp.fns.study.gridded() if c.label in nlp.slot_params})
         out = {}
         for kind, level in levels.items():
             peaks = ver.peaks.get(kind)

@@ -26,15 +26,13 @@ import casadi as ca
 import numpy as np
 
 from . import compiled, kkt
+from ..constraints import FEASIBILITY_MARGIN  # noqa: F401  (the NLP's back-off, owned there)
 from ..models.rational import Rational, abs2_on_axis
 from ..physics.response import Response, ResponseFunction
 from ..study import Study
 
 #: relative step that counts as "the same optimum" across starts
 SAME_OPTIMUM_RTOL = 1e-4
-#: the NLP's limits are backed off by this (relative, on magnitudes), so that a
-#: solution within IPOPT's constraint tolerance still meets every limit to 1e-6
-FEASIBILITY_MARGIN = 1e-7
 #: a start is feasible on the NLP's grid when its largest design-constraint
 #: excess (rows are O(1)) is at most this
 FEASIBLE_ATOL = 1e-6
@@ -94,12 +92,6 @@ def mean_weights(freqs_hz: np.ndarray) -> np.ndarray:
     return quadrature_weights(f) / (f[-1] - f[0])
 
 
-def band_grid(lo: float, hi: float, points: int, edges: tuple[tuple[float, float], ...]) -> np.ndarray:
-    """Linear grid over [lo, hi] with the given band edges added exactly."""
-    extra = [e for band in edges for e in band]
-    return np.unique(np.concatenate([np.linspace(lo, hi, points), extra]))
-
-
 class StudyFunctions:
     """A study's responses (``physics.response``) at tuned values, the
     baseline's on the same vehicle, the NLP's rows and the design quantities."""
@@ -128,6 +120,8 @@ class StudyFunctions:
             ports_r, r_r = self.response.expressions(Rational.s())
             fractions = {"stiffness": [ports_r.Z[1][1].fraction()], "travel": [t.fraction() for t in r_r.travel]}
             fractions.update({m: [r_r.metrics[m].fraction()] for m in self.metrics})
+            for q in study.quantities:
+                fractions.update({k: [t.fraction() for t in v] for k, v in q.transfers(ports_r, r_r).items()})
             self._layout = {k: [(len(num), len(den)) for num, den in v] for k, v in fractions.items()}
             flat = [c for v in fractions.values() for num, den in v for c in num + den]
             self._coefficients = ca.Function("coefficients", [x], [ca.vertcat(*flat)])
@@ -135,6 +129,8 @@ class StudyFunctions:
             ports, r = self.response.ports, self.response.vehicle_response
             rows = {"stiffness": [ports.Z[1][1].abs2()], "travel": [t.abs2() for t in r.travel]}
             rows.update({m: [r.metrics[m].abs2()] for m in self.metrics})
+            for q in study.quantities:
+                rows.update({k: [t.abs2() for t in v] for k, v in q.transfers(ports, r).items()})
             self._complex_rows = {k: ca.Function(f"abs2_{k}", [x, w], [ca.vertcat(*v)]) for k, v in rows.items() if v}
         w_b = self.baseline.w
         self._baseline_stiffness2 = ca.Function("baseline_stiffness2", [w_b],
@@ -161,7 +157,8 @@ class StudyFunctions:
     def abs2_rows(self, x: ca.SX, response: str, omega: np.ndarray | ca.SX) -> ca.SX:
         """|response(jω)|² at every ω (rad/s) for symbolic tuned values x: a
         column, or a matrix with a column per output (``travel``). ``response``
-        is a metric, ``travel`` or ``stiffness`` (Z22). Equal to the complex
+        is a metric, ``travel``, ``stiffness`` (Z22) or a response a quantity of
+        the study adds (``Quantity.transfers``). Equal to the complex
         path (``evaluate``) to rounding; cheaper to differentiate, see ``rational``."""
         if self._complex_rows:
             n = omega.numel() if isinstance(omega, ca.SX) else len(omega)
@@ -231,26 +228,21 @@ class StudyFunctions:
 
 
 class Rows(enum.StrEnum):
-    """The kinds of constraint rows of the NLP (the value names them in reports)."""
+    """The NLP's own kinds of rows (the value names them in reports); each
+    constraint's rows are named by its label (``Quantity.label``)."""
 
     BAND = "objective band"      # |H(ω)|²/peak² ≤ t over the objective band (epigraph)
-    TRAVEL = "travel ratio"      # |X_L/δ(ω)|² ≤ limit² over the travel range
-    HARSHNESS = "harshness"      # |D(ω)|²/|D_baseline(ω)|² ≤ (1 + ε)² over the harshness band
-    ROD_AREA = "rod area"        # Ar ≤ k·Ap
     VALIDITY = "validity"        # the model's validity expressions ≥ 0
-
-
-#: the row kinds sampled on a frequency grid (and given exchange slots)
-GRIDS = (Rows.BAND, Rows.TRAVEL, Rows.HARSHNESS)
 
 
 @dataclass(frozen=True)
 class Block:
-    """A block of constraint rows: its kind, first row and row count, its
-    frequencies (Hz; None for rows that are not on a grid), and whether it
-    holds the exchange's parametric slots rather than grid points."""
+    """A block of constraint rows: its kind (``Rows.BAND``, ``Rows.VALIDITY``
+    or a constraint's label), first row and row count, its frequencies (Hz;
+    None for rows that are not on a grid), and whether it holds the exchange's
+    parametric slots rather than grid points."""
 
-    kind: Rows
+    kind: str
     start: int
     rows: int
     freqs_hz: np.ndarray | None = None
@@ -301,7 +293,9 @@ class Solve:
 
 
 class NLP:
-    """The epigraph NLP of a study over given objective, travel and harshness grids.
+    """The epigraph NLP of a study over its objective band and the grids of
+    its gridded constraints (``grids``, Hz, by label; its other constraints
+    are rows of the design alone).
 
     Built once; ``solve`` is called for every start (in worker processes too).
     ``coarse`` is the same NLP on every other constraint-grid point, for
@@ -320,22 +314,22 @@ class NLP:
     share it (``compile_slots``: a sweep's, ``runner.Structures``).
     """
 
-    def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, travel_hz: np.ndarray | None,
-                 baseline_peak: float, screen_iterations: int = 20, harshness_hz: np.ndarray | None = None,
-                 linear_solver: str = "auto", slots: int = 0, compile: bool = False, compile_slots: bool = False):
+    def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, grids: dict[str, np.ndarray],
+                 baseline_peak: float, screen_iterations: int = 20, linear_solver: str = "auto", slots: int = 0,
+                 compile: bool = False, compile_slots: bool = False):
         study = fns.study
         self.fns = fns
         #: IPOPT's KKT solver (``kkt.LINEAR_SOLVERS``), resolved to ``arrow`` or ``mumps``
         self.linear_solver = kkt.resolve(linear_solver)
         self.band_hz = np.asarray(band_hz)
-        self.travel_hz = None if travel_hz is None else np.asarray(travel_hz)
-        self.harshness_hz = None if harshness_hz is None else np.asarray(harshness_hz)
+        #: each gridded constraint's frequencies (Hz), by its label
+        self.grids = {label: np.asarray(f) for label, f in grids.items()}
         self.screen_iterations = screen_iterations
         self.slots = slots
         #: the constraint blocks, in row order
         self.blocks: list[Block] = []
-        #: per grid kind (``GRIDS``) with slots: the indices of its slot frequencies in p
-        self.slot_params: dict[Rows, np.ndarray] = {}
+        #: per grid (the band, each gridded constraint) with slots: the indices of its slot frequencies in p
+        self.slot_params: dict[str, np.ndarray] = {}
         n = len(fns.names)
         z = ca.SX.sym("z", n)
         t = ca.SX.sym("t")
@@ -350,25 +344,23 @@ class NLP:
         excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
         params: list[ca.SX] = []
 
-        def add(expr, lo, hi, kind: Rows, freqs=None, slot=False):
+        def add(expr, lo, hi, kind: str, freqs=None, slot=False):
             expr = ca.SX(expr)  # a constraint on fixed values only is a constant
             self.blocks.append(Block(kind, len(lbg), expr.numel(), freqs, slot))
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
-            if kind is not Rows.BAND and not slot:  # slot rows: judged by the exchange
+            if kind != Rows.BAND and not slot:  # slot rows: judged by the exchange
                 excess.append(ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
 
-        def rows(kind: Rows, response, freqs_hz):
-            """|response|² on the grid, then on the grid's slots (a column per output)."""
-            grid = fns.abs2_rows(x, response, 2 * np.pi * freqs_hz)
-            if not slots:
-                return grid, None
+        def slot_symbols(kind: str, name: str) -> ca.SX:
+            """The exchange's slot frequencies (Hz) of a grid: parameters of the NLP."""
             self.slot_params[kind] = slots * len(params) + np.arange(slots)
-            params.append(ca.SX.sym(f"f_{kind.name.lower()}", slots))  # Hz
-            return grid, fns.abs2_rows(x, response, 2 * np.pi * params[-1])
+            params.append(ca.SX.sym(f"f_{name}", slots))
+            return params[-1]
 
         self.road_scale = None
-        h2, h2_slots = rows(Rows.BAND, obj.metric, self.band_hz)
+        h2 = fns.abs2_rows(x, obj.metric, 2 * np.pi * self.band_hz)
+        h2_slots = fns.abs2_rows(x, obj.metric, 2 * np.pi * slot_symbols(Rows.BAND, "band")) if slots else None
         h2 = h2 / baseline_peak**2
         if obj.aggregate == "max":
             self.epigraph = True
@@ -383,35 +375,34 @@ class NLP:
         else:  # normalised sum: the trapezoidal mean of |H|^power over the band
             self.epigraph = False
             f = ca.dot(ca.DM(mean_weights(self.band_hz)), h2 ** (obj.power / 2))
-        if self.travel_hz is not None and study.travel_limit is not None:
-            # each frequency's decouplers together; limits backed off by FEASIBILITY_MARGIN
-            tr2, tr2_slots = rows(Rows.TRAVEL, "travel", self.travel_hz)
-            travel_lim2 = ca.SX.sym("travel_lim2")  # (limit·(1 − margin))²
-            case.append(travel_lim2)
-            add(ca.vec(tr2.T) / travel_lim2, -ca.inf, 1.0, Rows.TRAVEL, self.travel_hz)
-        if self.harshness_hz is not None and study.harshness_epsilon is not None:
-            d2, d2_slots = rows(Rows.HARSHNESS, "stiffness", self.harshness_hz)
-            harsh_lim2 = ca.SX.sym("harshness_lim2")  # ((1 + ε)·(1 − margin))²
-            case.append(harsh_lim2)
-            add(d2 / (harsh_lim2 * fns.baseline_stiffness_abs2(self.harshness_hz)), -ca.inf, 1.0, Rows.HARSHNESS,
-                self.harshness_hz)
-        if study.rod_area_k is not None:
-            rod_k = ca.SX.sym("rod_k")  # k·(1 − margin)
-            case.append(rod_k)
-            p = dict(study.values); p.update({nm: x[i] for i, nm in enumerate(fns.names)})
-            add((p["Ar"] - rod_k * p["Ap"]) / p["Ap"], -ca.inf, 0.0, Rows.ROD_AREA)
+        # each constraint's rows at its level, a parameter ((limit·(1 − margin))² and the like,
+        # ``Quantity.level``); a gridded one's at its grid, and at its slots for the exchange
+        slot_rows = []
+        for c in study.constraints:
+            q = c.quantity
+            if q.gridded and c.label not in self.grids:
+                continue
+            level = ca.SX.sym(f"level_{q.key}")
+            case.append(level)
+            if q.gridded:
+                freqs = self.grids[c.label]
+                rows = q.rows(fns, x, freqs, level)
+                if slots:
+                    slot_rows.append((q, q.rows(fns, x, slot_symbols(c.label, q.key), level)))
+                add(rows, -ca.inf, q.bound, c.label, freqs)
+            else:
+                add(q.rows(fns, x, None, level), -ca.inf, q.bound, c.label)
         k = len(fns.derived_names)
         validity = fns.derived(x)[k:k + len(fns.validity_names)]
         if validity.numel():
             add(validity, 0.0, ca.inf, Rows.VALIDITY)
-        if slots:  # the exchange's rows: free until ``Slots.bounds`` gives them bounds
+        if slots:  # the exchange's rows: free until ``slot_inputs`` gives them bounds
             if self.epigraph:
                 add(h2_slots / baseline_peak**2 - t, -ca.inf, ca.inf, Rows.BAND, slot=True)
-            if self.block(Rows.TRAVEL):
-                add(ca.vec(tr2_slots.T) / travel_lim2, -ca.inf, ca.inf, Rows.TRAVEL, slot=True)
-            if self.block(Rows.HARSHNESS):
-                add(d2_slots / (harsh_lim2 * fns.baseline_stiffness_abs2(params[-1])), -ca.inf, ca.inf,
-                    Rows.HARSHNESS, slot=True)
+            for q, rows in slot_rows:
+                add(rows, -ca.inf, ca.inf, q.label, slot=True)
+        #: the upper bound of each grid's rows (its slots get it when they hold a point)
+        self.slot_bounds = {Rows.BAND: 0.0, **{q.label: q.bound for q, _ in slot_rows}}
         #: the number of the exchange's slot frequencies, the first of the NLP's parameters
         self.n_slot_params = sum(q.numel() for q in params)
         case_p = ca.vertcat(*case)
@@ -453,19 +444,12 @@ class NLP:
 
     def case_values(self) -> np.ndarray:
         """The NLP's case parameters for its study: the tuned bounds
-        (``StudyFunctions.unit_bounds``), then the squared travel and
-        harshness limits and the rod-area ratio k, each backed off by
-        ``FEASIBILITY_MARGIN``, where the NLP has their rows."""
-        study = self.fns.study
+        (``StudyFunctions.unit_bounds``), then the level of each constraint
+        the NLP has rows of (``Quantity.level``: its limit backed off by
+        ``FEASIBILITY_MARGIN``), in row order."""
         lo, span = self.fns.unit_bounds()
-        values = [*lo, *span]
-        if self.block(Rows.TRAVEL):
-            values.append((study.travel_limit * (1 - FEASIBILITY_MARGIN)) ** 2)
-        if self.block(Rows.HARSHNESS):
-            values.append(((1 + study.harshness_epsilon) * (1 - FEASIBILITY_MARGIN)) ** 2)
-        if self.block(Rows.ROD_AREA):
-            values.append(study.rod_area_k * (1 - FEASIBILITY_MARGIN))
-        return np.array(values, dtype=float)
+        levels = [c.quantity.level(c.limit) for c in self.fns.study.constraints if self.block(c.label)]
+        return np.array([*lo, *span, *levels], dtype=float)
 
     def for_study(self, fns: StudyFunctions) -> "NLP":
         """This NLP for the functions of a study of the same structure
@@ -512,9 +496,9 @@ class NLP:
         study's functions are rebuilt from the study (``StudyFunctions``)."""
         return {**self.__dict__, "_solvers": {}}
 
-    def block(self, kind: Rows, slot: bool = False) -> Block | None:
+    def block(self, kind: str, slot: bool = False) -> Block | None:
         """The block of rows of a kind (grid points, or the exchange's slots), if the NLP has it."""
-        return next((b for b in self.blocks if b.kind is kind and b.slot == slot), None)
+        return next((b for b in self.blocks if b.kind == kind and b.slot == slot), None)
 
     @property
     def screen_split(self) -> tuple[int, int]:
@@ -575,11 +559,11 @@ class NLP:
         a coarser band misjudges peaks by as much and ranks "decoupler off"
         starts first (23 of 64 starts at the best optimum against 64 of 64).
         Built once per structure (``shared``), viewed for this study."""
-        def half(f: np.ndarray | None) -> np.ndarray | None:
-            return None if f is None else np.unique(np.append(f[::2], f[-1]))
+        def half(f: np.ndarray) -> np.ndarray:
+            return np.unique(np.append(f[::2], f[-1]))
         if "coarse" not in self.shared:
-            self.shared["coarse"] = NLP(self.fns, self.band_hz, half(self.travel_hz), self.baseline_peak,
-                                         self.screen_iterations, half(self.harshness_hz), self.linear_solver,
+            self.shared["coarse"] = NLP(self.fns, self.band_hz, {k: half(f) for k, f in self.grids.items()},
+                                         self.baseline_peak, self.screen_iterations, self.linear_solver,
                                          compile=self.compile)
         return self.shared["coarse"].for_study(self.fns)
 
@@ -612,7 +596,7 @@ class NLP:
             x[-1] = max(x[-1], self.peak2(np.clip(x[:self.n], 0.0, 1.0)))
         return WarmState(x, warm.lam_x, lam)
 
-    def slot_inputs(self, points: dict[Rows, np.ndarray]) -> dict:
+    def slot_inputs(self, points: dict[str, np.ndarray]) -> dict:
         """Solver inputs that put ``points`` (Hz, per grid kind) into the slots
         and bound their rows like the grid's; the other slots stay free."""
         p = np.full(self.n_params, float(self.band_hz[0]))
@@ -624,17 +608,17 @@ class NLP:
             p[self.slot_params[kind][:len(freqs)]] = freqs
             b = self.block(kind, slot=True)
             per = b.rows // self.slots
-            ubg[b.start:b.start + per * len(freqs)] = 0.0 if kind is Rows.BAND else 1.0
+            ubg[b.start:b.start + per * len(freqs)] = self.slot_bounds[kind]
         return {"p": ca.DM(p), "ubg": ca.DM(ubg)}
 
-    def inputs(self, points: dict[Rows, np.ndarray] | None = None) -> dict:
+    def inputs(self, points: dict[str, np.ndarray] | None = None) -> dict:
         """An IPOPT instance's inputs but the start: the bounds of the
         variables and rows, and the parameters (the case's numbers; with
         slots, ``points`` in them, ``slot_inputs``)."""
         return {**self._bounds, **(self.slot_inputs(points or {}) if self.slots else {"p": self._case})}
 
     def solve(self, z0: np.ndarray | None = None, warm: WarmState | None = None, stage: str = "full",
-              points: dict[Rows, np.ndarray] | None = None, t_max: float | None = None) -> Solve:
+              points: dict[str, np.ndarray] | None = None, t_max: float | None = None) -> Solve:
         """One IPOPT run of a stage (``STAGES``) from unit-scaled start z0, or
         from a previous run's ``warm`` state (from z0 if that state is not
         finite), with ``points`` in the slots and the epigraph bounded by
@@ -673,11 +657,11 @@ class NLP:
         g = np.array(self.functions(state.x)[1]).ravel()
         active = []
         for b in self.blocks:
-            if b.kind is Rows.BAND or b.slot:
+            if b.kind == Rows.BAND or b.slot:
                 continue
             rows = b.span
             near = (np.abs(g[rows] - self.ubg[rows]) <= ACTIVE_ATOL) | (np.abs(g[rows] - self.lbg[rows]) <= ACTIVE_ATOL)
-            if b.kind is Rows.VALIDITY:
+            if b.kind == Rows.VALIDITY:
                 active += [f"{Rows.VALIDITY}: {name}" for name, on in zip(self.fns.validity_names, near) if on]
             elif near.any():
                 active.append(str(b.kind))

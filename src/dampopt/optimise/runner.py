@@ -11,11 +11,12 @@ from typing import Callable
 import numpy as np
 
 from ..errors import InputError, NoFeasibleStart, NonFiniteDesign
+from ..constraints import KINDS
 from ..study import Study
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, SearchStop, group, rank
 from .exchange import Exchange, ExchangeResult
 from .multistart import Origin, StartRecord, default_workers, executor_for, solve_starts, solve_unscreened, tunnel
-from .problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions, band_grid
+from .problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions
 from .verify import Verification, verify
 
 #: tunnelling looks for designs this much better than the best found (relative) …
@@ -52,28 +53,27 @@ class Outcome:
 
 class Grids:
     """The optimiser's frequencies (Hz): ``band_points`` over the objective band,
-    and the grid (``grid_points`` over its range) within the travel range."""
+    and each gridded constraint's own (``Quantity.grid_hz``), by its label."""
 
     def __init__(self, study: Study):
         # a road integral weights low frequencies (G ∝ 1/f²) and the body mode: log spacing
         space = np.geomspace if study.objective.aggregate == "road_rms" else np.linspace
         self.band = space(*study.objective.band_hz, study.band_points)
-        rng = study.travel_range_hz
-        self.travel = (band_grid(*study.grid_range_hz, study.grid_points, (rng,))
-                       if study.travel_limit is not None else None)
-        if self.travel is not None:
-            self.travel = self.travel[(self.travel >= rng[0]) & (self.travel <= rng[1])]
-        self.harshness = (np.geomspace(*study.harshness_band_hz, study.harshness_points)
-                          if study.harshness_epsilon is not None else None)
+        self.constraints = {c.label: c.quantity.grid_hz() for c in study.gridded()}
 
     @property
     def points(self) -> int:
-        return len(self.band) + sum(len(g) for g in (self.travel, self.harshness) if g is not None)
+        return len(self.band) + sum(len(g) for g in self.constraints.values())
 
     def describe(self) -> dict:
-        return {"band_points": int(len(self.band)),
-                "travel_points": 0 if self.travel is None else int(len(self.travel)),
-                "harshness_points": 0 if self.harshness is None else int(len(self.harshness))}
+        """result.json's ``optimiser_grid``: the points of the band and of each
+        gridded kind (0 for the ones result.json always states, where off)."""
+        points = {"band_points": int(len(self.band))}
+        for kind in KINDS:
+            grid = self.constraints.get(kind.label)
+            if kind.points_key and (grid is not None or kind.always_reported):
+                points[kind.points_key] = 0 if grid is None else int(len(grid))
+        return points
 
 
 def _baseline_peak(fns: StudyFunctions, freqs: np.ndarray) -> float:
@@ -82,14 +82,14 @@ def _baseline_peak(fns: StudyFunctions, freqs: np.ndarray) -> float:
 
 def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = None, compile: bool = True,
               compile_slots: bool = False) -> NLP:
-    """The NLP ``optimise`` solves: the study's objective, travel and harshness
+    """The NLP ``optimise`` solves: the study's objective and constraint
     grids, normalised by the baseline's peak over the band; IPOPT factorizing
     with ``linear_solver`` (``kkt.LINEAR_SOLVERS``; default: the study's),
     evaluating compiled functions with ``compile`` (``NLP``; its exchange's
     slot NLPs too with ``compile_slots``)."""
     study = fns.study
-    return NLP(fns, grids.band, grids.travel, _baseline_peak(fns, grids.band), study.screen_iterations,
-               grids.harshness, linear_solver or study.linear_solver, compile=compile, compile_slots=compile_slots)
+    return NLP(fns, grids.band, grids.constraints, _baseline_peak(fns, grids.band), study.screen_iterations,
+               linear_solver or study.linear_solver, compile=compile, compile_slots=compile_slots)
 
 
 class Structures:

@@ -4,14 +4,13 @@ Every reported number comes from here: a dense grid (≥ 20× the optimiser's
 points and ≥ 10 000 over the grid range) to find the peaks, constraints
 re-checked on it, and two physical checks over wider bands:
 
-* ``harshness``: max |D_modified(jω)| / |D_baseline(jω)| over the study's
-  harshness band (30–150 Hz by default), with D = Z22, the dynamic stiffness
-  the wheel sees (thesis Fig. 1-1); for a design whose ports include the
-  spring k12 (the external mount), the baseline is k12 + b12·s;
+* every quantity of the study (``constraints``: the travel ratio, the
+  harshness over 30–150 Hz by default, the rod area ratio, …), each measured
+  by its own kind and checked against its limit where the study bounds it;
 * ``passive``: the absorber never delivers power over 0.01–1000 Hz
   (``passivity``), its worst frequency refined like every peak.
 
-Every maximum (objective metrics over the band, travel, harshness) and the
+Every maximum (objective metrics over the band, each gridded quantity) and the
 passivity minimum are refined on the continuous frequency (``peaks``), and a
 constraint holds only when that converged maximum is within
 ``FEASIBILITY_RTOL`` (1e-6, relative) of its limit.
@@ -27,16 +26,16 @@ import numpy as np
 from ..errors import NonFiniteDesign
 from ..models.passivity import PASSIVITY_RTOL, passivity
 from ..models.peaks import Peaks, refine
-from ..physics.response import Response, magnitude
-from .problem import Rows, StudyFunctions, band_grid, mean_weights, road_weights
+from ..physics.response import Response
+from ..constraints import FEASIBILITY_RTOL, Measurement
+from ..physics.frequency import band_grid
+from .problem import Rows, StudyFunctions, mean_weights, road_weights
 
 MIN_DENSE_POINTS = 10_000
 DENSE_FACTOR = 20
-HARSHNESS_POINTS = 2001
 PASSIVITY_BAND_HZ = (0.01, 1000.0)
 PASSIVITY_POINTS = 4001
-#: a constraint holds when its converged maximum is ≤ limit·(1 + FEASIBILITY_RTOL)
-FEASIBILITY_RTOL = 1e-6
+__all__ = ["FEASIBILITY_RTOL", "VALIDITY_ATOL", "Verification", "Violation", "verify"]
 #: validity rows (≥ 0, each in its own O(1) scale) hold to ≥ −VALIDITY_ATOL
 VALIDITY_ATOL = 1e-9
 
@@ -75,17 +74,15 @@ class Verification:
     improvement_pct: dict[str, float]
     objective_value: float
     baseline_value: float
-    travel_max: float | None
-    travel_at_hz: float | None
-    rod_area_ratio: float | None
-    harshness: dict
+    #: each quantity of the study measured (``Quantity.measure``), by its key
+    measured: dict[str, Measurement]
     passive: dict
     derived: dict[str, float]
     validity: dict[str, float]
     violations: list[Violation] = field(default_factory=list)
     #: refined local maxima of the objective metric over its band and of every
-    #: grid constraint (``problem.GRIDS``), what the exchange adds
-    peaks: dict[Rows, Peaks] = field(default_factory=dict)
+    #: gridded constraint (by its label), what the exchange adds
+    peaks: dict[str, Peaks] = field(default_factory=dict)
 
     @property
     def feasible(self) -> bool:
@@ -95,7 +92,7 @@ class Verification:
 def dense_grid(fns: StudyFunctions, optimiser_points: int) -> np.ndarray:
     s = fns.study
     n = max(MIN_DENSE_POINTS, DENSE_FACTOR * optimiser_points)
-    edges = (s.objective.band_hz,) + ((s.travel_range_hz,) if s.travel_range_hz else ())
+    edges = (s.objective.band_hz,) + tuple(e for q in s.quantities for e in q.dense_edges_hz())
     return band_grid(*s.grid_range_hz, n, edges)
 
 
@@ -158,42 +155,26 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     out_peaks = {Rows.BAND: peaks[obj.metric]}
 
     violations: list[Violation] = []
-    travel_max = travel_at = None
-    if fns.has_travel:
-        rng = study.travel_range_hz or study.grid_range_hz
-        sel = (f >= rng[0]) & (f <= rng[1])
-        tp = refine(lambda q: fns.evaluate(x, q).travel_max, f[sel], mod.travel_max[sel], study.travel_limit)
-        travel_max, travel_at = tp.max, tp.at_hz
-        out_peaks[Rows.TRAVEL] = tp
-        if study.travel_limit is not None and travel_max > study.travel_limit * (1 + FEASIBILITY_RTOL):
-            violations.append(Violation(Rows.TRAVEL, travel_max, study.travel_limit, travel_at))
-    values = dict(study.values)
-    values.update(dict(zip(fns.names, map(float, x))))
-    rod = values["Ar"] / values["Ap"] if {"Ar", "Ap"} <= set(values) else None
-    if study.rod_area_k is not None and rod is not None and rod > study.rod_area_k * (1 + FEASIBILITY_RTOL):
-        violations.append(Violation("rod area ratio", rod, study.rod_area_k))
+    measured = {}
+    for q in study.quantities:
+        limit = study.limit(q)
+        m = measured[q.key] = q.measure(fns, x, f, mod, limit)
+        if limit is None:
+            continue
+        if q.gridded:
+            out_peaks[q.label] = m.peaks
+        if not m.value <= limit * (1 + FEASIBILITY_RTOL):
+            violations.append(Violation(q.violation_name or q.label, m.value, limit, m.at_hz))
     derived, validity = fns.derived_values(x)
     violations += [Violation(name, v, 0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
-
-    fh = np.geomspace(*study.harshness_band_hz, HARSHNESS_POINTS)
-    def ratio(q: np.ndarray) -> np.ndarray:
-        return np.abs(fns.evaluate(x, q).stiffness) / magnitude(base([], q).stiffness)
-    eps = study.harshness_epsilon
-    hp = refine(ratio, fh, ratio(fh), None if eps is None else 1 + eps)
-    harshness = {"value": hp.max, "at_hz": hp.at_hz, "band_hz": list(study.harshness_band_hz),
-                 "points": len(fh), "refined": True, "limit": None if eps is None else 1 + eps}
-    if eps is not None:
-        out_peaks[Rows.HARSHNESS] = hp
-        if hp.max > (1 + eps) * (1 + FEASIBILITY_RTOL):
-            violations.append(Violation(Rows.HARSHNESS, hp.max, 1 + eps, hp.at_hz))
     passive = _passive(fns, x) if physics else {}
-    numbers = {"the objective": value, "the travel ratio": travel_max, "the harshness": hp.max,
+    numbers = {"the objective": value, **{f"the {q.label}": m.value for q, m in zip(study.quantities, measured.values())},
                **{f"the improvement in {m}": v for m, v in improvement.items()},
                **{f"the derived {k}": v for k, v in derived.items()}, **{f"the validity {k}": v for k, v in validity.items()},
                **{f"the passivity's {k}": v for k, v in passive.items() if isinstance(v, float)}}
     _finite(fns, x, next((k for k, v in numbers.items() if v is not None and not np.isfinite(v)), None))
-    return Verification(f, mod, bas, improvement, value, base_value, travel_max, travel_at, rod,
-                        harshness, passive, derived, validity, violations, out_peaks)
+    return Verification(f, mod, bas, improvement, value, base_value, measured, passive, derived, validity,
+                        violations, out_peaks)
 
 
 def _finite(fns: StudyFunctions, x: np.ndarray, what: str | None) -> None:

@@ -1,5 +1,6 @@
 """PNG plots in the style of the thesis figures (baseline vs modified over the
-grid range, the objective band shaded, the travel against its limit)."""
+grid range, the objective band shaded; a quantity's curve, such as the
+decoupler travel, against its limit: ``Quantity.plot``)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..constraints import Plot
 from ..optimise.verify import Verification
+from ..study import Study
 from ..physics.quarter_car import METRICS
 
 #: file stem → (y label, thesis figures it mirrors)
@@ -18,7 +21,6 @@ FIGURES = {
     "body_acceleration": ("|s²X1/Xr| (1/s²)", "Fig. 3-6"),
     "dynamic_stiffness": ("|D| = |F/δ| (N/m)", "Fig. 4-7"),
     "dynamic_damping": ("|D/s| = |F/(sδ)| (N·s/m)", "Fig. 4-8"),
-    "travel": ("|XL/δ| (-)", "Fig. 4-9"),
 }
 
 
@@ -51,25 +53,31 @@ def _style(ax, title: str, ylabel: str) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def kinds(ver: Verification, metrics: tuple[str, ...]) -> list[str]:
-    """The response plots a verification has: the metrics, D and D/s, the travel."""
-    return [*metrics, "dynamic_stiffness", "dynamic_damping"] + (["travel"] if ver.modified.travel_max is not None else [])
+def kinds(ver: Verification, study: Study) -> dict[str, Plot | None]:
+    """The response plots a verification has, by name: the metrics, D and D/s
+    (None: drawn here), then each quantity's own (``Quantity.plot``)."""
+    out: dict[str, Plot | None] = dict.fromkeys([*study.metrics(), "dynamic_stiffness", "dynamic_damping"])
+    for q in study.quantities:
+        plot = q.plot(ver.modified, study.limit(q))
+        if plot is not None:
+            out[plot.name] = plot
+    return out
 
 
 def draw(ax, ver: Verification, kind: str, study_name: str, band_hz: tuple[float, float],
-         travel_limit: float | None) -> object:
+         quantity: Plot | None = None) -> object:
     """One response plot onto ``ax``: baseline and modified over the
-    verification grid (the objective band shaded), or the decoupler travel
+    verification grid (the objective band shaded), or a quantity's curve
     against its limit. Returns ``ax``."""
     f = ver.freqs_hz
-    ylabel, fig_ref = FIGURES[kind]
-    if kind == "travel":
-        _style(ax, f"{study_name}: decoupler travel (cf. thesis {fig_ref})", ylabel)
-        ax.plot(f, ver.modified.travel_max, color="C0", lw=1.6, label="Decoupler")
-        if travel_limit is not None:
-            ax.axhline(travel_limit, color="C3", ls="--", lw=1.2, label="Max allowed")
+    if quantity is not None:
+        _style(ax, f"{study_name}: {quantity.title} (cf. thesis {quantity.figure})", quantity.ylabel)
+        ax.plot(f, quantity.curve, color="C0", lw=1.6, label=quantity.curve_label)
+        if quantity.limit is not None:
+            ax.axhline(quantity.limit, color="C3", ls="--", lw=1.2, label="Max allowed")
         ax.set_ylim(bottom=0)
     else:
+        ylabel, fig_ref = FIGURES[kind]
         if kind in METRICS:
             base, mod = ver.baseline.magnitude(kind), ver.modified.magnitude(kind)
         else:
@@ -88,21 +96,21 @@ def draw(ax, ver: Verification, kind: str, study_name: str, band_hz: tuple[float
 
 
 #: one response plot to write: (folder, kind, study name, verification,
-#: objective band (Hz), travel limit); plain data, so that a painter process can take it
-PlotJob = tuple[Path, str, str, Verification, tuple[float, float], float | None]
+#: objective band (Hz), the quantity's plot or None); plain data, so that a painter process can take it
+PlotJob = tuple[Path, str, str, Verification, tuple[float, float], Plot | None]
 
 
-def plot_jobs(folder: Path, study_name: str, ver: Verification, band_hz: tuple[float, float],
-              travel_limit: float | None, metrics: tuple[str, ...]) -> list[PlotJob]:
+def plot_jobs(folder: Path, ver: Verification, study: Study) -> list[PlotJob]:
     """The response plots that apply (``kinds``), each a job for :func:`write_plot`."""
-    return [(folder, kind, study_name, ver, band_hz, travel_limit) for kind in kinds(ver, metrics)]
+    return [(folder, kind, study.name, ver, study.objective.band_hz, quantity)
+            for kind, quantity in kinds(ver, study).items()]
 
 
 def write_plot(job: PlotJob) -> str:
     """Write one response plot as ``<kind>.png``; return its file name."""
-    folder, kind, study_name, ver, band_hz, travel_limit = job
+    folder, kind, study_name, ver, band_hz, quantity = job
     fig, ax = _new()
-    draw(ax, ver, kind, study_name, band_hz, travel_limit)
+    draw(ax, ver, kind, study_name, band_hz, quantity)
     fig.tight_layout()
     fig.savefig(folder / f"{kind}.png")
     return f"{kind}.png"

@@ -10,6 +10,7 @@ from importlib import metadata
 import casadi
 import numpy as np
 
+from ..constraints import KINDS
 from ..optimise import kkt
 from ..optimise.basins import SearchStop
 from ..optimise.multistart import Origin, StartRecord
@@ -59,17 +60,9 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
     values, units = design
     ok = v.feasible
     fair = fairness(s, v.derived)
+    sections = quantity_sections(s, v.measured)
     constraints = {
-        "travel_ratio_max": v.travel_max,
-        "travel_ratio_definition": None if v.travel_max is None else (
-            ", ".join(f"|{y}/Xr|" if s.model.travel_reference == "road" else f"|{y}/δ|"
-                        for y in s.model.travel_outputs)
-            + ("" if s.model.travel_reference == "road" else "; δ = x2 − x1")),
-        "travel_ratio_at_hz": v.travel_at_hz,
-        "travel_ratio_limit": s.travel_limit,
-        "travel_range_hz": list(s.travel_range_hz) if s.travel_range_hz else None,
-        "rod_area_ratio": v.rod_area_ratio,
-        "rod_area_limit": s.rod_area_k,
+        **sections.pop("constraints", {}),
         "tolerance": FEASIBILITY_RTOL,
         "validity_tolerance": VALIDITY_ATOL,
         "satisfied": ok,
@@ -114,7 +107,7 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
                       "value": v.objective_value, "baseline_value": v.baseline_value},
         "improvement_pct": v.improvement_pct,
         "constraints": constraints,
-        "harshness": v.harshness,
+        **sections,
         "passive": v.passive,
         "quasi_static_damping_Ns_per_m": v.derived["quasi_static_damping"],
         "fairness": fair,
@@ -137,6 +130,21 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
         "reference": reference,
         "versions": versions(o.linear_solver or s.linear_solver),
     }
+
+
+def quantity_sections(s, measured: dict) -> dict[str, dict]:
+    """Each quantity's result.json entries, by the section they go in
+    (``constraints`` or one of their own), in ``KINDS`` order; a kind result.json
+    always states (``always_reported``) writes nulls where the study lacks it."""
+    sections: dict[str, dict] = {}
+    mine = {q.key: q for q in s.quantities}
+    for kind in KINDS:
+        q = mine.get(kind.key)
+        entries = q.entries(measured[q.key], s.limit(q)) if q is not None else (
+            kind.absent_entries() if kind.always_reported else {})
+        if entries:
+            sections.setdefault(kind.section, {}).update(entries)
+    return sections
 
 
 def fairness(s, derived: dict[str, float]) -> dict:
@@ -197,17 +205,10 @@ def summary(result: dict, folder: str) -> str:
     for m, x in result["improvement_pct"].items():
         thesis = f"   thesis {ref[m]:.1f} %" if m in ref else ""
         lines.append(f"  improvement {m:<22} {x:7.2f} %{thesis}")
-    c = result["constraints"]
-    if c["travel_ratio_max"] is not None:
-        lim = f" (limit {c['travel_ratio_limit']:g})" if c["travel_ratio_limit"] else ""
-        what = c["travel_ratio_definition"].split(";")[0]
-        lines.append(f"  travel ratio max {what} {c['travel_ratio_max']:.4f} at {c['travel_ratio_at_hz']:.2f} Hz{lim}")
-    if c["rod_area_ratio"] is not None:
-        lim = f" (limit {c['rod_area_limit']:g})" if c["rod_area_limit"] else ""
-        lines.append(f"  rod area Ar/Ap {c['rod_area_ratio']:.4f}{lim}")
-    h, p = result["harshness"], result["passive"]
-    lines.append(f"  harshness max |D|/|D_baseline| {h['value']:.4f} over {h['band_hz'][0]:g}-{h['band_hz'][1]:g} Hz; "
-                 f"passive: {'yes' if p['passive'] else 'NO (delivers power at %.3g Hz)' % p['worst_hz']}")
+    c, p = result["constraints"], result["passive"]
+    for kind in KINDS:
+        lines += kind.summary(result)
+    lines.append(f"  passive: {'yes' if p['passive'] else 'NO (delivers power at %.3g Hz)' % p['worst_hz']}")
     if result.get("params_outside_bounds"):
         lines.append(f"  outside the tuned bounds: {', '.join(result['params_outside_bounds'])} (given by --params)")
     ver = result["verification"]

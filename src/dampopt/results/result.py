@@ -341,11 +341,11 @@ class Result(BaseModel):
     @property
     def plot_kinds(self) -> list[str]:
         o = self._computed("the plot kinds")
-        return kinds(o.verification, o.study.metrics())
+        return list(kinds(o.verification, o.study))
 
     def plot(self, kind: str = "relative_position", ax=None):
         """Draw one response plot (a metric, ``dynamic_stiffness``,
-        ``dynamic_damping`` or ``travel``) onto ``ax`` (a new Figure's Axes when
+        ``dynamic_damping`` or a quantity's, such as ``travel``) onto ``ax`` (a new Figure's Axes when
         None); returns the Axes."""
         kind, ax = arguments.text("Result.plot", "kind", kind), arguments.axes("Result.plot", "ax", ax)
         o = self._computed("plot()")
@@ -355,7 +355,7 @@ class Result(BaseModel):
         if ax is None:
             ax = new_axes()
         s = o.study
-        return draw(ax, o.verification, kind, s.name, s.objective.band_hz, s.travel_limit)
+        return draw(ax, o.verification, kind, s.name, s.objective.band_hz, kinds(o.verification, s)[kind])
 
     @property
     def starts(self) -> Table:
@@ -383,8 +383,7 @@ class Result(BaseModel):
             raise argument_error("Result.write", "painter", f"expected a dampopt executor or None, got "
                                  f"{type(painter).__name__}", wrong_type=True)
         o = self._computed("write()")
-        jobs = plot_jobs(folder, o.study.name, o.verification, o.study.objective.band_hz, o.study.travel_limit,
-                         o.study.metrics())
+        jobs = plot_jobs(folder, o.verification, o.study)
         try:
             drawn = [painter.submit(write_plot, job) for job in jobs] if painter else []
         except WorkerLost:  # a painter process died: drawn here instead
