@@ -18,7 +18,7 @@ LAYERS = [
     ("physics", ["physics", "physics.quarter_car", "physics.road", "physics.orifice", "physics.timedomain",
                  "physics.sizing", "physics.response", "physics.modelcheck",
                  "physics.dynamometer", "physics.frequency"]),
-    ("design quantities and constraints", ["constraints", "constraints.*"]),
+    ("design quantities, constraints and objectives", ["constraints", "constraints.*", "objectives"]),
     ("the study (domain)", ["study"]),
     ("optimise", ["optimise", "optimise.*", "physics.sensitivity"]),
     ("results", ["results", "results.*"]),

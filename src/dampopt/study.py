@@ -11,13 +11,14 @@ from dataclasses import dataclass, replace
 from typing import Any, Mapping
 
 from .constraints import Constraint, Quantity
+from .objectives import Objective
 from .models import Model
 from .models.parameters import VEHICLE, Parameter
 from .physics.orifice import Orifice
 from .physics.quarter_car import metrics_available
 from .physics.road import Road
 
-__all__ = ["Study", "Tuned", "Objective"]
+__all__ = ["Study", "Tuned"]
 
 
 @dataclass(frozen=True)
@@ -33,14 +34,6 @@ class Tuned:
         if self.log:
             return (math.log10(value) - math.log10(self.lower)) / (math.log10(self.upper) - math.log10(self.lower))
         return (value - self.lower) / (self.upper - self.lower)
-
-
-@dataclass(frozen=True)
-class Objective:
-    metric: str
-    band_hz: tuple[float, float]
-    aggregate: str = "max"
-    power: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -107,7 +100,7 @@ class Study:
         unscreened (its budget: it may stop earlier), given, and one tunnelling round (further rounds come on
         top when a round finds a better design)."""
         return ((starts or self.starts) + self.unscreened_starts + len(self.initial_points)
-                + (self.tunnel_starts if self.objective.aggregate == "max" else 0))
+                + (self.tunnel_starts if self.objective.epigraph else 0))
 
     def seeded(self, points: list[Mapping[str, float]]) -> "Study":
         """The study with ``points`` added to its initial points: each one's

@@ -18,7 +18,8 @@ from ..models.parameters import VEHICLE, Parameter
 from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, metrics_available
 from ..physics.road import Road
-from ..study import Objective, Study, Tuned
+from ..objectives import KINDS as OBJECTIVES, RoadRMS
+from ..study import Study, Tuned
 from .errors import ConfigError, suggest, validate
 from .schema import Constraints, ModelFile, Params, StudyConfig
 from .yamlfile import read_json_file, read_yaml_file
@@ -127,7 +128,10 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
     obj = cfg.objective
     if obj.metric not in metrics_available(cfg.vehicle):
         raise fail("objective.metric", f"{obj.metric} needs vehicle: free (the grounded quarter car has no body motion)")
-    objective = Objective(obj.metric, within(obj.band_hz, "objective.band_hz"), obj.aggregate, obj.power)
+    band = within(obj.band_hz, "objective.band_hz")
+    road = Road(cfg.road.road_class, cfg.road.speed_m_s, cfg.road.band_hz)
+    objective = (RoadRMS(obj.metric, band, obj.power, road) if obj.aggregate == RoadRMS.aggregate
+                 else OBJECTIVES[obj.aggregate](obj.metric, band, obj.power))
 
     cons = cfg.constraints or Constraints.model_construct()
     setting = Setting(model, cfg.vehicle, values, frozenset(params), frozenset(t.name for t in tuned),
@@ -147,7 +151,6 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
     orifice = Orifice(**{k: v for k, v in orf.model_dump().items() if v is not None}
                       | {"low_speed_rate": orf.low_speed_rate or values["b12"],
                          "high_speed_rate": orf.high_speed_rate or values["b12"] / 2})
-    road = Road(cfg.road.road_class, cfg.road.speed_m_s, cfg.road.band_hz)
     reference: dict[str, Any] = {}
     if cfg.reference is not None:
         ref = cfg.reference

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .problem import NLP, Rows, Solve, WarmState
-from .verify import Verification, aggregate, verify
+from .verify import Verification, verify
 
 #: the exchange has converged when gaps and excesses are below this (relative)
 EXCHANGE_RTOL = 1e-6
@@ -110,22 +110,16 @@ class Exchange:
         constraint met (the one test of "satisfied", ``verify.FEASIBILITY_RTOL``)."""
         return gap <= EXCHANGE_RTOL and ver.feasible
 
-    @staticmethod
-    def _doubled(nlp: NLP, f: np.ndarray) -> np.ndarray:
-        """The band with its midpoints added (geometric ones on a road's log grid)."""
-        mid = np.sqrt(f[1:] * f[:-1]) if nlp.road_scale is not None else (f[1:] + f[:-1]) / 2
-        return np.sort(np.concatenate([f, mid]))
-
     @classmethod
     def _quadrature_change(cls, nlp: NLP, x: np.ndarray, f: np.ndarray | None = None) -> float:
         """Relative change of the objective's quadrature over band points f (the
         NLP's by default) at the design x when the points are doubled."""
         f = nlp.band_hz if f is None else f
-        f2 = cls._doubled(nlp, f)
-        study = nlp.fns.study
-        y1 = nlp.fns.evaluate(x, f).magnitude(study.objective.metric)
-        y2 = nlp.fns.evaluate(x, f2).magnitude(study.objective.metric)
-        a1, a2 = aggregate(y1, f, study), aggregate(y2, f2, study)
+        obj = nlp.fns.study.objective
+        f2 = obj.doubled(f)
+        y1 = nlp.fns.evaluate(x, f).magnitude(obj.metric)
+        y2 = nlp.fns.evaluate(x, f2).magnitude(obj.metric)
+        a1, a2 = obj.value(y1, f), obj.value(y2, f2)
         return abs(a2 - a1) / abs(a2)
 
     @classmethod
@@ -133,9 +127,10 @@ class Exchange:
         """The first doubling of the NLP's band whose quadrature at x no longer
         changes on doubling (found by evaluation, so that the NLP is rebuilt
         once), or None beyond ``MAX_BAND_POINTS``."""
-        f = cls._doubled(nlp, nlp.band_hz)
+        doubled = nlp.fns.study.objective.doubled
+        f = doubled(nlp.band_hz)
         while cls._quadrature_change(nlp, x, f) > EXCHANGE_RTOL:
-            f = cls._doubled(nlp, f)
+            f = doubled(f)
             if len(f) > MAX_BAND_POINTS:
                 return None
         return f

@@ -48,50 +48,6 @@ TUNNEL_ITERATIONS = 60
 EXCHANGE_CONSTR_VIOL_TOL = 1e-9
 
 
-def quadrature_weights(freqs_hz: np.ndarray) -> np.ndarray:
-    """Weights w with Σ w·y ≈ ∫y df over the grid: composite Simpson in f on a
-    uniform grid, in ln f (times f) on a geometric one, where the error falls
-    16-fold per doubling of the points (the exchange's test of a converged
-    quadrature), trapezoidal on any other grid."""
-    f = np.asarray(freqs_hz, dtype=float)
-    if len(f) < 3:
-        return _trapezoid(f)
-    if np.allclose(np.diff(f), f[1] - f[0], rtol=1e-9, atol=0):
-        return _simpson(len(f)) * (f[1] - f[0])
-    u = np.log(f)
-    if np.allclose(np.diff(u), u[1] - u[0], rtol=1e-9, atol=0):
-        return _simpson(len(f)) * (u[1] - u[0]) * f
-    return _trapezoid(f)
-
-
-def _simpson(n: int) -> np.ndarray:
-    """Composite Simpson weights for unit spacing (an even n ends with one trapezoid)."""
-    m = n if n % 2 else n - 1
-    w = np.zeros(n)
-    w[:m] = np.r_[1.0, np.tile([4.0, 2.0], (m - 3) // 2), 4.0, 1.0] / 3.0
-    if m < n:
-        w[-2:] += 0.5
-    return w
-
-
-def _trapezoid(f: np.ndarray) -> np.ndarray:
-    w = np.zeros_like(f)
-    w[1:] += np.diff(f) / 2
-    w[:-1] += np.diff(f) / 2
-    return w
-
-
-def road_weights(freqs_hz: np.ndarray, study: Study) -> np.ndarray:
-    """Quadrature weights × the road PSD G(f): Σ w·|H|² ≈ ∫|H|²·G df."""
-    return quadrature_weights(freqs_hz) * study.road.psd(np.asarray(freqs_hz, dtype=float))
-
-
-def mean_weights(freqs_hz: np.ndarray) -> np.ndarray:
-    """Weights of the mean over a band: Σ w·y ≈ ∫y df / (f_hi − f_lo)."""
-    f = np.asarray(freqs_hz, dtype=float)
-    return quadrature_weights(f) / (f[-1] - f[0])
-
-
 class StudyFunctions:
     """A study's responses (``physics.response``) at tuned values, the
     baseline's on the same vehicle, the NLP's rows and the design quantities."""
@@ -358,23 +314,19 @@ class NLP:
             params.append(ca.SX.sym(f"f_{name}", slots))
             return params[-1]
 
-        self.road_scale = None
+        #: what turns the NLP's merit back into the physical objective (``Objective.denormalise``)
+        self.scale = 1.0
         h2 = fns.abs2_rows(x, obj.metric, 2 * np.pi * self.band_hz)
         h2_slots = fns.abs2_rows(x, obj.metric, 2 * np.pi * slot_symbols(Rows.BAND, "band")) if slots else None
         h2 = h2 / baseline_peak**2
-        if obj.aggregate == "max":
-            self.epigraph = True
+        #: the NLP minimises the epigraph t (a min–max) rather than a merit of its band rows
+        self.epigraph = obj.epigraph
+        if self.epigraph:
             add(h2 - t, -ca.inf, 0.0, Rows.BAND, self.band_hz)
             f = t
-        elif obj.aggregate == "road_rms":  # ∫|H|²·G df on the study's ISO 8608 road, / the baseline's
-            self.epigraph = False
-            wts = road_weights(self.band_hz, study)
-            hb = fns.baseline_on(self.band_hz).magnitude(obj.metric)
-            self.road_scale = float(np.sum(wts * hb**2))
-            f = baseline_peak**2 * ca.dot(ca.DM(wts), h2) / self.road_scale
-        else:  # normalised sum: the trapezoidal mean of |H|^power over the band
-            self.epigraph = False
-            f = ca.dot(ca.DM(mean_weights(self.band_hz)), h2 ** (obj.power / 2))
+        else:
+            f, self.scale = obj.merit(h2, self.band_hz, fns.baseline_on(self.band_hz).magnitude(obj.metric),
+                                      baseline_peak)
         # each constraint's rows at its level, a parameter ((limit·(1 − margin))² and the like,
         # ``Quantity.level``); a gridded one's at its grid, and at its slots for the exchange
         slot_rows = []
@@ -674,12 +626,8 @@ class NLP:
         return tuple(active)
 
     def denormalise(self, merit: float) -> float:
-        """Peak |H| (max) or mean |H|^power (sum) from the normalised merit."""
-        if self.epigraph:
-            return math.sqrt(max(merit, 0.0)) * self.baseline_peak
-        if self.road_scale is not None:  # back to the RMS response on the road
-            return math.sqrt(max(merit, 0.0) * self.road_scale)
-        return merit * self.baseline_peak ** self.fns.study.objective.power
+        """The physical objective (peak |H|, mean |H|^power, RMS on the road) from the normalised merit."""
+        return self.fns.study.objective.denormalise(merit, self.baseline_peak, self.scale)
 
 
 def load_libraries(nlps: list[NLP]) -> None:

@@ -56,9 +56,7 @@ class Grids:
     and each gridded constraint's own (``Quantity.grid_hz``), by its label."""
 
     def __init__(self, study: Study):
-        # a road integral weights low frequencies (G ∝ 1/f²) and the body mode: log spacing
-        space = np.geomspace if study.objective.aggregate == "road_rms" else np.linspace
-        self.band = space(*study.objective.band_hz, study.band_points)
+        self.band = study.objective.band_grid(study.band_points)
         self.constraints = {c.label: c.quantity.grid_hz() for c in study.gridded()}
 
     @property

@@ -29,7 +29,7 @@ from ..models.peaks import Peaks, refine
 from ..physics.response import Response
 from ..constraints import FEASIBILITY_RTOL, Measurement
 from ..physics.frequency import band_grid
-from .problem import Rows, StudyFunctions, mean_weights, road_weights
+from .problem import Rows, StudyFunctions
 
 MIN_DENSE_POINTS = 10_000
 DENSE_FACTOR = 20
@@ -96,17 +96,6 @@ def dense_grid(fns: StudyFunctions, optimiser_points: int) -> np.ndarray:
     return band_grid(*s.grid_range_hz, n, edges)
 
 
-def aggregate(values: np.ndarray, freqs_hz: np.ndarray, study) -> float:
-    """The objective over band samples: peak |H| for max, the trapezoidal mean
-    of |H|^power for sum, the RMS √∫|H|²G df on the study's ISO 8608 road."""
-    obj = study.objective
-    if obj.aggregate == "max":
-        return float(np.max(values))
-    if obj.aggregate == "road_rms":
-        return float(np.sqrt(np.sum(road_weights(freqs_hz, study) * values**2)))
-    return float(np.sum(mean_weights(freqs_hz) * values ** obj.power))
-
-
 def _passive(fns: StudyFunctions, x: np.ndarray) -> dict:
     fp = np.geomspace(*PASSIVITY_BAND_HZ, PASSIVITY_POINTS)
     Z = fns.evaluate(x, fp).Z
@@ -147,11 +136,11 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     base_peaks = {m: refine(baseline(m), fb, bas.magnitude(m)[band]).max for m in metrics}
     improvement = {m: 100.0 * (1.0 - peaks[m].max / base_peaks[m]) for m in metrics}
     obj = study.objective
-    if obj.aggregate == "max":
+    if obj.epigraph:  # the peak, refined on the continuous frequency
         value, base_value = peaks[obj.metric].max, base_peaks[obj.metric]
     else:
-        value = aggregate(mod.magnitude(obj.metric)[band], fb, study)
-        base_value = aggregate(bas.magnitude(obj.metric)[band], fb, study)
+        value = obj.value(mod.magnitude(obj.metric)[band], fb)
+        base_value = obj.value(bas.magnitude(obj.metric)[band], fb)
     out_peaks = {Rows.BAND: peaks[obj.metric]}
 
     violations: list[Violation] = []
