@@ -31,4 +31,4 @@ def no_work(monkeypatch):
         raise WorkStarted("work started: the input was not refused")
     for name in ("run", "optimise", "evaluate", "characterise", "sensitivity"):
         monkeypatch.setattr(Study, name, work)
-    monkeypatch.setattr("dampopt.campaign.sweep.run_sweep", work)
+    monkeypatch.setattr("dampopt.campaign.compute.run_sweep", work)

@@ -74,7 +74,7 @@ KINDS: dict[str, list[str]] = {}
 def place(tmp_path, monkeypatch):
     """An empty working folder, every kind of work patched to raise WorkStarted."""
     import dampopt.api
-    import dampopt.campaign.sweep
+    import dampopt.campaign.compute
     import dampopt.executors
     import dampopt.results.analyses
     import dampopt.results.result
@@ -82,7 +82,7 @@ def place(tmp_path, monkeypatch):
 
     monkeypatch.chdir(tmp_path)
     for target in (runner, "optimise"), (runner, "evaluate"), (dampopt.api, "characterise"), \
-            (dampopt.api, "sensitivity"), (dampopt.api, "run_to_folder"), (dampopt.campaign.sweep, "run_sweep"), \
+            (dampopt.api, "sensitivity"), (dampopt.api, "run_to_folder"), (dampopt.campaign.compute, "run_sweep"), \
             (dampopt.executors, "connect_scheduler"), (dampopt.results.result, "save_folder"), \
             (dampopt.results.analyses, "save_folder"), (dampopt.results.result, "plot_jobs"), \
             (dampopt.results.analyses, "write_fv_plots"), (dampopt.results.analyses, "CsvAppender"):

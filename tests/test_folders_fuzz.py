@@ -24,7 +24,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from dampopt import cli
-from dampopt.campaign import sweep as sweep_mod
+from dampopt.campaign import report as sweep_report, store as sweep_store
 from dampopt.results import output
 from dampopt.results.output import MANIFEST, TargetError, campaign_folder, check_target, replace_files
 from refusal import run_cli, tree
@@ -236,14 +236,14 @@ def test_an_interrupted_sweep_resumes_in_place(made, tmp_path, capsys):
     out = copy(made, "sweep", tmp_path / "out")
     with sqlite3.connect(out / "sweep.db") as db:
         db.execute("UPDATE cases SET status = 'claimed', result = NULL, pid = 999999999, host = ?",
-                   (sweep_mod.HOST,))
+                   (sweep_store.HOST,))
     (out / "sweep.db-journal").write_bytes(b"")
     report = (out / "report.md").read_bytes()
     assert cli.main(["sweep", str(made / "ev.yaml"), "--quiet", "--workers", "1", "--out", str(out)]) == 0
     assert "1 computed now" in capsys.readouterr().out
     assert (out / "report.md").read_bytes() != report and check_target(out, "sweep") == out
     assert cli.main(["report", str(out)]) == 0
-    assert sweep_mod.read_listing(out)["cases"] and not list(out.glob(".*partial"))
+    assert sweep_store.read_listing(out).cases and not list(out.glob(".*partial"))
 
 
 def test_a_report_killed_while_replacing_files_loses_nothing(made, tmp_path, capsys):
@@ -259,7 +259,7 @@ def test_a_report_killed_while_replacing_files_loses_nothing(made, tmp_path, cap
     stage = out / ".dampopt-files.abcdefgh.partial"
     stage.mkdir()
     (stage / "report.md").write_text("half")
-    (stage / output.OWNER).write_text(json.dumps({"pid": 999999999, "host": sweep_mod.HOST}))
+    (stage / output.OWNER).write_text(json.dumps({"pid": 999999999, "host": sweep_store.HOST}))
     assert check_target(out, "sweep") == out
     assert cli.main(["report", str(out)]) == 0
     data = output.read_manifest(out)
@@ -367,7 +367,7 @@ def test_a_full_disk_is_one_line_and_keeps_the_previous_folder(made, tmp_path, c
     copy(made, "study", tmp_path / "out")
     copy(made, "sweep", tmp_path / "sw")
     monkeypatch.setattr("dampopt.results.result.plot_jobs", full)
-    monkeypatch.setattr(sweep_mod, "_pareto_plot", full)
+    monkeypatch.setattr(sweep_report, "_pareto_plot", full)
     for argv in (["evaluate", MODEL_A, "--params", "thesis", "--quiet", "--out", "out"], ["report", "sw"]):
         refused(capsys, tmp_path, argv, "could not be written (No space left on device); the previous folder")
 

@@ -17,7 +17,7 @@ import pytest
 from refusal import tree
 
 from dampopt import cli
-from dampopt.campaign.sweep import check_folder
+from dampopt.campaign.store import check_folder
 from dampopt.results import output
 from dampopt.results.output import MANIFEST, OWNER, TargetError, check_target, staged_folder, write_json
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from dampopt import cli
-from dampopt.campaign import sweep as sweep_mod
+from dampopt.campaign import cases as sweep_cases, compute as sweep_compute, store as sweep_store
 from dampopt.results import output
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -123,7 +123,7 @@ def test_sigkill_then_resume_gives_the_same_table(root, tmp_path):
     r = dampopt("sweep", f, "--out", tmp_path / "k", "--workers", "2", "--quiet", cwd=tmp_path)
     out, err = r.communicate(timeout=300)
     assert r.returncode == 0, err
-    assert time.perf_counter() - t0 < sweep_mod.LEASE_S  # ... and taken back at once: its owner is dead
+    assert time.perf_counter() - t0 < sweep_store.LEASE_S  # ... and taken back at once: its owner is dead
     final = table(tmp_path / "k")
     assert final == table(tmp_path / "ref") and len(final) == 4
     assert all(final[k] == v for k, v in partial.items())  # finished cases were not recomputed ...
@@ -152,7 +152,7 @@ def test_case_key_is_content_not_name_or_file(tmp_path, monkeypatch):
         (tmp_path / d / "models" / "modelA.yaml").write_text(model)
 
     def key(d, mode="evaluate", params=None, **override):
-        return sweep_mod.case_key(canonical_study({**base, **override}, tmp_path / d / "s.yaml"), mode,
+        return sweep_cases.case_key(canonical_study({**base, **override}, tmp_path / d / "s.yaml"), mode,
                                   {"AL": 0.0015} if params is None and mode == "evaluate" else params)
 
     assert key("a") == key("b", study="sweep_3") == key("a", study="other")
@@ -161,7 +161,7 @@ def test_case_key_is_content_not_name_or_file(tmp_path, monkeypatch):
     assert key("a", "optimise") != key("a")
     assert key("a", fixed={"m2": 30.0}) != key("a") and key("a", fixed={"m2": 30}) == key("a", fixed={"m2": 30.0})
     before = key("a")
-    monkeypatch.setattr(sweep_mod, "RESULTS_VERSION", sweep_mod.RESULTS_VERSION + ".1")
+    monkeypatch.setattr(sweep_cases, "RESULTS_VERSION", sweep_cases.RESULTS_VERSION + ".1")
     assert key("a") != before
 
 
@@ -290,8 +290,8 @@ def test_the_owner_renews_its_leases_while_cases_run(tmp_path, capsys, monkeypat
     still holds a live lease at its end (the worker itself checks)."""
     from dampopt.optimise import runner
 
-    monkeypatch.setattr(sweep_mod, "LEASE_S", 0.5)
-    monkeypatch.setattr(sweep_mod, "RENEW_S", 0.1)
+    monkeypatch.setattr(sweep_store, "LEASE_S", 0.5)
+    monkeypatch.setattr(sweep_store, "RENEW_S", 0.1)
     out = tmp_path / "out"
     real = runner.evaluate
 
@@ -317,37 +317,37 @@ def test_claims_of_dead_or_stale_owners_are_taken_back(tmp_path):
     began is retried, one that failed during it (by a peer) is not."""
     out = tmp_path / "out"
     out.mkdir()
-    sweep_mod._create_store(out / "sweep.db")
+    sweep_store._create_store(out / "sweep.db")
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
     live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     now = time.time()
-    owners = {"dead here": (sweep_mod.HOST, dead.pid, now + 50, None, "claimed"),
-              "live here, lease over": (sweep_mod.HOST, live.pid, now - 100, None, "claimed"),
+    owners = {"dead here": (sweep_store.HOST, dead.pid, now + 50, None, "claimed"),
+              "live here, lease over": (sweep_store.HOST, live.pid, now - 100, None, "claimed"),
               "elsewhere, lease fresh": ("elsewhere", 1, now + 50, None, "claimed"),
               "elsewhere, lease over a while": ("elsewhere", 1, now - 100, None, "claimed"),
-              "elsewhere, lease over long ago": ("elsewhere", 1, now - sweep_mod.STALE_S - 1, None, "claimed"),
+              "elsewhere, lease over long ago": ("elsewhere", 1, now - sweep_store.STALE_S - 1, None, "claimed"),
               "failed before": ("elsewhere", 1, None, now - 10, "failed"),
               "failed during": ("elsewhere", 1, None, now + 5, "failed"),
               "done": ("elsewhere", 1, None, now - 10, "done")}
     try:
-        store = sweep_mod.Store(out / "sweep.db")
+        store = sweep_store.Store(out / "sweep.db")
         for key, (host, pid, lease, finished, status) in owners.items():
             store.db.execute("INSERT INTO cases (key, label, config, status, host, pid, lease_until, attempts, "
                              "finished_at) VALUES (?, '{}', '{}', ?, ?, ?, ?, 1, ?)",
                              (key, status, host, pid, lease, finished))
-        cases = {k: {"label": {}, "config": {}} for k in owners}
+        cases = {k: sweep_cases.Case(id=i, key=k, label={}, config={}, params=None) for i, k in enumerate(owners)}
         picked, settled = store.claim(list(owners), 100, now, True, cases)
         assert picked == ["dead here", "elsewhere, lease over long ago", "failed before"]
         assert settled == {"failed during": "failed", "done": "done"}
-        assert {k: r["attempts"] for k, r in store.rows(picked).items()} == {k: 2 for k in picked}
-        assert all(r["pid"] == os.getpid() and r["status"] == "claimed" for r in store.rows(picked).values())
+        assert {k: r.attempts for k, r in store.rows(picked).items()} == {k: 2 for k in picked}
+        assert all(r.pid == os.getpid() and r.status == "claimed" for r in store.rows(picked).values())
         # no retry: a failed case is settled however old; a second claim finds nothing new
         picked2, settled2 = store.claim(["failed before", "failed during", "live here, lease over"], 100, now,
                                         False, cases)
         assert picked2 == [] and settled2 == {"failed during": "failed"}
         store.release()
-        picked3, _ = sweep_mod.Store(out / "sweep.db").claim(["dead here"], 1, now, True, cases)
+        picked3, _ = sweep_store.Store(out / "sweep.db").claim(["dead here"], 1, now, True, cases)
         assert picked3 == ["dead here"]  # released (lease 0): free at once, even though its owner lives
         store.close()
     finally:
@@ -567,8 +567,8 @@ def test_store_rows_of_many_keys_is_linear(tmp_path):
     the cap of 10 000 cases a list made it 10^8 comparisons."""
     out = tmp_path / "out"
     out.mkdir()
-    sweep_mod._create_store(out / "sweep.db")
-    store = sweep_mod.Store(out / "sweep.db")
+    sweep_store._create_store(out / "sweep.db")
+    store = sweep_store.Store(out / "sweep.db")
     keys = [f"{i:064x}" for i in range(1000)]
     with store._transaction() as db:  # one transaction, not 10 000 synced ones
         db.executemany("INSERT INTO cases (key, label, config, status) VALUES (?, '{}', '{}', 'claimed')",
@@ -590,14 +590,14 @@ def test_run_sweep_refuses_a_pool_of_no_workers_before_its_folder(tmp_path, work
     run_sweep itself refuses, naming the argument, before anything exists."""
     from dampopt.errors import InputError
 
-    sweep = sweep_mod.load_sweep(evaluate_sweep(tmp_path, [24.0]))
+    sweep = sweep_cases.load_sweep(evaluate_sweep(tmp_path, [24.0]))
     with pytest.raises(InputError, match=r"^run_sweep: workers: expected an integer from 1 to 10000, got ") as err:
-        sweep_mod.run_sweep(sweep, tmp_path / "out", workers=workers)
+        sweep_compute.run_sweep(sweep, tmp_path / "out", workers=workers)
     assert isinstance(err.value, TypeError) == (not isinstance(workers, int) or workers is True)
     assert not (tmp_path / "out").exists()
 
 
-def direct_cases(f: Path, sweep: dict) -> list:
+def direct_cases(f: Path, sweep: sweep_cases.SweepSpec) -> list:
     """Each case of a loaded sweep built and validated on its own, as dampopt
     did before issue 18: the reference the composed cases must equal."""
     import copy
@@ -609,16 +609,16 @@ def direct_cases(f: Path, sweep: dict) -> list:
 
     spec = read_yaml_file(f)
     out = []
-    for c in sweep["cases"]:
-        cfg = read_yaml_file(sweep["base"])
+    for c in sweep.cases:
+        cfg = read_yaml_file(sweep.base)
         merge(cfg, copy.deepcopy(spec.get("set", {})))
-        for k, v in c["label"].items():
+        for k, v in c.label.items():
             set_key(cfg, k, v, f, k)
-        cfg["study"] = f"{sweep['name']}_{c['id']}"
-        canonical = canonical_study(cfg, sweep["base"])
-        params = (load_params(spec.get("params", "thesis"), parse_study(canonical, sweep["base"]))
-                  if sweep["mode"] == "evaluate" else None)
-        out.append((sweep_mod.case_key(canonical, sweep["mode"], params), canonical, params))
+        cfg["study"] = f"{sweep.name}_{c.id}"
+        canonical = canonical_study(cfg, sweep.base)
+        params = (load_params(spec.get("params", "thesis"), parse_study(canonical, sweep.base))
+                  if sweep.mode == "evaluate" else None)
+        out.append((sweep_cases.case_key(canonical, sweep.mode, params), canonical, params))
     return out
 
 
@@ -644,18 +644,18 @@ def test_composed_cases_equal_cases_built_one_by_one(tmp_path, mode, axes):
     f = tmp_path / "s.yaml"
     # warm: off: the cases as the axes make them (a later wave's search is the warm-start plan's, tests/test_sweep_warm.py)
     f.write_text(f"sweep: s\nbase: base.yaml\nmode: {mode}\nset: {{multistart: {{seed: 3}}}}\nwarm: off\naxes:\n{axes}")
-    sweep = sweep_mod.load_sweep(f)
-    assert len(sweep["cases"]) in (24, 16)
-    assert [(c["key"], c["config"], c["params"]) for c in sweep["cases"]] == direct_cases(f, sweep)
-    assert len({c["key"] for c in sweep["cases"]}) == len(sweep["cases"])
+    sweep = sweep_cases.load_sweep(f)
+    assert len(sweep.cases) in (24, 16)
+    assert [(c.key, c.config, c.params) for c in sweep.cases] == direct_cases(f, sweep)
+    assert len({c.key for c in sweep.cases}) == len(sweep.cases)
 
 
 def test_the_shipped_sweeps_keep_their_keys(root):
     """Composed cases hash as before: the committed stores still hold every case."""
     for name in ("modelA_mass_travel", "modelA_robustness"):
         listing = json.loads((root / "results/sweeps" / name / "sweep.json").read_text())
-        sweep = sweep_mod.load_sweep(root / "configs/sweeps" / f"{name}.yaml")
-        assert [c["key"] for c in sweep["cases"]] == [c["key"] for c in listing["cases"]]
+        sweep = sweep_cases.load_sweep(root / "configs/sweeps" / f"{name}.yaml")
+        assert [c.key for c in sweep.cases] == [c["key"] for c in listing["cases"]]
 
 
 def test_one_bad_value_among_9990_cases_is_refused_before_expansion(tmp_path, monkeypatch):
@@ -671,20 +671,20 @@ def test_one_bad_value_among_9990_cases_is_refused_before_expansion(tmp_path, mo
                  "  - {key: fixed.k2r, grid: {from: 150000, to: 230000, points: 37}}\n")
     built = []
     real = reader.canonical_study
-    monkeypatch.setattr(sweep_mod, "canonical_study", lambda raw, path: built.append(1) or real(raw, path))
-    with pytest.raises(sweep_mod.ConfigError, match=r"^.*big.yaml: axes\[0\] tuned.mL.upper = -1: tuned.mL.lower: "
+    monkeypatch.setattr(sweep_cases, "canonical_study", lambda raw, path: built.append(1) or real(raw, path))
+    with pytest.raises(sweep_cases.ConfigError, match=r"^.*big.yaml: axes\[0\] tuned.mL.upper = -1: tuned.mL.lower: "
                                                     r"expected lower < upper, got 0 >= -1$"):
-        sweep_mod.load_sweep(f)
+        sweep_cases.load_sweep(f)
     assert len(built) == 1 + 10  # the base, then the first axis' values: the bad one is the tenth
     built.clear()  # the bad value last: every value is validated, once
     f.write_text(f.read_text().replace(", -1]", "]").replace("grid: {from: 150000, to: 230000, points: 37}",
                                                              "values: [150000.0, 190000.0, -1]"))
-    with pytest.raises(sweep_mod.ConfigError, match=r"big.yaml: axes\[2\] fixed.k2r = -1: fixed.k2r: "):
-        sweep_mod.load_sweep(f)
+    with pytest.raises(sweep_cases.ConfigError, match=r"big.yaml: axes\[2\] fixed.k2r = -1: fixed.k2r: "):
+        sweep_cases.load_sweep(f)
     assert len(built) == 1 + 9 + 27 + 3
     built.clear()  # valid: the same studies and no more (fixed.m2 and fixed.k2r, both new to the base, do not meet)
     f.write_text(f.read_text().replace("190000.0, -1]", "190000.0, 230000.0]"))
-    assert len(sweep_mod.load_sweep(f)["cases"]) == 9 * 27 * 3 and len(built) == 1 + 9 + 27 + 3
+    assert len(sweep_cases.load_sweep(f).cases) == 9 * 27 * 3 and len(built) == 1 + 9 + 27 + 3
 
 
 def limited(kb: int):

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dampopt.campaign import sweep as sweep_mod
+from dampopt.campaign import cases as sweep_cases
 from dampopt.config.reader import parse_study
 from dampopt.optimise import runner
 from dampopt.optimise.runner import Structures
@@ -66,14 +66,14 @@ def test_studies_of_one_structure_share_one_nlp_and_give_what_a_fresh_build_give
 def test_the_schedule_follows_from_the_file(tmp_path):
     f = tmp_path / "warm.yaml"
     f.write_text(WARM.format(base=ROOT / "configs/modelA.yaml"))
-    cases = sweep_mod.load_sweep(f)["cases"]
-    assert [c["wave"] for c in cases] == [0, 0, 1, 1]
+    cases = sweep_cases.load_sweep(f).cases
+    assert [c.wave for c in cases] == [0, 0, 1, 1]
     # (0.5, 2) is nearest (0.3, 2); (0.5, 3) nearest (0.3, 3): only earlier waves seed
-    assert [c["seeds"] for c in cases] == [[], [], [0], [1]]
-    assert [c["config"]["multistart"]["starts"] for c in cases] == [4, 4, 2, 2]
-    assert [c["config"]["multistart"]["screen_factor"] for c in cases] == [1] * 4
+    assert [c.seeds for c in cases] == [(), (), (0,), (1,)]
+    assert [c.config["multistart"]["starts"] for c in cases] == [4, 4, 2, 2]
+    assert [c.config["multistart"]["screen_factor"] for c in cases] == [1] * 4
     f.write_text(WARM.format(base=ROOT / "configs/modelA.yaml").replace("warm: {", "warm: off\n#"))
-    assert [(c["wave"], c["seeds"]) for c in sweep_mod.load_sweep(f)["cases"]] == [(0, [])] * 4
+    assert [(c.wave, c.seeds) for c in sweep_cases.load_sweep(f).cases] == [(0, ())] * 4
 
 
 def test_a_bad_seeded_search_is_refused_naming_its_key(tmp_path, capsys):

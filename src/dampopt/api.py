@@ -30,16 +30,21 @@ from .config.schema import (MAX_CASES, MAX_ENTRIES, MAX_FREQUENCY_HZ, MAX_GRID_P
                             MAX_STARTS, MAX_VALUE, Band, StudyConfig)
 from .config.yamlfile import load_yaml, read_yaml_file
 from .errors import argument_error
+from . import executors
+from .campaign.cases import SweepSpec, load_sweep
+from .campaign import compute
+from .campaign.report import write_report
+from .campaign.results import SweepResults
+from .campaign.store import check_folder
 from .executors import available_start_methods
 from .optimise import runner
-from .optimise.multistart import StartRecord
+from .optimise.multistart import StartRecord, default_workers
 from .physics.dynamometer import AMPLITUDES_M, FREQ_RANGE_HZ, NONLINEAR_POINTS, POINTS
 from .results.analyses import SENSITIVITY_POINTS, Characterisation, SensitivityResult, characterise, sensitivity
 from .results.jobs import progress_printer, run_to_folder, stage_printer
 from .results.output import RUNS
-from .results.plots import new_axes
 from .results.postprocess import summarise
-from .results.result import Result, Table
+from .results.result import Result
 from .study import Study as StudySpec
 
 Progress = Callable[[StartRecord], None] | bool | None
@@ -335,121 +340,25 @@ def _replace(node: Any, loc: list) -> bool:
     return False
 
 
-class SweepResults:
-    """A sweep folder's current cases (those its sweep.json lists), read from
-    its store: one row per case with its axis values and headline numbers, and
-    each finished case's :class:`Result`."""
-
-    def __init__(self, folder: Path, meta: dict, rows: list[dict], summary: dict | None = None):
-        self.folder, self.meta, self._rows = folder, meta, rows
-        #: what the run that returned this did (``Sweep.run``): total (distinct cases), cases, computed
-        #: (by that run), done, failed, first_error, nothing_to_compute; None when only loaded
-        self.summary = summary
-
-    @classmethod
-    def load(cls, folder: str | Path) -> "SweepResults":
-        """Read a sweep folder: InputError naming ``folder`` if it is none,
-        StoreError (one line) if its store or listing is broken."""
-        from .campaign.sweep import Store, read_listing, check_report_folder
-
-        folder = arguments.path("SweepResults.load", "folder", folder)
-        if not folder.is_dir() or not (folder / "sweep.db").exists():
-            what = ("is a study's results folder: read it with Result.load" if (folder / "result.json").exists()
-                    else "is a file" if folder.is_file() else "holds no sweep.db" if folder.is_dir()
-                    else "no such folder")
-            raise argument_error("SweepResults.load", "folder", f"{folder}: {what}; expected a sweep folder")
-        check_report_folder(folder)
-        meta = read_listing(folder)
-        store = Store(folder / "sweep.db", readonly=True)
-        try:
-            stored = store.rows([c["key"] for c in meta["cases"]])
-        finally:
-            store.close()
-        rows = [{"id": c["id"], "key": c["key"], "label": c["label"], **stored.get(c["key"], {"status": None})}
-                for c in meta["cases"]]
-        return cls(folder, meta, rows)
-
-    @property
-    def axes(self) -> list[str]:
-        return list(self.meta["axes"])
-
-    def results(self) -> list[Result | None]:
-        """Each case's Result (None where it failed or is not yet computed)."""
-        return [Result.of(r["result"]) if r.get("status") == "done" and r.get("result") else None
-                for r in self._rows]
-
-    @property
-    def table(self) -> Table:
-        """One row per case: its axis values, status, objective, improvement, verdicts, seconds."""
-        columns = ["case", *self.axes, "status", "objective", "improvement_pct", "harshness", "fair",
-                   "verified", "seconds"]
-        rows = []
-        for r, res in zip(self._rows, self.results()):
-            row = {"case": r["id"], **{a: r["label"][a] for a in self.axes}, "status": r.get("status"),
-                   "seconds": r.get("seconds")}
-            if res is not None:
-                row |= {"objective": res.objective.value,
-                        "improvement_pct": res.improvement_pct[res.objective.metric],
-                        "harshness": res.harshness.value, "fair": res.fair, "verified": res.verified}
-            rows.append({c: row.get(c) for c in columns})
-        return Table(rows, columns)
-
-    def to_frame(self):
-        """The table as a pandas DataFrame (needs pandas: ``pip install 'dampopt[dataframe]'``)."""
-        return self.table.to_frame()
-
-    def plot_improvement(self, axis: str | None = None, ax=None):
-        """Improvement against one numeric axis (the first by default), one
-        line per value of the next axis; returns the Axes."""
-        call = "SweepResults.plot_improvement"
-        ax = arguments.axes(call, "ax", ax)
-        rows = [r for r in self.table if r["improvement_pct"] is not None]
-        numeric = [a for a in self.axes if all(isinstance(r[a], (int, float)) for r in rows)]
-        if axis is not None:
-            arguments.text(call, "axis", axis, numeric)
-        if not numeric:
-            raise argument_error(call, "axis", "this sweep has no numeric axis to plot against")
-        if ax is None:
-            ax = new_axes()
-        x = axis or numeric[0]
-        others = [a for a in self.axes if a != x]
-        groups: dict[Any, list[dict]] = {}
-        for r in rows:
-            groups.setdefault(r[others[0]] if others else None, []).append(r)
-        for value, rs in groups.items():
-            rs = sorted(rs, key=lambda r: r[x])
-            ax.plot([r[x] for r in rs], [r["improvement_pct"] for r in rs], "o-",
-                    label=None if value is None else f"{others[0]} = {value:g}"
-                    if isinstance(value, float) else f"{others[0]} = {value}")
-        ax.set_xlabel(x)
-        ax.set_ylabel("improvement (%)")
-        ax.set_title(f"{self.meta['name']}: improvement against {x}", fontsize=10)
-        ax.grid(True, alpha=0.3)
-        if others:
-            ax.legend(fontsize=8)
-        return ax
-
-
 class Sweep:
     """A sweep: a base study and axes of overrides (see docs/sweeps.md),
     every case validated when read."""
 
-    def __init__(self, spec: dict):
+    def __init__(self, spec: SweepSpec):
+        #: the sweep file read: its axes and typed cases (``campaign.cases``)
         self.spec = spec
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> "Sweep":
         """Read and validate a sweep file (every case validated)."""
-        from .campaign.sweep import load_sweep
-
         return cls(load_sweep(arguments.path("Sweep.from_yaml", "path", path)))
 
     @property
     def name(self) -> str:
-        return self.spec["name"]
+        return self.spec.name
 
     def __len__(self) -> int:
-        return len(self.spec["cases"])
+        return len(self.spec.cases)
 
     def run(self, out: str | Path | None = None, workers: int | None = None, executor: Any = "local",
             retry: bool = True, quiet: bool = True, start_method: str | None = None) -> SweepResults:
@@ -479,21 +388,15 @@ class Sweep:
         workers = arguments.optional_integer(call, "workers", workers, 1, MAX_CASES)
         retry, quiet = arguments.flag(call, "retry", retry), arguments.flag(call, "quiet", quiet)
         start_method = _start_method(call, start_method)
-        if not (isinstance(executor, str) and (executor == "local" or "://" in executor)
-                or not isinstance(executor, str) and hasattr(executor, "submit")):
-            raise argument_error(call, "executor", f"expected 'local', a Dask scheduler address such as "
-                                 f"'tcp://HOST:8786' or a distributed.Client, got {short(executor)}",
-                                 wrong_type=not isinstance(executor, str))
-        from .optimise.multistart import default_workers
-        from .campaign.sweep import check_folder, run_sweep, write_report
-
+        try:
+            executors.check(executor)
+        except ValueError as err:
+            raise argument_error(call, "executor", f"{err}, got {short(executor)}",
+                                 wrong_type=not isinstance(executor, str)) from None
         check_folder(out)  # a sweep folder of dampopt's (its store intact), or absent or empty
-        local = isinstance(executor, str) and executor == "local"
-        try:  # run_sweep chooses the executor (executors.choose): a scheduler is connected there, first
-            summary = run_sweep(self.spec, out, workers or default_workers(), quiet,
-                                scheduler=executor if isinstance(executor, str) and not local else None,
-                                client=None if isinstance(executor, str) else executor, retry=retry,
-                                start_method=start_method)
+        try:  # compute.run_sweep makes the executor (executors.choose): a scheduler is connected there, first
+            summary = compute.run_sweep(self.spec, out, workers or default_workers(), quiet, executor, retry=retry,
+                                        start_method=start_method)
         except ConfigError as err:
             if err.path not in ("--scheduler", "--executor"):
                 raise

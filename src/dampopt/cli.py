@@ -129,27 +129,20 @@ def _check_workers(args) -> None:
 
 def _sweep_commands(args) -> int:
     from .api import Sweep
-    from .campaign.sweep import check_report_folder, load_sweep, write_report
+    from .campaign.report import write_report
+    from .campaign.store import check_report_folder
 
     if args.command == "report":
         check_report_folder(Path(args.folder))
         print(f"wrote {write_report(Path(args.folder))}")
         return 0
-    sweep = load_sweep(args.config)
+    sweep = Sweep.from_yaml(args.config)
     _check_workers(args)
-    executor = args.executor or ("dask" if args.scheduler else "local")
-    if executor == "dask" and not args.scheduler:
-        raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
-    if executor == "local" and args.scheduler:
-        raise ConfigError("--scheduler", "", "a scheduler is for --executor dask, not the local pool")
-    out = Path(args.out) if args.out is not None else output.RUNS / "sweeps" / sweep["name"]
-    where = "local"
-    if executor == "dask":  # the flag's text read as distributed reads it: a malformed one refused, as --scheduler
-        check_address(args.scheduler)
-        where = args.scheduler if "://" in args.scheduler else f"tcp://{args.scheduler}"  # distributed's default
+    executor = _executor(args)
+    out = Path(args.out) if args.out is not None else output.RUNS / "sweeps" / sweep.name
     try:  # the API's Sweep.run: the folder checked, then the scheduler reached, before anything is written
-        summary = Sweep(sweep).run(out, args.workers or default_workers(), where, retry=not args.no_retry,
-                                   quiet=args.quiet, start_method=args.start_method).summary
+        summary = sweep.run(out, args.workers or default_workers(), executor, retry=not args.no_retry,
+                            quiet=args.quiet, start_method=args.start_method).summary
     except InputError as err:
         # the scheduler's refusal in the command line's terms (--scheduler, --executor), as it was raised
         if err.path == "Sweep.run" and isinstance(err.__context__, ConfigError):
@@ -159,18 +152,36 @@ def _sweep_commands(args) -> int:
         print(f"dampopt: interrupted; finished cases are kept in {out}/sweep.db, rerun to resume",
               file=sys.stderr)
         return EXIT_INTERRUPTED
-    name, total, failed = sweep["name"], summary["total"], summary["failed"]
+    assert summary is not None  # Sweep.run's results carry its summary
+    total, failed = summary.total, summary.failed
     if failed and failed == total:
-        why = " ".join(str(summary["first_error"]).split())[:150]
-        print(f"dampopt: {name}: all {total} cases failed (first: {why}); see {out}/report.md", file=sys.stderr)
+        why = " ".join(str(summary.first_error).split())[:150]
+        print(f"dampopt: {sweep.name}: all {total} cases failed (first: {why}); see {out}/report.md",
+              file=sys.stderr)
         return 1
     kept = f" ({failed} failed, kept: --no-retry)" if failed else ""
-    if summary["nothing_to_compute"]:
-        print(f"{name}: all {total} cases already in the store{kept}; nothing to compute; report {out}/report.md")
+    if summary.nothing_to_compute:
+        print(f"{sweep.name}: all {total} cases already in the store{kept}; nothing to compute; "
+              f"report {out}/report.md")
     else:
-        print(f"{name}: {total} cases in {out}/ ({summary['computed']} computed now, {failed} failed); "
+        print(f"{sweep.name}: {total} cases in {out}/ ({summary.computed} computed now, {failed} failed); "
               f"report {out}/report.md")
     return 0
+
+
+def _executor(args) -> str:
+    """What ``Sweep.run`` takes as its executor, from --executor and --scheduler:
+    "local", or the scheduler's address as distributed reads it (a malformed
+    one refused naming --scheduler; no protocol is tcp, distributed's default)."""
+    executor = args.executor or ("dask" if args.scheduler else "local")
+    if executor == "dask" and not args.scheduler:
+        raise ConfigError("--scheduler", "", "--executor dask needs the scheduler's address")
+    if executor == "local" and args.scheduler:
+        raise ConfigError("--scheduler", "", "a scheduler is for --executor dask, not the local pool")
+    if executor == "local":
+        return "local"
+    check_address(args.scheduler)
+    return args.scheduler if "://" in args.scheduler else f"tcp://{args.scheduler}"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -286,6 +286,18 @@ class DaskCluster(Executor):
             close_scheduler(self.client)
 
 
+def check(executor: Any) -> Any:
+    """``executor`` if :func:`choose` takes it (``"local"``, a Dask
+    scheduler's address such as ``"tcp://HOST:8786"``, or a
+    ``distributed.Client``: an object that submits jobs), else a ValueError
+    saying what it takes; nothing is connected."""
+    if isinstance(executor, str) and (executor == "local" or "://" in executor) \
+            or not isinstance(executor, str) and hasattr(executor, "submit"):
+        return executor
+    raise ValueError("expected 'local', a Dask scheduler address such as 'tcp://HOST:8786' or a "
+                     "distributed.Client")
+
+
 def choose(executor: Any = "local", workers: int = 1, *, state: Any = NO_STATE, stateful: bool = False,
            method: str | None = None, in_process: bool = False, kept: str = "rerun to resume") -> Executor:
     """The executor of ``executor``: ``"local"`` is ``workers`` processes
@@ -296,6 +308,7 @@ def choose(executor: Any = "local", workers: int = 1, *, state: Any = NO_STATE, 
     address (connected now: :func:`connect_scheduler`'s ConfigError if it
     cannot be reached); anything else a ``distributed.Client``. ``stateful``
     jobs are called as fn(state, job), on the local executors only."""
+    check(executor)
     if isinstance(executor, str) and executor == "local":
         if in_process and workers == 1:
             return InProcess(state, stateful)

@@ -1,6 +1,6 @@
 """The version of the numbers a sweep case produces.
 
-``RESULTS_VERSION`` enters every sweep case's key (see :mod:`dampopt.campaign.sweep`),
+``RESULTS_VERSION`` enters every sweep case's key (see :mod:`dampopt.campaign.cases`),
 so a store never hands back a result computed by different numerics. Bump it
 whenever the numbers a case produces may change: the model equations, the
 NLP or its solver settings, the verification grid, the result fields, a

@@ -100,7 +100,7 @@ class Structures:
     a structure met before gets a view of its NLP (``NLP.for_study``): no
     graph built, no library compiled or loaded, no IPOPT instance made
     again. A sweep's workers each hold one, given by their pool's
-    initialiser (``campaign.sweep``); the caller names the structure."""
+    initialiser (``campaign.compute``); the caller names the structure."""
 
     def __init__(self, compile: bool = True):
         self.compile = compile

@@ -10,7 +10,7 @@ every finished file it wrote. dampopt replaces (or, for a sweep, writes into)
 only an absent or empty folder, or one of the kind at hand whose every file
 still has its recorded checksum, with nothing added (an empty folder
 included) and nothing removed. A sweep's store and listing change while it
-runs: they are identified by the store's own identity (``campaign.sweep``
+runs: they are identified by the store's own identity (``campaign.store``
 checks it), not by a checksum. Anything else is refused before any work.
 """
 
