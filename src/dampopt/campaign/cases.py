@@ -44,7 +44,7 @@ import hashlib
 import itertools
 import json
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -102,6 +102,7 @@ def _axis_values(axis: Axis) -> list:
     if axis.values is not None:
         return list(axis.values)
     g = axis.grid
+    assert g is not None  # the schema gives an axis one of values, grid, range; range axes are sampled jointly
     return [float(v) for v in (np.geomspace(g.start, g.to, g.points) if g.scale == "log"
                                else np.linspace(g.start, g.to, g.points))]
 
@@ -187,9 +188,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
     base_form = form({}, "")
     groups = _validated_groups(axes, base_form, form)
     places = [[axes.index(ax) for ax in g.axes] for g in groups]
-    cases = []
+    cases: list[Case] = []
     for combo in itertools.product(*[range(len(a.values)) for a in axes]):
-        case, label = base_form, {}
+        case, label = base_form, dict[str, Any]()
         for ax, i in zip(axes, combo):
             label.update(zip(ax.keys, ax.values[i]))
         for g, at in zip(groups, places):
@@ -218,29 +219,59 @@ def _plan_waves(cases: list[Case], warm: WarmStarts, base: dict, base_path: Path
     except ConfigError as err:
         raise ConfigError(path, "warm.multistart", _reason(err)) from None
     overrides = {k: seeded[k] for k in warm.multistart}
-    # each numeric axis scaled by its range: a case's neighbours along every axis count alike
-    numbers: dict[str, list[float]] = {}
-    for c in cases:
-        for k, v in c.label.items():
-            if _is_number(v):
-                numbers.setdefault(k, []).append(v)
-    spans = {k: (max(v) - min(v)) or 1.0 for k, v in numbers.items()}
-
-    def distance(a: Case, b: Case) -> float:
-        return sum(((a.label[k] - b.label[k]) / spans[k]) ** 2 if k in spans and _is_number(a.label[k])
-                   and _is_number(b.label[k]) else float(a.label[k] != b.label[k]) for k in a.label)
-
+    seeds = _nearest_earlier([c.label for c in cases], warm.wave, warm.seeds)
     planned = []
     for c in cases:
         wave = c.id // warm.wave
         if wave:
             config = dict(c.config, multistart={**c.config["multistart"], **overrides})
-            earlier = cases[:wave * warm.wave]
             c = dataclasses.replace(c, config=config, key=case_key(config, "optimise", c.params), wave=wave,
-                                    seeds=tuple(e.id for e in sorted(earlier, key=lambda e: (distance(c, e), e.id))
-                                                [:warm.seeds]))
+                                    seeds=seeds[c.id])
         planned.append(c)
     return planned
+
+
+def _nearest_earlier(labels: list[dict[str, Any]], wave: int, n: int) -> list[tuple[int, ...]]:
+    """For each case (by id), the ids of its ``n`` nearest cases of earlier
+    waves of ``wave`` cases, nearest first (ties by id): the distance sums
+    each numeric axis's difference scaled by the axis's range, squared, and
+    1 for each other axis that differs. A NumPy pass over every earlier case
+    keeps the few within a hair of the n-th nearest, which the distance then
+    orders exactly (sorting every earlier case by the Python distance was
+    10^8 evaluations at the case cap)."""
+    keys = list(labels[0]) if labels else []
+    numbers = {k: [lab[k] for lab in labels if _is_number(lab[k])] for k in keys}
+    spans = {k: (max(v) - min(v)) or 1.0 for k, v in numbers.items() if v}
+
+    def distance(a: dict, b: dict) -> float:
+        return sum(((a[k] - b[k]) / spans[k]) ** 2 if k in spans and _is_number(a[k]) and _is_number(b[k])
+                   else float(a[k] != b[k]) for k in keys)
+
+    # each axis a column: its numbers over its range, or a code per distinct value (an axis mixing the two: none)
+    columns: list[tuple[np.ndarray, float | None]] = []
+    for k in keys:
+        if len(numbers[k]) == len(labels):
+            columns.append((np.array(numbers[k], dtype=float), spans[k]))
+        elif not numbers[k]:
+            distinct: list[Any] = []
+            for lab in labels:
+                if lab[k] not in distinct:
+                    distinct.append(lab[k])
+            columns.append((np.array([distinct.index(lab[k]) for lab in labels]), None))
+    by_columns = len(columns) == len(keys)
+    out: list[tuple[int, ...]] = []
+    for i, lab in enumerate(labels):
+        earlier = i // wave * wave
+        candidates: list[int] = list(range(earlier))
+        if by_columns and earlier > n:
+            approx = np.zeros(earlier)
+            for col, span in columns:
+                approx += ((col[:earlier] - col[i]) / span) ** 2 if span is not None else col[:earlier] != col[i]
+            cut = np.partition(approx, n - 1)[n - 1]
+            # x·x here, pow(x, 2) in the distance: they differ by an ulp at most, per axis
+            candidates = np.flatnonzero(approx <= cut * (1 + 1e-9) + 1e-300).tolist()
+        out.append(tuple(sorted(candidates, key=lambda j: (distance(lab, labels[j]), j))[:n]))
+    return out
 
 
 def _is_number(v: Any) -> bool:

@@ -26,7 +26,7 @@ from .. import arguments
 from ..config.reader import parse_study
 from ..config.schema import MAX_CASES
 from ..errors import StoreError
-from ..executors import NO_STATE, DaskCluster, Executor, choose, dask_logs_off
+from ..executors import Executor, choose, dask_logs_off
 from ..optimise import runner
 from ..optimise.exchange import Exchange
 from ..optimise.problem import load_libraries
@@ -60,6 +60,7 @@ def run_case(structures: Structures, job: Job) -> tuple[str, dict | None, str | 
             study = dataclasses.replace(study, initial_points=study.initial_points + tuple(
                 {t.name: min(max(seed[t.name], t.lower), t.upper) for t in study.tuned} for seed in seeds))
         if mode == "evaluate":
+            assert params is not None  # an evaluate-mode case carries its parameter values (``Case.params``)
             outcome = runner.evaluate(study, dict(params))
         else:
             outcome = runner.optimise(study, workers=1, nlp=structures.nlp(study, structure_key(config, study)))
@@ -117,25 +118,29 @@ def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1, quiet: bool = False
     workers = arguments.integer("run_sweep", "workers", workers, 1, MAX_CASES)
     out = Path(out)
     check_folder(out)
-    local = isinstance(executor, str) and executor == "local"
-    # a local pool's workers each keep the NLPs of the structures they met (``run_case``)
-    executor = choose(executor, workers, method=start_method, state=Structures() if local else NO_STATE,
-                      stateful=local,
+    # a local pool's workers each keep the NLPs of the structures they met (``run_case``); a cluster's keep none
+    structures = Structures() if isinstance(executor, str) and executor == "local" else None
+    executor = choose(executor, workers, method=start_method, state=structures, stateful=structures is not None,
                       kept=f"finished cases are kept in {out}/sweep.db: start a scheduler and rerun to resume")
     try:
         try:
             prepare(out, sweep)
         except (OSError, sqlite3.Error) as err:
             raise write_failure(out, err) from None
-        if not isinstance(executor, DaskCluster):
-            return _compute(sweep, out, quiet, executor, retry)
+        if structures is not None:
+            return _compute(sweep, out, quiet, executor, retry, structures)
         with dask_logs_off():
-            return _compute(sweep, out, quiet, executor, retry)
+            return _compute(sweep, out, quiet, executor, retry, None)
     finally:
         executor.close()  # a pool's workers ended; a scheduler connected here closed quietly
 
 
-def _compute(sweep: SweepSpec, out: Path, quiet: bool, executor: Executor, retry: bool) -> Summary:
+def _compute(sweep: SweepSpec, out: Path, quiet: bool, executor: Executor, retry: bool,
+             structures: Structures | None) -> Summary:
+    """The loop of :func:`run_sweep` on a made executor: claim what is ready,
+    submit it, record what finished. ``structures``: the local pool's (its
+    first case's structure is built here before the pool starts), None on a
+    cluster, whose workers each build their own."""
     cases: dict[str, Case] = {}
     for c in sweep.cases:
         cases.setdefault(c.key, c)  # two cases of the same content are computed once
@@ -170,7 +175,8 @@ def _compute(sweep: SweepSpec, out: Path, quiet: bool, executor: Executor, retry
         return tuple(found[k] for k in want if k in found)
 
     computed, nothing_to_compute = 0, not pending
-    t0, settled_at_start, shown, others = time.perf_counter(), len(state), [None], [0]
+    t0, settled_at_start, others = time.perf_counter(), len(state), [0]
+    shown: list[str | None] = [None]  # the progress line on stderr now
 
     def progress(final: bool = False) -> None:
         if quiet:
@@ -187,8 +193,8 @@ def _compute(sweep: SweepSpec, out: Path, quiet: bool, executor: Executor, retry
             shown[0] = line
 
     executor.at_most(len(pending))  # a local pool of no more processes than cases
-    if pending and sweep.mode == "optimise" and not isinstance(executor, DaskCluster):
-        _prebuild(executor.state, cases[pending[0]], sweep.base)
+    if pending and sweep.mode == "optimise" and structures is not None:
+        _prebuild(structures, cases[pending[0]], sweep.base)
     renewer: Renewer | None = None
     in_flight: dict[Any, tuple[str, float]] = {}  # future -> its case key and when it was sent
     try:
@@ -200,14 +206,14 @@ def _compute(sweep: SweepSpec, out: Path, quiet: bool, executor: Executor, retry
             if room > 0 and now_ready:
                 picked, settled = store.claim(now_ready, room, since, retry, cases)
                 state.update(settled)
-                pending = [k for k in pending if k not in settled and k not in picked]
+                taken = settled.keys() | set(picked)
+                pending = [k for k in pending if k not in taken]
                 # the rest of this wave: claimed by live others
-                others[0] = len([k for k in now_ready if k not in settled and k not in picked]) \
-                    if len(picked) < room else 0
+                others[0] = len([k for k in now_ready if k not in taken]) if len(picked) < room else 0
                 for key in picked:
                     c = cases[key]
                     job = (key, c.config, sweep.base, sweep.mode, c.params, seeds(key))
-                    fn = run_fresh_case if isinstance(executor, DaskCluster) else run_case
+                    fn = run_fresh_case if structures is None else run_case
                     in_flight[executor.submit(fn, job)] = key, time.perf_counter()
                 if picked and renewer is None:  # after the pool forked its workers
                     renewer = Renewer(out / "sweep.db")

@@ -1,22 +1,53 @@
-"""Issue 20, item 3: a sweep's store finds rows through its key's index, and
-its report is built from SweepResults and Result objects: each case's own
+"""Issue 20, item 3, the four rooms of campaign/: the cases' warm-start
+seeds are the nearest earlier cases by the one distance, found without
+sorting every pair; the store finds rows through its key's index; the
+report is built from SweepResults and Result objects: each case's own
 verdict (``Result.verified``), the harshness band its result records, and a
 Pareto front against each tuned parameter an axis bounds (no parameter
 name written into the report)."""
 
 import json
 import re
-import sqlite3
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from dampopt import Sweep, SweepResults
-from dampopt.campaign import report as sweep_report, store as sweep_store
+from dampopt.campaign import cases as sweep_cases, report as sweep_report, store as sweep_store
 from dampopt.errors import StoreError
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _nearest_by_sorting(labels, wave, n):
+    """The seeds as the sweep planned them before issue 20: every earlier case sorted by the distance."""
+    keys = list(labels[0])
+    numbers = {k: [lab[k] for lab in labels if isinstance(lab[k], (int, float))] for k in keys}
+    spans = {k: (max(v) - min(v)) or 1.0 for k, v in numbers.items() if v}
+
+    def distance(a, b):
+        return sum(((a[k] - b[k]) / spans[k]) ** 2 if k in spans and all(isinstance(x[k], (int, float))
+                   for x in (a, b)) else float(a[k] != b[k]) for k in keys)
+
+    return [tuple(sorted(range(i // wave * wave), key=lambda j: (distance(lab, labels[j]), j))[:n])
+            for i, lab in enumerate(labels)]
+
+
+@pytest.mark.parametrize("kind", ["grid", "random", "with a model axis", "mixed"])
+def test_warm_start_seeds_are_the_nearest_earlier_cases(kind):
+    """Ties (a grid's equal distances), a categorical axis and an axis mixing
+    numbers and lists give the seeds of sorting every earlier case."""
+    rng = np.random.default_rng(7)
+    a = [0.1 * i for i in range(7)]
+    b = [1, 2, 3, 4, 5] if kind == "grid" else list(rng.uniform(0, 1e5, 5))
+    labels = [{"x": x, "y": y} for x in a for y in b]
+    if kind == "with a model axis":
+        labels = [dict(lab, model=m) for lab in labels for m in ("modelA", "modelB", [1, 2])]
+    if kind == "mixed":
+        labels = [dict(lab, band=[10, 20] if i % 3 else 15.0) for i, lab in enumerate(labels)]
+    for wave, n in ((4, 2), (3, 5), (10, 1)):
+        assert sweep_cases._nearest_earlier(labels, wave, n) == _nearest_by_sorting(labels, wave, n)
 
 
 def test_store_rows_are_found_through_the_key_index(tmp_path):
