@@ -34,7 +34,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from slsqp_vs_ipopt import slsqp  # noqa: E402
 
-from dampopt.campaign.sweep import load_sweep, run_sweep  # noqa: E402
+from dampopt.campaign.cases import load_sweep  # noqa: E402
+from dampopt.campaign.compute import run_sweep  # noqa: E402
 from dampopt.config.reader import parse_study  # noqa: E402
 from dampopt.optimise.multistart import latin_hypercube  # noqa: E402
 from dampopt.optimise.problem import StudyFunctions  # noqa: E402
@@ -69,8 +70,8 @@ def main() -> None:
     if args.only_goal:
         return big_goal(tmp, args.big_cases, args.sample)
     small = load_sweep(sweep_file(tmp, "small", [0.25, 0.5, 0.75, 1.0], [2, 3], 16))
-    n_starts = len(small["cases"]) * 16
-    print(f"1. throughput: {len(small['cases'])} cases × 16 starts of Model A")
+    n_starts = len(small.cases) * 16
+    print(f"1. throughput: {len(small.cases)} cases × 16 starts of Model A")
     rows = {}
     for label, kw in (("local pool, 1 worker", {"workers": 1}), ("local pool, 2 workers", {"workers": 2})):
         t0 = time.perf_counter()
@@ -80,22 +81,22 @@ def main() -> None:
 
     with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster:
         t0 = time.perf_counter()
-        run_sweep(small, tmp / "dask", 1, quiet=True, scheduler=cluster.scheduler_address)
+        run_sweep(small, tmp / "dask", 1, quiet=True, executor=cluster.scheduler_address)
         rows["Dask LocalCluster, 2 workers"] = time.perf_counter() - t0
     ref = {i: v for i, v, _ in table(tmp / "local_pool_2_workers" / "sweep.db")}
     t0 = time.perf_counter()
     found = 0
-    for case in small["cases"]:
-        study = parse_study(case["config"], small["base"])
+    for case in small.cases:
+        study = parse_study(case.config, small.base)
         nlp = study_nlp(StudyFunctions(study), Grids(study))
         best = min((o for o, v, _, _ in (slsqp(nlp, z) for z in latin_hypercube(16, nlp.n, study.seed)) if v <= 1e-6),
                    default=np.inf)
-        found += best <= ref[case["key"]] * (1 + 1e-3)  # dense-grid value vs optimiser-grid: 0.1 %
+        found += best <= ref[case.key] * (1 + 1e-3)  # dense-grid value vs optimiser-grid: 0.1 %
     rows["SciPy SLSQP-FD loop, serial"] = time.perf_counter() - t0
     print(f"{'executor':<32}{'wall s':>8}{'starts/s':>10}")
     for label, wall in rows.items():
         print(f"{label:<32}{wall:>8.1f}{n_starts / wall:>10.1f}")
-    print(f"SLSQP loop found dampopt's optimum (within 0.1 %) in {found}/{len(small['cases'])} cases")
+    print(f"SLSQP loop found dampopt's optimum (within 0.1 %) in {found}/{len(small.cases)} cases")
 
     big_goal(tmp, args.big_cases, args.sample)
 
@@ -139,12 +140,12 @@ def big_goal(tmp: Path, cases: int, sample: int) -> None:
           f"{'met' if wall <= 5 * one_s else 'NOT met'} (≤ 5×); ≤ 10 s: {'met' if wall <= 10 else 'NOT met'}")
     print(f"   cases verified (constraints met, exchange converged) with search evidence: {verified}/{len(results)}")
     sweep = load_sweep(big)
-    picked = [sweep["cases"][round(i)] for i in np.linspace(0, len(sweep["cases"]) - 1, sample)]
+    picked = [sweep.cases[round(i)] for i in np.linspace(0, len(sweep.cases) - 1, sample)]
     worst = 0.0
     for case in picked:
         ref = Study.from_yaml(ROOT / "configs/modelA.yaml").with_overrides(
-            {**case["label"], "multistart.starts": 64}).optimise(workers=2)
-        got = next(r for r in results if r["study"] == case["config"]["study"])
+            {**case.label, "multistart.starts": 64}).optimise(workers=2)
+        got = next(r for r in results if r["study"] == case.config["study"])
         worst = max(worst, abs(got["objective"]["value"] - ref.objective.value) / ref.objective.value)
     print(f"   {sample} sampled cases against a fresh 64-start run each: largest relative difference {worst:.1e}: "
           f"{'met' if worst <= 1e-6 else 'NOT met'} (≤ 1e-6)")
