@@ -74,13 +74,13 @@ def main() -> None:
     rows = {}
     for label, kw in (("local pool, 1 worker", {"workers": 1}), ("local pool, 2 workers", {"workers": 2})):
         t0 = time.perf_counter()
-        run_sweep(small, tmp / label.replace(" ", "_").replace(",", ""), quiet=True, **kw)
+        run_sweep(small, tmp / label.replace(" ", "_").replace(",", ""), **kw)
         rows[label] = time.perf_counter() - t0
     from distributed import LocalCluster
 
     with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster:
         t0 = time.perf_counter()
-        run_sweep(small, tmp / "dask", 1, quiet=True, scheduler=cluster.scheduler_address)
+        run_sweep(small, tmp / "dask", 1, scheduler=cluster.scheduler_address)
         rows["Dask LocalCluster, 2 workers"] = time.perf_counter() - t0
     ref = {i: v for i, v, _ in table(tmp / "local_pool_2_workers" / "sweep.db")}
     t0 = time.perf_counter()

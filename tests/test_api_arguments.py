@@ -109,6 +109,11 @@ def _target(v) -> bool:
     return isinstance(v, (str, os.PathLike)) and bool(str(v).strip()) and "\x00" not in str(v)
 
 
+def _command(v) -> bool:
+    """What a manifest may record as a folder's writer: None (the call itself) or a command's text."""
+    return v is None or isinstance(v, str) and bool(v.strip())
+
+
 def _never(v) -> bool:
     return False
 
@@ -162,7 +167,9 @@ PARAMETERS = [
     ("Study.run", "out", lambda o, v: o["study"].run(v), _target, None),
     ("Study.run", "workers", lambda o, v: o["study"].run("out", workers=v), _int(1, MAX_STARTS, True), None),
     ("Study.run", "starts", lambda o, v: o["study"].run("out", starts=v), _int(1, MAX_STARTS, True), None),
-    ("Study.run", "progress", lambda o, v: o["study"].run("out", progress=v), _flag, None),
+    ("Study.run", "progress", lambda o, v: o["study"].run("out", progress=v),
+     lambda v: v is None or _flag(v) or callable(v), None),
+    ("Study.run", "command", lambda o, v: o["study"].run("out", command=v), _command, None),
     ("Study.optimise", "start_method", lambda o, v: o["study"].optimise(start_method=v), _start_method, None),
     ("Study.run", "start_method", lambda o, v: o["study"].run("out", start_method=v), _start_method, None),
     ("Study.characterise", "params", lambda o, v: o["study"].characterise(v), lambda v: v == "thesis", _file_named),
@@ -180,6 +187,7 @@ PARAMETERS = [
     ("Result.plot", "kind", lambda o, v: o["result"].plot(v) and work(), _choice("result"), None),
     ("Result.plot", "ax", lambda o, v: o["result"].plot(ax=v) and work(), lambda v: v is None, None),
     ("Result.save", "folder", lambda o, v: o["result"].save(v), _target, None),
+    ("Result.save", "command", lambda o, v: o["result"].save("out", command=v), _command, None),
     ("Result.write", "folder", lambda o, v: o["result"].write(v), _target, None),
     ("Result.write", "document", lambda o, v: o["result"].write("out", document=v), _flag, None),
     ("Result.summary", "folder", lambda o, v: o["result"].summary(v) and work(),
@@ -187,6 +195,7 @@ PARAMETERS = [
     ("Characterisation.plot", "kind", lambda o, v: o["dyno"].plot(v) and work(), _choice("dyno"), None),
     ("Characterisation.plot", "ax", lambda o, v: o["dyno"].plot(ax=v) and work(), lambda v: v is None, None),
     ("Characterisation.save", "folder", lambda o, v: o["dyno"].save(v), _target, None),
+    ("Characterisation.save", "command", lambda o, v: o["dyno"].save("out", command=v), _command, None),
     ("Characterisation.write", "folder", lambda o, v: o["dyno"].write(v), _target, None),
     ("Characterisation.summary", "folder", lambda o, v: o["dyno"].summary(v) and work(),
      lambda v: isinstance(v, (str, os.PathLike)), None),
@@ -195,6 +204,7 @@ PARAMETERS = [
     ("SensitivityResult.plot", "ax", lambda o, v: o["sens"].plot(ax=v) and work(), lambda v: v is None, None),
     ("SensitivityResult.plot", "summary", lambda o, v: o["sens"].plot(summary=v) and work(), _flag, None),
     ("SensitivityResult.save", "folder", lambda o, v: o["sens"].save(v), _target, None),
+    ("SensitivityResult.save", "command", lambda o, v: o["sens"].save("out", command=v), _command, None),
     ("SensitivityResult.write", "folder", lambda o, v: o["sens"].write(v), _target, None),
     ("SensitivityResult.summary", "folder", lambda o, v: o["sens"].summary(v) and work(),
      lambda v: isinstance(v, (str, os.PathLike)), None),
@@ -204,7 +214,9 @@ PARAMETERS = [
     ("Sweep.run", "executor", lambda o, v: o["sweep"].run("out", executor=v),
      lambda v: isinstance(v, str) and (v == "local" or "://" in v), None),
     ("Sweep.run", "retry", lambda o, v: o["sweep"].run("out", retry=v), _flag, None),
-    ("Sweep.run", "quiet", lambda o, v: o["sweep"].run("out", quiet=v), _flag, None),
+    ("Sweep.run", "progress", lambda o, v: o["sweep"].run("out", progress=v),
+     lambda v: v is None or _flag(v) or callable(v), None),
+    ("Sweep.run", "command", lambda o, v: o["sweep"].run("out", command=v), _command, None),
     ("Sweep.run", "start_method", lambda o, v: o["sweep"].run("out", start_method=v), _start_method, None),
     ("SweepResults.load", "folder", lambda o, v: SweepResults.load(v), _never, None),
     ("SweepResults.load", "folder", lambda o, v: Sweep.load(v), _never, None),  # Sweep.load is SweepResults.load

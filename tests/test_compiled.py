@@ -33,12 +33,14 @@ def _env(cache: Path, **extra: str) -> dict:
 def test_compiled_functions_give_the_virtual_machines_results_and_workers_load_the_library(tmp_path):
     """A run with compiled functions (built now, then loaded by two spawned
     workers) writes the result.json and starts.csv of a run in the virtual
-    machine, but for the fields that record the run; the build is announced
-    in one line and happens once."""
+    machine, but for the fields that record the run; the build happens once
+    and is logged (logger ``dampopt``, shown here as an application would)."""
     cache = tmp_path / "cache"
     Study.from_yaml(ROOT / "configs/modelA.yaml").with_overrides(SMALL).run(tmp_path / "vm", workers=1)
     code = textwrap.dedent(f"""
+        import logging
         from dampopt import Study
+        logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
         s = Study.from_yaml({str(ROOT / 'configs/modelA.yaml')!r}).with_overrides({SMALL!r})
         s.run({str(tmp_path / 'c1')!r}, workers=1)
         s.run({str(tmp_path / 'c2')!r}, workers=2, start_method="spawn")
@@ -46,7 +48,7 @@ def test_compiled_functions_give_the_virtual_machines_results_and_workers_load_t
     out = subprocess.run([sys.executable, "-c", code], env=_env(cache), capture_output=True, text=True,
                          timeout=600, cwd=tmp_path)
     assert out.returncode == 0, out.stderr
-    assert out.stderr.count("compiling") == 1 and "modelA's NLPs" in out.stderr, out.stderr
+    assert out.stderr.count("dampopt.optimise.compiled: compiling modelA's NLPs") == 1, out.stderr
     assert len(list(cache.glob("nlp_*" + compiled.SUFFIX))) == 2  # the study's NLP and its screening NLP
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c1", "c2", "cache", "vm"]  # nothing in the cwd
     vm = without_run(json.loads((tmp_path / "vm" / "result.json").read_text()))
@@ -97,9 +99,9 @@ def test_the_cache_is_the_users_and_keyed_by_graph_casadi_and_compiler(monkeypat
 
 @pytest.mark.parametrize("cc", ["missing", "failing"])
 def test_without_a_working_compiler_one_notice_and_the_virtual_machine(tmp_path, cc):
-    """No compiler (``CC`` names none) or a build that fails: one line on
-    stderr, the optimisation runs in the virtual machine, nothing is left
-    in the cache."""
+    """No compiler (``CC`` names none) or a build that fails: one
+    DampoptWarning in the process, the optimisation runs in the virtual
+    machine, nothing is left in the cache."""
     fake = tmp_path / "fakecc"
     fake.write_text("#!/bin/sh\n[ \"$1\" = --version ] && echo 'fakecc 1.0' && exit 0\necho 'nope' >&2; exit 1\n")
     fake.chmod(0o755)
@@ -112,7 +114,7 @@ def test_without_a_working_compiler_one_notice_and_the_virtual_machine(tmp_path,
     env = _env(tmp_path / "cache", CC=str(fake) if cc == "failing" else str(tmp_path / "no-such-cc"))
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
-    notices = [line for line in out.stderr.splitlines() if "virtual machine" in line]
+    notices = [line for line in out.stderr.splitlines() if "DampoptWarning: " in line and "virtual machine" in line]
     assert len(notices) == 1, out.stderr
     assert ("no C compiler" if cc == "missing" else "failed (nope)") in notices[0]
     assert len(set(out.stdout.split())) == 1, out.stdout

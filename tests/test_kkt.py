@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from refusal import small_study
 
-from dampopt import load_study
+from dampopt import DampoptWarning, errors, load_study
 from dampopt.optimise import kkt
 from dampopt.optimise.problem import StudyFunctions
 from dampopt.optimise.runner import Grids, study_nlp
@@ -182,12 +182,13 @@ def test_unknown_linear_solver():
 
 
 def test_mumps_where_the_library_was_not_built(monkeypatch, capsys):
-    """``auto`` falls back to MUMPS saying so on stderr once per process; ``arrow`` is refused."""
+    """``auto`` falls back to MUMPS with a DampoptWarning (nothing printed); ``arrow`` is refused."""
     monkeypatch.setattr(kkt, "library", lambda: None)
-    monkeypatch.setattr(kkt, "_noticed", False)
-    assert kkt.resolve() == "mumps"
-    assert kkt.ipopt_options()["ipopt.linear_solver"] == "mumps"
-    assert capsys.readouterr().err == kkt.FALLBACK_NOTICE + "\n"
+    monkeypatch.setattr(errors, "_warned", set())  # as in a new process
+    with pytest.warns(DampoptWarning) as caught:
+        assert kkt.resolve() == "mumps"
+        assert kkt.ipopt_options()["ipopt.linear_solver"] == "mumps"
+    assert str(caught[0].message) == kkt.FALLBACK_NOTICE and capsys.readouterr().err == ""
     assert "1.2–3.8× slower" in kkt.FALLBACK_NOTICE  # README's benchmarks/linear_solver.py table
     with pytest.raises(kkt.NotBuilt, match="was not built"):
         kkt.resolve("arrow")
@@ -240,9 +241,9 @@ def test_arrow_only_on_a_verified_ipopt(tmp_path, monkeypatch, capsys, no_work):
     """On a CasADi whose IPOPT the arrowhead solver was not verified on, auto
     falls back to MUMPS saying why, and arrow is refused: solver unavailable, exit 3."""
     monkeypatch.setattr(ca, "__version__", "9.9.9")
-    monkeypatch.setattr(kkt, "_noticed", False)
-    assert kkt.resolve("auto") == "mumps"
-    assert "not verified with the IPOPT of CasADi 9.9.9" in capsys.readouterr().err
+    monkeypatch.setattr(errors, "_warned", set())
+    with pytest.warns(DampoptWarning, match="not verified with the IPOPT of CasADi 9.9.9"):
+        assert kkt.resolve("auto") == "mumps"
     with pytest.raises(kkt.NotBuilt, match="not verified"):
         kkt.resolve("arrow")
     (tmp_path / "s.yaml").write_text(SMALL)
@@ -295,7 +296,6 @@ def test_cli_linear_solver_overrides_the_config_into_the_results(tmp_path, monke
 
 def test_arrow_where_not_built_is_refused_before_any_work(tmp_path, monkeypatch, capsys, no_work):
     monkeypatch.setattr(kkt, "library", lambda: None)
-    monkeypatch.setattr(kkt, "_noticed", False)
     monkeypatch.chdir(tmp_path)
     (tmp_path / "s.yaml").write_text(SMALL)
     (tmp_path / "a.yaml").write_text(SMALL + "linear_solver: arrow\n")

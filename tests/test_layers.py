@@ -20,7 +20,7 @@ LAYERS = [
                  "physics.dynamometer"]),
     ("the study (domain)", ["study"]),
     ("optimise", ["optimise", "optimise.*", "physics.sensitivity"]),
-    ("results", ["results", "results.*"]),
+    ("results and progress reports", ["results", "results.*", "progress"]),
     ("config (reading input)", ["config", "config.*"]),
     ("campaigns", ["campaign", "campaign.*"]),
     ("Python API", ["api"]),

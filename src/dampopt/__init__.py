@@ -15,11 +15,25 @@ mount decoupler". The Python API:
 
 Lower level: ``load_study`` (the typed study the optimiser sees),
 ``optimise``/``evaluate`` (an ``Outcome``), ``summarise`` (Outcome → Result).
+
+Library code never prints: it logs to ``logging.getLogger("dampopt")`` (a
+NullHandler here; the command line shows it on stderr), warns through
+``warnings`` (``DampoptWarning``) and reports progress to a callback.
 """
 
-from .api import Study, Sweep, SweepResults
+import os as _os
+import sys as _sys
+
+if _os.name != "posix":  # a sweep folder's fcntl lock, os.kill(pid, 0) liveness probes (docs/development.md)
+    raise ImportError(f"dampopt runs on POSIX systems only (Linux, macOS), not on {_sys.platform} ({_os.name})")
+
+import logging as _logging  # noqa: E402
+
+_logging.getLogger("dampopt").addHandler(_logging.NullHandler())
+
+from .api import Study, Sweep, SweepResults  # noqa: E402 (after the platform check)
 from .config.errors import ConfigError
-from .errors import (ClusterLost, DampoptError, InputError, InputTypeError, NoFeasibleStart, OutputFolderError,
+from .errors import (ClusterLost, DampoptError, DampoptWarning, InputError, InputTypeError, NoFeasibleStart, OutputFolderError,
                      SolverUnavailable, StoreError, WorkerLost, NonFiniteDesign)
 from .config.reader import load_study
 from .models import MODELS, Model, Ports
@@ -31,4 +45,4 @@ from .results.result import Result
 
 __all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
            "summarise", "Outcome", "DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
-           "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart", "NonFiniteDesign"]
+           "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart", "NonFiniteDesign", "DampoptWarning"]

@@ -35,8 +35,9 @@ from .optimise import runner
 from .optimise.multistart import StartRecord
 from .physics.dynamometer import AMPLITUDES_M, FREQ_RANGE_HZ, NONLINEAR_POINTS, POINTS
 from .results.analyses import SENSITIVITY_POINTS, Characterisation, SensitivityResult, characterise, sensitivity
-from .results.jobs import progress_printer, run_to_folder, stage_printer
-from .results.output import RUNS
+from .progress import SweepProgress, start_printer, stage_printer, sweep_printer
+from .results.jobs import run_to_folder
+from .results.output import RUNS, api_call
 from .results.plots import new_axes
 from .results.postprocess import summarise
 from .results.result import Result, Table
@@ -181,7 +182,7 @@ class Study:
         start_method = _start_method("Study.optimise", start_method)
         s = self.spec
         if progress is True:
-            progress = progress_printer(s.planned_starts(starts))
+            progress = start_printer(s.planned_starts(starts))
         return summarise(runner.optimise(s, workers, on_record=progress or None, starts=starts,
                                          start_method=start_method))
 
@@ -191,11 +192,14 @@ class Study:
         return summarise(runner.evaluate(self.spec, self._params("Study.evaluate", params)))
 
     def run(self, out: str | Path, workers: int | None = None, starts: int | None = None,
-            progress: bool = False, start_method: str | None = None) -> Result:
+            progress: Progress = False, start_method: str | None = None, command: str | None = None) -> Result:
         """Optimise into the results folder ``out`` (what ``dampopt run`` does):
         starts.csv gains a row as each start finishes, and the folder appears
         whole at the end, so an interrupted run leaves ``out`` as it was.
-        ``start_method`` as for :meth:`optimise`.
+        ``progress`` and ``start_method`` as for :meth:`optimise`.
+        ``command``: what the folder's manifest records as the command that
+        wrote it (default: this call, e.g. ``dampopt.Study.run('runs/x', workers=2)``;
+        the command line passes its own).
 
         Raises
         ------
@@ -208,10 +212,14 @@ class Study:
         """
         out = arguments.path("Study.run", "out", out)
         workers, starts = _workers("Study.run", workers), _starts("Study.run", starts)
-        progress = arguments.flag("Study.run", "progress", progress)
+        progress = arguments.progress("Study.run", "progress", progress)
         start_method = _start_method("Study.run", start_method)
-        return run_to_folder(self.spec, out, workers=workers, starts=starts, quiet=not progress,
-                             start_method=start_method)
+        command = arguments.command("Study.run", command) or api_call(
+            "Study.run", out, workers=workers, starts=starts, start_method=start_method)
+        if progress is True:
+            progress = start_printer(self.spec.planned_starts(starts))
+        return run_to_folder(self.spec, out, workers=workers, starts=starts, on_record=progress or None,
+                             start_method=start_method, command=command)
 
     def characterise(self, params: str | Mapping[str, float] = "thesis", amplitudes_m: tuple[float, ...] = AMPLITUDES_M,
                      freq_range_hz: tuple[float, float] = FREQ_RANGE_HZ, points: int = POINTS,
@@ -452,7 +460,8 @@ class Sweep:
         return len(self.spec["cases"])
 
     def run(self, out: str | Path | None = None, workers: int | None = None, executor: Any = "local",
-            retry: bool = True, quiet: bool = True, start_method: str | None = None) -> SweepResults:
+            retry: bool = True, progress: Callable[[SweepProgress], None] | bool | None = None,
+            start_method: str | None = None, command: str | None = None) -> SweepResults:
         """Compute the cases not yet in ``out``'s store (default
         runs/sweeps/<name>, ignored by git), write the report, and read the
         folder back (what ``dampopt sweep`` does); the returned results'
@@ -467,18 +476,21 @@ class Sweep:
             a Dask scheduler (``"tcp://HOST:8786"``, connected and closed
             here), or a ``distributed.Client`` you own (left open)
         retry : compute the stored failed cases again
-        quiet : no progress line on stderr
+        progress : a callable given a ``SweepProgress`` as cases settle, or
+            True for a progress line on stderr (default: none)
         start_method : how the local pool starts its processes (``"fork"``,
             the default on Linux, ``"forkserver"`` or ``"spawn"``; see
             :meth:`Study.optimise`)
+        command : what the folder's manifest records as the command that
+            wrote it (default: this call, ``dampopt.Sweep.run('OUT', ...)``)
 
         Every argument is checked, naming it, before the folder is looked at.
         """
         call = "Sweep.run"
         out = RUNS / "sweeps" / self.name if out is None else arguments.path(call, "out", out)
         workers = arguments.optional_integer(call, "workers", workers, 1, MAX_CASES)
-        retry, quiet = arguments.flag(call, "retry", retry), arguments.flag(call, "quiet", quiet)
-        start_method = _start_method(call, start_method)
+        retry, progress = arguments.flag(call, "retry", retry), arguments.progress(call, "progress", progress)
+        start_method, command = _start_method(call, start_method), arguments.command(call, command)
         if not (isinstance(executor, str) and (executor == "local" or "://" in executor)
                 or not isinstance(executor, str) and hasattr(executor, "submit")):
             raise argument_error(call, "executor", f"expected 'local', a Dask scheduler address such as "
@@ -489,8 +501,12 @@ class Sweep:
 
         check_folder(out)  # a sweep folder of dampopt's (its store intact), or absent or empty
         local = isinstance(executor, str) and executor == "local"
+        command = command or api_call(call, out, workers=workers, executor=None if local else executor
+                                      if isinstance(executor, str) else "a distributed.Client",
+                                      retry=None if retry else False, start_method=start_method)
         try:  # run_sweep chooses the executor (executors.choose): a scheduler is connected there, first
-            summary = run_sweep(self.spec, out, workers or default_workers(), quiet,
+            summary = run_sweep(self.spec, out, workers or default_workers(),
+                                sweep_printer() if progress is True else progress or None, command,
                                 scheduler=executor if isinstance(executor, str) and not local else None,
                                 client=None if isinstance(executor, str) else executor, retry=retry,
                                 start_method=start_method)

@@ -104,6 +104,14 @@ def label(call: str, name: str, value: Any) -> str:
     return str(value)
 
 
+def command(call: str, value: Any) -> str | None:
+    """``command``: what a folder's manifest records as its writer, text, or None for the call itself."""
+    if value is not None and not (isinstance(value, str) and value.strip()):
+        raise argument_error(call, "command", f"expected the text of a command, or None, got {short(value)}",
+                             wrong_type=not isinstance(value, str))
+    return value
+
+
 def mapping(call: str, name: str, value: Any) -> dict:
     """A mapping with text keys, NumPy scalars in it made plain (:func:`plain`)."""
     if not isinstance(value, Mapping):

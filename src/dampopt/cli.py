@@ -13,17 +13,20 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import shlex
 import sys
+import warnings
 from pathlib import Path
 
 from .api import Study
 from .config.errors import ConfigError
 from .config.schema import MAX_CASES, MAX_STARTS
-from .errors import DampoptError, InputError, NoFeasibleStart
+from .errors import DampoptError, DampoptWarning, InputError, NoFeasibleStart
 from .executors import DEFAULT_START_METHOD, available_start_methods, check_address
 from .optimise import kkt
 from .optimise.multistart import default_workers
+from .progress import stage_printer, start_printer, sweep_printer
 from .results import output
 
 EXIT_BAD_INPUT = InputError.exit_code
@@ -127,7 +130,7 @@ def _check_workers(args) -> None:
                           "add --oversubscribe to run that many processes anyway")
 
 
-def _sweep_commands(args) -> int:
+def _sweep_commands(args, command: str) -> int:
     from .api import Sweep
     from .campaign.sweep import check_report_folder, load_sweep, write_report
 
@@ -149,7 +152,8 @@ def _sweep_commands(args) -> int:
         where = args.scheduler if "://" in args.scheduler else f"tcp://{args.scheduler}"  # distributed's default
     try:  # the API's Sweep.run: the folder checked, then the scheduler reached, before anything is written
         summary = Sweep(sweep).run(out, args.workers or default_workers(), where, retry=not args.no_retry,
-                                   quiet=args.quiet, start_method=args.start_method).summary
+                                   progress=None if args.quiet else sweep_printer(),
+                                   start_method=args.start_method, command=command).summary
     except InputError as err:
         # the scheduler's refusal in the command line's terms (--scheduler, --executor), as it was raised
         if err.path == "Sweep.run" and isinstance(err.__context__, ConfigError):
@@ -175,19 +179,44 @@ def _sweep_commands(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """The command line: every DampoptError is one line on stderr and its kind's
-    exit status (docs/results.md), an interrupt exit 130."""
+    exit status (docs/results.md), an interrupt exit 130. The library's log
+    (logger ``dampopt``, INFO and up) and its ``DampoptWarning``s are shown on
+    stderr as ``dampopt: …`` lines while it runs."""
+    shown = logging.StreamHandler(sys.stderr)
+    shown.setFormatter(logging.Formatter("dampopt: %(message)s"))
+    log = logging.getLogger("dampopt")
+    level = log.level
+    log.addHandler(shown)
+    log.setLevel(logging.INFO)
     try:
-        return _main(argv)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            return _main(argv)
     except DampoptError as err:
         print(f"dampopt: {err}", file=sys.stderr)
         return err.exit_code
+    finally:
+        log.removeHandler(shown)
+        log.setLevel(level)
+
+
+_python_showwarning = warnings.showwarning
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A DampoptWarning as the one line ``dampopt: …`` on stderr; any other as Python shows it."""
+    if issubclass(category, DampoptWarning):
+        print(f"dampopt: {message}", file=sys.stderr, flush=True)
+    else:
+        _python_showwarning(message, category, filename, lineno, file, line)
 
 
 def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
-    output.COMMAND = shlex.join(["dampopt", *(sys.argv[1:] if argv is None else map(str, argv))])
+    # what the results folder's manifest records as the command that wrote it
+    command = shlex.join(["dampopt", *(sys.argv[1:] if argv is None else map(str, argv))])
     if args.command in ("sweep", "report"):
-        return _sweep_commands(args)
+        return _sweep_commands(args, command)
     if args.command == "schema":
         from .config.reference import json_schema
 
@@ -209,15 +238,16 @@ def _main(argv: list[str] | None) -> int:
     try:
         if args.command == "sensitivity":
             done = api.sensitivity(params)
-        elif args.command == "characterise":
-            done = api.characterise(params, progress=not args.quiet)  # the time domain takes minutes
+        elif args.command == "characterise":  # the time domain takes minutes
+            done = api.characterise(params, progress=None if args.quiet else stage_printer(study.name))
         elif args.command == "evaluate":
             done = api.evaluate(params)
         else:
-            done = api.run(out, workers=args.workers, starts=args.starts, progress=not args.quiet,
-                           start_method=args.start_method)
+            done = api.run(out, workers=args.workers, starts=args.starts, start_method=args.start_method,
+                           progress=None if args.quiet else start_printer(study.planned_starts(args.starts)),
+                           command=command)
         if args.command != "run":
-            done.save(out)
+            done.save(out, command=command)
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -14,10 +14,13 @@ status (the README's table, "The command line"). ``str(err)`` is the one line sh
 | no feasible start   | :class:`NoFeasibleStart`   |               | 1    |
 |  (a non-finite one) | :class:`NonFiniteDesign`   |               | 1    |
 
-An interrupt stays ``KeyboardInterrupt`` (exit 130).
+An interrupt stays ``KeyboardInterrupt`` (exit 130). A fallback that is not a
+failure is a :class:`DampoptWarning` (``warnings``), not an error.
 """
 
 from __future__ import annotations
+
+import warnings
 
 from pathlib import Path
 
@@ -121,5 +124,26 @@ class NonFiniteDesign(NoFeasibleStart):
     (``evaluate``), the caller raises it as bad input instead."""
 
 
+class DampoptWarning(UserWarning):
+    """A notice that is not an error: a slower fallback taken (MUMPS for the
+    arrowhead KKT solver, CasADi's virtual machine for compiled functions).
+    Issued through ``warnings`` once per process (``warn_once``; filter it as
+    any warning); the command line shows it as one line ``dampopt: …``."""
+
+
+_warned: set[str] = set()  # the DampoptWarnings issued in this process (inherited by forked workers)
+
+
+def warn_once(message: str) -> None:
+    """``message`` as a DampoptWarning, the first time in this process: the
+    fallbacks it reports hold for the process. (Python's registries, even
+    its ``once`` action, forget what they showed whenever any library
+    changes the warnings filters, as those dampopt imports do.)"""
+    if message not in _warned:
+        _warned.add(message)
+        warnings.warn(message, DampoptWarning, stacklevel=3)
+
+
 __all__ = ["DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
-           "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart", "NonFiniteDesign", "argument_error", "one_line"]
+           "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart", "NonFiniteDesign", "DampoptWarning", "argument_error", "one_line",
+           "warn_once"]

@@ -89,7 +89,7 @@ import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -105,6 +105,7 @@ from ..optimise import runner
 from ..optimise.exchange import Exchange
 from ..optimise.problem import load_libraries
 from ..optimise.runner import Structures
+from ..progress import SweepProgress
 from ..config.yamlfile import read_yaml_file
 from ..results.output import (BOOKKEEPING, FULL, dampopt_version, alive, check_owned, check_target, read_manifest, replace_files,
                               write_faults, write_manifest)
@@ -768,8 +769,8 @@ def _write_listing(out: Path, sweep: dict) -> None:
     tmp.replace(path)
 
 
-def _prepare(out: Path, sweep: dict) -> None:
-    """The folder, its manifest, store and listing, under the folder lock.
+def _prepare(out: Path, sweep: dict, command: str | None) -> None:
+    """The folder, its manifest (recording ``command``), store and listing, under the folder lock.
     The store comes before sweep.json: a killed start leaves a folder that
     resumes, and sweep.json without sweep.db is only ever a broken folder."""
     check_folder(out)
@@ -777,7 +778,7 @@ def _prepare(out: Path, sweep: dict) -> None:
     with folder_lock(out), write_faults(out):
         check_folder(out)
         if read_manifest(out) is None:  # a new folder; an existing one stays byte for byte
-            write_manifest(out, [], kind="sweep")
+            write_manifest(out, [], command, kind="sweep")
         if not (out / "sweep.db").exists():
             _create_store(out / "sweep.db")
         _write_listing(out, sweep)
@@ -851,8 +852,9 @@ class _Renewer(threading.Thread):
             store.close()
 
 
-def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, scheduler: str | None = None,
-              client=None, retry: bool = True, start_method: str | None = None) -> dict:
+def run_sweep(sweep: dict, out: Path, workers: int = 1, progress: Callable[[SweepProgress], None] | None = None,
+              command: str | None = None, scheduler: str | None = None, client=None, retry: bool = True,
+              start_method: str | None = None) -> dict:
     """Compute the cases of ``sweep`` not yet ``done`` in out/sweep.db (and
     the failed ones, when ``retry``) on the local pool of ``workers``
     processes (started by ``start_method``, ``executors.START_METHODS``), or
@@ -861,7 +863,8 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
     any other process working on the same folder; ``executors.choose`` makes
     the executor. Returns a summary: total (distinct cases), computed (by
     this process), done, failed, the first error, and whether there was
-    nothing to do."""
+    nothing to do. ``progress`` is told the state as cases settle; a new
+    folder's manifest records ``command``."""
     # no pool of fewer than one process: it would wait for ever for room to run a case
     workers = arguments.integer("run_sweep", "workers", workers, 1, MAX_CASES)
     out = Path(out)
@@ -873,18 +876,19 @@ def run_sweep(sweep: dict, out: Path, workers: int = 1, quiet: bool = False, sch
                       kept=f"finished cases are kept in {out}/sweep.db: start a scheduler and rerun to resume")
     try:
         try:
-            _prepare(out, sweep)
+            _prepare(out, sweep, command)
         except (OSError, sqlite3.Error) as err:
             raise _write_failure(out, err) from None
         if not isinstance(executor, DaskCluster):
-            return _compute(sweep, out, quiet, executor, retry)
+            return _compute(sweep, out, progress, executor, retry)
         with dask_logs_off():
-            return _compute(sweep, out, quiet, executor, retry)
+            return _compute(sweep, out, progress, executor, retry)
     finally:
         executor.close()  # a pool's workers ended; a scheduler connected here closed quietly
 
 
-def _compute(sweep: dict, out: Path, quiet: bool, executor: Executor, retry: bool) -> dict:
+def _compute(sweep: dict, out: Path, report: Callable[[SweepProgress], None] | None, executor: Executor,
+             retry: bool) -> dict:
     cases: dict[str, dict] = {}
     for c in sweep["cases"]:
         cases.setdefault(c["key"], c)  # two cases of the same content are computed once
@@ -919,21 +923,15 @@ def _compute(sweep: dict, out: Path, quiet: bool, executor: Executor, retry: boo
         return tuple(found[k] for k in want if k in found)
 
     summary = {"total": total, "cases": len(sweep["cases"]), "computed": 0, "nothing_to_compute": not pending}
-    t0, settled_at_start, shown, others = time.perf_counter(), len(state), [None], [0]
+    t0, settled_at_start, others = time.perf_counter(), len(state), [0]
 
     def progress(final: bool = False) -> None:
-        if quiet:
+        if report is None:
             return
-        failed = sum(1 for s in state.values() if s == "failed")
-        line = f"[{len(state)}/{total}] cases, {failed} failed"
         rate = (len(state) - settled_at_start) / max(time.perf_counter() - t0, 1e-9)
-        if rate > 0 and len(state) < total:
-            line += f", ETA {(total - len(state)) / rate:.0f} s"
-        if others[0] and not in_flight and not final:
-            line += f", waiting for {others[0]} cases other processes are computing"
-        if line != shown[0]:
-            print(f"\r{line}   ", end="", file=sys.stderr, flush=True)
-            shown[0] = line
+        report(SweepProgress(settled=len(state), total=total, failed=sum(1 for s in state.values() if s == "failed"),
+                             eta_s=(total - len(state)) / rate if rate > 0 and len(state) < total else None,
+                             waiting=others[0] if not in_flight and not final else 0, final=final))
 
     executor.at_most(len(pending))  # a local pool of no more processes than cases
     if pending and sweep["mode"] == "optimise" and not isinstance(executor, DaskCluster):
@@ -987,9 +985,8 @@ def _compute(sweep: dict, out: Path, quiet: bool, executor: Executor, retry: boo
         if renewer is not None:
             renewer.stop.set()
         executor.close()  # the pool's workers end (a cluster stays for its owner)
-        if not quiet and not summary["nothing_to_compute"]:
+        if not summary["nothing_to_compute"]:
             progress(final=True)
-            print(file=sys.stderr)
         rows = {k: (status, error) for k, status, error in store.db.execute("SELECT key, status, error FROM cases")}
         store.close()
     failed = [rows[k][1] for k in keys if rows.get(k, ("",))[0] == "failed"]

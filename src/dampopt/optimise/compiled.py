@@ -5,7 +5,7 @@ virtual machine (the Hessian of the Lagrangian most of it); the same
 functions as generated C (``Function.generate_dependencies``, CasADi's own
 route to a compiled NLP) evaluate several times faster (docs/benchmarks.md,
 "Compiled functions"). A library is built on first use, with one progress
-line, and kept in ``cache_dir()``, named by a key of everything that decides
+line (logged), and kept in ``cache_dir()``, named by a key of everything that decides
 its code: the NLP's graph (its serialisation), CasADi's version, the
 compiler's identity and ``FLAGS``. So a later run, a worker process or a
 sweep case with the same graph loads it instead of compiling.
@@ -20,7 +20,9 @@ Safe under concurrent writers: each build happens in a folder of its own
 inside the cache and its library is renamed into place in one step, so a
 reader sees a whole library or none; two processes building the same key at
 once each write the same bytes. Without a C compiler, or where a build
-fails, dampopt uses the virtual machine, saying so once per process.
+fails, dampopt uses the virtual machine, saying so once per process (a
+``DampoptWarning``). The build's progress is logged (``logging``, logger
+``dampopt``: the command line shows it on stderr).
 ``DAMPOPT_COMPILE=off`` chooses the virtual machine (the test suite does,
 where every study is a new graph).
 """
@@ -28,6 +30,7 @@ where every study is a new graph).
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import shutil
 import subprocess
@@ -39,6 +42,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..errors import warn_once
+
 #: ``-O0``: nearly all of ``-O1``'s run time for a fraction of its build time
 #: (docs/benchmarks.md, "Compiled functions"); never ``-O3 -march=native``
 FLAGS = ("-O0", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
@@ -46,9 +51,9 @@ FLAGS = ("-O0", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
 FORMAT = 1
 #: the environment variable that switches compiling off (``off``, ``0``, ``no``)
 SWITCH = "DAMPOPT_COMPILE"
-SUFFIX = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+SUFFIX = ".dylib" if sys.platform == "darwin" else ".so"
 
-_noticed: set[str] = set()  # notices printed in this process
+log = logging.getLogger(__name__)
 
 
 def enabled() -> bool:
@@ -59,14 +64,11 @@ def enabled() -> bool:
 def cache_dir() -> Path:
     """Where libraries are kept: ``$DAMPOPT_CACHE_DIR``, else the platform's
     user cache (``$XDG_CACHE_HOME`` or ``~/.cache`` on Linux,
-    ``~/Library/Caches`` on macOS, ``%LOCALAPPDATA%`` on Windows) / dampopt;
-    never inside a checkout."""
+    ``~/Library/Caches`` on macOS) / dampopt; never inside a checkout."""
     if os.environ.get("DAMPOPT_CACHE_DIR"):
         return Path(os.environ["DAMPOPT_CACHE_DIR"]).expanduser()
     if sys.platform == "darwin":
         base = Path.home() / "Library" / "Caches"
-    elif sys.platform == "win32":
-        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
     else:
         base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     return base / "dampopt" / "compiled"
@@ -100,12 +102,6 @@ def key(oracle: ca.Function) -> str:
     return h.hexdigest()[:32]
 
 
-def _notice(text: str) -> None:
-    if text not in _noticed:
-        _noticed.add(text)
-        print(f"dampopt: {text}", file=sys.stderr, flush=True)
-
-
 def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
     """The paths of the compiled libraries (IPOPT's functions of an NLP: f, g,
     their derivatives and the Hessian of the Lagrangian) of ``oracles``, those
@@ -116,7 +112,7 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
         return [None] * len(oracles)
     cc = compiler()
     if cc is None:
-        _notice("no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)")
+        warn_once("no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)")
         return [None] * len(oracles)
     folder = cache_dir()
     targets = [folder / f"nlp_{key(oracle)}{SUFFIX}" for oracle in oracles]
@@ -126,8 +122,8 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
             folder.mkdir(parents=True, exist_ok=True)
             _build([oracles[i] for i in missing], cc[0], folder, [targets[i] for i in missing], label)
         except (OSError, subprocess.SubprocessError, RuntimeError) as err:
-            _notice(f"compiling {label} failed ({str(err).strip().splitlines()[0][:200]}): "
-                    "their functions run in CasADi's virtual machine")
+            warn_once(f"compiling {label} failed ({str(err).strip().splitlines()[0][:200]}): "
+                      "their functions run in CasADi's virtual machine")
     return [str(t) if t.is_file() else None for t in targets]
 
 
@@ -135,7 +131,7 @@ def _build(oracles: list[ca.Function], cc: str, folder: Path, targets: list[Path
     """Generate each library's C in a folder of this build's own, compile them
     side by side (one compiler process each), rename each into place."""
     t0 = time.perf_counter()
-    print(f"dampopt: compiling {label} to C, once (cached in {folder}) …", end="", file=sys.stderr, flush=True)
+    log.info("compiling %s to C, once (cached in %s) …", label, folder)
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
     try:
         jobs = []
@@ -156,9 +152,6 @@ def _build(oracles: list[ca.Function], cc: str, folder: Path, targets: list[Path
             if job.returncode != 0:
                 raise RuntimeError((out or f"{cc} exited {job.returncode}").strip())
             os.replace(work / f"nlp{i}{SUFFIX}", targets[i])
-    except BaseException:
-        print(file=sys.stderr, flush=True)
-        raise
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    print(f" {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    log.info("compiled %s in %.0f s", label, time.perf_counter() - t0)

@@ -9,8 +9,8 @@ on the variables, behind the HSL MA27 interface that IPOPT loads from a
 library at run time. Against MUMPS, IPOPT's general sparse solver, it takes
 15–74 % off the multistarts measured, with the same optima
 (``benchmarks/linear_solver.py``). Where the library was not built (no C
-compiler at install), ``auto`` falls back to MUMPS, saying so once per process
-on stderr, and ``arrow`` is refused.
+compiler at install), ``auto`` falls back to MUMPS with a ``DampoptWarning``
+(once per process), and ``arrow`` is refused.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import casadi
 
-from ..errors import SolverUnavailable
+from ..errors import SolverUnavailable, warn_once
 
 #: ``auto``: the arrowhead solver where built, else MUMPS
 LINEAR_SOLVERS = ("auto", "arrow", "mumps")
@@ -38,9 +38,9 @@ TESTED_IPOPT = ("3.14.11", "3.14.19")  # CasADi 3.6.7, 3.8.2
 TESTED_CASADI = {"3.6.7": "3.14.11", "3.8.2": "3.14.19"}
 
 NOT_BUILT = "the arrowhead KKT solver was not built (no C compiler at install)"
-#: the one line ``auto`` prints when it falls back (the speed-up of benchmarks/linear_solver.py, README)
-FALLBACK_NOTICE = f"dampopt: {NOT_BUILT}; IPOPT uses MUMPS, 1.2–3.8× slower"
-_noticed = False  # FALLBACK_NOTICE printed in this process
+#: the warning ``auto`` gives when it falls back for want of the library (the speed-up of
+#: benchmarks/linear_solver.py, README)
+FALLBACK_NOTICE = f"{NOT_BUILT}; IPOPT uses MUMPS, 1.2–3.8× slower"
 
 
 class NotBuilt(SolverUnavailable):
@@ -65,17 +65,13 @@ def library() -> str | None:
 def resolve(linear_solver: str = "auto") -> str:
     """``arrow`` or ``mumps`` for a choice in ``LINEAR_SOLVERS`` (``NotBuilt``
     for ``arrow`` without the library)."""
-    global _noticed
     if linear_solver not in LINEAR_SOLVERS:
         raise ValueError(f"linear solver {linear_solver!r}: expected one of {', '.join(LINEAR_SOLVERS)}")
     unverified = _unverified()
     if linear_solver == "auto":
         if library() and not unverified:
             return "arrow"
-        if not _noticed:
-            _noticed = True
-            print(FALLBACK_NOTICE if not library() else f"dampopt: {unverified}; IPOPT uses MUMPS",
-                  file=sys.stderr)
+        warn_once(FALLBACK_NOTICE if not library() else f"{unverified}; IPOPT uses MUMPS")
         return "mumps"
     if linear_solver == "arrow" and not library():
         raise NotBuilt(f"{NOT_BUILT}: reinstall dampopt where a C compiler is found, or use auto or mumps")

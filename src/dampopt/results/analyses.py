@@ -22,7 +22,7 @@ from ..physics.sensitivity import Sensitivity, SensitivityFunctions
 from ..study import Study
 from . import report
 from .postprocess import summarise
-from .output import CsvAppender, save_folder, write_json
+from .output import CsvAppender, api_call, save_folder, write_json
 from .plots import NONLINEAR_FIGURES, new_axes, draw_fv, draw_nonlinear, draw_sensitivity, write_fv_plots, \
     write_sensitivity_plots
 from .result import Result, Table
@@ -34,9 +34,11 @@ def _axes(call: str, ax):
     return new_axes() if ax is None else ax
 
 
-def _save(call: str, folder: Any, write: Callable[[Path], None]) -> Path:
-    """``save_folder`` once ``folder`` is a path (checked before anything is staged)."""
-    return save_folder(arguments.path(call, "folder", folder), write)
+def _save(call: str, folder: Any, write: Callable[[Path], None], command: Any) -> Path:
+    """``save_folder`` once ``folder`` is a path and ``command`` text or None
+    (checked before anything is staged); the manifest records ``command``, by default this call."""
+    folder = arguments.path(call, "folder", folder)
+    return save_folder(folder, write, arguments.command(call, command) or api_call(call, folder))
 
 
 def _write_rows(path: Path, rows: list[dict]) -> None:
@@ -116,10 +118,10 @@ class Characterisation:
         doc["plots"] = self.result.plots + plots
         write_json(folder / "result.json", doc)
 
-    def save(self, folder: str | Path) -> Path:
+    def save(self, folder: str | Path, command: str | None = None) -> Path:
         """Write the characterisation folder atomically; refused (``TargetError``)
-        if ``folder`` holds anything dampopt did not write."""
-        return _save("Characterisation.save", folder, self.write)
+        if ``folder`` holds anything dampopt did not write; ``command`` as for ``Result.save``."""
+        return _save("Characterisation.save", folder, self.write, command)
 
     def summary(self, folder: str | Path = "") -> str:
         """The lines the command line prints (``folder``: where they say the results are)."""
@@ -190,10 +192,11 @@ class SensitivityResult:
         doc["plots"] = write_sensitivity_plots(folder, self.study, self.sensitivity)
         write_json(folder / "summary.json", doc)
 
-    def save(self, folder: str | Path) -> Path:
+    def save(self, folder: str | Path, command: str | None = None) -> Path:
         """Write the sensitivity folder atomically (sensitivity.csv, summary.json,
-        the plots); refused (``TargetError``) if ``folder`` holds anything dampopt did not write."""
-        return _save("SensitivityResult.save", folder, self.write)
+        the plots); refused (``TargetError``) if ``folder`` holds anything dampopt did not write;
+        ``command`` as for ``Result.save``."""
+        return _save("SensitivityResult.save", folder, self.write, command)
 
     def summary(self, folder: str | Path = "") -> str:
         """The lines the command line prints (``folder``: where they say the results are)."""

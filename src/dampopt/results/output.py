@@ -24,10 +24,8 @@ import json
 import os
 import re
 import secrets
-import shlex
 import shutil
 import socket
-import sys
 import tempfile
 from contextlib import contextmanager
 from importlib import metadata
@@ -57,8 +55,6 @@ STAGE_EXTRA = len("..12345678.partial")
 FILES_STAGE = "dampopt-files"
 #: write faults that mean the disk (or a quota, or ``ulimit -f``) is full: one line, not a traceback
 FULL = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
-#: what the manifest records as the writer; the CLI sets the command it was given
-COMMAND = shlex.join(sys.argv)
 _MOVE = "choose another --out or move it away"
 
 
@@ -82,12 +78,23 @@ def dampopt_version() -> str:
         return "not installed"
 
 
+def api_call(call: str, *args: Any, **kwargs: Any) -> str:
+    """What a folder written from the Python API records as the command that
+    wrote it: the call and the arguments given, keywords left at None
+    omitted, e.g. ``dampopt.Study.run('runs/modelA', workers=2)``."""
+    given = [repr(str(a) if isinstance(a, os.PathLike) else a) for a in args]
+    given += [f"{k}={str(v) if isinstance(v, os.PathLike) else v!r}" for k, v in kwargs.items() if v is not None]
+    return f"dampopt.{call}({', '.join(given)})"
+
+
 def write_manifest(folder: Path, names: Iterable[str] | None = None, command: str | None = None,
                    kind: str | None = None, studies: Iterable[str] | None = None) -> None:
     """Write ``folder``'s manifest: with ``names``, those files' (relative
     paths) checksums added to the ones already recorded; without, every file
     now under the folder (for a staging folder, whose files dampopt just
-    wrote). ``kind`` defaults to the recorded one, else ``study``; a
+    wrote). ``command`` is what wrote it, as its caller says (the command
+    line's argv, an API call: ``api_call``); without, the recorded one, else
+    none (null). ``kind`` defaults to the recorded one, else ``study``; a
     campaign's manifest also names its ``studies`` (sub-folders)."""
     folder = Path(folder)
     old = read_manifest(folder) if names is not None else None
@@ -95,7 +102,7 @@ def write_manifest(folder: Path, names: Iterable[str] | None = None, command: st
     for name in (_files(folder) if names is None else names):
         files[name] = sha256(folder / name)
     data = {"format": MANIFEST_FORMAT, "kind": kind or (old or {}).get("kind", "study"),
-            "written_by": {"program": "dampopt", "version": dampopt_version(), "command": command or COMMAND},
+            "written_by": {"program": "dampopt", "version": dampopt_version(), "command": command if command is not None else ((old or {}).get("written_by") or {}).get("command")},
             "files": dict(sorted(files.items()))}
     if data["kind"] == "campaign":
         data["studies"] = sorted(set(studies if studies is not None else (old or {}).get("studies", ())))
@@ -279,19 +286,20 @@ def _check_names(p: Path, where: Path) -> None:
                                      "longer name)")
 
 
-def campaign_folder(path: str | Path, studies: Iterable[str]) -> Path:
+def campaign_folder(path: str | Path, studies: Iterable[str], command: str | None = None) -> Path:
     """A campaign's folder (``studies/``), ready before its first study runs:
     refused (``TargetError``) unless absent, empty or a campaign folder
     dampopt wrote and nobody changed, whose every sub-folder is one of its
     studies (``studies``, or those its manifest names) and replaceable;
     created, its manifest written first naming ``studies``, so that a killed
     campaign leaves a folder it may be rerun into. Each study's folder is
-    then replaced one at a time by ``staged_folder``, which checks it again."""
+    then replaced one at a time by ``staged_folder``, which checks it again.
+    ``command``: what the manifest records as the campaign's (``write_manifest``)."""
     studies = list(studies)
     out = check_target(path, "campaign", studies)
     out.mkdir(parents=True, exist_ok=True)
     old = read_manifest(out)
-    write_manifest(out, [], kind="campaign", studies=set(studies) | set(old["studies"] if old else ()))
+    write_manifest(out, [], command, kind="campaign", studies=set(studies) | set(old["studies"] if old else ()))
     return out
 
 
@@ -327,19 +335,20 @@ def _new_stage(parent: Path, name: str) -> Path:
     return stage
 
 
-def save_folder(folder: str | Path, write: Callable[[Path], None]) -> Path:
+def save_folder(folder: str | Path, write: Callable[[Path], None], command: str | None = None) -> Path:
     """Write a results folder atomically: ``write`` fills a staging folder
     (``staged_folder``, which refuses a target dampopt did not write) that
-    then replaces ``folder``."""
-    with staged_folder(Path(folder)) as stage:
+    then replaces ``folder``, its manifest recording ``command``."""
+    with staged_folder(Path(folder), command) as stage:
         write(stage)
     return Path(folder)
 
 
 @contextmanager
-def staged_folder(final: Path) -> Iterator[Path]:
+def staged_folder(final: Path, command: str | None = None) -> Iterator[Path]:
     """Yield a staging folder; when the body finishes, it replaces ``final``
-    (checked with ``check_target``), manifest written last. A full disk or
+    (checked with ``check_target``), manifest written last, recording
+    ``command`` as what wrote the folder (``write_manifest``). A full disk or
     file-size limit on the way is one TargetError, the previous folder kept."""
     final = Path(final)
     check_target(final)
@@ -350,7 +359,7 @@ def staged_folder(final: Path) -> Iterator[Path]:
         try:
             stage = _new_stage(final.parent, final.name)
             yield stage
-            write_manifest(stage)
+            write_manifest(stage, command=command)
             check_target(final)  # the target may have changed during a long run
             old = _old(stage)
             if final.exists():

@@ -22,7 +22,7 @@ from ..config.errors import ConfigError, translate
 from ..config.yamlfile import read_json_file
 from ..errors import WorkerLost, argument_error
 from ..executors import Executor
-from .output import CsvAppender, save_folder, write_json
+from .output import CsvAppender, api_call, save_folder, write_json
 from .plots import draw, kinds, new_axes, plot_jobs, write_plot
 
 Number = float | None
@@ -401,13 +401,15 @@ class Result(BaseModel):
         if document:
             write_json(folder / "result.json", self.to_dict())
 
-    def save(self, folder: str | Path) -> Path:
+    def save(self, folder: str | Path, command: str | None = None) -> Path:
         """Write a results folder (result.json, starts.csv, the plots, the
         manifest) atomically; refused (``TargetError``) if ``folder`` holds
-        anything dampopt did not write."""
+        anything dampopt did not write. ``command``: what the manifest records
+        as the writer (default: this call, ``Result.save('FOLDER')``)."""
         folder = arguments.path("Result.save", "folder", folder)
+        command = arguments.command("Result.save", command) or api_call("Result.save", folder)
         self._computed("save()")
-        return save_folder(folder, self.write)
+        return save_folder(folder, self.write, command)
 
     def summary(self, folder: str | Path = "") -> str:
         """The lines the command line prints (``folder``: where they say the results are)."""
