@@ -2,7 +2,8 @@
 calling sequence IPOPT uses (analysis, factorization, solve), and inside IPOPT
 against MUMPS; the IPOPT loaded is one the calling sequence was checked
 against; ``linear_solver`` from the config and ``--linear-solver`` reach the
-NLP and the results, and ``arrow`` without the library is refused."""
+NLP and the results, and ``arrow`` without the library, or on an IPOPT it was
+not verified on, is refused (``auto`` falls back to MUMPS with a warning)."""
 
 import ctypes
 import json
@@ -234,23 +235,32 @@ def test_loaded_ipopt_is_a_tested_version(capfd):
         "the header's list")
     assert "running with linear solver ma27" in banner, banner
     assert "running with linear solver MUMPS" in _ipopt_banner(capfd, "mumps")
-    assert kkt.TESTED_CASADI.get(ca.__version__) == version, "kkt.TESTED_CASADI must pair this CasADi with its IPOPT"
+    assert kkt.ipopt_version() == version, "kkt.ipopt_version must read the IPOPT that runs"
 
 
-def test_arrow_only_on_a_verified_ipopt(tmp_path, monkeypatch, capsys, no_work):
-    """On a CasADi whose IPOPT the arrowhead solver was not verified on, auto
-    falls back to MUMPS saying why, and arrow is refused: solver unavailable, exit 3."""
-    monkeypatch.setattr(ca, "__version__", "9.9.9")
+@pytest.mark.parametrize("version", ["3.14.17", None])
+def test_arrow_only_on_a_verified_ipopt(tmp_path, monkeypatch, capsys, no_work, version):
+    """On an IPOPT the arrowhead solver was not verified on (or whose version
+    cannot be read), auto falls back to MUMPS with a warning naming the
+    version, and arrow is refused: solver unavailable, exit 3, one line; the
+    command line shows auto's warning as one line too."""
+    monkeypatch.setattr(kkt, "ipopt_version", lambda: version)
     monkeypatch.setattr(errors, "_warned", set())
-    with pytest.warns(DampoptWarning, match="not verified with the IPOPT of CasADi 9.9.9"):
+    named = f"not verified on IPOPT {version or '(its version could not be read)'}"
+    with pytest.warns(DampoptWarning, match=re.escape(named) + r".*; IPOPT uses MUMPS$"):
         assert kkt.resolve("auto") == "mumps"
-    with pytest.raises(kkt.NotBuilt, match="not verified"):
+    with pytest.raises(kkt.NotBuilt, match=re.escape(named)):
         kkt.resolve("arrow")
     (tmp_path / "s.yaml").write_text(SMALL)
     assert run_cli(["run", tmp_path / "s.yaml", "--linear-solver", "arrow", "--out", tmp_path / "o"]) == 3
     err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and "not verified with the IPOPT of CasADi 9.9.9" in err[0], err
+    assert len(err) == 1 and err[0].startswith("dampopt: --linear-solver: arrow: ") and named in err[0], err
     assert not (tmp_path / "o").exists()
+    monkeypatch.setattr(errors, "_warned", set())
+    with pytest.raises(AssertionError, match="work started"):  # auto: the run goes ahead, on MUMPS
+        run_cli(["run", tmp_path / "s.yaml", "--out", tmp_path / "o"])
+    assert capsys.readouterr().err.splitlines() == [f"dampopt: {kkt._unverified()}; IPOPT uses MUMPS"]
+
 
 
 def test_same_optimum_through_either_solver_to_1e8():

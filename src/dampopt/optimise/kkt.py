@@ -8,13 +8,22 @@ install into the plain shared library ``LIBRARY`` beside this module (by
 on the variables, behind the HSL MA27 interface that IPOPT loads from a
 library at run time. Against MUMPS, IPOPT's general sparse solver, it takes
 15–74 % off the multistarts measured, with the same optima
-(``benchmarks/linear_solver.py``). Where the library was not built (no C
-compiler at install), ``auto`` falls back to MUMPS with a ``DampoptWarning``
-(once per process), and ``arrow`` is refused.
+(``benchmarks/linear_solver.py``).
+
+It implements MA27's calling sequence as IPOPT's Ma27TSolverInterface uses
+it, which changed within 3.14 (the last argument of MA27C, 3.14.14), so it is
+used only on an IPOPT it was verified on (``TESTED_IPOPT``; the version is
+read from the IPOPT library CasADi loads, ``ipopt_version``). Where the
+library was not built (no C compiler at install), or on any other IPOPT,
+``auto`` falls back to MUMPS with a ``DampoptWarning`` saying why (naming the
+version), and ``arrow`` is refused (``NotBuilt``): a solver that misreads its
+arguments fails silently or crashes IPOPT, so asking for it explicitly is
+not enough (docs/development.md, "Version policy").
 """
 
 from __future__ import annotations
 
+import ctypes
 import sys
 from functools import cache
 from pathlib import Path
@@ -27,15 +36,13 @@ from ..errors import SolverUnavailable, warn_once
 LINEAR_SOLVERS = ("auto", "arrow", "mumps")
 
 #: the compiled arrowhead solver's file name, in the package directory
-LIBRARY = "libdampopt_arrow" + {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+LIBRARY = "libdampopt_arrow" + (".dylib" if sys.platform == "darwin" else ".so")
 
 #: the IPOPT versions whose MA27 calling sequence (IpMa27TSolverInterface) the
-#: arrowhead solver was checked against, as stated in ``arrow_ldl.c``'s header;
-#: tests/test_kkt.py fails on any other (another CasADi's IPOPT)
-TESTED_IPOPT = ("3.14.11", "3.14.19")  # CasADi 3.6.7, 3.8.2
-#: the CasADi releases whose IPOPT is one of TESTED_IPOPT (tests/test_kkt.py checks the pairing on the
-#: installed one): on any other CasADi ``arrow`` is refused and ``auto`` uses MUMPS, saying why
-TESTED_CASADI = {"3.6.7": "3.14.11", "3.8.2": "3.14.19"}
+#: arrowhead solver was checked against, as stated in ``arrow_ldl.c``'s header
+#: (those of CasADi 3.6.7 and 3.8.2); on any other ``auto`` uses MUMPS and
+#: ``arrow`` is refused, and tests/test_kkt.py fails
+TESTED_IPOPT = ("3.14.11", "3.14.19")
 
 NOT_BUILT = "the arrowhead KKT solver was not built (no C compiler at install)"
 #: the warning ``auto`` gives when it falls back for want of the library (the speed-up of
@@ -47,12 +54,32 @@ class NotBuilt(SolverUnavailable):
     """``arrow`` asked for where the library was not built, or for an IPOPT it was not verified on."""
 
 
-def _unverified() -> str | None:
-    """Why the arrowhead solver may not be used with this CasADi's IPOPT, or None."""
-    if casadi.__version__ in TESTED_CASADI:
+@cache
+def ipopt_version() -> str | None:
+    """The version of the IPOPT that CasADi loads (``GetIpoptVersion`` of
+    IPOPT's C interface), or None where it cannot be read."""
+    if not casadi.has_nlpsol("ipopt"):  # loads CasADi's IPOPT plugin, and with it the libipopt it links
         return None
-    return (f"the arrowhead KKT solver was not verified with the IPOPT of CasADi {casadi.__version__} "
-            f"(verified: CasADi {', '.join(TESTED_CASADI)})")
+    here = Path(casadi.__file__).parent
+    # CasADi's wheels carry libipopt beside the plugin; elsewhere the one the plugin loaded, by its soname
+    for name in [*map(str, sorted(here.glob("libipopt.*"))), "libipopt.so.3", "libipopt.3.dylib"]:
+        try:
+            get = ctypes.CDLL(name).GetIpoptVersion
+        except (OSError, AttributeError):
+            continue
+        parts = [ctypes.c_int() for _ in range(3)]
+        get(*map(ctypes.byref, parts))
+        return ".".join(str(p.value) for p in parts)
+    return None
+
+
+def _unverified() -> str | None:
+    """Why the arrowhead solver may not be used with the IPOPT CasADi loads, or None."""
+    version = ipopt_version()
+    if version in TESTED_IPOPT:
+        return None
+    return (f"the arrowhead KKT solver was not verified on IPOPT {version or '(its version could not be read)'} "
+            f"(CasADi {casadi.__version__}; verified: IPOPT {', '.join(TESTED_IPOPT)})")
 
 
 @cache
@@ -64,7 +91,8 @@ def library() -> str | None:
 
 def resolve(linear_solver: str = "auto") -> str:
     """``arrow`` or ``mumps`` for a choice in ``LINEAR_SOLVERS`` (``NotBuilt``
-    for ``arrow`` without the library)."""
+    for ``arrow`` without the library or on an IPOPT it was not verified on;
+    ``auto`` there is ``mumps``, with a ``DampoptWarning``)."""
     if linear_solver not in LINEAR_SOLVERS:
         raise ValueError(f"linear solver {linear_solver!r}: expected one of {', '.join(LINEAR_SOLVERS)}")
     unverified = _unverified()
