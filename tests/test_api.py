@@ -45,6 +45,7 @@ def test_overrides_are_validated_like_the_yaml(modelA):
         modelA.with_overrides({"tuned.mL.uper": 1.0})
 
 
+@pytest.mark.slow
 def test_evaluate_gives_a_typed_result_that_plots_onto_given_axes(modelA):
     from matplotlib.figure import Figure
 
@@ -62,6 +63,7 @@ def test_evaluate_gives_a_typed_result_that_plots_onto_given_axes(modelA):
     assert same.objective.value == r.objective.value
 
 
+@pytest.mark.slow
 def test_optimise_save_load_round_trip(modelA, tmp_path):
     r = modelA.with_overrides(QUICK).optimise(workers=1)
     assert r.mode == "optimise" and r.verified and len(r.starts) == 4
@@ -92,6 +94,7 @@ def test_every_committed_result_json_satisfies_the_result_schema(root):
         validator.validate(doc)
 
 
+@pytest.mark.slow
 def test_importing_dampopt_chooses_no_matplotlib_backend():
     code = ("import pkgutil, importlib, sys, matplotlib, dampopt\n"
             "for m in pkgutil.walk_packages(dampopt.__path__, 'dampopt.'):\n"
@@ -103,6 +106,7 @@ def test_importing_dampopt_chooses_no_matplotlib_backend():
     assert r.returncode == 0, r.stderr[-500:]
 
 
+@pytest.mark.slow
 def test_the_example_runs(root, tmp_path):
     """examples/thesis_workflow.py, the Python workflow the README shows, runs as written."""
     r = subprocess.run([sys.executable, str(root / "examples" / "thesis_workflow.py"), str(tmp_path), "--quick"],
@@ -112,6 +116,7 @@ def test_the_example_runs(root, tmp_path):
     assert (tmp_path / "modelA" / "result.json").exists()
 
 
+@pytest.mark.slow
 def test_sweep_runs_and_reads_back_from_python(root, tmp_path):
     import shutil
 

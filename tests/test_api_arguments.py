@@ -269,6 +269,7 @@ VALUES = st.one_of(st.sampled_from(MAGIC), st.none(), st.booleans(), st.integers
                                     np.str_("x"), Path("x"), Path(""), b"x", complex(1, 1), 10**400]))
 
 
+@pytest.mark.slow
 @FUZZ
 @given(index=st.integers(0, len(PARAMETERS) - 1), value=VALUES)
 def test_fuzz_api_arguments(objects, place, index, value):
@@ -398,6 +399,7 @@ def test_every_committed_result_loads_and_its_verdicts_hold():
 
 
 # ----------------------------------------------------------------------------- YAML-like inputs, NumPy scalars
+@pytest.mark.slow
 @pytest.mark.parametrize("config", sorted(p.name for p in CONFIGS.glob("*.yaml") if p.name != "related.yaml"))
 def test_from_dict_of_plain_pyyaml_equals_from_yaml(config):
     path = CONFIGS / config
@@ -434,6 +436,7 @@ def test_to_frame_names_the_dataframe_extra(objects, monkeypatch):
         objects["sweep_results"].to_frame()
 
 
+@pytest.mark.slow
 def test_characterise_reports_its_stages(root, tmp_path, monkeypatch, capsys):
     """The CLI passes progress unless --quiet: a line per stage on stderr (the
     time domain is skipped here: it is what takes minutes)."""
@@ -466,6 +469,7 @@ def _finite_real(v) -> bool:
             and math.isfinite(float(v)) and abs(v) <= MAX_VALUE)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(name=st.sampled_from(["AL", "Ap", "Ar", "CL", "kB", "mL", "RL"]), value=VALUES,
        call=st.sampled_from(["Study.evaluate", "Study.seeded", "Study.sensitivity"]))

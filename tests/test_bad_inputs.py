@@ -161,6 +161,7 @@ def billion_laughs(levels: int = 9, width: int = 10) -> str:
     return "[" + ", ".join(parts) + "]"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where,pattern,key", [
     ("description", r"^description: .*$", "description"),
     ("vehicle", r"^vehicle: .*$", "vehicle"),
@@ -343,6 +344,7 @@ def test_sweep_base_not_a_study_refused(here, capsys, no_work, base):
     assert tree(here) == before
 
 
+@pytest.mark.slow
 def test_sweep_out_on_an_existing_file_refused(here, capsys, no_work):
     f = here / "file.txt"
     f.write_text("keep me")
@@ -430,6 +432,7 @@ def test_report_on_a_broken_store_refused(here, capsys, no_work, how):
     assert tree(here) == before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["empty", "corrupt", "missing"])
 def test_sweep_onto_a_broken_store_refused(here, capsys, no_work, how):
     folder = broken_store(here, how)
@@ -596,6 +599,7 @@ def test_whole_file_shapes_refused(here, capsys, no_work, kind, shape):
     assert needle in line, line
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["study", "model", "sweep", "params"])
 def test_fifo_refused_not_waited_on(tmp_path, kind):
     """Opening a FIFO waits for a writer for ever: checked before it is opened (a subprocess, under a timeout)."""
@@ -684,6 +688,7 @@ def chain_study(tmp_path: Path, n: int, dense: bool = False) -> Path:
     return cfg
 
 
+@pytest.mark.slow
 def test_chain_of_forty_unknowns_eliminated_in_seconds(tmp_path):
     """Every column subset was enumerated: 18 unknowns took 68 s and 0.9 GB, 20 took 339 s and 3.4 GB
     (4 s here, in a subprocess under a 2 GiB limit and a generous hang timeout)."""
@@ -696,6 +701,7 @@ def test_chain_of_forty_unknowns_eliminated_in_seconds(tmp_path):
     assert proc.returncode == 0 and proc.stdout.strip() == "40", proc.stderr[-300:]
 
 
+@pytest.mark.slow
 def test_dense_coupling_beyond_the_cap_refused(tmp_path):
     cfg = chain_study(tmp_path, 20, dense=True)
     line = refused_proc(tmp_path, ["evaluate", cfg, "--params", "thesis", "--out", tmp_path / "out"],

@@ -52,6 +52,7 @@ BAD = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_config_one_line_exit_2_nothing_written(tmp_path, case):
     text, key, message = BAD[case]
@@ -75,6 +76,7 @@ def test_missing_file(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "runs").exists()
 
 
+@pytest.mark.slow
 def test_bad_params_file(tmp_path):
     cfg = write(tmp_path, GOOD)
     for content, message in [("{not json", "not JSON"), ('{"AL": 0.002}', "missing"),
@@ -92,6 +94,7 @@ CONTRACT = {"study", "model", "parameters", "tuned", "objective", "improvement_p
             "verification", "multistart", "reference", "versions"}
 
 
+@pytest.mark.slow
 def test_run_and_evaluate_write_the_result_contract(tmp_path):
     cfg = write(tmp_path, GOOD)
     r = dampopt("run", cfg, "--quiet", "--workers", "1", cwd=tmp_path)

@@ -30,6 +30,7 @@ def _env(cache: Path, **extra: str) -> dict:
     return {**os.environ, "DAMPOPT_COMPILE": "on", "DAMPOPT_CACHE_DIR": str(cache), **extra}
 
 
+@pytest.mark.slow
 def test_compiled_functions_give_the_virtual_machines_results_and_workers_load_the_library(tmp_path):
     """A run with compiled functions (built now, then loaded by two spawned
     workers) writes the result.json and starts.csv of a run in the virtual
@@ -62,6 +63,7 @@ def _tiny() -> ca.Function:
     return ca.Function("nlp", [x, p], [(x[0] - p) ** 2 + x[1] ** 2, x[0] * x[1]], ["x", "p"], ["f", "g"])
 
 
+@pytest.mark.slow
 def test_two_processes_building_one_key_at_once_each_get_a_whole_library(tmp_path):
     code = textwrap.dedent("""
         import casadi as ca, sys
@@ -97,6 +99,7 @@ def test_the_cache_is_the_users_and_keyed_by_graph_casadi_and_compiler(monkeypat
     assert compiled.key(b) != before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cc", ["missing", "failing"])
 def test_without_a_working_compiler_one_notice_and_the_virtual_machine(tmp_path, cc):
     """No compiler (``CC`` names none) or a build that fails: one

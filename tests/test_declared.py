@@ -16,6 +16,8 @@ from dampopt.models import ModelA, ModelB, ModelC
 from dampopt.config.reader import load_model_file
 from dampopt.physics.response import port_response
 
+pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
+
 FREQS = np.geomspace(0.01, 1000.0, 300)
 CASES = [("modelA", ModelA, random_model_a), ("modelB_corrected", lambda: ModelB("corrected"), random_model_b),
          ("modelC", ModelC, random_model_a)]

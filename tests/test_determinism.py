@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from dampopt import Study
 from dampopt.optimise import multistart
@@ -76,6 +77,7 @@ def _late_tunnel(state, job):
     return _TUNNEL(state, job)
 
 
+@pytest.mark.slow
 def test_the_same_study_gives_the_same_results_on_1_and_2_workers_in_any_finishing_order(tmp_path, monkeypatch):
     """One worker, two, and two again with the first screening group held
     back and every other start finishing late: result.json (without the
@@ -164,6 +166,7 @@ def _search_line(outcome) -> str:
     return next(line for line in summary(doc, "out").splitlines() if line.startswith("  search:"))
 
 
+@pytest.mark.slow
 def test_the_unscreened_sample_stops_at_its_budget_and_its_points_do_not_depend_on_the_batches_run(tmp_path):
     """A budget of two batches: both run (299 starts are far off), the stop
     and the summary say so, and the records are the same on 1 and 2 workers;

@@ -11,6 +11,8 @@ from dampopt.models import MODELS
 from dampopt.config.reader import parse_study
 from dampopt.physics.response import port_response
 
+pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
+
 FREQS = np.geomspace(0.01, 1e4, 300)
 BOTTOM = ("bottom", "AL", "mL", "RL", "CL", None)
 SECOND = ("bottom", "AL2", "mL2", "RL2", "CL2", None)

@@ -25,6 +25,7 @@ def _study(config: str = "configs/modelA.yaml", **overrides) -> Study:
     return Study.from_yaml(ROOT / config).with_overrides({**SMALL, **overrides})
 
 
+@pytest.mark.slow
 def test_fork_forkserver_and_spawn_give_the_same_results(tmp_path):
     """result.json (without the fields docs/results.md lists as recording
     the run) and starts.csv (without its time column) are the same whichever
@@ -44,6 +45,7 @@ def test_fork_forkserver_and_spawn_give_the_same_results(tmp_path):
     assert not executors._WORKER, "a pool's state was set in the process that made it"
 
 
+@pytest.mark.slow
 def test_two_optimisations_in_two_threads_give_what_each_gives_alone():
     """Nothing is shared between calls: two studies optimised at once in two
     threads (one in this process, one on a pool of spawned workers) give
@@ -88,6 +90,7 @@ def _twice(job):
     return 2 * job
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", executors.available_start_methods())
 def test_a_local_pool_gives_every_worker_its_state(method):
     """Under each start method a pool's jobs get fn(state, job), the state
@@ -132,6 +135,7 @@ def test_the_start_method_is_an_argument_checked_by_name(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_sweep_gives_the_same_cases_under_fork_and_spawn(tmp_path):
     """``dampopt sweep`` (through ``api.Sweep.run``) on a pool started by
     fork and by spawn: the same cases, the same stored results."""
@@ -169,6 +173,7 @@ def _children(pid: int) -> list[int]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc to find the pool's workers")
 def test_a_killed_multistart_worker_is_one_line_and_nothing_is_written(tmp_path):
     """SIGKILL of a pool worker mid-run (as the OOM killer would): one line,
@@ -200,6 +205,7 @@ def test_a_killed_multistart_worker_is_one_line_and_nothing_is_written(tmp_path)
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_killed_painter_costs_nothing_but_its_plots_drawn_here(tmp_path):
     """SIGKILL of a painter process (``results.jobs.PAINTERS``) while the
     search runs: the run completes and writes every plot itself."""

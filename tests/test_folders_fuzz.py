@@ -122,6 +122,7 @@ def refused(capsys, where: Path, argv: list, needle: str) -> str:
     return lines[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("state", STATES)
 def test_every_folder_state_is_refused_as_a_study_target(made, tmp_path, capsys, no_work, state):
     make, needle = STATES[state]
@@ -148,6 +149,7 @@ SWEEP_STATES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("state", SWEEP_STATES)
 def test_every_folder_state_is_refused_by_sweep_and_report(made, tmp_path, capsys, no_work, state):
     """``dampopt sweep --out`` resumes only a sweep folder dampopt wrote with
@@ -198,6 +200,7 @@ def test_any_change_to_a_dampopt_folder_makes_it_refused(made, tmp_path, data):
 
 
 # ----------------------------------------------------------------------------- the issue's cases
+@pytest.mark.slow
 def test_out_results_thesis_is_refused_and_nothing_changes(root, tmp_path, capsys, no_work):
     """Issue 18: ``--out results/thesis`` (the committed campaign) deleted 21
     study folders, each answering for itself; now the campaign folder is no
@@ -229,6 +232,7 @@ def test_an_intact_dampopt_folder_is_replaced(made, tmp_path):
     assert check_target(out) == out
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_resumes_in_place(made, tmp_path, capsys):
     """A sweep killed mid-case leaves its case claimed by a dead process and
     the store's companions beside it: not checksummed, identified by the
@@ -317,6 +321,7 @@ def test_bad_related_yaml_is_refused_before_the_campaign_writes(tmp_path):
     assert not (tmp_path / "results").exists()
 
 
+@pytest.mark.slow
 def test_old_format_manifests_upgrade_once_and_only_when_intact(made, tmp_path):
     """studies/upgrade_manifests.py checksums what an old manifest names; a
     folder with a file it does not name is refused and left as it was."""
@@ -344,6 +349,7 @@ def _limited(limit: int):
     return preexec
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv", [["evaluate", MODEL_A, "--params", "thesis", "--quiet", "--out", "out"],
                                   ["report", "out"]], ids=["evaluate", "sweep report"])
 def test_a_file_size_limit_is_one_line_and_keeps_the_previous_folder(made, tmp_path, argv):
@@ -359,6 +365,7 @@ def test_a_file_size_limit_is_one_line_and_keeps_the_previous_folder(made, tmp_p
     assert tree(tmp_path) == before
 
 
+@pytest.mark.slow
 def test_a_full_disk_is_one_line_and_keeps_the_previous_folder(made, tmp_path, capsys, monkeypatch):
     """ENOSPC while the plots are written (evaluate) or the report is
     rendered (sweep report): one line, exit 2, the previous folder kept."""

@@ -39,6 +39,8 @@ from refusal import run_cli, tree
 from dampopt.config.reader import load_study
 from dampopt.config.yamlfile import load_yaml
 
+pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
 MAX_LINE = 300

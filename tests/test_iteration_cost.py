@@ -83,6 +83,7 @@ def test_the_kkt_count_is_the_arrowhead_solvers_own(model_a):
     assert ops.value == pytest.approx(counted.kkt()[0], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_the_commands_print_their_checks(capsys):
     iteration_cost.main(["--quick", str(ROOT / "configs/modelA.yaml")])
     out = capsys.readouterr().out

@@ -290,6 +290,7 @@ SMALL = (small_study("{starts: 1, seed: 3, screen_factor: 1, unscreened: 0, tunn
          + "reference: {optimum: {AL: 0.01, mL: 0.2}}\n")
 
 
+@pytest.mark.slow
 def test_cli_linear_solver_overrides_the_config_into_the_results(tmp_path, monkeypatch, capsys):
     """The config says mumps, --linear-solver arrow: IPOPT runs with the
     arrowhead solver and result.json and the summary say so."""

@@ -194,6 +194,7 @@ def test_config_is_the_reference_problem(case: Case):
         assert 0 < lo_b < hi_b
 
 
+@pytest.mark.slow
 def test_reference_is_the_min_max(case: Case, reference):
     ref, peaks = reference["value"], reference["peaks"]
     ka, ca = reference["ka"], reference["ca"]
@@ -292,6 +293,7 @@ def _summary(result: dict, reference: dict) -> str:
             f"reference {ref:.10g} at ka {reference['ka']:.8g} ca {reference['ca']:.8g}")
 
 
+@pytest.mark.slow
 def test_study_is_the_reference_problem(case: Case, dampopt_result):
     p = dampopt_result["parameters"]
     assert dampopt_result["vehicle"] == "grounded"
@@ -305,6 +307,7 @@ def test_study_is_the_reference_problem(case: Case, dampopt_result):
         assert dampopt_result["bounds"][name]["upper"] == hi_b
 
 
+@pytest.mark.slow
 def test_verified_objective_is_the_numpy_peak(case: Case, dampopt_result):
     """dampopt's verified value is the true band peak of its own design."""
     p = dampopt_result["parameters"]
@@ -313,6 +316,7 @@ def test_verified_objective_is_the_numpy_peak(case: Case, dampopt_result):
     assert abs(v - mine) <= VERIFY_RTOL * mine, (v, mine)
 
 
+@pytest.mark.slow
 def test_objective_is_the_continuous_min_max(dampopt_result, reference):
     v = dampopt_result["objective"]["value"]
     ref = reference["value"]
@@ -321,6 +325,7 @@ def test_objective_is_the_continuous_min_max(dampopt_result, reference):
     assert abs(v - ref) <= OBJECTIVE_RTOL * ref, msg
 
 
+@pytest.mark.slow
 def test_optimum_is_the_reference_optimum(case: Case, dampopt_result, reference):
     p = dampopt_result["parameters"]
     msg = _summary(dampopt_result, reference)

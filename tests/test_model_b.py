@@ -25,6 +25,7 @@ def params():
     return [random_model_b(rng) for _ in range(20)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["published", "corrected"])
 def test_model_b_matches_numpy_root_equations(params, variant):
     model = ModelB(variant)
@@ -94,6 +95,7 @@ def test_corrected_rh_equals_published_rule_at_table_4_6(root):
     assert corrected == pytest.approx(published, rel=5e-5)  # the note: equal to 3e-5
 
 
+@pytest.mark.slow
 def test_corrected_study_holds_harshness_and_b12(root):
     from dampopt import optimise
 

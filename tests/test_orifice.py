@@ -36,6 +36,7 @@ def test_linear_shaped_orifice_reproduces_the_linear_rig(model_a):
     np.testing.assert_allclose(F_nl, F_lin, rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_semi_active_equals_passive_below_opening_and_is_softer_above(model_a):
     study, values = model_a
     passive = study.orifice

@@ -23,6 +23,7 @@ def build(path) -> NLP:
 
 # Model A (band + travel + rod area + validity), corrected Model B (+ harshness),
 # Model H (two decouplers: two travel rows per frequency)
+@pytest.mark.slow
 @pytest.mark.parametrize("config", ["configs/modelA.yaml", "configs/modelB.yaml", "configs/embodiments/modelH.yaml"])
 def test_coarse_constraints_are_the_full_ones_at_shared_points(root, config):
     nlp = build(root / config)
@@ -43,6 +44,7 @@ def test_coarse_constraints_are_the_full_ones_at_shared_points(root, config):
         assert freqs[0] == full[0] and freqs[-1] == full[-1]
 
 
+@pytest.mark.slow
 def test_continuation_from_a_screened_start_reaches_the_cold_optimum(root):
     nlp = build(root / "configs/modelA.yaml")
     band = nlp.block(Rows.BAND).span
@@ -73,6 +75,7 @@ def _first_group_last(state, job):
     return _SCREEN(state, job)
 
 
+@pytest.mark.slow
 def test_multistart_does_not_depend_on_the_number_of_workers(root, monkeypatch):
     """Screening groups are fixed by the candidate order: one worker and two
     screen, select and solve the same starts to the same results, under the

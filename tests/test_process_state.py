@@ -28,6 +28,7 @@ def _command(folder: Path) -> str:
     return json.loads((folder / MANIFEST).read_text())["written_by"]["command"]
 
 
+@pytest.mark.slow
 def test_the_manifest_records_the_api_call_or_the_command_line(tmp_path, capsys):
     """From the API, the call and its arguments (not the host process's argv,
     here pytest's); from the command line, its own argv; an explicit

@@ -44,6 +44,7 @@ def test_rational_arithmetic_matches_complex_values():
     assert sorted(power for _, power in q.den.values()) == [1]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", CONFIGS)
 def test_nlp_rows_equal_the_complex_path(config):
     """|metric|², |travel|² (each decoupler) and |Z22|² as the NLP computes

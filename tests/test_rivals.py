@@ -42,6 +42,7 @@ def test_latin_hypercube_is_not_the_diagonal():
 
 # about 1 start in 10 reaches the best (docs/benchmarks.md), so 16 starts miss it
 # about one time in five: these seeds' hypercubes hold a best for both rivals
+@pytest.mark.slow
 @pytest.mark.parametrize("config,seed", [("configs/modelA.yaml", 1), ("configs/modelB_relaxed.yaml", 2)])
 def test_rivals_reach_the_verified_optimum(config, seed):
     spec = load_study(ROOT / config)

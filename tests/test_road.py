@@ -21,6 +21,7 @@ def test_psd_class_means():
     assert r.psd(np.array([2.0]))[0] == pytest.approx(256e-6 / 20.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", ["modelA", "modelB", "external_fair"])
 def test_rms_time_domain_matches_frequency_domain(root, config):
     study = load_study(root / f"configs/{config}.yaml")
@@ -34,6 +35,7 @@ def test_rms_time_domain_matches_frequency_domain(root, config):
             assert td[k] == pytest.approx(fr[k], rel=0.03), (model.name, k)
 
 
+@pytest.mark.slow
 def test_road_objective_optimises_the_rms_it_reports(root):
     """objective.aggregate: road_rms minimises the RMS on the study's road; the
     verified value equals road.frequency_rms and is no worse than the baseline."""

@@ -47,6 +47,7 @@ def params_args(cmd):
     return ["--params", "thesis"] if cmd == "evaluate" else []
 
 
+@pytest.mark.slow
 def test_folder_with_user_files_is_refused_and_untouched(tmp_path, monkeypatch, capsys, modelA, no_work):
     monkeypatch.chdir(tmp_path)
     mine = tmp_path / "mydata"
@@ -82,6 +83,7 @@ def test_file_target_is_refused_and_untouched(tmp_path, monkeypatch, capsys, mod
     assert f.read_text() == "keep me" and sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("target,why", [("/", "not a folder dampopt can write"), (".", "not a folder dampopt can write"),
                                         ("..", "not a folder dampopt can write"), ("", "empty path"),
                                         ("/proc/x", "cannot be created")])
@@ -108,6 +110,7 @@ def test_bad_study_names(tmp_path, monkeypatch, capsys, modelA, no_work, name):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
 
 
+@pytest.mark.slow
 def test_evaluate_default_folder_then_replaced_only_as_dampopt_s(tmp_path, monkeypatch, capsys, modelA):
     """evaluate writes runs/<study>_evaluate (not committed, not run's
     folder), with the umask's permissions; a rerun replaces it while every
@@ -153,6 +156,7 @@ def test_empty_folder_accepted_and_help_names_the_defaults(tmp_path, capsys):
         assert e.value.code == 0 and default in " ".join(capsys.readouterr().out.split())
 
 
+@pytest.mark.slow
 def test_every_help_page_renders(capsys):
     for argv in [["--help"]] + [[c, "--help"] for c in COMMANDS + ["sweep", "report"]]:
         with pytest.raises(SystemExit) as e:
@@ -240,6 +244,7 @@ def test_non_finite_params_refused(tmp_path, monkeypatch, capsys, modelA, no_wor
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.json"]
 
 
+@pytest.mark.slow
 def test_params_outside_bounds_flagged_and_json_strict(tmp_path, monkeypatch, capsys, modelA):
     monkeypatch.chdir(tmp_path)
     opt = {"AL": 0.0015388, "Ap": 0.0023939, "Ar": 0.001, "CL": 0.0013102, "kB": 9882.7, "mL": 0.6, "RL": 6284800}

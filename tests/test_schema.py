@@ -54,6 +54,7 @@ def test_published_json_schema_rejects_what_dampopt_rejects(root):
         assert not validator.is_valid(bad)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", ["modelA_declared.yaml", "modelB.yaml", "modelA_road.yaml"])
 def test_canonical_form_parses_anywhere_and_is_the_same_study(root, tmp_path, config):
     path = root / "configs" / config

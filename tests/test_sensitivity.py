@@ -11,6 +11,8 @@ import pytest
 from dampopt import load_study
 from dampopt.physics.sensitivity import SensitivityFunctions
 
+pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
+
 
 @pytest.mark.parametrize("config", ["modelA", "modelB", "embodiments/modelH"])
 def test_ad_matches_central_differences(root, config):

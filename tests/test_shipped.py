@@ -14,6 +14,8 @@ from dampopt import Result, Study
 from dampopt.campaign.related import load_relations, optimise_related, violations
 from dampopt.optimise.verify import FEASIBILITY_RTOL, VALIDITY_ATOL
 
+pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted(p for p in [*ROOT.glob("configs/*.yaml"), *ROOT.glob("configs/embodiments/*.yaml")]
                  if p.name != "related.yaml")

@@ -1,10 +1,13 @@
 """Physical sizing reproduces the thesis' numbers to the digits it prints
 (Sections 4.4.8 and 4.5.8), from the Table 4-1 and 4-6 optima."""
 
+import pytest
+
 from dampopt import evaluate, load_study, summarise
 from dampopt.physics.sizing import sizing
 
 
+@pytest.mark.slow
 def test_model_a_sizing_section_4_4_8(root):
     study = load_study(root / "configs/modelA.yaml")
     sz = summarise(evaluate(study, study.reference["optimum"])).sizing
@@ -17,6 +20,7 @@ def test_model_a_sizing_section_4_4_8(root):
     assert round(bands[0.005]["height_m"], 5) == 0.00751
 
 
+@pytest.mark.slow
 def test_model_b_sizing_section_4_5_8(root):
     study = load_study(root / "configs/modelB_published.yaml")
     sz = summarise(evaluate(study, study.reference["optimum"])).sizing

@@ -7,6 +7,8 @@ from independent import grounded_metrics, model_a_solve, rh_quasi_static
 
 from dampopt import Study
 
+pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
+
 DENSE = np.linspace(0.1, 30.0, 30_001)  # 3× the package's own verification grid
 
 

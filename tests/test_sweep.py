@@ -89,6 +89,7 @@ def sweep_cli(capsys, *argv):
     return code, out, err
 
 
+@pytest.mark.slow
 def test_sigkill_then_resume_gives_the_same_table(root, tmp_path):
     f = tmp_path / "tiny.yaml"
     f.write_text(SWEEP.format(base=root / "configs/modelA.yaml"))
@@ -137,6 +138,7 @@ def test_sigkill_then_resume_gives_the_same_table(root, tmp_path):
     assert (tmp_path / "k" / "surface.png").exists() and (tmp_path / "k" / "pareto_harshness.png").exists()
 
 
+@pytest.mark.slow
 def test_case_key_is_content_not_name_or_file(tmp_path, monkeypatch):
     """The key ignores the per-case name, where the model file lives and its
     comments; it follows the model's content, the mode, the parameter values
@@ -165,6 +167,7 @@ def test_case_key_is_content_not_name_or_file(tmp_path, monkeypatch):
     assert key("a") != before
 
 
+@pytest.mark.slow
 def test_edited_axes_resume_by_key_and_never_show_old_values(tmp_path, capsys):
     out = tmp_path / "out"
     code, so, _ = sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [24.0, 30.0]), "--out", out, "--workers", "1",
@@ -197,6 +200,7 @@ def test_edited_axes_resume_by_key_and_never_show_old_values(tmp_path, capsys):
     assert "| 0 | 24 |" in text and [line.split(" | ")[1] for line in table_lines] == ["24", "30"]
 
 
+@pytest.mark.slow
 def test_rerun_of_a_finished_sweep_changes_nothing(tmp_path):
     f = evaluate_sweep(tmp_path, [24.0, 36.0])
     first = subprocess.run([sys.executable, "-m", "dampopt", "sweep", f, "--out", "out", "--workers", "2"],
@@ -230,6 +234,7 @@ def failing_m2(monkeypatch):
     return bad
 
 
+@pytest.mark.slow
 def test_failed_cases_are_retried_unless_no_retry(tmp_path, capsys, failing_m2):
     out = tmp_path / "out"
     f = evaluate_sweep(tmp_path, [24.0, 30.0])
@@ -252,6 +257,7 @@ def test_failed_cases_are_retried_unless_no_retry(tmp_path, capsys, failing_m2):
     assert "2 of 2 cases finished, 0 failed" in (out / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_a_sweep_whose_every_case_fails_exits_1(tmp_path, capsys, failing_m2):
     failing_m2.update({24.0, 30.0})
     out = tmp_path / "out"
@@ -263,6 +269,7 @@ def test_a_sweep_whose_every_case_fails_exits_1(tmp_path, capsys, failing_m2):
     assert "0 of 2" not in (out / "report.md").read_text() and "2 failed" in (out / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_two_processes_on_one_folder_compute_every_case_once(tmp_path):
     """Two real dampopt sweep processes started together on one (absent)
     folder: every case done, each claimed and computed exactly once, both
@@ -285,6 +292,7 @@ def test_two_processes_on_one_folder_compute_every_case_once(tmp_path):
     assert "8 of 8 cases finished, 0 failed" in (tmp_path / "shared" / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_the_owner_renews_its_leases_while_cases_run(tmp_path, capsys, monkeypatch):
     """With a lease of 0.5 s renewed every 0.1 s, a case that runs 1.5 s
     still holds a live lease at its end (the worker itself checks)."""
@@ -375,6 +383,7 @@ def test_old_format_store_is_refused_in_one_line(tmp_path, capsys):
     assert tree(out) == before
 
 
+@pytest.mark.slow
 def test_report_refuses_a_listing_that_is_missing_or_not_json(tmp_path, capsys):
     out = tmp_path / "out"
     assert sweep_cli(capsys, "sweep", evaluate_sweep(tmp_path, [24.0]), "--out", out, "--quiet")[0] == 0
@@ -389,6 +398,7 @@ def test_report_refuses_a_listing_that_is_missing_or_not_json(tmp_path, capsys):
     assert code == 2 and "sweep.json is not JSON" in err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change,key,message", [
     (lambda s: s + "colour: red\n", "colour", "unknown key"),
     (lambda s: s.replace("tuned.mL.upper, values: [0.3, 0.5]", "tuned.mL.upper, values: [0.3, -1]"),
@@ -428,6 +438,7 @@ def test_bad_sweep_file(root, tmp_path, change, key, message):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_dask_executor_matches_local(root, tmp_path):
     """The same sweep on a Dask LocalCluster (loopback) and on the local pool:
     same cases, objectives equal to 1e-8 relative."""
@@ -460,6 +471,7 @@ def one_line_refusal(capsys, argv, folder, *needles):
     assert tree(folder) == before
 
 
+@pytest.mark.slow
 def test_a_killed_worker_leaves_a_complete_row_and_stores_without_seconds_still_read(tmp_path, capsys,
                                                                                     monkeypatch):
     """Issue 18: a pool worker killed mid-case (SIGKILL, as the OOM killer
@@ -516,6 +528,7 @@ def _first_key(out: Path) -> str:
     return json.loads((out / "sweep.json").read_text())["cases"][0]["key"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("corrupt,column,why", [
     (lambda out: _flip(out / "sweep.db", b'"verification": {', b'"verification"; {'), "result", "not JSON"),
     (lambda out: _flip(out / "sweep.db", b'"verification": {', b'"verificatioN": {'), "result",
@@ -545,6 +558,7 @@ def test_a_corrupt_row_is_named_in_one_line(finished, tmp_path, capsys, corrupt,
         one_line_refusal(capsys, argv, out, f"sweep.db is corrupt: case {bad[0][:16]}, column {column}: ", why)
 
 
+@pytest.mark.slow
 def test_a_store_missing_columns_or_a_listing_naming_a_lost_axis_is_refused(finished, tmp_path, capsys):
     import shutil
 
@@ -584,6 +598,7 @@ def test_store_rows_of_many_keys_is_linear(tmp_path):
     store.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", [-1, 0, True, 2.5, "2"])
 def test_run_sweep_refuses_a_pool_of_no_workers_before_its_folder(tmp_path, workers):
     """Issue 18: Sweep.run(workers=-1) created its folder and looped for ever;
@@ -622,6 +637,7 @@ def direct_cases(f: Path, sweep: dict) -> list:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode,axes", [
     ("evaluate", "  - {key: tuned.mL.lower, values: [0, 0.2]}\n  - {key: fixed.m2, values: [24, 30.0]}\n"
                  "  - {key: tuned.mL.upper, values: [0.3, 0.6]}\n"
@@ -650,6 +666,7 @@ def test_composed_cases_equal_cases_built_one_by_one(tmp_path, mode, axes):
     assert len({c["key"] for c in sweep["cases"]}) == len(sweep["cases"])
 
 
+@pytest.mark.slow
 def test_the_shipped_sweeps_keep_their_keys(root):
     """Composed cases hash as before: the committed stores still hold every case."""
     for name in ("modelA_mass_travel", "modelA_robustness"):
@@ -658,6 +675,7 @@ def test_the_shipped_sweeps_keep_their_keys(root):
         assert [c["key"] for c in sweep["cases"]] == [c["key"] for c in listing["cases"]]
 
 
+@pytest.mark.slow
 def test_one_bad_value_among_9990_cases_is_refused_before_expansion(tmp_path, monkeypatch):
     """Issue 18: one bad value among 9990 cases was refused after every case
     was validated (31 s; 102 s per 200 cases on a declared model). Each value
@@ -694,6 +712,7 @@ def limited(kb: int):
     return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (kb * 1024, resource.RLIM_INFINITY))
 
 
+@pytest.mark.slow
 def test_a_file_size_limit_mid_sweep_is_one_line_and_a_rerun_completes(tmp_path):
     """Issue 18: a file-size limit (ulimit -f, EFBIG; a full disk alike)
     during a sweep gave a traceback. Now one line (exit 2), every finished

@@ -44,6 +44,7 @@ def _study(**changes):
     return Study.from_yaml(ROOT / "configs/modelA.yaml").with_overrides({**overrides, **changes}).spec
 
 
+@pytest.mark.slow
 def test_studies_of_one_structure_share_one_nlp_and_give_what_a_fresh_build_gives():
     structures = Structures(compile=False)
     a = _study()
@@ -87,6 +88,7 @@ def test_a_bad_seeded_search_is_refused_naming_its_key(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_the_table_is_the_same_on_one_or_two_workers_and_after_a_kill(tmp_path):
     """Seeded cases start from their seeds' optima as stored, and a wave
     waits for the one before it: one worker, two workers, and a sweep killed

@@ -26,6 +26,7 @@ def test_time_domain_fv_matches_frequency_domain(root, config):
         np.testing.assert_allclose(F_time, F_freq, rtol=0.01)
 
 
+@pytest.mark.slow
 def test_characterise_writes_table_and_plots(root, tmp_path):
     from matplotlib.figure import Figure
 

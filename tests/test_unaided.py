@@ -11,6 +11,8 @@ import pytest
 
 from dampopt import Study
 
+pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

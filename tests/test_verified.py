@@ -94,6 +94,7 @@ def model_a():
     return optimise(load_study(ROOT / "configs/modelA.yaml"), workers=2)
 
 
+@pytest.mark.slow
 def test_model_a_optimum_is_verified(model_a):
     """Exchange converged on the continuous frequency, every constraint to
     1e-6, the basins, the expected unseen share and the verdict reported."""
@@ -115,6 +116,7 @@ def test_model_a_optimum_is_verified(model_a):
     assert o.stop.to_dict() == {"batch": 16, "budget": 16, "batches": 1, "reason": "budget spent"}
 
 
+@pytest.mark.slow
 def test_tightened_travel_limit_is_met_exactly(root):
     """Before the exchange, modelA_relaxed reported travel 3.0034 against a
     limit of 3 as satisfied (0.5 % tolerance); now the limit holds to 1e-6."""
@@ -124,6 +126,7 @@ def test_tightened_travel_limit_is_met_exactly(root):
     assert o.verification.travel_max <= 3 * (1 + FEASIBILITY_RTOL)
 
 
+@pytest.mark.slow
 def test_initial_points_are_solved_as_extra_starts(root, tmp_path, model_a):
     study = load_study(root / "configs/modelA.yaml")
     point = {t.name: float(x) for t, x in zip(study.tuned, model_a.x)}
