@@ -389,9 +389,9 @@ class StudyConfig(Section):
     grid: Grid = Grid.model_construct()
     multistart: Multistart = Multistart.model_construct()
     linear_solver: Literal[LINEAR_SOLVERS] = Field(
-        "auto", description="IPOPT's KKT solver: auto (the arrowhead solver where it was built at install, "
-        "else MUMPS, with one line on stderr), arrow (an error where it was not built) or mumps; "
-        "the --linear-solver option overrides it")
+        "auto", description="IPOPT's KKT solver: auto (the arrowhead solver where it was built at install "
+        "and IPOPT is a version it was verified on, else MUMPS, with a warning saying why), arrow (an error "
+        "where auto would not use it) or mumps; the --linear-solver option overrides it")
     orifice: OrificeSpec = OrificeSpec.model_construct()
     road: RoadSpec = RoadSpec.model_construct()
     reference: Reference | None = Field(None, description="the thesis' numbers to compare with")
