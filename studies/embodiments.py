@@ -11,6 +11,8 @@ report.md comparing the shapes with what the thesis says of them.
 from __future__ import annotations
 
 import argparse
+import shlex
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -73,7 +75,8 @@ def main() -> None:
     ap.add_argument("--out", default=str(ROOT / "results/embodiments"))
     args = ap.parse_args()
     apis = [Study.from_yaml(cfg) for cfg in CONFIGS]  # every config checked before anything is written
-    out = campaign_folder(args.out, [api.name for api in apis])  # refused unless its own, unchanged
+    # refused unless its own, unchanged; its manifest records this command
+    out = campaign_folder(args.out, [api.name for api in apis], shlex.join(["python", *sys.argv]))
     rows = []
     for api in apis:
         study = api.spec

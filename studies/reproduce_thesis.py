@@ -20,6 +20,8 @@ failed campaign: the report says so and the script exits with status 1.
 from __future__ import annotations
 
 import argparse
+import shlex
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -129,7 +131,8 @@ def main() -> None:
     names = list(dict.fromkeys([t.config for t in TABLES] + [n for r in relations for n in (r.strict, r.relaxed)]))
     studies = {n: Study.from_yaml(ROOT / "configs" / f"{n}.yaml") for n in names}
     folders = names + [f"{t.config}_thesis_parameters" for t in TABLES if t.params_table]
-    out = campaign_folder(args.out, folders)  # refused before the campaign starts unless its own, unchanged
+    # refused before the campaign starts unless its own, unchanged; its manifest records this command
+    out = campaign_folder(args.out, folders, shlex.join(["python", *sys.argv]))
     lines = ["# dampopt against the thesis, table by table", "",
              "Regenerate with `python studies/reproduce_thesis.py`. Every number below is dampopt's, on the "
              "dense grid (10 002 frequencies over 0.1–30 Hz); 'at thesis parameters' evaluates the thesis' printed "
