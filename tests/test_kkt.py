@@ -2,7 +2,8 @@
 calling sequence IPOPT uses (analysis, factorization, solve), and inside IPOPT
 against MUMPS; the IPOPT loaded is one the calling sequence was checked
 against; ``linear_solver`` from the config and ``--linear-solver`` reach the
-NLP and the results, and ``arrow`` without the library is refused."""
+NLP and the results, and ``arrow`` without the library, or on an IPOPT it was
+not verified on, is refused (``auto`` falls back to MUMPS with a warning)."""
 
 import ctypes
 import json
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 from refusal import small_study
 
-from dampopt import load_study
+from dampopt import DampoptWarning, errors, load_study
 from dampopt.optimise import kkt
 from dampopt.optimise.problem import StudyFunctions
 from dampopt.optimise.runner import Grids, study_nlp
@@ -182,12 +183,13 @@ def test_unknown_linear_solver():
 
 
 def test_mumps_where_the_library_was_not_built(monkeypatch, capsys):
-    """``auto`` falls back to MUMPS saying so on stderr once per process; ``arrow`` is refused."""
+    """``auto`` falls back to MUMPS with a DampoptWarning (nothing printed); ``arrow`` is refused."""
     monkeypatch.setattr(kkt, "library", lambda: None)
-    monkeypatch.setattr(kkt, "_noticed", False)
-    assert kkt.resolve() == "mumps"
-    assert kkt.ipopt_options()["ipopt.linear_solver"] == "mumps"
-    assert capsys.readouterr().err == kkt.FALLBACK_NOTICE + "\n"
+    monkeypatch.setattr(errors, "_warned", set())  # as in a new process
+    with pytest.warns(DampoptWarning) as caught:
+        assert kkt.resolve() == "mumps"
+        assert kkt.ipopt_options()["ipopt.linear_solver"] == "mumps"
+    assert str(caught[0].message) == kkt.FALLBACK_NOTICE and capsys.readouterr().err == ""
     assert "1.2–3.8× slower" in kkt.FALLBACK_NOTICE  # README's benchmarks/linear_solver.py table
     with pytest.raises(kkt.NotBuilt, match="was not built"):
         kkt.resolve("arrow")
@@ -233,23 +235,32 @@ def test_loaded_ipopt_is_a_tested_version(capfd):
         "the header's list")
     assert "running with linear solver ma27" in banner, banner
     assert "running with linear solver MUMPS" in _ipopt_banner(capfd, "mumps")
-    assert kkt.TESTED_CASADI.get(ca.__version__) == version, "kkt.TESTED_CASADI must pair this CasADi with its IPOPT"
+    assert kkt.ipopt_version() == version, "kkt.ipopt_version must read the IPOPT that runs"
 
 
-def test_arrow_only_on_a_verified_ipopt(tmp_path, monkeypatch, capsys, no_work):
-    """On a CasADi whose IPOPT the arrowhead solver was not verified on, auto
-    falls back to MUMPS saying why, and arrow is refused: solver unavailable, exit 3."""
-    monkeypatch.setattr(ca, "__version__", "9.9.9")
-    monkeypatch.setattr(kkt, "_noticed", False)
-    assert kkt.resolve("auto") == "mumps"
-    assert "not verified with the IPOPT of CasADi 9.9.9" in capsys.readouterr().err
-    with pytest.raises(kkt.NotBuilt, match="not verified"):
+@pytest.mark.parametrize("version", ["3.14.17", None])
+def test_arrow_only_on_a_verified_ipopt(tmp_path, monkeypatch, capsys, no_work, version):
+    """On an IPOPT the arrowhead solver was not verified on (or whose version
+    cannot be read), auto falls back to MUMPS with a warning naming the
+    version, and arrow is refused: solver unavailable, exit 3, one line; the
+    command line shows auto's warning as one line too."""
+    monkeypatch.setattr(kkt, "ipopt_version", lambda: version)
+    monkeypatch.setattr(errors, "_warned", set())
+    named = f"not verified on IPOPT {version or '(its version could not be read)'}"
+    with pytest.warns(DampoptWarning, match=re.escape(named) + r".*; IPOPT uses MUMPS$"):
+        assert kkt.resolve("auto") == "mumps"
+    with pytest.raises(kkt.NotBuilt, match=re.escape(named)):
         kkt.resolve("arrow")
     (tmp_path / "s.yaml").write_text(SMALL)
     assert run_cli(["run", tmp_path / "s.yaml", "--linear-solver", "arrow", "--out", tmp_path / "o"]) == 3
     err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and "not verified with the IPOPT of CasADi 9.9.9" in err[0], err
+    assert len(err) == 1 and err[0].startswith("dampopt: --linear-solver: arrow: ") and named in err[0], err
     assert not (tmp_path / "o").exists()
+    monkeypatch.setattr(errors, "_warned", set())
+    with pytest.raises(AssertionError, match="work started"):  # auto: the run goes ahead, on MUMPS
+        run_cli(["run", tmp_path / "s.yaml", "--out", tmp_path / "o"])
+    assert capsys.readouterr().err.splitlines() == [f"dampopt: {kkt._unverified()}; IPOPT uses MUMPS"]
+
 
 
 def test_same_optimum_through_either_solver_to_1e8():
@@ -279,6 +290,7 @@ SMALL = (small_study("{starts: 1, seed: 3, screen_factor: 1, unscreened: 0, tunn
          + "reference: {optimum: {AL: 0.01, mL: 0.2}}\n")
 
 
+@pytest.mark.slow
 def test_cli_linear_solver_overrides_the_config_into_the_results(tmp_path, monkeypatch, capsys):
     """The config says mumps, --linear-solver arrow: IPOPT runs with the
     arrowhead solver and result.json and the summary say so."""
@@ -295,7 +307,6 @@ def test_cli_linear_solver_overrides_the_config_into_the_results(tmp_path, monke
 
 def test_arrow_where_not_built_is_refused_before_any_work(tmp_path, monkeypatch, capsys, no_work):
     monkeypatch.setattr(kkt, "library", lambda: None)
-    monkeypatch.setattr(kkt, "_noticed", False)
     monkeypatch.chdir(tmp_path)
     (tmp_path / "s.yaml").write_text(SMALL)
     (tmp_path / "a.yaml").write_text(SMALL + "linear_solver: arrow\n")

@@ -21,7 +21,7 @@ LAYERS = [
     ("design quantities, constraints and objectives", ["constraints", "constraints.*", "objectives"]),
     ("the study (domain)", ["study"]),
     ("optimise", ["optimise", "optimise.*", "physics.sensitivity"]),
-    ("results", ["results", "results.*"]),
+    ("results and progress reports", ["results", "results.*", "progress"]),
     ("config (reading input)", ["config", "config.*"]),
     ("campaigns", ["campaign", "campaign.*"]),
     ("Python API", ["api"]),

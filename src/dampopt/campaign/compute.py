@@ -17,10 +17,9 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import sqlite3
-import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from .. import arguments
 from ..config.reader import parse_study
@@ -31,6 +30,7 @@ from ..optimise import runner
 from ..optimise.exchange import Exchange
 from ..optimise.problem import load_libraries
 from ..optimise.runner import Structures
+from ..progress import SweepProgress
 from .cases import Case, SweepSpec, structure_key
 from .store import Renewer, Store, check_folder, prepare, write_failure
 
@@ -105,15 +105,17 @@ class Summary:
     nothing_to_compute: bool
 
 
-def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1, quiet: bool = False, executor: Any = "local",
-              retry: bool = True, start_method: str | None = None) -> Summary:
+def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1,
+              progress: Callable[[SweepProgress], None] | None = None, command: str | None = None,
+              executor: Any = "local", retry: bool = True, start_method: str | None = None) -> Summary:
     """Compute the cases of ``sweep`` not yet ``done`` in out/sweep.db (and
     the failed ones, when ``retry``) on ``executor`` as ``executors.choose``
     takes it: ``"local"``, a pool of ``workers`` processes (started by
     ``start_method``, ``executors.START_METHODS``), a Dask scheduler's
     address (connected here before anything is written, closed at the end)
     or a ``distributed.Client`` (left open); sharing the store with any
-    other process working on the same folder."""
+    other process working on the same folder. ``progress`` is told the
+    state as cases settle; a new folder's manifest records ``command``."""
     # no pool of fewer than one process: it would wait for ever for room to run a case
     workers = arguments.integer("run_sweep", "workers", workers, 1, MAX_CASES)
     out = Path(out)
@@ -124,19 +126,19 @@ def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1, quiet: bool = False
                       kept=f"finished cases are kept in {out}/sweep.db: start a scheduler and rerun to resume")
     try:
         try:
-            prepare(out, sweep)
+            prepare(out, sweep, command)
         except (OSError, sqlite3.Error) as err:
             raise write_failure(out, err) from None
         if structures is not None:
-            return _compute(sweep, out, quiet, executor, retry, structures)
+            return _compute(sweep, out, progress, executor, retry, structures)
         with dask_logs_off():
-            return _compute(sweep, out, quiet, executor, retry, None)
+            return _compute(sweep, out, progress, executor, retry, None)
     finally:
         executor.close()  # a pool's workers ended; a scheduler connected here closed quietly
 
 
-def _compute(sweep: SweepSpec, out: Path, quiet: bool, executor: Executor, retry: bool,
-             structures: Structures | None) -> Summary:
+def _compute(sweep: SweepSpec, out: Path, report: Callable[[SweepProgress], None] | None, executor: Executor,
+             retry: bool, structures: Structures | None) -> Summary:
     """The loop of :func:`run_sweep` on a made executor: claim what is ready,
     submit it, record what finished. ``structures``: the local pool's (its
     first case's structure is built here before the pool starts), None on a
@@ -176,21 +178,14 @@ def _compute(sweep: SweepSpec, out: Path, quiet: bool, executor: Executor, retry
 
     computed, nothing_to_compute = 0, not pending
     t0, settled_at_start, others = time.perf_counter(), len(state), [0]
-    shown: list[str | None] = [None]  # the progress line on stderr now
 
     def progress(final: bool = False) -> None:
-        if quiet:
+        if report is None:
             return
-        failed = sum(1 for s in state.values() if s == "failed")
-        line = f"[{len(state)}/{total}] cases, {failed} failed"
         rate = (len(state) - settled_at_start) / max(time.perf_counter() - t0, 1e-9)
-        if rate > 0 and len(state) < total:
-            line += f", ETA {(total - len(state)) / rate:.0f} s"
-        if others[0] and not in_flight and not final:
-            line += f", waiting for {others[0]} cases other processes are computing"
-        if line != shown[0]:
-            print(f"\r{line}   ", end="", file=sys.stderr, flush=True)
-            shown[0] = line
+        report(SweepProgress(settled=len(state), total=total, failed=sum(1 for s in state.values() if s == "failed"),
+                             eta_s=(total - len(state)) / rate if rate > 0 and len(state) < total else None,
+                             waiting=others[0] if not in_flight and not final else 0, final=final))
 
     executor.at_most(len(pending))  # a local pool of no more processes than cases
     if pending and sweep.mode == "optimise" and structures is not None:
@@ -244,9 +239,8 @@ def _compute(sweep: SweepSpec, out: Path, quiet: bool, executor: Executor, retry
         if renewer is not None:
             renewer.stop.set()
         executor.close()  # the pool's workers end (a cluster stays for its owner)
-        if not quiet and not nothing_to_compute:
+        if not nothing_to_compute:
             progress(final=True)
-            print(file=sys.stderr)
         rows = {k: (status, error) for k, status, error in store.db.execute("SELECT key, status, error FROM cases")}
         store.close()
     failed = [rows[k][1] for k in keys if rows.get(k, ("",))[0] == "failed"]

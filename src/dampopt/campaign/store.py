@@ -496,8 +496,8 @@ def _write_listing(out: Path, sweep: SweepSpec) -> None:
     tmp.replace(path)
 
 
-def prepare(out: Path, sweep: SweepSpec) -> None:
-    """The folder, its manifest, store and listing, under the folder lock.
+def prepare(out: Path, sweep: SweepSpec, command: str | None = None) -> None:
+    """The folder, its manifest (recording ``command``), store and listing, under the folder lock.
     The store comes before sweep.json: a killed start leaves a folder that
     resumes, and sweep.json without sweep.db is only ever a broken folder."""
     check_folder(out)
@@ -505,7 +505,7 @@ def prepare(out: Path, sweep: SweepSpec) -> None:
     with folder_lock(out), write_faults(out):
         check_folder(out)
         if read_manifest(out) is None:  # a new folder; an existing one stays byte for byte
-            write_manifest(out, [], kind="sweep")
+            write_manifest(out, [], command, kind="sweep")
         if not (out / "sweep.db").exists():
             _create_store(out / "sweep.db")
         _write_listing(out, sweep)
