@@ -27,18 +27,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_CONFIGS = ["configs/modelA.yaml", "configs/modelB_relaxed.yaml", "configs/modelA_road.yaml", "configs/external.yaml"]
 
-#: the job a child process runs: both trees have load_study, optimise and evaluate at the top level
+#: the job a child process runs: both trees have load_study at the top level and optimise.runner's
+#: optimise and evaluate (imported by module name: in older trees dampopt.optimise is a function)
 CHILD = r"""
 import json, os, sys, time
 os.sched_setaffinity(0, {int(sys.argv[3])})
+import importlib
 import dampopt
+runner = importlib.import_module("dampopt.optimise.runner")
 study = dampopt.load_study(sys.argv[1])
 t0 = time.perf_counter()
 if sys.argv[2] == "optimise":
-    out = dampopt.optimise(study, workers=1)
+    out = runner.optimise(study, workers=1)
 else:
     point = (study.reference or {}).get("optimum") or {t.name: study.values[t.name] for t in study.tuned}
-    out = dampopt.evaluate(study, point)
+    out = runner.evaluate(study, point)
 print(json.dumps({"seconds": time.perf_counter() - t0, "objective": float(out.verification.objective_value)}))
 """
 

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from independent import random_model_a, random_model_b
 
-from dampopt import load_study, optimise
+from dampopt import load_study
+from dampopt.optimise.runner import optimise
 from dampopt.models import ModelA, ModelB, ModelC
 from dampopt.config.reader import load_model_file
 from dampopt.physics.response import port_response

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from independent import model_a_solve, monotube_solve, random_model_a
 
-from dampopt import optimise
+from dampopt.optimise.runner import optimise
 from dampopt.models import MODELS
 from dampopt.config.reader import parse_study
 from dampopt.physics.response import port_response

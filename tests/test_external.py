@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 from independent import EXTERNAL, VEHICLE, external_quarter_car
 
-from dampopt import evaluate, load_study
+from dampopt import load_study
+from dampopt.optimise.runner import evaluate
 from dampopt.config.reader import parse_study
 from dampopt.optimise.problem import StudyFunctions
 from dampopt.physics.response import port_response

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from independent import model_b_solve, random_model_b
 
-from dampopt import evaluate, load_study
+from dampopt import load_study
+from dampopt.optimise.runner import evaluate
 from dampopt.models import ModelB
 from dampopt.physics.response import port_response
 
@@ -98,7 +99,7 @@ def test_corrected_rh_equals_published_rule_at_table_4_6(root):
 
 @pytest.mark.slow
 def test_corrected_study_holds_harshness_and_b12(root):
-    from dampopt import optimise
+    from dampopt.optimise.runner import optimise
 
     study = load_study(root / "configs/modelB.yaml")
     assert {c.quantity.key: c.limit for c in study.constraints}["harshness"] == 1.01

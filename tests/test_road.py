@@ -39,7 +39,7 @@ def test_rms_time_domain_matches_frequency_domain(root, config):
 def test_road_objective_optimises_the_rms_it_reports(root):
     """objective.aggregate: road_rms minimises the RMS on the study's road; the
     verified value equals road.frequency_rms and is no worse than the baseline."""
-    from dampopt import optimise
+    from dampopt.optimise.runner import optimise
 
     study = load_study(root / "configs/modelA_road.yaml")
     out = optimise(replace(study, unscreened_starts=4), workers=2, starts=4)

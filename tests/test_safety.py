@@ -284,3 +284,26 @@ def test_shipped_results_folders_carry_their_manifest(root):
     for folder in (root / "results", root / "results" / "sweeps", root / "results" / "thesis"):
         with pytest.raises(TargetError):
             check_target(folder)  # neither the trees holding them nor a campaign is a study's target
+
+
+def test_a_rewrite_removes_the_files_its_set_no_longer_has_but_not_a_changed_one(tmp_path):
+    """replace_files with ``owns``: a sweep report drew pareto_mass.png, the
+    next draws pareto_mL.png instead: the stale plot goes (it is as dampopt
+    wrote it), a plot changed by hand since stays, still refused as changed."""
+    from dampopt.results.output import TargetError, check_owned, read_manifest, replace_files, write_manifest
+
+    folder = tmp_path / "sweep"
+    folder.mkdir()
+    write_manifest(folder, [], "test", kind="sweep")
+
+    def draw(*names):
+        return lambda into: [(into / n).write_text(n) for n in names]
+    replace_files(folder, draw("report.md", "pareto_mass.png", "extra.png"))
+    (folder / "extra.png").write_text("changed by hand")
+    replace_files(folder, draw("report.md", "pareto_mL.png"), owns=lambda name: name.endswith(".png"))
+    files = read_manifest(folder)["files"]
+    assert not (folder / "pareto_mass.png").exists() and "pareto_mass.png" not in files
+    assert (folder / "pareto_mL.png").read_text() == "pareto_mL.png" and "pareto_mL.png" in files
+    assert (folder / "extra.png").read_text() == "changed by hand" and "extra.png" in files
+    with pytest.raises(TargetError, match="extra.png was changed"):
+        check_owned(folder, "sweep")

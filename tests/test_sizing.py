@@ -3,7 +3,8 @@
 
 import pytest
 
-from dampopt import evaluate, load_study, summarise
+from dampopt import load_study, summarise
+from dampopt.optimise.runner import evaluate
 from dampopt.physics.sizing import sizing
 
 

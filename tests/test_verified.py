@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dampopt import evaluate, load_study, optimise
+from dampopt import load_study
+from dampopt.optimise.runner import evaluate, optimise
 from dampopt.config.errors import ConfigError
 from dampopt.config.reader import parse_study
 from dampopt.models.peaks import refine

@@ -14,7 +14,9 @@ mount decoupler". The Python API:
   ``SolverUnavailable``, ``ClusterLost``, ``NoFeasibleStart``), each one line
 
 Lower level: ``load_study`` (the typed study the optimiser sees),
-``optimise``/``evaluate`` (an ``Outcome``), ``summarise`` (Outcome → Result).
+``dampopt.optimise.runner.optimise``/``evaluate`` (an ``Outcome``),
+``summarise`` (Outcome → Result). ``dampopt.optimise`` is the subpackage,
+never a function.
 
 Library code never prints: it logs to ``logging.getLogger("dampopt")`` (a
 NullHandler here; the command line shows it on stderr), warns through
@@ -37,12 +39,10 @@ from .errors import (ClusterLost, DampoptError, DampoptWarning, InputError, Inpu
                      SolverUnavailable, StoreError, WorkerLost, NonFiniteDesign)
 from .config.reader import load_study
 from .models import MODELS, Model, Ports
-# the function optimise: as an attribute of dampopt it hides the subpackage of that name, whose
-# modules are imported by name (from dampopt.optimise import runner)
-from .optimise.runner import Outcome, evaluate, optimise
+from .optimise.runner import Outcome
 from .results.postprocess import summarise
 from .results.result import Result
 
-__all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study", "optimise", "evaluate",
+__all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study",
            "summarise", "Outcome", "DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
            "SolverUnavailable", "ClusterLost", "WorkerLost", "NoFeasibleStart", "NonFiniteDesign", "DampoptWarning"]

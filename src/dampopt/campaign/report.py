@@ -41,7 +41,9 @@ def write_report(folder: Path, if_changed: bool = False) -> Path:
         report = folder / "report.md"
         if if_changed and report.is_file() and stamp in report.read_text(errors="replace"):
             return report
-        replace_files(folder, lambda into: _render(folder, into, sweep, stamp))
+        # the report is report.md and its PNGs: one an earlier report drew and this one does not is stale
+        replace_files(folder, lambda into: _render(folder, into, sweep, stamp),
+                      owns=lambda name: name == "report.md" or name.endswith(".png"))
         return report
 
 

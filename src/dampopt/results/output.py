@@ -144,6 +144,7 @@ def read_manifest(folder: Path) -> dict | None:
     ok = (data.get("format") == MANIFEST_FORMAT and data.get("kind") in KINDS and isinstance(files, dict)
           and all(isinstance(k, str) and isinstance(v, str) for k, v in files.items())
           and isinstance(data.get("replacing", {}), dict)
+          and isinstance(data.get("retiring", []), list) and all(isinstance(n, str) for n in data.get("retiring", []))
           and all(v is None or isinstance(v, str) for v in data.get("replacing", {}).values())
           and isinstance(studies, list)
           and all(isinstance(s, str) for s in studies))
@@ -216,7 +217,8 @@ def _changed(folder: Path, data: dict, studies: set[str]) -> str | None:
                 return f"{rel} was changed since dampopt wrote it (its checksum is not the manifest's): {_MOVE}"
             else:
                 seen.add(rel)
-    missing = sorted(set(files) - seen - {n for n, digest in replacing.items() if digest is None})
+    missing = sorted(set(files) - seen - {n for n, digest in replacing.items() if digest is None}
+                     - set(data.get("retiring", [])))
     return f"{missing[0]}, which dampopt wrote there, is missing: {_MOVE}" if missing else None
 
 
@@ -373,11 +375,15 @@ def staged_folder(final: Path, command: str | None = None) -> Iterator[Path]:
     _settle(stage, final)
 
 
-def replace_files(folder: Path, write: Callable[[Path], None]) -> None:
+def replace_files(folder: Path, write: Callable[[Path], None], owns: Callable[[str], bool] | None = None) -> None:
     """Write files into the dampopt folder ``folder`` (checked by the caller)
     with no moment where one is half-written or unrecorded: ``write`` fills a
     staging folder inside, then each file replaces its namesake while the
-    manifest accepts both its old and its new checksum."""
+    manifest accepts both its old and its new checksum. A file ``owns``
+    names (one of the set ``write`` makes) that this write did not make is
+    stale: it is removed if it is as dampopt wrote it (its checksum the
+    manifest's), so that a folder never mixes an earlier write's files with
+    this one's; one changed since is left alone."""
     folder = Path(folder)
     remove_leftovers(folder / FILES_STAGE)
     data = read_manifest(folder)
@@ -388,6 +394,9 @@ def replace_files(folder: Path, write: Callable[[Path], None]) -> None:
             data["files"].pop(name, None)
         elif (folder / name).is_file() and sha256(folder / name) == digest:
             data["files"][name] = digest
+    for name in data.pop("retiring", []):  # a killed removal: the file is gone, or still as it was
+        if not (folder / name).is_file():
+            data["files"].pop(name, None)
     with write_faults(folder):
         stage = _new_stage(folder, FILES_STAGE)
         try:
@@ -395,11 +404,16 @@ def replace_files(folder: Path, write: Callable[[Path], None]) -> None:
             new = {p.name: sha256(p) for p in sorted(stage.iterdir()) if p.name != OWNER and p.is_file()}
             # each file's checksum before (None for a new file, which may still be absent after a kill)
             data["replacing"] = {n: data["files"].get(n) for n in new}
+            data["retiring"] = [n for n, digest in data["files"].items() if n not in new and owns and "/" not in n
+                                and owns(n) and (folder / n).is_file() and sha256(folder / n) == digest]
             data["files"] = dict(sorted({**data["files"], **new}.items()))
             _write_manifest_data(folder, data)
             for name in new:
                 os.replace(stage / name, folder / name)
-            del data["replacing"]
+            for name in data["retiring"]:
+                (folder / name).unlink()
+                del data["files"][name]
+            del data["replacing"], data["retiring"]
             _write_manifest_data(folder, data)
         finally:
             shutil.rmtree(stage, ignore_errors=True)
