@@ -8,10 +8,10 @@ import sys
 from pathlib import Path
 
 from dampopt import ConfigError, load_study
-from dampopt.study import Study
+from dampopt.study import StudySpec
 
 
-def load_studies(paths: list[str | Path], prog: str) -> list[Study]:
+def load_studies(paths: list[str | Path], prog: str) -> list[StudySpec]:
     try:
         return [load_study(path) for path in paths]
     except ConfigError as err:

@@ -121,8 +121,8 @@ def test_the_same_study_gives_the_same_results_on_1_and_2_workers_in_any_finishi
 
 def _record(index: int, objective: float, active: tuple[str, ...] = ()) -> multistart.StartRecord:
     z = np.full(2, index / 10)
-    solve = Solve(z, z, "Solve_Succeeded", True, 10, objective, 0.0, WarmState(z, z, z), active)
-    return multistart.StartRecord(index, z, solve, 0.01)
+    solve = Solve(z=z, x=z, status="Solve_Succeeded", success=True, iterations=10, objective=objective, violation=0.0, warm=WarmState(z, z, z), active=active)
+    return multistart.StartRecord(index=index, x0=z, result=solve, time_s=0.01)
 
 
 def test_basins_and_representatives_do_not_depend_on_the_order_records_come_in():

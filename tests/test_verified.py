@@ -46,10 +46,10 @@ def test_refine_finds_a_peak_between_samples():
 
 
 def test_violation_is_reported_with_its_size():
-    v = Violation("travel ratio", 2.0034, 2.0, 14.1)
+    v = Violation(constraint="travel ratio", value=2.0034, limit=2.0, at_hz=14.1)
     assert v.excess == pytest.approx(0.0017)
     assert "2.0034" in str(v) and "+0.17 %" in str(v) and "14.1 Hz" in str(v)
-    assert Violation("validity: Rh >= 0", -1e-6, 0.0).to_dict()["excess_relative"] == pytest.approx(1e-6)
+    assert Violation(constraint="validity: Rh >= 0", value=-1e-6, limit=0.0).to_dict()["excess_relative"] == pytest.approx(1e-6)
 
 
 def test_boender_rinnooy_kan_estimate():

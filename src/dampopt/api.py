@@ -46,7 +46,7 @@ from .results.jobs import run_to_folder
 from .results.output import RUNS, api_call
 from .results.postprocess import summarise
 from .results.result import Result
-from .study import Study as StudySpec
+from .study import StudySpec
 
 Progress = Callable[[StartRecord], None] | bool | None
 

@@ -91,7 +91,7 @@ class Mean(Objective):
         return merit * baseline_peak ** self.power
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class RoadRMS(Objective):
     """√∫|H|²·G df over the band on ``road`` (ISO 8608), normalised in the NLP
     by the baseline's; its band points are geometric (G ∝ 1/f² weights the

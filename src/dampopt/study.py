@@ -18,10 +18,10 @@ from .physics.orifice import Orifice
 from .physics.quarter_car import metrics_available
 from .physics.road import Road
 
-__all__ = ["Study", "Tuned"]
+__all__ = ["StudySpec", "Tuned"]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Tuned:
     """A tuned parameter with bounds; ``log`` scales it by decades."""
 
@@ -36,8 +36,8 @@ class Tuned:
         return (value - self.lower) / (self.upper - self.lower)
 
 
-@dataclass(frozen=True)
-class Study:
+@dataclass(kw_only=True, frozen=True)
+class StudySpec:
     """A validated study. ``values`` holds every parameter's value (defaults,
     then ``fixed`` overrides); tuned ones there are only defaults. Its
     defaults live in the schema (:mod:`dampopt.config.schema`), not here."""
@@ -102,7 +102,7 @@ class Study:
         return ((starts or self.starts) + self.unscreened_starts + len(self.initial_points)
                 + (self.tunnel_starts if self.objective.epigraph else 0))
 
-    def seeded(self, points: list[Mapping[str, float]]) -> "Study":
+    def seeded(self, points: list[Mapping[str, float]]) -> "StudySpec":
         """The study with ``points`` added to its initial points: each one's
         tuned values (the study's own value where a point lacks one) clipped
         into the tuned bounds."""

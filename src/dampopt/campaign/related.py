@@ -34,7 +34,7 @@ MONOTONICITY_RTOL = 1e-6
 MAX_PASSES = 4
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Relation:
     """``relaxed`` loosens a bound of ``strict`` (config stems under configs/)."""
 
@@ -56,7 +56,7 @@ class Relation:
 def load_relations(path: str | Path) -> list[Relation]:
     """The pairs of a relations file (schema ``RelatedConfig``); ConfigError naming the key on bad input."""
     spec = validate(RelatedConfig, read_yaml_file(path, "related"), path)
-    return [Relation(p.strict, p.relaxed, p.what, p.equal) for p in spec.pairs]
+    return [Relation(strict=p.strict, relaxed=p.relaxed, what=p.what, equal=p.equal) for p in spec.pairs]
 
 
 def partners(name: str, relations: list[Relation]) -> list[str]:

@@ -10,7 +10,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ..study import Study
+from ..study import StudySpec
 from .errors import ConfigError, validate
 from .schema import Params
 from .yamlfile import read_json_file
@@ -24,7 +24,7 @@ class ParamsError(ConfigError):
     pass
 
 
-def load_params(spec: "str | Mapping[str, float]", study: Study) -> dict[str, float]:
+def load_params(spec: "str | Mapping[str, float]", study: StudySpec) -> dict[str, float]:
     """Tuned values for ``evaluate``: ``thesis`` (the config's reference
     optimum), a JSON file (a flat mapping or a result.json) or a mapping,
     validated like the config (the schema's ``Params``: finite numbers by
@@ -66,7 +66,7 @@ def load_params(spec: "str | Mapping[str, float]", study: Study) -> dict[str, fl
     return out
 
 
-def _probe(study: Study, values: dict[str, float], source: str, where: str) -> None:
+def _probe(study: StudySpec, values: dict[str, float], source: str, where: str) -> None:
     """The responses at ``values`` over the study's grid range, the bands its
     quantities measure beyond it (the harshness band) and the passivity band (what verification evaluates) must be finite:
     a value far outside the tuned bounds (CL = 1e-300, Ar = Ap, every value

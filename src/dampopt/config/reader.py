@@ -1,4 +1,4 @@
-"""Reading a study config into the typed :class:`~dampopt.study.Study`:
+"""Reading a study config into the typed :class:`~dampopt.study.StudySpec`:
 the schema first (:mod:`dampopt.config.schema`), then the checks that need
 the model (parameter names, physical validity, bands inside the grid), and
 the canonical form a sweep hashes. Every problem is one ``ConfigError``
@@ -19,7 +19,7 @@ from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, metrics_available
 from ..physics.road import Road
 from ..objectives import KINDS as OBJECTIVES, RoadRMS
-from ..study import Study, Tuned
+from ..study import StudySpec, Tuned
 from .errors import ConfigError, suggest, validate
 from .schema import Constraints, ModelFile, Params, StudyConfig
 from .yamlfile import read_json_file, read_yaml_file
@@ -27,7 +27,7 @@ from .yamlfile import read_json_file, read_yaml_file
 __all__ = ["load_study", "parse_study", "canonical_study", "read_model_file", "load_model_file"]
 
 
-def load_study(path: str | Path) -> Study:
+def load_study(path: str | Path) -> StudySpec:
     """Read and validate a study config; raise ConfigError on the first problem."""
     return parse_study(read_yaml_file(path, "study"), path)
 
@@ -68,9 +68,9 @@ def _model_class(ref: str | ModelFile, path: str | Path) -> type[Model]:
                       f"{', '.join(MODELS)}, or a model file (*.yaml)")
 
 
-def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
+def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
     """Validate a parsed config (schema first, then the checks that need the
-    model) and build the Study; raise ConfigError on the first problem."""
+    model) and build the StudySpec; raise ConfigError on the first problem."""
     if raw is None:
         raise ConfigError(path, "", "empty config; expected a mapping with keys " + ", ".join(StudyConfig.model_fields))
     cfg = validate(StudyConfig, raw, path)
@@ -116,7 +116,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
             raise fail(key, "rho is a fixed property of the fluid, not a tuned parameter")
         valid(q, b.lower, f"{key}.lower")
         spans = b.lower > 0 and b.upper / b.lower >= 10.0
-        tuned.append(Tuned(name, b.lower, b.upper, log=b.scale == "log" or (b.scale == "auto" and spans)))
+        tuned.append(Tuned(name=name, lower=b.lower, upper=b.upper, log=b.scale == "log" or (b.scale == "auto" and spans)))
 
     grid = cfg.grid
 
@@ -130,12 +130,12 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
         raise fail("objective.metric", f"{obj.metric} needs vehicle: free (the grounded quarter car has no body motion)")
     band = within(obj.band_hz, "objective.band_hz")
     road = Road(cfg.road.road_class, cfg.road.speed_m_s, cfg.road.band_hz)
-    objective = (RoadRMS(obj.metric, band, obj.power, road) if obj.aggregate == RoadRMS.aggregate
+    objective = (RoadRMS(metric=obj.metric, band_hz=band, power=obj.power, road=road) if obj.aggregate == RoadRMS.aggregate
                  else OBJECTIVES[obj.aggregate](obj.metric, band, obj.power))
 
     cons = cfg.constraints or Constraints.model_construct()
-    setting = Setting(model, cfg.vehicle, values, frozenset(params), frozenset(t.name for t in tuned),
-                      grid.range_hz, grid.points, fail, within)
+    setting = Setting(model=model, vehicle=cfg.vehicle, values=values, params=frozenset(params), tuned=frozenset(t.name for t in tuned),
+                      grid_range_hz=grid.range_hz, grid_points=grid.points, fail=fail, within=within)
     quantities, constraints = [], []
     for kind in KINDS:  # each reads its own section
         quantity, limit = kind.read(getattr(cons, kind.key), setting)
@@ -170,7 +170,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> Study:
                 reference["optimum"][k] = valid(params[k], v, f"reference.optimum.{k}")
         if ref.travel_ratio_max is not None:
             reference["travel_ratio_max"] = ref.travel_ratio_max
-    return Study(name=cfg.study or Path(path).stem, path=str(path), model=model, vehicle=cfg.vehicle,
+    return StudySpec(name=cfg.study or Path(path).stem, path=str(path), model=model, vehicle=cfg.vehicle,
                  values=values, tuned=tuple(tuned), objective=objective, quantities=tuple(quantities),
                  constraints=tuple(constraints), grid_range_hz=grid.range_hz,
                  grid_points=grid.points, band_points=grid.band_points, starts=ms.starts, seed=ms.seed,

@@ -48,7 +48,7 @@ class StudyFunctions(Protocol):
         """The study's responses at tuned values x over a grid (Hz)."""
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Setting:
     """What a kind reads its config section with: the study's model, vehicle,
     parameter values and names, tuned names, frequency grid (Hz), and the
@@ -76,7 +76,7 @@ class Measurement:
     peaks: Peaks | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Plot:
     """A quantity's plot over the verification grid: file stem, title, y
     label, the thesis figure it mirrors, the design's curve and its legend

@@ -15,7 +15,7 @@ from ..physics.frequency import band_grid
 from .base import FEASIBILITY_MARGIN, Measurement, Plot, Quantity, Setting
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class TravelRatio(Quantity):
     """|X_L/δ| (-) of each of the model's travel ``outputs`` (per unit road
     input Xr where ``per_road``) over ``range_hz`` (Hz), sampled by the NLP on
@@ -43,7 +43,8 @@ class TravelRatio(Quantity):
             return None, None
         grid = setting.grid_range_hz
         rng = setting.within(section.range_hz or grid, "constraints.travel_ratio.range_hz") if on else grid
-        q = cls(tuple(model.travel_outputs), model.travel_reference == "road", rng, grid, setting.grid_points)
+        q = cls(outputs=tuple(model.travel_outputs), per_road=model.travel_reference == "road", range_hz=rng,
+                grid_range_hz=grid, grid_points=setting.grid_points)
         return q, section.limit if on else None
 
     def grid_hz(self) -> np.ndarray:
@@ -90,7 +91,7 @@ class TravelRatio(Quantity):
         return [f"  travel ratio max {what} {c['travel_ratio_max']:.4f} at {c['travel_ratio_at_hz']:.2f} Hz{lim}"]
 
     def plot(self, modified, limit):
-        return Plot("travel", "decoupler travel", "|XL/δ| (-)", "Fig. 4-9", modified.travel_max, "Decoupler", limit)
+        return Plot(name="travel", title="decoupler travel", ylabel="|XL/δ| (-)", figure="Fig. 4-9", curve=modified.travel_max, curve_label="Decoupler", limit=limit)
 
 
 KIND = TravelRatio

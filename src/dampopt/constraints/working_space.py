@@ -76,8 +76,8 @@ class WorkingSpace(Quantity):
         return [f"  working space max {DEFINITION} {w['max']:.4f} at {w['at_hz']:.2f} Hz (limit {w['limit']:g})"]
 
     def plot(self, modified, limit):
-        return Plot("working_space", "suspension working space", f"{DEFINITION} (-)", "cf. Fig. 3-6",
-                    _relative(modified), "Modified", limit)
+        return Plot(name="working_space", title="suspension working space", ylabel=f"{DEFINITION} (-)", figure="cf. Fig. 3-6",
+                    curve=_relative(modified), curve_label="Modified", limit=limit)
 
 
 KIND = WorkingSpace

@@ -143,7 +143,7 @@ def _residual(text: Any, key: str, names: set[str]) -> tuple[Expression, Express
 
 
 def _parameter(name: str, spec: Any, key: str) -> Parameter:
-    q = Parameter(name, spec.unit, spec.default, spec.description or name, spec.sign)
+    q = Parameter(name=name, unit=spec.unit, default=spec.default, description=spec.description or name, sign=spec.sign)
     why = q.check(q.default)
     if why:
         raise ModelFileError(f"{key}.default", why)
@@ -209,8 +209,8 @@ def declared_model(spec: Any, path: str | Path) -> type[Model]:
         if ns.name in spec.parameters:
             raise ModelFileError("normalised.name", f"{ns.name} is also a parameter: the normalised parameter is "
                                  "fixed by the quasi-static damping rule, not given")
-        normalised = Parameter(ns.name, ns.unit, 0.0, ns.description or "fixed by the quasi-static damping rule",
-                               "nonnegative")
+        normalised = Parameter(name=ns.name, unit=ns.unit, default=0.0, description=ns.description or "fixed by the quasi-static damping rule",
+                               sign="nonnegative")
     unknowns = spec.unknowns
     taken = {q.name for q in VEHICLE + params} | ({normalised.name} if normalised else set())
     for i, u in enumerate(unknowns):

@@ -67,7 +67,7 @@ def padd(a: Poly, b: Poly, sign: float = 1.0) -> Poly:
     return [x + sign * y for x, y in zip(a, b)]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class RootEquations:
     """Polynomial coefficient form of a model's root equations.
 
@@ -111,7 +111,7 @@ class RootEquations:
         # outputs y = Cy·u + Dy·x: ``rows`` returns (Cy, −Dy) for them
         Cy, Dneg = rows(list(outputs.values()))
         Dy = tuple(tuple([-c for c in p] for p in row) for row in Dneg)
-        return RootEquations(tuple(unknowns), tuple(inputs), tuple(outputs), A, B, Cy, Dy)
+        return RootEquations(unknowns=tuple(unknowns), inputs=tuple(inputs), outputs=tuple(outputs), A=A, B=B, Cy=Cy, Dy=Dy)
 
     def transfers(self) -> tuple[Poly, dict[tuple[str, str], Poly]]:
         """Eliminate the unknowns: ``(M, {(y, x): N})`` with y/x = N(s)/M(s), M = det A."""

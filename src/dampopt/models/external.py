@@ -44,21 +44,21 @@ class External(Model):
     travel_outputs = ("xd",)
     # Table 3-3 values; C1 and md at the Table 3-4 optimum
     parameters = (
-        Parameter("Rd", "kg/(s·m^4)", 1.17e7, "resistance of fluid flow through the decoupler"),
-        Parameter("C1", "m^5/N", 5.0098e-10, "compliance of the mount upper chamber"),
-        Parameter("C2", "m^5/N", 2.6e-9, "compliance of the mount lower chamber"),
-        Parameter("kr", "N/m", 225_000.0, "stiffness of the mount rubber"),
-        Parameter("br", "kg/s", 100_000.0, "damping of the mount rubber (as printed in Table 3-3)"),
-        Parameter("Ap", "m^2", 0.0025, "effective pumping area of the mount rubber"),
-        Parameter("Ad", "m^2", 0.00066, "decoupler area"),
-        Parameter("md", "kg", 0.1264, "effective mass of the decoupler"),
+        Parameter(name="Rd", unit="kg/(s·m^4)", default=1.17e7, description="resistance of fluid flow through the decoupler"),
+        Parameter(name="C1", unit="m^5/N", default=5.0098e-10, description="compliance of the mount upper chamber"),
+        Parameter(name="C2", unit="m^5/N", default=2.6e-9, description="compliance of the mount lower chamber"),
+        Parameter(name="kr", unit="N/m", default=225_000.0, description="stiffness of the mount rubber"),
+        Parameter(name="br", unit="kg/s", default=100_000.0, description="damping of the mount rubber (as printed in Table 3-3)"),
+        Parameter(name="Ap", unit="m^2", default=0.0025, description="effective pumping area of the mount rubber"),
+        Parameter(name="Ad", unit="m^2", default=0.00066, description="decoupler area"),
+        Parameter(name="md", unit="kg", default=0.1264, description="effective mass of the decoupler"),
     )
 
     def __init__(self, variant: str | None = None):
         super().__init__(variant)
         if self.variant == "normalised":  # br becomes the normalised parameter
             self.parameters = tuple(q for q in External.parameters if q.name != "br")
-            self.normalised = Parameter("br", "kg/s", 0.0, "damping of the mount rubber, fixed so that "
+            self.normalised = Parameter(name="br", unit="kg/s", default=0.0, description="damping of the mount rubber, fixed so that "
                                         "the quasi-static damping equals b12", sign="nonnegative")
 
     def equations(self, p: Mapping[str, ca.SX], s: ca.SX):

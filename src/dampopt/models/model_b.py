@@ -39,17 +39,17 @@ class ModelB(Model):
     decoupler_layout = "vertical"
     # defaults: the thesis optimum of Table 4-6
     parameters = (
-        Parameter("AL", "m^2", 0.0018211, "effective area of the decoupler plate"),
-        Parameter("Ap", "m^2", 0.0025799, "cross-sectional area of the main piston"),
-        Parameter("Ar", "m^2", 0.0000200, "cross-sectional area of the piston rod"),
-        Parameter("CL", "m^5/N", 0.0057348, "compliance of the decoupler chamber"),
-        Parameter("kT", "N/m", 5011.6, "effective stiffness of the gas above the dividing piston"),
-        Parameter("mL", "kg", 0.5, "effective total mass of the decoupler (fluid + steel)",
+        Parameter(name="AL", unit="m^2", default=0.0018211, description="effective area of the decoupler plate"),
+        Parameter(name="Ap", unit="m^2", default=0.0025799, description="cross-sectional area of the main piston"),
+        Parameter(name="Ar", unit="m^2", default=0.0000200, description="cross-sectional area of the piston rod"),
+        Parameter(name="CL", unit="m^5/N", default=0.0057348, description="compliance of the decoupler chamber"),
+        Parameter(name="kT", unit="N/m", default=5011.6, description="effective stiffness of the gas above the dividing piston"),
+        Parameter(name="mL", unit="kg", default=0.5, description="effective total mass of the decoupler (fluid + steel)",
                   sign="nonnegative"),
-        Parameter("RL", "N·s/m^5", 3.9990e7, "effective resistance of the decoupler"),
-        Parameter("rho", "kg/m^3", 1000.0, "fluid density (a fixed property, for sizing)"),
+        Parameter(name="RL", unit="N·s/m^5", default=3.9990e7, description="effective resistance of the decoupler"),
+        Parameter(name="rho", unit="kg/m^3", default=1000.0, description="fluid density (a fixed property, for sizing)"),
     )
-    normalised = Parameter("Rh", "N·s/m^5", 0.0, "orifice resistance: quasi-static damping = b12 "
+    normalised = Parameter(name="Rh", unit="N·s/m^5", default=0.0, description="orifice resistance: quasi-static damping = b12 "
                            "(corrected); b12/(Ap−Ar)^2 (published)", sign="nonnegative")
     travel_outputs = ("XL",)
 

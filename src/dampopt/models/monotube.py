@@ -37,7 +37,7 @@ from .cplx import C
 from .parameters import Parameter
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Decoupler:
     """A radial decoupler: its parameter names and the chamber it opens off."""
 
@@ -49,12 +49,12 @@ class Decoupler:
     Rk: str | None = None  # leakage resistance, if any
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Layout:
     lower_gas: bool = True
     dividing_mass: bool = False
     upper_gas: bool = False
-    decouplers: tuple[Decoupler, ...] = (Decoupler("bottom"),)
+    decouplers: tuple[Decoupler, ...] = (Decoupler(chamber="bottom"),)
 
 
 def monotube_equations(layout: Layout, p: Mapping[str, ca.SX], s: ca.SX, x1: ca.SX, x2: ca.SX):
@@ -102,16 +102,16 @@ def monotube_equations(layout: Layout, p: Mapping[str, ca.SX], s: ca.SX, x1: ca.
 
 #: Model A's parameters (defaults: the Table 4-1 optimum), shared by C–I
 TABLE_4_1 = (
-    Parameter("AL", "m^2", 0.0015388, "effective cross-sectional area of the decoupler"),
-    Parameter("Ap", "m^2", 0.0023939, "cross-sectional area of the main piston"),
-    Parameter("Ar", "m^2", 0.0010000, "cross-sectional area of the piston rod"),
-    Parameter("CL", "m^5/N", 0.0013102, "compliance of the decoupler chamber"),
-    Parameter("kB", "N/m", 9882.7, "effective stiffness of the gas below the dividing piston"),
-    Parameter("mL", "kg", 0.5, "effective total mass of the decoupler (fluid + steel)", sign="nonnegative"),
-    Parameter("RL", "N·s/m^5", 6_284_800.0, "effective resistance of the decoupler"),
-    Parameter("rho", "kg/m^3", 1000.0, "fluid density (a fixed property, for sizing)"),
+    Parameter(name="AL", unit="m^2", default=0.0015388, description="effective cross-sectional area of the decoupler"),
+    Parameter(name="Ap", unit="m^2", default=0.0023939, description="cross-sectional area of the main piston"),
+    Parameter(name="Ar", unit="m^2", default=0.0010000, description="cross-sectional area of the piston rod"),
+    Parameter(name="CL", unit="m^5/N", default=0.0013102, description="compliance of the decoupler chamber"),
+    Parameter(name="kB", unit="N/m", default=9882.7, description="effective stiffness of the gas below the dividing piston"),
+    Parameter(name="mL", unit="kg", default=0.5, description="effective total mass of the decoupler (fluid + steel)", sign="nonnegative"),
+    Parameter(name="RL", unit="N·s/m^5", default=6_284_800.0, description="effective resistance of the decoupler"),
+    Parameter(name="rho", unit="kg/m^3", default=1000.0, description="fluid density (a fixed property, for sizing)"),
 )
-RH = Parameter("Rh", "N·s/m^5", 0.0, "orifice resistance, fixed so that the quasi-static damping "
+RH = Parameter(name="Rh", unit="N·s/m^5", default=0.0, description="orifice resistance, fixed so that the quasi-static damping "
                "equals b12", sign="nonnegative")
 
 
@@ -170,15 +170,15 @@ class ModelD(Monotube):
     name = "modelD"
     title = "Model D: decoupler leakage"
     source = "thesis Section 4.2, Fig. 4-3 d) (derived from Model A's elements)"
-    parameters = TABLE_4_1 + (Parameter("Rk", "N·s/m^5", 1.0e9, "leakage resistance past the decoupler"),)
-    layout = Layout(decouplers=(Decoupler("bottom", Rk="Rk"),))
+    parameters = TABLE_4_1 + (Parameter(name="Rk", unit="N·s/m^5", default=1.0e9, description="leakage resistance past the decoupler"),)
+    layout = Layout(decouplers=(Decoupler(chamber="bottom", Rk="Rk"),))
 
 
 class ModelE(Monotube):
     name = "modelE"
     title = "Model E: dividing piston mass"
     source = "thesis Sections 4.2, 4.6, Figs. 4-3 e), 4-43 (derived from Model A's elements)"
-    parameters = TABLE_4_1 + (Parameter("mB", "kg", 0.2, "mass of the dividing piston", sign="nonnegative"),)
+    parameters = TABLE_4_1 + (Parameter(name="mB", unit="kg", default=0.2, description="mass of the dividing piston", sign="nonnegative"),)
     layout = Layout(dividing_mass=True)
 
 
@@ -187,7 +187,7 @@ class ModelF(Monotube):
     title = "Model F: upper decoupler"
     source = "thesis Sections 4.2, 4.6, Figs. 4-3 f), 4-44 (derived from Model A's elements)"
     parameters = TABLE_4_1
-    layout = Layout(decouplers=(Decoupler("top"),))
+    layout = Layout(decouplers=(Decoupler(chamber="top"),))
 
 
 class ModelG(Monotube):
@@ -195,7 +195,7 @@ class ModelG(Monotube):
     title = "Model G: upper gas spring"
     source = "thesis Section 4.2, Fig. 4-3 g) (Model A's decoupler, Model B's upper gas spring)"
     parameters = _without(TABLE_4_1, "kB") + (
-        Parameter("kT", "N/m", 5011.6, "effective stiffness of the gas above the dividing piston"),)
+        Parameter(name="kT", unit="N/m", default=5011.6, description="effective stiffness of the gas above the dividing piston"),)
     layout = Layout(lower_gas=False, upper_gas=True)
 
 
@@ -204,12 +204,12 @@ class ModelH(Monotube):
     title = "Model H: two decouplers"
     source = "thesis Sections 4.2, 4.6, 5.2, Figs. 4-3 h), 4-45 (derived from Model A's elements)"
     parameters = TABLE_4_1 + (
-        Parameter("AL2", "m^2", 0.0015388, "area of the second decoupler"),
-        Parameter("CL2", "m^5/N", 0.0013102, "compliance of the second decoupler chamber"),
-        Parameter("mL2", "kg", 0.25, "mass of the second decoupler", sign="nonnegative"),
-        Parameter("RL2", "N·s/m^5", 6_284_800.0, "resistance of the second decoupler"),
+        Parameter(name="AL2", unit="m^2", default=0.0015388, description="area of the second decoupler"),
+        Parameter(name="CL2", unit="m^5/N", default=0.0013102, description="compliance of the second decoupler chamber"),
+        Parameter(name="mL2", unit="kg", default=0.25, description="mass of the second decoupler", sign="nonnegative"),
+        Parameter(name="RL2", unit="N·s/m^5", default=6_284_800.0, description="resistance of the second decoupler"),
     )
-    layout = Layout(decouplers=(Decoupler("bottom"), Decoupler("bottom", "AL2", "mL2", "RL2", "CL2")))
+    layout = Layout(decouplers=(Decoupler(chamber="bottom"), Decoupler(chamber="bottom", AL="AL2", mL="mL2", RL="RL2", CL="CL2")))
     travel_outputs = ("XL", "XL2")
 
 
@@ -218,5 +218,5 @@ class ModelI(Monotube):
     title = "Model I: two gas springs"
     source = "thesis Sections 4.2, 4.6, Figs. 4-3 i), 4-46 (Model A plus Model B's upper gas spring)"
     parameters = TABLE_4_1 + (
-        Parameter("kT", "N/m", 5011.6, "effective stiffness of the gas above the upper dividing piston"),)
+        Parameter(name="kT", unit="N/m", default=5011.6, description="effective stiffness of the gas above the upper dividing piston"),)
     layout = Layout(upper_gas=True)

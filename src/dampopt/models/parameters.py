@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Parameter:
     """One model parameter.
 
@@ -35,9 +35,9 @@ class Parameter:
 
 #: Quarter car and baseline shock, thesis Table 3-2.
 VEHICLE: tuple[Parameter, ...] = (
-    Parameter("m1", "kg", 300.0, "sprung (body) mass"),
-    Parameter("m2", "kg", 30.0, "unsprung (wheel) mass"),
-    Parameter("k12", "N/m", 35_000.0, "suspension spring stiffness"),
-    Parameter("b12", "N·s/m", 500.0, "baseline damping rate; every model's quasi-static damping"),
-    Parameter("k2r", "N/m", 190_000.0, "tyre stiffness"),
+    Parameter(name="m1", unit="kg", default=300.0, description="sprung (body) mass"),
+    Parameter(name="m2", unit="kg", default=30.0, description="unsprung (wheel) mass"),
+    Parameter(name="k12", unit="N/m", default=35_000.0, description="suspension spring stiffness"),
+    Parameter(name="b12", unit="N·s/m", default=500.0, description="baseline damping rate; every model's quasi-static damping"),
+    Parameter(name="k2r", unit="N/m", default=190_000.0, description="tyre stiffness"),
 )

@@ -71,7 +71,7 @@ def _by_objective(r: StartRecord) -> tuple[float, int]:
     return r.objective, r.index
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Basin:
     """A distinct local optimum: its objective, active set and starts."""
 
@@ -113,7 +113,7 @@ def group(records: Iterable[StartRecord], rtol: float = GRID_RTOL) -> list[Basin
                 b.records.append(r)
                 break
         else:
-            basins.append(Basin(r.objective, r.active, [r]))
+            basins.append(Basin(objective=r.objective, active=r.active, records=[r]))
     return basins
 
 
@@ -211,7 +211,7 @@ class SearchEvidence:
                 "detectable_share": self.detectable_share}
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class SearchStop:
     """Where the batched unscreened sample stopped: after ``batches`` batches
     of ``batch`` starts, because the search was conclusive (``rule met``) or

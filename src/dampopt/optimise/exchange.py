@@ -42,7 +42,7 @@ SLOTS = 24
 MAX_BAND_POINTS = 5000
 
 
-@dataclass
+@dataclass(kw_only=True)
 class ExchangeResult:
     """A design after the exchange, with the evidence that it converged."""
 
@@ -187,8 +187,8 @@ class Exchange:
         ver = verify(fns, x, self.optimiser_points)
         sizes = {Rows.BAND: len(nlp.band_hz) + len(added.get(Rows.BAND, [])),
                  **{k: len(f) + len(added.get(k, [])) for k, f in nlp.grids.items()}}
-        return ExchangeResult(np.asarray(x), np.asarray(z), ver, converged, iterations, gap, excess,
-                              added, sizes, statuses, rounds)
+        return ExchangeResult(x=np.asarray(x), z=np.asarray(z), verification=ver, converged=converged, iterations=iterations, objective_gap=gap, constraint_excess=excess,
+                              added_hz=added, grid_points=sizes, statuses=statuses, rounds=rounds)
 
     def _new_points(self, nlp: NLP, ver: Verification, t: float | None) -> dict[str, list[float]]:
         """Peaks at or near the NLP's level, each with its two neighbours."""

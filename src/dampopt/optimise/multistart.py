@@ -66,7 +66,7 @@ class Origin(enum.Enum):
     TUNNELLING = "tunnelling"  # a search below the best objective found (``tunnel``)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class StartRecord:
     """One start: the candidate it began from (physical values), where it
     ended (``result``: the design, IPOPT's status, the objective, the excess,
@@ -310,7 +310,7 @@ def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Exe
             continue
         k, result, seconds = out
         z0, screen_iterations, screen_cost, origin = plan[k]
-        rec = StartRecord(k, nlp.fns.physical(z0), result, seconds + screen_cost, origin, screen_iterations)
+        rec = StartRecord(index=k, x0=nlp.fns.physical(z0), result=result, time_s=seconds + screen_cost, origin=origin, screen_iterations=screen_iterations)
         records.append(rec)
         if on_record:
             on_record(rec)
@@ -369,4 +369,4 @@ def tunnel(nlp: NLP, below: float, n_starts: int, seed: int, first: int, incumbe
 
 def _record(nlp: NLP, out: tuple[int, Solve, float], z0: np.ndarray) -> StartRecord:
     k, result, seconds = out
-    return StartRecord(k, nlp.fns.physical(z0), result, seconds, Origin.TUNNELLING)
+    return StartRecord(index=k, x0=nlp.fns.physical(z0), result=result, time_s=seconds, origin=Origin.TUNNELLING)

@@ -29,7 +29,7 @@ from . import compiled, kkt
 from ..constraints import FEASIBILITY_MARGIN  # noqa: F401  (the NLP's back-off, owned there)
 from ..models.rational import Rational, abs2_on_axis
 from ..physics.response import Response, ResponseFunction
-from ..study import Study
+from ..study import StudySpec
 
 #: relative step that counts as "the same optimum" across starts
 SAME_OPTIMUM_RTOL = 1e-4
@@ -52,7 +52,7 @@ class StudyFunctions:
     """A study's responses (``physics.response``) at tuned values, the
     baseline's on the same vehicle, the NLP's rows and the design quantities."""
 
-    def __init__(self, study: Study):
+    def __init__(self, study: StudySpec):
         self.study = study
         self.model = study.model
         self.names = [t.name for t in study.tuned]
@@ -156,7 +156,7 @@ class StudyFunctions:
             out.append(10 ** u if t.log else u)
         return ca.vertcat(*out) if isinstance(z, (ca.SX, ca.MX)) else np.array(out, dtype=float)
 
-    def for_study(self, study: Study) -> "StudyFunctions":
+    def for_study(self, study: StudySpec) -> "StudyFunctions":
         """These functions for a study of the same structure (``structure``):
         the same CasADi graphs, the study's bounds and limits."""
         other = copy.copy(self)
@@ -191,7 +191,7 @@ class Rows(enum.StrEnum):
     VALIDITY = "validity"        # the model's validity expressions ≥ 0
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Block:
     """A block of constraint rows: its kind (``Rows.BAND``, ``Rows.VALIDITY``
     or a constraint's label), first row and row count, its frequencies (Hz;
@@ -229,7 +229,7 @@ class WarmState:
         return replace(self, x=x)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Solve:
     """One IPOPT run (``NLP.solve``): the design reached, unit-scaled (z) and
     physical (x), IPOPT's status and iterations, the objective (physical, see
@@ -302,7 +302,7 @@ class NLP:
 
         def add(expr, lo, hi, kind: str, freqs=None, slot=False):
             expr = ca.SX(expr)  # a constraint on fixed values only is a constant
-            self.blocks.append(Block(kind, len(lbg), expr.numel(), freqs, slot))
+            self.blocks.append(Block(kind=kind, start=len(lbg), rows=expr.numel(), freqs_hz=freqs, slot=slot))
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
             if kind != Rows.BAND and not slot:  # slot rows: judged by the exchange
@@ -595,10 +595,10 @@ class NLP:
         x = self.fns.physical(zopt)
         finite = all(math.isfinite(v) for v in (merit, excess)) and bool(np.all(np.isfinite(x)))
         # a non-finite response or metric is never a result: the start is recorded as failed
-        return Solve(zopt, x, stats["return_status"] if finite else "Non_Finite_Response",
-                     bool(stats["success"]) and finite, int(stats["iter_count"]),
-                     self.denormalise(merit) if finite else math.inf, max(excess, 0.0) if finite else math.inf,
-                     state)
+        return Solve(z=zopt, x=x, status=stats["return_status"] if finite else "Non_Finite_Response",
+                     success=bool(stats["success"]) and finite, iterations=int(stats["iter_count"]),
+                     objective=self.denormalise(merit) if finite else math.inf, violation=max(excess, 0.0) if finite else math.inf,
+                     warm=state)
 
     def active_set(self, state: WarmState) -> tuple[str, ...]:
         """The constraints active at a solve's end (``warm`` state): each block

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import InputError, NoFeasibleStart, NonFiniteDesign
 from ..constraints import KINDS
-from ..study import Study
+from ..study import StudySpec
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, SearchStop, group, rank
 from .exchange import Exchange, ExchangeResult
 from .multistart import Origin, StartRecord, default_workers, executor_for, solve_starts, solve_unscreened, tunnel
@@ -25,9 +25,9 @@ TUNNEL_MARGIN = 0.01
 MAX_TUNNEL_ROUNDS = 3
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Outcome:
-    study: Study
+    study: StudySpec
     mode: str  # "optimise" | "evaluate"
     x: np.ndarray  # tuned values
     verification: Verification
@@ -55,7 +55,7 @@ class Grids:
     """The optimiser's frequencies (Hz): ``band_points`` over the objective band,
     and each gridded constraint's own (``Quantity.grid_hz``), by its label."""
 
-    def __init__(self, study: Study):
+    def __init__(self, study: StudySpec):
         self.band = study.objective.band_grid(study.band_points)
         self.constraints = {c.label: c.quantity.grid_hz() for c in study.gridded()}
 
@@ -104,7 +104,7 @@ class Structures:
         self.compile = compile
         self._nlps: dict[str, NLP] = {}
 
-    def nlp(self, study: Study, structure: str) -> NLP:
+    def nlp(self, study: StudySpec, structure: str) -> NLP:
         """The NLP of ``study``, whose structure ``structure`` names."""
         if structure not in self._nlps:
             # many studies share the exchange's slot NLPs too: their compiled library repays its build
@@ -117,7 +117,7 @@ class Structures:
         return len(self._nlps)
 
 
-def optimise(study: Study, workers: int | None = None,
+def optimise(study: StudySpec, workers: int | None = None,
              on_record: Callable[[StartRecord], None] | None = None,
              starts: int | None = None, exchange: bool = True, start_method: str | None = None,
              compile: bool = True, nlp: NLP | None = None) -> Outcome:
@@ -164,8 +164,8 @@ def optimise(study: Study, workers: int | None = None,
             basins = group(records)
             evidence = SearchEvidence.of(basins, Origin.UNSCREENED)
             batches, sampled = batches + 1, sampled + n
-        stop = SearchStop(size, budget, batches,
-                          SearchStop.RULE_MET if evidence.conclusive else SearchStop.BUDGET_SPENT)
+        stop = SearchStop(batch=size, budget=budget, batches=batches,
+                          reason=SearchStop.RULE_MET if evidence.conclusive else SearchStop.BUDGET_SPENT)
         if not basins:
             raise NoFeasibleStart(f"none of {len(records)} starts reached a feasible point "
                                   f"(statuses: {sorted({r.status for r in records})})")
@@ -201,12 +201,12 @@ def optimise(study: Study, workers: int | None = None,
         ver = verify(fns, x, grids.points)
     best = basins[0].representative
     at_best = sum(1 for r in records if r.feasible and r.objective <= best.objective * (1 + SAME_OPTIMUM_RTOL))
-    return Outcome(study, "optimise", np.asarray(x), ver, records, time.perf_counter() - t_start,
-                   workers, grids.describe(), at_best, candidates, basins,
-                   SearchEvidence.of(basins, Origin.UNSCREENED), stop, result, tunnelling, nlp.linear_solver)
+    return Outcome(study=study, mode="optimise", x=np.asarray(x), verification=ver, records=records, wall_s=time.perf_counter() - t_start,
+                   workers=workers, optimiser_grid=grids.describe(), at_best=at_best, candidates=candidates, basins=basins,
+                   evidence=SearchEvidence.of(basins, Origin.UNSCREENED), stop=stop, exchange=result, tunnelling=tunnelling, linear_solver=nlp.linear_solver)
 
 
-def evaluate(study: Study, values: dict[str, float]) -> Outcome:
+def evaluate(study: StudySpec, values: dict[str, float]) -> Outcome:
     """Verify given tuned values (every tuned parameter must be given)."""
     t_start = time.perf_counter()
     fns = StudyFunctions(study)
@@ -216,5 +216,5 @@ def evaluate(study: Study, values: dict[str, float]) -> Outcome:
         ver = verify(fns, x, grids.points)
     except NonFiniteDesign as err:  # the values were given: bad input, not a failed search
         raise InputError(study.path, "tuned values", str(err)) from None
-    return Outcome(study, "evaluate", x, ver, wall_s=time.perf_counter() - t_start,
+    return Outcome(study=study, mode="evaluate", x=x, verification=ver, wall_s=time.perf_counter() - t_start,
                    optimiser_grid=grids.describe())

@@ -40,7 +40,7 @@ __all__ = ["FEASIBILITY_RTOL", "VALIDITY_ATOL", "Verification", "Violation", "ve
 VALIDITY_ATOL = 1e-9
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Violation:
     """A constraint that does not hold: its converged value, limit and where."""
 
@@ -65,7 +65,7 @@ class Violation:
                 "excess_relative": self.excess}
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Verification:
     freqs_hz: np.ndarray
     #: the design's and the baseline's responses on the dense grid
@@ -153,17 +153,17 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
         if q.gridded:
             out_peaks[q.label] = m.peaks
         if not m.value <= limit * (1 + FEASIBILITY_RTOL):
-            violations.append(Violation(q.violation_name or q.label, m.value, limit, m.at_hz))
+            violations.append(Violation(constraint=q.violation_name or q.label, value=m.value, limit=limit, at_hz=m.at_hz))
     derived, validity = fns.derived_values(x)
-    violations += [Violation(name, v, 0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
+    violations += [Violation(constraint=name, value=v, limit=0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
     passive = _passive(fns, x) if physics else {}
     numbers = {"the objective": value, **{f"the {q.label}": m.value for q, m in zip(study.quantities, measured.values())},
                **{f"the improvement in {m}": v for m, v in improvement.items()},
                **{f"the derived {k}": v for k, v in derived.items()}, **{f"the validity {k}": v for k, v in validity.items()},
                **{f"the passivity's {k}": v for k, v in passive.items() if isinstance(v, float)}}
     _finite(fns, x, next((k for k, v in numbers.items() if v is not None and not np.isfinite(v)), None))
-    return Verification(f, mod, bas, improvement, value, base_value, measured, passive, derived, validity,
-                        violations, out_peaks)
+    return Verification(freqs_hz=f, modified=mod, baseline=bas, improvement_pct=improvement, objective_value=value, baseline_value=base_value, measured=measured, passive=passive, derived=derived, validity=validity,
+                        violations=violations, peaks=out_peaks)
 
 
 def _finite(fns: StudyFunctions, x: np.ndarray, what: str | None) -> None:

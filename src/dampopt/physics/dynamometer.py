@@ -32,7 +32,7 @@ NONLINEAR_POINTS = 24
 DEFAULT_OPENING_VELOCITY = 0.6
 
 
-@dataclass
+@dataclass(kw_only=True)
 class DynoCurves:
     """F–v curves of one design on the rig (forces in N, velocities in m/s)."""
 
@@ -83,7 +83,7 @@ def characterise(model: Model, values: Mapping[str, float], orifice: Orifice,
                   "baseline_force_N": float(values["b12"] * vi),
                   "relative_difference": float(abs(ft - ff) / max(abs(ff), 1e-300))}
                  for f, vi, ff, ft in zip(freqs, v, F_freq, F_time)]
-    curves = DynoCurves(tuple(amplitudes_m), tuple(freq_range_hz), points, rows, time_domain_unstable=unstable)
+    curves = DynoCurves(amplitudes_m=tuple(amplitudes_m), freq_range_hz=tuple(freq_range_hz), points=points, linear=rows, time_domain_unstable=unstable)
     if model.orifice_term is None or unstable is not None:
         return curves
     semi = replace(orifice, opening_velocity=orifice.opening_velocity or DEFAULT_OPENING_VELOCITY)

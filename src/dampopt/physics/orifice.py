@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Orifice:
     """Four-zone damping law, optionally with a speed-opened valve."""
 

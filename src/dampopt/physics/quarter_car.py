@@ -43,7 +43,7 @@ def metrics_available(vehicle: str) -> tuple[str, ...]:
     return names if vehicle == "free" else names[:-1]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class QuarterCar:
     """``(M s² + K)·X − S·F = r·Xr`` in X = (x1, x2), F = (F1, F2) the
     absorber's port forces: body and wheel masses m1, m2 (kg), the coil
@@ -58,7 +58,7 @@ class QuarterCar:
 
     @staticmethod
     def of(p: Mapping[str, Any], spring_in_ports: bool = False) -> "QuarterCar":
-        return QuarterCar(p["m1"], p["m2"], 0.0 if spring_in_ports else p["k12"], p["k2r"])
+        return QuarterCar(m1=p["m1"], m2=p["m2"], k12=0.0 if spring_in_ports else p["k12"], k2r=p["k2r"])
 
     @property
     def M(self) -> tuple[tuple[Any, Any], tuple[Any, Any]]:
@@ -78,7 +78,7 @@ class QuarterCar:
         return 0.0, self.k2r
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class VehicleResponse:
     """Complex transfers per unit road input Xr (in the type of s: ``cplx.C``
     for s = jω, ``rational.Rational`` for fractions in s)."""
@@ -126,4 +126,4 @@ def responses(vehicle: str, ports: Ports, p: Mapping, s: Any, spring_in_ports: b
         else:
             XL = T1 * X1 + T2 * X2
             travel.append(XL if travel_per == "road" else XL / (X2 - X1))
-    return VehicleResponse(X1, X2, metrics, tuple(travel))
+    return VehicleResponse(X1=X1, X2=X2, metrics=metrics, travel=tuple(travel))

@@ -34,7 +34,7 @@ def magnitude(z: np.ndarray) -> np.ndarray:
     return np.sqrt(z.real * z.real + z.imag * z.imag)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Response:
     """Complex responses over a frequency grid, per unit road input Xr.
 
@@ -93,7 +93,7 @@ class ResponseFunction:
     vehicle : ``"grounded"`` or ``"free"`` (``quarter_car``)
     tuned : names of the parameters given as x at evaluation
     resolve : maps the parameters (symbolic in x) to every parameter of the
-        design (the study's fairness rules, ``Study.resolved``); by default
+        design (the study's fairness rules, ``StudySpec.resolved``); by default
         the model's quasi-static damping rule (``Model.normalise``)
     eliminated : evaluate the eliminated root equations even where the model
         has a closed form (to check one against the other)
@@ -162,8 +162,8 @@ class ResponseFunction:
         c = vals[:k] + 1j * vals[k:]
         nT, nm = len(self.ports.T), len(self.metrics)
         at = 4 + nT + 2
-        return Response(f, c[:4].reshape(2, 2, n), c[4:4 + nT], c[4 + nT], c[5 + nT],
-                        dict(zip(self.metrics, c[at:at + nm])), c[at + nm:at + nm + self._k_travel])
+        return Response(freqs_hz=f, Z=c[:4].reshape(2, 2, n), T=c[4:4 + nT], X1=c[4 + nT], X2=c[5 + nT],
+                        metrics=dict(zip(self.metrics, c[at:at + nm])), travel=c[at + nm:at + nm + self._k_travel])
 
 
 def port_response(model: Model, values: Mapping[str, float], freqs_hz: np.ndarray | Sequence[float],

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..study import Study
+from ..study import StudySpec
 from .response import ResponseFunction
 
 QUANTITIES = ("F", "F/s", "XL")
@@ -44,7 +44,7 @@ class Sensitivity:
 class SensitivityFunctions:
     """Elasticities as CasADi functions of (tuned values, ω), built once."""
 
-    def __init__(self, study: Study):
+    def __init__(self, study: StudySpec):
         self.study = study
         self.names = [t.name for t in study.tuned]
         # Rh (and the coil spring) re-derived from the perturbed parameters

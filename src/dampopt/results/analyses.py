@@ -19,7 +19,7 @@ from ..optimise import runner
 from ..physics import dynamometer
 from ..physics.dynamometer import DynoCurves
 from ..physics.sensitivity import Sensitivity, SensitivityFunctions
-from ..study import Study
+from ..study import StudySpec
 from . import report
 from .postprocess import summarise
 from .output import CsvAppender, api_call, save_folder, write_json
@@ -136,7 +136,7 @@ class Characterisation:
         return "\n".join(lines)
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SensitivityResult:
     """Elasticities of |D|, |D|/ω and |X_L/δ| with respect to each tuned
     parameter over frequency, at one design (thesis Section 2.5, Eq. 2.5)."""
@@ -213,7 +213,7 @@ class SensitivityResult:
 SENSITIVITY_POINTS = 1000
 
 
-def characterise(study: Study, params: dict[str, float], amplitudes_m: tuple[float, ...] = dynamometer.AMPLITUDES_M,
+def characterise(study: StudySpec, params: dict[str, float], amplitudes_m: tuple[float, ...] = dynamometer.AMPLITUDES_M,
                  freq_range_hz: tuple[float, float] = dynamometer.FREQ_RANGE_HZ, points: int = dynamometer.POINTS,
                  nonlinear_points: int = dynamometer.NONLINEAR_POINTS,
                  progress: Callable[[str], None] | None = None) -> Characterisation:
@@ -230,10 +230,10 @@ def characterise(study: Study, params: dict[str, float], amplitudes_m: tuple[flo
     return Characterisation(result, curves)
 
 
-def sensitivity(study: Study, params: dict[str, float], points: int = SENSITIVITY_POINTS) -> SensitivityResult:
+def sensitivity(study: StudySpec, params: dict[str, float], points: int = SENSITIVITY_POINTS) -> SensitivityResult:
     """The sensitivities at tuned values ``params`` on ``points`` frequencies over the study's grid range."""
     fns = SensitivityFunctions(study)
     freqs = np.linspace(*study.grid_range_hz, points)
     x = np.array([params[n] for n in fns.names])
-    return SensitivityResult(study.name, study.model.name, dict(zip(fns.names, x.tolist())), fns.evaluate(x, freqs),
-                             report.versions(study.linear_solver))
+    return SensitivityResult(study=study.name, model=study.model.name, parameters=dict(zip(fns.names, x.tolist())), sensitivity=fns.evaluate(x, freqs),
+                             versions=report.versions(study.linear_solver))

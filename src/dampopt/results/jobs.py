@@ -11,7 +11,7 @@ from . import plots, report
 from .. import executors
 from ..optimise import runner
 from ..optimise.multistart import StartRecord
-from ..study import Study
+from ..study import StudySpec
 from .output import CsvAppender, staged_folder
 from .postprocess import summarise
 from .result import Result
@@ -21,7 +21,7 @@ from .result import Result
 PAINTERS = 2
 
 
-def run_to_folder(study: Study, out: Path, params: dict[str, float] | None = None,
+def run_to_folder(study: StudySpec, out: Path, params: dict[str, float] | None = None,
                   workers: int | None = None, starts: int | None = None,
                   on_record: Callable[[StartRecord], None] | None = None,
                   start_method: str | None = None, command: str | None = None) -> Result:

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..constraints import Plot
 from ..optimise.verify import Verification
-from ..study import Study
+from ..study import StudySpec
 from ..physics.quarter_car import METRICS
 
 #: file stem → (y label, thesis figures it mirrors)
@@ -53,7 +53,7 @@ def _style(ax, title: str, ylabel: str) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def kinds(ver: Verification, study: Study) -> dict[str, Plot | None]:
+def kinds(ver: Verification, study: StudySpec) -> dict[str, Plot | None]:
     """The response plots a verification has, by name: the metrics, D and D/s
     (None: drawn here), then each quantity's own (``Quantity.plot``)."""
     out: dict[str, Plot | None] = dict.fromkeys([*study.metrics(), "dynamic_stiffness", "dynamic_damping"])
@@ -100,7 +100,7 @@ def draw(ax, ver: Verification, kind: str, study_name: str, band_hz: tuple[float
 PlotJob = tuple[Path, str, str, Verification, tuple[float, float], Plot | None]
 
 
-def plot_jobs(folder: Path, ver: Verification, study: Study) -> list[PlotJob]:
+def plot_jobs(folder: Path, ver: Verification, study: StudySpec) -> list[PlotJob]:
     """The response plots that apply (``kinds``), each a job for :func:`write_plot`."""
     return [(folder, kind, study.name, ver, study.objective.band_hz, quantity)
             for kind, quantity in kinds(ver, study).items()]
