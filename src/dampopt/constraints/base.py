@@ -180,6 +180,11 @@ class Quantity(ABC):
         return None
 
 
+def limit_note(limit: float | None) -> str:
+    """`` (limit L)`` after a summary line's value, or nothing for a quantity not bounded."""
+    return f" (limit {limit:g})" if limit is not None else ""
+
+
 @dataclass(frozen=True)
 class Constraint:
     """A limit on a quantity: holds when the measured value ≤ limit·(1 + FEASIBILITY_RTOL)."""

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..models.peaks import refine
 from ..physics.response import magnitude
-from .base import FEASIBILITY_MARGIN, Measurement, Quantity, Setting
+from .base import FEASIBILITY_MARGIN, Measurement, Quantity, Setting, limit_note
 
 #: verification's samples of the harshness band (every peak then refined)
 HARSHNESS_POINTS = 2001
@@ -74,8 +74,8 @@ class Harshness(Quantity):
     @classmethod
     def summary(cls, doc: dict) -> list[str]:
         h = doc["harshness"]
-        lim = f" (limit {h['limit']:g})" if h.get("limit") is not None else ""
-        return [f"  harshness max |D|/|D_baseline| {h['value']:.4f} over {h['band_hz'][0]:g}-{h['band_hz'][1]:g} Hz{lim}"]
+        return [f"  harshness max |D|/|D_baseline| {h['value']:.4f} over {h['band_hz'][0]:g}-{h['band_hz'][1]:g} Hz"
+                f"{limit_note(h.get('limit'))}"]
 
 
 KIND = Harshness

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .base import FEASIBILITY_MARGIN, Measurement, Quantity, Setting
+from .base import FEASIBILITY_MARGIN, Measurement, Quantity, Setting, limit_note
 
 
 @dataclass(frozen=True)
@@ -54,10 +54,8 @@ class RodArea(Quantity):
     @classmethod
     def summary(cls, doc: dict) -> list[str]:
         c = doc["constraints"]
-        if c["rod_area_ratio"] is None:
-            return []
-        lim = f" (limit {c['rod_area_limit']:g})" if c["rod_area_limit"] else ""
-        return [f"  rod area Ar/Ap {c['rod_area_ratio']:.4f}{lim}"]
+        return [] if c["rod_area_ratio"] is None else [
+            f"  rod area Ar/Ap {c['rod_area_ratio']:.4f}{limit_note(c['rod_area_limit'])}"]
 
 
 KIND = RodArea

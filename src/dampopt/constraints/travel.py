@@ -12,7 +12,7 @@ import numpy as np
 
 from ..models.peaks import refine
 from ..physics.frequency import band_grid
-from .base import FEASIBILITY_MARGIN, Measurement, Plot, Quantity, Setting
+from .base import FEASIBILITY_MARGIN, Measurement, Plot, Quantity, Setting, limit_note
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -86,9 +86,9 @@ class TravelRatio(Quantity):
         c = doc["constraints"]
         if c["travel_ratio_max"] is None:
             return []
-        lim = f" (limit {c['travel_ratio_limit']:g})" if c["travel_ratio_limit"] else ""
         what = c["travel_ratio_definition"].split(";")[0]
-        return [f"  travel ratio max {what} {c['travel_ratio_max']:.4f} at {c['travel_ratio_at_hz']:.2f} Hz{lim}"]
+        return [f"  travel ratio max {what} {c['travel_ratio_max']:.4f} at {c['travel_ratio_at_hz']:.2f} Hz"
+                f"{limit_note(c['travel_ratio_limit'])}"]
 
     def plot(self, modified, limit):
         return Plot(name="travel", title="decoupler travel", ylabel="|XL/δ| (-)", figure="Fig. 4-9", curve=modified.travel_max, curve_label="Decoupler", limit=limit)

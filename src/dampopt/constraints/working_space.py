@@ -12,7 +12,7 @@ import numpy as np
 
 from ..models.peaks import refine
 from ..physics.response import magnitude
-from .base import FEASIBILITY_MARGIN, Measurement, Plot, Quantity, Setting
+from .base import FEASIBILITY_MARGIN, Measurement, Plot, Quantity, Setting, limit_note
 
 DEFINITION = "|X2 − X1|/|Xr|"
 
@@ -73,7 +73,7 @@ class WorkingSpace(Quantity):
         w = doc["constraints"].get("working_space")
         if w is None:
             return []
-        return [f"  working space max {DEFINITION} {w['max']:.4f} at {w['at_hz']:.2f} Hz (limit {w['limit']:g})"]
+        return [f"  working space max {DEFINITION} {w['max']:.4f} at {w['at_hz']:.2f} Hz{limit_note(w['limit'])}"]
 
     def plot(self, modified, limit):
         return Plot(name="working_space", title="suspension working space", ylabel=f"{DEFINITION} (-)", figure="cf. Fig. 3-6",
