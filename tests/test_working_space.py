@@ -12,6 +12,7 @@ from independent import VEHICLE, model_a_solve
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs/modelA_working_space.yaml"
 REDUCED = {"multistart.starts": 4, "multistart.unscreened": 2, "multistart.tunnelling": 4}
+pytestmark = pytest.mark.slow  # an evaluation and an optimisation, 2-10 s each
 
 
 def working_space(parameters: dict, freqs_hz: np.ndarray) -> np.ndarray:
