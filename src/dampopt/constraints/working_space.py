@@ -24,7 +24,9 @@ def _relative(r) -> np.ndarray:
 @dataclass(frozen=True)
 class WorkingSpace(Quantity):
     """max |X2 − X1|/|Xr| (-) over ``band_hz`` (Hz), sampled by the NLP at
-    ``points`` evenly spaced frequencies."""
+    ``points`` geometrically spaced frequencies: the body mode's peak (near
+    1.5 Hz) is sharp, and even points 0.3 Hz apart let a start look
+    feasible between them that the exchange then finds is not."""
 
     band_hz: tuple[float, float]
     points: int
@@ -45,7 +47,7 @@ class WorkingSpace(Quantity):
         return cls(band, section.points), section.limit
 
     def grid_hz(self) -> np.ndarray:
-        return np.linspace(*self.band_hz, self.points)
+        return np.geomspace(*self.band_hz, self.points)
 
     def dense_edges_hz(self):
         return (self.band_hz,)
