@@ -22,6 +22,7 @@ for each frequency.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Mapping
 
 import casadi as ca
@@ -68,13 +69,14 @@ class _BDF2:
     d1 = α·u_{n+1} + β1 and d2 = α·d1_{n+1} + β2 with α = 3/2h, and each step
     solves K·u_{n+1} = b − A1·β1 − A2·(α·β1 + β2), K = A0 + α·A1 + α²·A2.
 
-    One step is S' = T·S + E·b (+ e·φ, a force φ added to one row, the
-    nonlinear orifice), and [u, d1, d2] at the new step are ``W`` · [S; b]."""
+    One step is S' = TE·[S; b] = T·S + E·b (+ e·φ, a force φ added to one
+    row, the nonlinear orifice), and [u, d1, d2] at the new step are
+    ``W`` · [S; b]."""
 
     def __init__(self, A: np.ndarray, h: float, row: int | None = None):
         n = A.shape[1]
-        self.n, self.h = n, h
-        self.alpha = alpha = 3.0 / (2.0 * h)
+        self.n = n
+        alpha = 3.0 / (2.0 * h)
         K_inv = np.linalg.inv(A[0] + alpha * A[1] + alpha**2 * A[2])  # constant step: factor once (n ≤ ~12)
         eye, zero = np.eye(n), np.zeros((n, n))
         beta1 = np.hstack([eye, -4 * eye, zero, zero]) / (2 * h)  # β1, β2 as maps of S
@@ -84,13 +86,16 @@ class _BDF2:
         self.W = np.stack([U, D1, alpha * D1 + np.hstack([beta2, zero])])  # u, d1, d2 of [S; b]
         shift = np.zeros((2 * n, 5 * n))  # u_n and d1_n move down a place
         shift[:n, n:2 * n] = shift[n:, 3 * n:4 * n] = eye
-        TE = np.vstack([shift[:n], U, shift[n:], D1])
-        self.T, self.E = TE[:, :4 * n], TE[:, 4 * n:]
+        #: the step map of [S; b], and its parts acting on S and on b
+        self.TE = np.vstack([shift[:n], U, shift[n:], D1])
+        self.T, self.E = self.TE[:, :4 * n], self.TE[:, 4 * n:]
         #: where a force on equation ``row`` enters: u, d1, d2 and the state
         self.w = None if row is None else np.stack([K_inv[:, row], alpha * K_inv[:, row], alpha**2 * K_inv[:, row]])
         self.e = None if row is None else np.concatenate([np.zeros(n), self.w[0], np.zeros(n), self.w[1]])
 
+    @cached_property
     def spectral_radius(self) -> float:
+        """max |λ(T)|: the transients decay where it is below 1."""
         return float(np.max(np.abs(np.linalg.eigvals(self.T))))
 
     def periodic_state(self, b: np.ndarray) -> np.ndarray | None:
@@ -102,10 +107,9 @@ class _BDF2:
         c = np.zeros(4 * self.n)
         for bj in b:
             c = self.T @ c + self.E @ bj
-        M = np.linalg.matrix_power(self.T, len(b))
-        if np.max(np.abs(np.linalg.eigvals(M))) > 1 - 1e-6:
+        if self.spectral_radius ** len(b) > 1 - 1e-6:  # the spectral radius of T^N
             return None
-        return np.linalg.solve(np.eye(4 * self.n) - M, c)
+        return np.linalg.solve(np.eye(4 * self.n) - np.linalg.matrix_power(self.T, len(b)), c)
 
 
 @dataclass
@@ -168,14 +172,13 @@ class Dyno:
         b = sum(x @ Bk.T for x, Bk in zip(xs, B))
         dx = sum(x @ Dk[iy] for x, Dk in zip(xs, D))
         linear = _BDF2(self.linear_A, h)
-        unstable = linear.spectral_radius() > 1 + 1e-9
+        unstable = linear.spectral_radius > 1 + 1e-9
         if unstable and self.nonlinear is None:
             raise NoSteadyState(f"the response grows without bound at {freq_hz:g} Hz: the model's internal "
                                 f"dynamics are unstable on the rig")
         state = None if unstable else linear.periodic_state(b)
         state = np.zeros(4 * linear.n) if state is None else state
         bdf = linear if self.nonlinear is None else _BDF2(self.m["A"], h, row=self.nonlinear[0])
-        TE = np.hstack([bdf.T, bdf.E])
         Y = sum(C[k][iy] @ bdf.W[k] for k in range(DEGREES))  # the output of [S; b], less D·x
         if self.nonlinear is not None:
             row, col, area, Rh = self.nonlinear
@@ -189,7 +192,7 @@ class Dyno:
             for j in range(steps_per_period):
                 sb = np.concatenate([state, b[j]])
                 y[j] = Y @ sb + dx[j]
-                state = TE @ sb
+                state = bdf.TE @ sb
                 if self.nonlinear is not None:
                     phi = gain[j] * self._orifice_law(flow @ sb, q_phi * gain[j], area, sb[3 * bdf.n + col])
                     y[j] += y_phi * phi
@@ -261,11 +264,10 @@ def simulate_linear(AA: np.ndarray, BB: np.ndarray, xr: np.ndarray, h: float) ->
     if np.any(BB[1:]):
         raise ValueError("input derivatives are not supported here")
     bdf = _BDF2(AA, h)
-    TE = np.hstack([bdf.T, bdf.E])
     U, acc = np.empty((len(xr), AA.shape[1])), np.empty((len(xr), AA.shape[1]))
     state, b = np.zeros(4 * bdf.n), BB[0][:, 0]
     for j, x in enumerate(xr):
         sb = np.concatenate([state, b * x])
         U[j], acc[j] = bdf.W[0] @ sb, bdf.W[2] @ sb
-        state = TE @ sb
+        state = bdf.TE @ sb
     return U, acc
