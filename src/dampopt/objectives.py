@@ -33,16 +33,15 @@ class Objective(ABC):
     #: the power of |H| a mean averages (1 but for ``Mean``), as result.json states it
     power: float = 1.0
 
+    @classmethod
+    def of(cls, metric: str, band_hz: tuple[float, float], power: float, road: Road) -> "Objective":
+        """The objective of a config section's values; ``road``: the study's
+        road, for an objective that integrates over it."""
+        return cls(metric, band_hz, power)
+
     def band_grid(self, points: int) -> np.ndarray:
         """The NLP's band points (Hz)."""
         return np.linspace(*self.band_hz, points)
-
-    @abstractmethod
-    def merit(self, h2: Any, band_hz: np.ndarray, baseline: np.ndarray, baseline_peak: float) -> tuple[Any, float]:
-        """The NLP's objective from |H|²/peak² at the band points ``band_hz``
-        (symbols; peak: the baseline's ``baseline_peak``), and the scale that
-        turns it back into the physical value (``denormalise``); ``baseline``:
-        |H| of the baseline at the band points."""
 
     @abstractmethod
     def value(self, values: np.ndarray, freqs_hz: np.ndarray) -> float:
@@ -52,21 +51,14 @@ class Objective(ABC):
     def denormalise(self, merit: float, baseline_peak: float, scale: float) -> float:
         """The physical objective from the NLP's merit."""
 
-    def doubled(self, freqs_hz: np.ndarray) -> np.ndarray:
-        """The band with its midpoints added (the exchange's test of a converged quadrature)."""
-        f = freqs_hz
-        return np.sort(np.concatenate([f, (f[1:] + f[:-1]) / 2]))
-
 
 @dataclass(frozen=True)
 class Peak(Objective):
-    """max |H| over the band (thesis Eq. 4.8's min–max): the NLP's epigraph t."""
+    """max |H| over the band (thesis Eq. 4.8's min–max): the NLP's epigraph t,
+    exchanged by its peaks on the continuous frequency."""
 
     aggregate = "max"
     epigraph = True
-
-    def merit(self, h2, band_hz, baseline, baseline_peak):
-        raise TypeError("the peak is the NLP's epigraph variable, not a merit of its rows")
 
     def value(self, values, freqs_hz):
         return float(np.max(values))
@@ -76,7 +68,25 @@ class Peak(Objective):
 
 
 @dataclass(frozen=True)
-class Mean(Objective):
+class Quadrature(Objective):
+    """An objective that is a quadrature over the band: the NLP minimises its
+    merit, and the exchange doubles the band until the quadrature converges."""
+
+    @abstractmethod
+    def merit(self, h2: Any, band_hz: np.ndarray, baseline: np.ndarray, baseline_peak: float) -> tuple[Any, float]:
+        """The NLP's objective from |H|²/peak² at the band points ``band_hz``
+        (symbols; peak: the baseline's ``baseline_peak``), and the scale that
+        turns it back into the physical value (``denormalise``); ``baseline``:
+        |H| of the baseline at the band points."""
+
+    def doubled(self, freqs_hz: np.ndarray) -> np.ndarray:
+        """The band with its midpoints added (the exchange's test of a converged quadrature)."""
+        f = freqs_hz
+        return np.sort(np.concatenate([f, (f[1:] + f[:-1]) / 2]))
+
+
+@dataclass(frozen=True)
+class Mean(Quadrature):
     """The mean of |H|^power over the band (composite Simpson)."""
 
     aggregate = "sum"
@@ -92,7 +102,7 @@ class Mean(Objective):
 
 
 @dataclass(kw_only=True, frozen=True)
-class RoadRMS(Objective):
+class RoadRMS(Quadrature):
     """√∫|H|²·G df over the band on ``road`` (ISO 8608), normalised in the NLP
     by the baseline's; its band points are geometric (G ∝ 1/f² weights the
     low frequencies and the body mode)."""
@@ -100,6 +110,10 @@ class RoadRMS(Objective):
     road: Road | None = None
 
     aggregate = "road_rms"
+
+    @classmethod
+    def of(cls, metric, band_hz, power, road):
+        return cls(metric=metric, band_hz=band_hz, power=power, road=road)
 
     def band_grid(self, points):
         return np.geomspace(*self.band_hz, points)

@@ -18,7 +18,7 @@ from ..models.parameters import VEHICLE, Parameter
 from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, metrics_available
 from ..physics.road import Road
-from ..objectives import KINDS as OBJECTIVES, RoadRMS
+from ..objectives import KINDS as OBJECTIVES
 from ..study import StudySpec, Tuned
 from .errors import ConfigError, suggest, validate
 from .schema import Constraints, ModelFile, Params, StudyConfig
@@ -130,8 +130,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
         raise fail("objective.metric", f"{obj.metric} needs vehicle: free (the grounded quarter car has no body motion)")
     band = within(obj.band_hz, "objective.band_hz")
     road = Road(cfg.road.road_class, cfg.road.speed_m_s, cfg.road.band_hz)
-    objective = (RoadRMS(metric=obj.metric, band_hz=band, power=obj.power, road=road) if obj.aggregate == RoadRMS.aggregate
-                 else OBJECTIVES[obj.aggregate](obj.metric, band, obj.power))
+    objective = OBJECTIVES[obj.aggregate].of(obj.metric, band, obj.power, road)
 
     cons = cfg.constraints or Constraints.model_construct()
     setting = Setting(model=model, vehicle=cfg.vehicle, values=values, params=frozenset(params), tuned=frozenset(t.name for t in tuned),

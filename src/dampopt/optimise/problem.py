@@ -26,7 +26,6 @@ import casadi as ca
 import numpy as np
 
 from . import compiled, kkt
-from ..constraints import FEASIBILITY_MARGIN  # noqa: F401  (the NLP's back-off, owned there)
 from ..models.rational import Rational, abs2_on_axis
 from ..physics.response import Response, ResponseFunction
 from ..study import StudySpec
@@ -398,7 +397,7 @@ class NLP:
         """The NLP's case parameters for its study: the tuned bounds
         (``StudyFunctions.unit_bounds``), then the level of each constraint
         the NLP has rows of (``Quantity.level``: its limit backed off by
-        ``FEASIBILITY_MARGIN``), in row order."""
+        ``constraints.FEASIBILITY_MARGIN``), in row order."""
         lo, span = self.fns.unit_bounds()
         levels = [c.quantity.level(c.limit) for c in self.fns.study.constraints if self.block(c.label)]
         return np.array([*lo, *span, *levels], dtype=float)

@@ -144,16 +144,14 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     out_peaks = {Rows.BAND: peaks[obj.metric]}
 
     violations: list[Violation] = []
-    measured = {}
-    for q in study.quantities:
-        limit = study.limit(q)
-        m = measured[q.key] = q.measure(fns, x, f, mod, limit)
-        if limit is None:
-            continue
-        if q.gridded:
-            out_peaks[q.label] = m.peaks
-        if not m.value <= limit * (1 + FEASIBILITY_RTOL):
-            violations.append(Violation(constraint=q.violation_name or q.label, value=m.value, limit=limit, at_hz=m.at_hz))
+    measured = {q.key: q.measure(fns, x, f, mod, study.limit(q)) for q in study.quantities}
+    for c in study.constraints:
+        m = measured[c.quantity.key]
+        if c.quantity.gridded:
+            out_peaks[c.label] = m.peaks
+        if not c.holds(m):
+            violations.append(Violation(constraint=c.quantity.violation_name or c.label, value=m.value,
+                                        limit=c.limit, at_hz=m.at_hz))
     derived, validity = fns.derived_values(x)
     violations += [Violation(constraint=name, value=v, limit=0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
     passive = _passive(fns, x) if physics else {}
