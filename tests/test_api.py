@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from dampopt import ConfigError, OutputFolderError, Result, Study, Sweep
@@ -75,8 +76,12 @@ def test_optimise_save_load_round_trip(modelA, tmp_path):
     back = Result.load(folder)
     assert back.to_dict() == r.to_dict() == json.loads((folder / "result.json").read_text())
     assert back.schema_version == 1
-    with pytest.raises(ValueError, match="read from result.json"):
-        back.plot()
+    # a loaded result plots: its recorded study re-evaluated at its design draws what the run drew
+    for kind in r.plot_kinds:
+        ran, loaded = r.plot(kind).lines, back.plot(kind).lines
+        assert len(ran) == len(loaded) and all(np.array_equal(a.get_xydata(), b.get_xydata())
+                                               for a, b in zip(ran, loaded)), kind
+    assert back.plot_kinds == r.plot_kinds and back.starts == r.starts  # starts.csv read back
     (folder / "mine.txt").write_text("mine")
     with pytest.raises(OutputFolderError, match="did not write"):
         r.save(folder)  # dampopt never replaces what it did not write
@@ -90,8 +95,19 @@ def test_every_committed_result_json_satisfies_the_result_schema(root):
     assert len(files) >= 30
     for f in files:
         doc = json.loads(f.read_text())
-        Result.of(doc)  # the typed form reads it
+        typed = Result.of(doc)  # the typed form reads every section, to the bottom, and writes it back unchanged
+        assert typed.to_dict() == doc, f
         validator.validate(doc)
+        assert isinstance(typed.verification.validity, dict) and all(isinstance(b.starts, int) for b in typed.basins)
+
+
+def test_a_committed_result_loads_and_plots(root):
+    back = Result.load(root / "results" / "modelB_relaxed")
+    assert back.study_config is not None and "dynamic_stiffness" in back.plot_kinds
+    ax = back.plot("relative_position", ax=Figure().subplots())
+    assert len(ax.lines) == 2  # the design and the baseline
+    assert back.verification.exchange is not None and back.verification.exchange.converged
+    assert len(back.starts) == back.multistart.starts
 
 
 @pytest.mark.slow

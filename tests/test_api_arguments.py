@@ -188,8 +188,6 @@ PARAMETERS = [
     ("Result.plot", "ax", lambda o, v: o["result"].plot(ax=v) and work(), lambda v: v is None, None),
     ("Result.save", "folder", lambda o, v: o["result"].save(v), _target, None),
     ("Result.save", "command", lambda o, v: o["result"].save("out", command=v), _command, None),
-    ("Result.write", "folder", lambda o, v: o["result"].write(v), _target, None),
-    ("Result.write", "document", lambda o, v: o["result"].write("out", document=v), _flag, None),
     ("Result.summary", "folder", lambda o, v: o["result"].summary(v) and work(),
      lambda v: isinstance(v, (str, os.PathLike)), None),
     ("Characterisation.plot", "kind", lambda o, v: o["dyno"].plot(v) and work(), _choice("dyno"), None),

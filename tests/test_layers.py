@@ -21,8 +21,9 @@ LAYERS = [
     ("design quantities, constraints and objectives", ["constraints", "constraints.*", "objectives"]),
     ("the study (domain)", ["study"]),
     ("optimise", ["optimise", "optimise.*", "physics.sensitivity"]),
-    ("results and progress reports", ["results", "results.*", "progress"]),
     ("config (reading input)", ["config", "config.*"]),
+    ("results and progress reports (a loaded result re-reads its study)", ["results", "results.*", "progress"]),
+    ("the generated config and result reference", ["config.reference"]),
     ("campaigns", ["campaign", "campaign.*"]),
     ("Python API", ["api"]),
     ("command line", ["cli", "__main__", "__init__"]),
@@ -30,9 +31,12 @@ LAYERS = [
 
 
 def layer_of(module: str) -> int:
+    for i, (_, members) in enumerate(LAYERS):  # a module named is in its layer, whatever its package's
+        if module in members:
+            return i
     for i, (_, members) in enumerate(LAYERS):
         for m in members:
-            if module == m or (m.endswith(".*") and module.startswith(m[:-1])):
+            if m.endswith(".*") and module.startswith(m[:-1]):
                 return i
     raise AssertionError(f"dampopt.{module} is in no layer of tests/test_layers.py: add it")
 

@@ -79,6 +79,8 @@ class StudySpec:
     tunnel_starts: int
     #: IPOPT's KKT solver as asked for (``kkt.LINEAR_SOLVERS``: auto, arrow, mumps); ``kkt.resolve`` says which runs
     linear_solver: str
+    #: the config in canonical form (``config.reader.canonical_study``): it parses anywhere into this study
+    canonical: dict[str, Any]
 
     def limit(self, quantity: Quantity) -> float | None:
         """The limit on ``quantity`` (None: measured, not bounded)."""
@@ -108,7 +110,10 @@ class StudySpec:
         into the tuned bounds."""
         extra = tuple({t.name: min(max(float(pt.get(t.name, self.values[t.name])), t.lower), t.upper)
                        for t in self.tuned} for pt in points)
-        return replace(self, initial_points=self.initial_points + extra)
+        initial = self.initial_points + extra
+        canonical = {**self.canonical, "multistart": {**self.canonical["multistart"],
+                                                      "initial_points": [dict(p) for p in initial]}}
+        return replace(self, initial_points=initial, canonical=canonical)
 
     def resolved(self, p: Mapping[str, Any]) -> dict[str, Any]:
         """Every parameter of a design (numeric or symbolic): ``p`` with the

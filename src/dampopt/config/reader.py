@@ -178,7 +178,17 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
                  description=cfg.description, static_stiffness=cfg.fairness.static_stiffness,
                  initial_points=initial_points, unscreened_starts=ms.unscreened,
                  unscreened_batch=ms.batch, tunnel_starts=ms.tunnelling,
-                 linear_solver=cfg.linear_solver)
+                 linear_solver=cfg.linear_solver, canonical=_canonical(cfg, path, initial_points))
+
+
+def _canonical(cfg: StudyConfig, path: str | Path, initial_points: tuple[dict[str, float], ...]) -> dict[str, Any]:
+    """The canonical form of a validated config: every default filled in, the
+    model file and the initial-point files inlined by content."""
+    form = cfg.model_dump(mode="json", by_alias=True, exclude_none=True)
+    if isinstance(cfg.model, str) and cfg.model.endswith((".yaml", ".yml")):
+        form["model"] = read_model_file(Path(path).parent / cfg.model).model_dump(mode="json", exclude_none=True)
+    form["multistart"]["initial_points"] = [dict(p) for p in initial_points]
+    return form
 
 
 def _initial_point(item: str | dict, key: str, tuned: list[Tuned], path: str | Path) -> dict[str, float]:
@@ -205,10 +215,4 @@ def canonical_study(raw: Any, path: str | Path) -> dict[str, Any]:
     in, the model file and the initial-point files inlined by content, so that
     it parses anywhere (``parse_study(canonical, path)``) and two configs that
     mean the same study have the same form (what a sweep's store hashes)."""
-    study = parse_study(raw, path)  # every check first
-    cfg = validate(StudyConfig, raw, path)
-    form = cfg.model_dump(mode="json", by_alias=True, exclude_none=True)
-    if isinstance(cfg.model, str) and cfg.model.endswith((".yaml", ".yml")):
-        form["model"] = read_model_file(Path(path).parent / cfg.model).model_dump(mode="json", exclude_none=True)
-    form["multistart"]["initial_points"] = [dict(p) for p in study.initial_points]
-    return form
+    return parse_study(raw, path).canonical

@@ -7,7 +7,7 @@ from __future__ import annotations
 import importlib
 import pkgutil
 
-from .base import FEASIBILITY_MARGIN, FEASIBILITY_RTOL, Constraint, Measurement, Plot, Quantity, Setting
+from .base import FEASIBILITY_MARGIN, FEASIBILITY_RTOL, Constraint, Entries, Measurement, Plot, Quantity, Setting
 
 
 def _kinds() -> tuple[type[Quantity], ...]:
@@ -19,5 +19,5 @@ def _kinds() -> tuple[type[Quantity], ...]:
 #: every kind, in the order of their rows in the NLP (the committed results' order)
 KINDS = _kinds()
 
-__all__ = ["KINDS", "Constraint", "Measurement", "Plot", "Quantity", "Setting", "FEASIBILITY_MARGIN",
+__all__ = ["KINDS", "Constraint", "Entries", "Measurement", "Plot", "Quantity", "Setting", "FEASIBILITY_MARGIN",
            "FEASIBILITY_RTOL"]

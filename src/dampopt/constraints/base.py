@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Protocol
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict
 
 from ..models.base import Model
 from ..models.peaks import Peaks
@@ -63,6 +64,14 @@ class Setting:
     grid_points: int
     fail: Callable[[str, str], Exception]
     within: Callable[[tuple[float, float], str], tuple[float, float]]
+
+
+class Entries(BaseModel):
+    """A kind's result.json entries, typed: what ``Result`` reads them back as
+    (its section's model is built from its kinds' ``entries_model``). Entries
+    may gain keys, never lose or rename one."""
+
+    model_config = ConfigDict(extra="allow")
 
 
 @dataclass(frozen=True)
@@ -169,6 +178,8 @@ class Quantity(ABC):
 
     #: where its entries go in result.json: ``constraints`` or a section of its own
     section: ClassVar[str] = "constraints"
+    #: the pydantic model of its entries (``entries`` and ``absent_entries`` write its fields)
+    entries_model: ClassVar[type[Entries]]
 
     @classmethod
     def summary(cls, doc: dict) -> list[str]:

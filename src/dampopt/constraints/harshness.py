@@ -14,7 +14,20 @@ import numpy as np
 
 from ..models.peaks import refine
 from ..physics.response import magnitude
-from .base import FEASIBILITY_MARGIN, Measurement, Quantity, Setting, limit_note
+from pydantic import Field
+
+from .base import FEASIBILITY_MARGIN, Entries, Measurement, Quantity, Setting, limit_note
+
+
+class HarshnessEntries(Entries):
+    """result.json's ``harshness`` section."""
+
+    value: float = Field(description="max |D|/|D_baseline| over the band (-), refined on the continuous frequency")
+    at_hz: float | None = Field(description="where the largest is (Hz)")
+    band_hz: tuple[float, float] = Field(description="the band (Hz)")
+    points: int | None = Field(None, description="the geometric grid it is measured on before refinement")
+    refined: bool | None = Field(None, description="peaks refined on the continuous frequency")
+    limit: float | None = Field(description="1 + ε (null: measured, not bounded)")
 
 #: verification's samples of the harshness band (every peak then refined)
 HARSHNESS_POINTS = 2001
@@ -38,6 +51,7 @@ class Harshness(Quantity):
     points_key = "harshness_points"
     always_reported = True
     section = "harshness"
+    entries_model = HarshnessEntries
 
     @classmethod
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:

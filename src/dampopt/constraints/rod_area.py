@@ -6,7 +6,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .base import FEASIBILITY_MARGIN, Measurement, Quantity, Setting, limit_note
+from pydantic import Field
+
+from .base import FEASIBILITY_MARGIN, Entries, Measurement, Quantity, Setting, limit_note
+
+
+class RodAreaEntries(Entries):
+    """The rod area's entries in result.json's ``constraints`` (null where the model has no rod)."""
+
+    rod_area_ratio: float | None = Field(description="Ar/Ap (-)")
+    rod_area_limit: float | None = Field(description="its limit k (null: measured, not bounded)")
 
 
 @dataclass(frozen=True)
@@ -20,6 +29,7 @@ class RodArea(Quantity):
     gridded = False
     bound = 0.0  # (Ar − k·Ap)/Ap ≤ 0
     always_reported = True
+    entries_model = RodAreaEntries
 
     @classmethod
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:

@@ -12,7 +12,20 @@ import numpy as np
 
 from ..models.peaks import refine
 from ..physics.frequency import band_grid
-from .base import FEASIBILITY_MARGIN, Measurement, Plot, Quantity, Setting, limit_note
+from pydantic import Field
+
+from .base import FEASIBILITY_MARGIN, Entries, Measurement, Plot, Quantity, Setting, limit_note
+
+
+class TravelEntries(Entries):
+    """The travel ratio's entries in result.json's ``constraints`` (null where the model has no decoupler)."""
+
+    travel_ratio_max: float | None = Field(description="the largest travel ratio over the range (-), refined "
+                                                       "on the continuous frequency")
+    travel_ratio_definition: str | None = Field(description="what the ratio is, e.g. '|XL/δ|; δ = x2 − x1'")
+    travel_ratio_at_hz: float | None = Field(description="where the largest is (Hz)")
+    travel_ratio_limit: float | None = Field(description="its limit (null: measured, not bounded)")
+    travel_range_hz: tuple[float, float] | None = Field(description="the range it is bounded over (Hz)")
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -32,6 +45,7 @@ class TravelRatio(Quantity):
     order = 10
     points_key = "travel_points"
     always_reported = True
+    entries_model = TravelEntries
 
     @classmethod
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:

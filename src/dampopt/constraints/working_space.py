@@ -12,7 +12,25 @@ import numpy as np
 
 from ..models.peaks import refine
 from ..physics.response import magnitude
-from .base import FEASIBILITY_MARGIN, Measurement, Plot, Quantity, Setting, limit_note
+from pydantic import BaseModel, Field
+
+from .base import FEASIBILITY_MARGIN, Entries, Measurement, Plot, Quantity, Setting, limit_note
+
+
+class WorkingSpaceResult(BaseModel):
+    """``constraints.working_space`` in result.json."""
+
+    max: float = Field(description="the largest |X2 − X1|/|Xr| over the band (-), refined on the continuous frequency")
+    at_hz: float | None = Field(description="where the largest is (Hz)")
+    limit: float | None = Field(description="its limit (null: measured, not bounded)")
+    band_hz: tuple[float, float] = Field(description="the band (Hz)")
+    definition: str
+
+
+class WorkingSpaceEntries(Entries):
+    """The working space's entry in result.json's ``constraints`` (absent where the study has none)."""
+
+    working_space: WorkingSpaceResult | None = None
 
 DEFINITION = "|X2 − X1|/|Xr|"
 
@@ -35,6 +53,7 @@ class WorkingSpace(Quantity):
     label = "working space"
     order = 25
     points_key = "working_space_points"
+    entries_model = WorkingSpaceEntries
 
     @classmethod
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:

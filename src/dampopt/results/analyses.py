@@ -25,7 +25,7 @@ from .postprocess import summarise
 from .output import CsvAppender, api_call, save_folder, write_json
 from .plots import NONLINEAR_FIGURES, new_axes, draw_fv, draw_nonlinear, draw_sensitivity, write_fv_plots, \
     write_sensitivity_plots
-from .result import Result, Table
+from .result import Result, Table, write_folder
 
 
 def _axes(call: str, ax):
@@ -108,7 +108,7 @@ class Characterisation:
     def write(self, folder: Path) -> None:
         """Write the folder's files into ``folder`` (no staging: see :meth:`save`)."""
         folder = arguments.path("Characterisation.write", "folder", folder)
-        self.result.write(folder, document=False)
+        write_folder(self.result, folder, document=False)
         plots = write_fv_plots(folder, self.result.study, self.curves.linear, self.result.parameters["b12"],
                                self.curves.nonlinear)
         _write_rows(folder / "fv.csv", self.curves.linear)

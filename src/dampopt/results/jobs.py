@@ -14,7 +14,7 @@ from ..optimise.multistart import StartRecord
 from ..study import StudySpec
 from .output import CsvAppender, staged_folder
 from .postprocess import summarise
-from .result import Result
+from .result import Result, write_folder
 
 
 #: processes that draw a run's plots
@@ -48,5 +48,5 @@ def run_to_folder(study: StudySpec, out: Path, params: dict[str, float] | None =
             outcome = runner.evaluate(study, params)
         result = summarise(outcome)
         # starts.csv was appended in the order starts finished; the folder's is in start order
-        result.write(stage, painter=painter)
+        write_folder(result, stage, painter=painter)
     return result

@@ -94,6 +94,7 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
         "model_source": s.model.source,
         "mode": o.mode,
         "config": s.path,
+        "study_config": s.canonical,
         "description": s.description,
         "vehicle": s.vehicle,
         "parameters": values,

@@ -9,14 +9,20 @@ may gain keys (``extra="allow"``), the top level lists every key it has.
 
 from __future__ import annotations
 
+import csv
 import math
 from pathlib import Path
-from typing import Any, Iterable, Literal, Mapping
+from typing import TYPE_CHECKING, Any, ClassVar, Iterable, Literal, Mapping
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
+from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, SerializerFunctionWrapHandler, ValidationError,
+                      create_model, model_serializer)
 
 from . import report
+from ..constraints import KINDS
+from ..constraints.harshness import HarshnessEntries
 from ..optimise.basins import SearchStop, meets_rule
+from ..optimise.runner import evaluate
+from ..config.reader import parse_study
 from .. import arguments, executors
 from ..config.errors import ConfigError, translate
 from ..config.yamlfile import read_json_file
@@ -32,6 +38,14 @@ class _Section(BaseModel):
     model_config = ConfigDict(extra="allow", populate_by_name=True)
 
 
+class _Sparse(_Section):
+    """A section whose keys are written only where they apply (no nulls)."""
+
+    @model_serializer(mode="wrap")
+    def _present(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        return {k: v for k, v in handler(self).items() if v is not None}
+
+
 class ObjectiveResult(_Section):
     metric: str
     band_hz: tuple[float, float]
@@ -41,37 +55,75 @@ class ObjectiveResult(_Section):
     baseline_value: float
 
 
-class ConstraintsResult(_Section):
-    travel_ratio_max: Number
-    travel_ratio_definition: str | None
-    travel_ratio_at_hz: Number
-    travel_ratio_limit: Number
-    travel_range_hz: tuple[float, float] | None
-    rod_area_ratio: Number
-    rod_area_limit: Number
+class ViolationSize(_Section):
+    """One violated constraint, measured."""
+
+    constraint: str
+    value: float
+    limit: Number
+    at_hz: Number = Field(description="where (Hz), for a quantity over frequency")
+    excess_relative: float = Field(description="(value − limit)/limit")
+
+
+def _kind_fields(section: str) -> dict[str, Any]:
+    """The fields of the kinds whose entries go in ``section`` (``Quantity.entries_model``), in ``KINDS`` order."""
+    return {name: (f.annotation, f) for kind in KINDS if kind.section == section
+            for name, f in kind.entries_model.model_fields.items()}
+
+
+class _ConstraintsCommon(_Section):
     tolerance: float
     validity_tolerance: float
     satisfied: bool = Field(description="every constraint met to `tolerance` relative")
     violations: list[str]
-    violation_sizes: list[dict[str, Any]]
+    violation_sizes: list[ViolationSize]
 
 
-class HarshnessResult(_Section):
-    value: float
-    at_hz: Number
-    band_hz: tuple[float, float]
-    limit: Number
+class _KindEntries(_Section):
+    """Entries of kinds: those of a kind result.json does not always state are absent where null."""
+
+    _optional: ClassVar[frozenset[str]] = frozenset(
+        name for kind in KINDS if kind.section == "constraints" and not kind.always_reported
+        for name in kind.entries_model.model_fields)
+
+    @model_serializer(mode="wrap")
+    def _present(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        return {k: v for k, v in handler(self).items() if v is not None or k not in self._optional}
+
+
+if TYPE_CHECKING:  # mypy sees the common fields; the kinds' are added below
+    ConstraintsResult = _ConstraintsCommon
+else:
+    #: ``constraints``: each kind's entries (its ``entries_model``, in NLP row order), then the verdict
+    ConstraintsResult = create_model("ConstraintsResult", __base__=_KindEntries, __doc__=(
+        "result.json's constraints: each constraint kind's entries, then the verdict"),
+        **_kind_fields("constraints"), **{n: (f.annotation, f) for n, f in _ConstraintsCommon.model_fields.items()})
 
 
 class PassiveResult(_Section):
     passive: bool
     worst_hz: Number
+    band_hz: tuple[float, float] | None = None
+    points: int | None = None
+    refined: bool | None = None
+    worst_eigenvalue_Ns_per_m: Number = None
+    worst_relative_eigenvalue: Number = None
+    tolerance_relative: Number = None
+    min_grounded_damping_Ns_per_m: Number = None
+    min_grounded_damping_at_hz: Number = None
 
 
 class FairnessResult(_Section):
     fair: bool
     reasons: list[str]
     static_stiffness_rule: Literal["hold", "free"]
+    tolerance_relative: Number = None
+    quasi_static_damping_Ns_per_m: Number = None
+    baseline_damping_Ns_per_m: Number = None
+    absorber_static_stiffness_N_per_m: Number = None
+    coil_spring_N_per_m: Number = None
+    total_static_stiffness_N_per_m: Number = None
+    baseline_static_stiffness_N_per_m: Number = None
 
 
 class RoadResult(_Section):
@@ -81,6 +133,63 @@ class RoadResult(_Section):
     modified: dict[str, float]
     baseline: dict[str, float]
     improvement_pct: dict[str, float]
+    band_hz: tuple[float, float] | None = None
+    vehicle: str | None = None
+
+
+class Bound(_Section):
+    lower: float
+    upper: float
+    scale: Literal["log", "linear"]
+
+
+class DecouplerBand(_Section):
+    """A radial decoupler band at one gap (thesis Eqs. 4.18-4.19), m."""
+
+    gap_m: float
+    circumference_m: float
+    height_m: float
+
+
+class DecouplerPlate(_Section):
+    """A vertical decoupler plate of steel."""
+
+    diameter_m: float
+    steel_thickness_m: float
+    steel_density_kg_m3: float
+
+
+class SizingResult(_Sparse):
+    """The hardware sizing of a design (``physics.sizing``), m."""
+
+    bore_diameter_m: float
+    rod_diameter_m: float
+    decoupler_band: list[DecouplerBand] | None = None
+    decoupler_band_2: list[DecouplerBand] | None = None
+    decoupler_plate: DecouplerPlate | None = None
+
+
+class ExchangeResult(_Section):
+    """The exchange on the continuous frequency (``optimise.exchange``)."""
+
+    converged: bool
+    iterations: int
+    objective_gap_relative: float
+    constraint_excess_relative: dict[str, float] = Field(description="per constraint, (max − limit)/limit")
+    tolerance_relative: float
+    added_hz: dict[str, list[float]] = Field(description="the frequencies it added to each grid (Hz)")
+    grid_points: dict[str, int]
+    ipopt_statuses: list[str]
+
+
+class VerificationResult(_Section):
+    grid_points: int
+    grid_range_hz: tuple[float, float]
+    peaks_refined: str
+    optimiser_grid: dict[str, int] = Field(description="the NLP's points per grid")
+    exchange: ExchangeResult | None = Field(description="null for an evaluation")
+    refinements_hz: list[dict[str, list[float]]] = Field(description="each exchange round's added frequencies")
+    validity: dict[str, float] = Field(description="each validity condition's margin (> 0 where it holds)")
 
 
 class MultistartResult(_Section):
@@ -89,6 +198,35 @@ class MultistartResult(_Section):
     at_best: int
     wall_s: float
     workers: int
+    candidates_screened: int | None = None
+    screen_iterations: int | None = None
+    unscreened_starts: int | None = None
+    initial_points: int | None = None
+    tunnelling_starts: int | None = None
+    median_start_s: Number = None
+    seed: int | None = None
+
+
+class BasinResult(_Section):
+    """One distinct local optimum of the multistart, best first."""
+
+    objective: float = Field(description="its objective on the NLP's grid")
+    converged_objective: Number = Field(description="after the exchange on the continuous frequency")
+    exchange_converged: bool | None
+    starts: int
+    screened_starts: int
+    unscreened_starts: int
+    initial_starts: int
+    tunnelling_starts: int
+    active: list[str] = Field(description="the constraints and bounds active there")
+    representative_start: int
+    representative: dict[str, float] = Field(description="its design (tuned values, SI)")
+
+
+class TunnellingRound(_Section):
+    below: float = Field(description="the level its bounded solves searched below")
+    starts: int
+    found: int
 
 
 class StopResult(_Section):
@@ -124,7 +262,41 @@ class SearchResult(_Section):
         "the smallest share of the space a basin must have for this sample to have seen it with "
         "`detect_probability`, 1 - (1 - detect_probability)^(1/n)" + _SINCE_STOP))
     stop: StopResult | None = Field(None, description="where the batched sample stopped" + _SINCE_STOP)
-    tunnelling: list[dict[str, Any]]
+    tunnelling: list[TunnellingRound]
+
+
+class ReferenceResult(_Sparse):
+    """The thesis' figures for the study (``reference`` of the config), where it has them."""
+
+    source: str | None = None
+    improvement_pct: dict[str, float] | None = None
+    optimum: dict[str, float] | None = None
+    travel_ratio_max: Number = None
+    ours_minus_thesis_pct_points: dict[str, float] | None = Field(None, description="ours − the thesis', per metric")
+
+
+class OrificeResult(_Section):
+    """The orifice law of a characterisation (``physics.orifice``), SI units."""
+
+    low_speed_rate: float
+    high_speed_rate: float
+    changeover_velocity: float
+    rebound_ratio: float
+    smoothing: float
+    opening_velocity: Number = None
+    opening_gain: Number = None
+
+
+class DynamometerResult(_Section):
+    """How a characterisation's F–v points were simulated (``physics.dynamometer``)."""
+
+    amplitudes_m: list[float]
+    frequency_range_hz: tuple[float, float]
+    points: int
+    method: str
+    max_relative_difference_time_vs_frequency: Number
+    time_domain_unstable: str | None
+    nonlinear_orifice_unstable: str | None
 
 
 #: what installs pandas for ``to_frame()`` (pyproject.toml's extra of that name)
@@ -146,6 +318,20 @@ class Table(list):
         except ImportError:
             raise ImportError(f"to_frame() needs pandas: {DATAFRAME_EXTRA}") from None
         return pd.DataFrame(list(self), columns=self.columns)
+
+
+def _read_starts(path: Path, header: list[str]) -> list[dict]:
+    """starts.csv's rows as ``Result.starts`` gives them (the integer columns as
+    integers, the rest as written); none where the folder has no starts.csv."""
+    if not path.is_file():
+        return []
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return [{k: int(row[k]) if k in _INTEGER_COLUMNS else row[k] for k in header} for row in rows]
+
+
+#: the columns of starts.csv written as integers (``report.starts_row``)
+_INTEGER_COLUMNS = frozenset({"start", "success", "iterations"})
 
 
 def _non_finite(node: Any, key: str = "") -> str | None:
@@ -255,36 +441,44 @@ class Result(BaseModel):
     model_title: str
     model_source: str
     mode: Literal["optimise", "evaluate"]
-    config: str
+    config: str = Field(description="the config file the study was read from, as given")
+    study_config: dict[str, Any] | None = Field(None, description=(
+        "the study's config in canonical form (defaults filled, files inlined): it parses anywhere into the "
+        "study, which Result.load re-evaluates to plot; absent in result.json written before 2026-12-24"))
     description: str
     vehicle: Literal["grounded", "free"]
     parameters: dict[str, float] = Field(description="every parameter of the design, SI units")
     units: dict[str, str]
     tuned: list[str]
-    bounds: dict[str, dict[str, Any]]
+    bounds: dict[str, Bound]
     params_outside_bounds: list[str]
     objective: ObjectiveResult
     improvement_pct: dict[str, float] = Field(description="100·(1 − modified/baseline) per metric")
     constraints: ConstraintsResult
-    harshness: HarshnessResult
+    harshness: HarshnessEntries
     passive: PassiveResult
     quasi_static_damping_Ns_per_m: float
     fairness: FairnessResult
     fair: bool
-    sizing: dict[str, Any] | None = Field(description="the hardware sizing, where the model has a layout")
+    sizing: SizingResult | None = Field(description="the hardware sizing, where the model has a layout")
     road: RoadResult
-    verification: dict[str, Any]
+    verification: VerificationResult
     multistart: MultistartResult
-    basins: list[dict[str, Any]]
+    basins: list[BasinResult]
     search: SearchResult | None
-    reference: dict[str, Any]
+    reference: ReferenceResult
     versions: dict[str, str]
     plots: list[str] = []
     #: added by characterise
-    orifice: dict[str, Any] | None = None
-    dynamometer: dict[str, Any] | None = None
+    orifice: OrificeResult | None = None
+    dynamometer: DynamometerResult | None = None
 
+    #: the outcome computed in this process (curves, start records), if it was
     _outcome: Any = PrivateAttr(default=None)
+    #: the study re-evaluated at the design, for a loaded result's plots
+    _evaluated: Any = PrivateAttr(default=None)
+    #: the folder a loaded result was read from (its starts.csv)
+    _folder: Path | None = PrivateAttr(default=None)
 
     @classmethod
     def of(cls, document: Mapping[str, Any], outcome: Any = None) -> "Result":
@@ -303,21 +497,24 @@ class Result(BaseModel):
     def load(cls, folder: str | Path) -> "Result":
         """Read a results folder's result.json, refused in one line if it is
         not one, holds a NaN or infinity, or states a verdict its numbers
-        contradict (curves are not stored: to plot a loaded result, evaluate
-        its study at ``result.parameters``).
+        contradict. It plots: the curves are not stored but re-evaluated from
+        the study recorded in it (``study_config``) at its design, the same
+        evaluation that verified it; :attr:`starts` reads its starts.csv.
 
         Raises
         ------
         dampopt.InputError
             Naming the argument ``folder``, or the file and key at fault.
         """
-        return cls.of(read_result_json(folder))
+        r = cls.of(read_result_json(folder))
+        r._folder = Path(folder)
+        return r
 
     # ------------------------------------------------------------------ presenting
     def to_dict(self) -> dict[str, Any]:
         """The result.json document (keys in their contract order)."""
         doc = self.model_dump(mode="json", by_alias=True)
-        for key in ("orifice", "dynamometer"):
+        for key in ("study_config", "orifice", "dynamometer"):  # absent where they do not apply
             if doc[key] is None:
                 del doc[key]
         return doc
@@ -330,7 +527,7 @@ class Result(BaseModel):
         tolerance), not only as the verdicts state it."""
         doc = self.to_dict()
         return (self.constraints.satisfied and not _breaches(doc)
-                and _exchange_converged(self.verification.get("exchange")))
+                and _exchange_converged(doc["verification"]["exchange"]))
 
     def _computed(self, what: str):
         if self._outcome is None:
@@ -338,9 +535,27 @@ class Result(BaseModel):
                              f"evaluate its study at result.parameters")
         return self._outcome
 
+    def _curves(self, what: str):
+        """What the plots draw: the computed outcome, or for a loaded result
+        its study (``study_config``) evaluated at its design (the curves are
+        not stored: the study and the design define them, and an evaluation
+        takes a fraction of a second where the curves would take megabytes
+        per folder)."""
+        if self._outcome is not None:
+            return self._outcome
+        if self._evaluated is None:
+            if self.study_config is None:
+                raise ValueError(f"{what}: this result.json was written before results recorded their study "
+                                 f"(study_config): evaluate its study at result.parameters, "
+                                 f"Study.from_yaml(...).evaluate({{name: result.parameters[name] for name in "
+                                 f"result.tuned}})")
+            study = parse_study(self.study_config, self.config)
+            self._evaluated = evaluate(study, {name: self.parameters[name] for name in self.tuned})
+        return self._evaluated
+
     @property
     def plot_kinds(self) -> list[str]:
-        o = self._computed("the plot kinds")
+        o = self._curves("the plot kinds")
         return list(kinds(o.verification, o.study))
 
     def plot(self, kind: str = "relative_position", ax=None):
@@ -348,7 +563,7 @@ class Result(BaseModel):
         ``dynamic_damping`` or a quantity's, such as ``travel``) onto ``ax`` (a new Figure's Axes when
         None); returns the Axes."""
         kind, ax = arguments.text("Result.plot", "kind", kind), arguments.axes("Result.plot", "ax", ax)
-        o = self._computed("plot()")
+        o = self._curves("plot()")
         if kind not in self.plot_kinds:
             raise argument_error("Result.plot", "kind", f"no plot {kind!r}; this result has: "
                                  f"{', '.join(self.plot_kinds)}")
@@ -359,46 +574,18 @@ class Result(BaseModel):
 
     @property
     def starts(self) -> Table:
-        """One row per start of the multistart (as starts.csv)."""
-        o = self._computed("the start table")
+        """One row per start of the multistart (as starts.csv; a loaded result's read from it)."""
         header = report.starts_header(self.tuned)
+        if self._outcome is None and self._folder is not None:
+            return Table(_read_starts(self._folder / "starts.csv", header), header)
+        o = self._computed("the start table")
         return Table((dict(zip(header, report.starts_row(r))) for r in o.records), header)
 
     @property
     def basins_table(self) -> Table:
         """One row per distinct local optimum, best first."""
         columns = ["objective", "converged_objective", "exchange_converged", "starts", "active"] + self.tuned
-        return Table(({**{k: b[k] for k in columns[:5]}, **b["representative"]} for b in self.basins), columns)
-
-    def write(self, folder: Path, document: bool = True, painter: Executor | None = None) -> None:
-        """Write the folder's files into ``folder`` (no staging: see :meth:`save`),
-        starts.csv in start order; ``document=False`` leaves result.json to a
-        caller that extends it. The plots are drawn by ``painter`` (an
-        executor whose processes imported matplotlib while the search ran,
-        ``results.jobs.run_to_folder``), one job each, while the rest is
-        written, or here."""
-        folder = arguments.path("Result.write", "folder", folder)
-        document = arguments.flag("Result.write", "document", document)
-        if painter is not None and not isinstance(painter, Executor):
-            raise argument_error("Result.write", "painter", f"expected a dampopt executor or None, got "
-                                 f"{type(painter).__name__}", wrong_type=True)
-        o = self._computed("write()")
-        jobs = plot_jobs(folder, o.verification, o.study)
-        try:
-            drawn = [painter.submit(write_plot, job) for job in jobs] if painter else []
-        except WorkerLost:  # a painter process died: drawn here instead
-            drawn = []
-        if o.records:
-            csv = CsvAppender(folder / "starts.csv", report.starts_header(self.tuned))
-            for r in o.records:
-                csv.append(report.starts_row(r))
-            csv.close()
-        try:
-            self.plots = [executors.result(d) for d in drawn] if drawn else [write_plot(job) for job in jobs]
-        except WorkerLost:  # a painter process died: drawn here instead
-            self.plots = [write_plot(job) for job in jobs]
-        if document:
-            write_json(folder / "result.json", self.to_dict())
+        return Table(({**{k: getattr(b, k) for k in columns[:5]}, **b.representative} for b in self.basins), columns)
 
     def save(self, folder: str | Path, command: str | None = None) -> Path:
         """Write a results folder (result.json, starts.csv, the plots, the
@@ -408,8 +595,41 @@ class Result(BaseModel):
         folder = arguments.path("Result.save", "folder", folder)
         command = arguments.command("Result.save", command) or api_call("Result.save", folder)
         self._computed("save()")
-        return save_folder(folder, self.write, command)
+        return save_folder(folder, lambda stage: write_folder(self, stage), command)
 
     def summary(self, folder: str | Path = "") -> str:
         """The lines the command line prints (``folder``: where they say the results are)."""
         return report.summary(self.to_dict(), arguments.label("Result.summary", "folder", folder))
+
+
+
+#: a constraint kind writes its entries in ``constraints`` or in a section of its own, which Result names
+_UNSECTIONED = {k.section for k in KINDS} - {"constraints"} - set(Result.model_fields)
+if _UNSECTIONED:
+    raise TypeError(f"constraint kinds write result.json sections Result has no field for: {sorted(_UNSECTIONED)}")
+
+def write_folder(result: Result, folder: Path, document: bool = True, painter: Executor | None = None) -> None:
+    """Write a computed result's files into ``folder``, a folder being staged
+    (no safety check of its own: :meth:`Result.save` and the runs that stage
+    a folder call it), starts.csv in start order; ``document=False`` leaves
+    result.json to a caller that extends it. The plots are drawn by ``painter``
+    (an executor whose processes imported matplotlib while the search ran,
+    ``results.jobs.run_to_folder``), one job each, while the rest is written,
+    or here."""
+    o = result._computed("writing a results folder")
+    jobs = plot_jobs(folder, o.verification, o.study)
+    try:
+        drawn = [painter.submit(write_plot, job) for job in jobs] if painter else []
+    except WorkerLost:  # a painter process died: drawn here instead
+        drawn = []
+    if o.records:
+        csv = CsvAppender(folder / "starts.csv", report.starts_header(result.tuned))
+        for r in o.records:
+            csv.append(report.starts_row(r))
+        csv.close()
+    try:
+        result.plots = [executors.result(d) for d in drawn] if drawn else [write_plot(job) for job in jobs]
+    except WorkerLost:  # a painter process died: drawn here instead
+        result.plots = [write_plot(job) for job in jobs]
+    if document:
+        write_json(folder / "result.json", result.to_dict())
