@@ -12,7 +12,7 @@ empty or null section is an error, never a silent default.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeVar, Union
 
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, RootModel,
                       Strict, StringConstraints, Tag, model_validator)
@@ -94,11 +94,19 @@ DottedKey = Annotated[str, Strict(), StringConstraints(pattern=KEY_PATTERN, max_
 Expression = Annotated[str, BeforeValidator(_number_text, json_schema_input_type=Union[str, float]), Strict(), StringConstraints(max_length=MAX_EXPRESSION),
                        Field(description="arithmetic in numbers, names, + - * / and ** or ^")]
 Flag = Annotated[bool, Strict()]
-
-
-def Count(low: int, high: int) -> Any:
-    """An integer in [low, high] (YAML's 1e8 is a float and is refused: write 100000000)."""
-    return Annotated[int, Strict(), Field(ge=low, le=high)]
+#: an integer (YAML's 1e8 is a float and is refused: write 100000000); each use
+#: bounds it, ``Annotated[Integer, Field(ge=low, le=high)]``
+Integer = Annotated[int, Strict()]
+# the choices of a key, as Literals of the one list each is kept in; mypy cannot
+# read a Literal built at run time, so to it they are text
+if TYPE_CHECKING:
+    Metric = str
+    Vehicle = str
+    RoadClass = str
+    LinearSolver = str
+else:
+    Metric, Vehicle, RoadClass, LinearSolver = (Literal[tuple(choices)]
+                                                for choices in (METRICS, VEHICLES, CLASSES, LINEAR_SOLVERS))
 
 
 def _tag(kinds: dict[type, str], default: str):
@@ -152,10 +160,10 @@ def _other_kind(cls: type, data: dict) -> str | None:
 Off = Annotated[Literal["off", False], Field(description="off (the constraint is not imposed)")]
 
 
-def _switchable(section: type) -> Any:
-    """A constraint's settings, or ``off`` (YAML reads a bare off as false)."""
-    return Annotated[Union[Annotated[section, Tag("~on")], Annotated[Off, Tag("~off")]],
-                     Discriminator(lambda v: "~off" if v is False or v == "off" else "~on")]
+S = TypeVar("S", bound=Section)
+#: a constraint's settings ``S``, or ``off`` (YAML reads a bare off as false)
+Switchable = Annotated[Union[Annotated[S, Tag("~on")], Annotated[Off, Tag("~off")]],
+                       Discriminator(lambda v: "~off" if v is False or v == "off" else "~on")]
 
 
 class Bounds(Section):
@@ -192,7 +200,7 @@ TunedBounds = Annotated[Bounds, BeforeValidator(_pair, json_schema_input_type=Un
 class Objective(Section):
     """What is minimised: the metric's peak (max), mean (sum) or road RMS over a band."""
 
-    metric: Literal[tuple(METRICS)] = Field(description="; ".join(f"{k}: {v}" for k, v in METRICS.items()))
+    metric: Metric = Field(description="; ".join(f"{k}: {v}" for k, v in METRICS.items()))
     band_hz: Band
     aggregate: Literal["max", "sum", "road_rms"] = "max"
     power: Positive = Field(1.0, description="the metric is raised to this power")
@@ -216,8 +224,8 @@ class Harshness(Section):
 
     epsilon: NonNegative = Field(harshness.EPSILON, description="allowed relative increase over the baseline")
     band_hz: Band = harshness.BAND_HZ
-    points: Count(2, MAX_HARSHNESS_POINTS) = Field(harshness.POINTS, description="NLP points (verification "
-                                                                              "refines every peak)")
+    points: Annotated[Integer, Field(ge=2, le=MAX_HARSHNESS_POINTS)] = Field(
+        harshness.POINTS, description="NLP points (verification refines every peak)")
 
 
 class WorkingSpace(Section):
@@ -225,19 +233,19 @@ class WorkingSpace(Section):
 
     limit: Positive
     band_hz: Band | None = Field(None, description="default: the grid's range")
-    points: Count(2, MAX_GRID_POINTS) = Field(100, description="NLP points over the band (verification "
-                                                                "refines every peak)")
+    points: Annotated[Integer, Field(ge=2, le=MAX_GRID_POINTS)] = Field(
+        100, description="NLP points over the band (verification refines every peak)")
 
 
 class Constraints(Section):
     """Optional constraints; each is switched off by ``off``."""
 
-    travel_ratio: _switchable(TravelRatio) = "off"
-    rod_area: _switchable(RodArea) = "off"
-    harshness: _switchable(Harshness) | None = Field(
+    travel_ratio: Switchable[TravelRatio] = "off"
+    rod_area: Switchable[RodArea] = "off"
+    harshness: Switchable[Harshness] | None = Field(
         None, description="default: on (its defaults) for models whose thesis study bounds it (Model B), "
         "else off")
-    working_space: _switchable(WorkingSpace) = "off"
+    working_space: Switchable[WorkingSpace] = "off"
 
     @model_validator(mode="before")
     @classmethod
@@ -262,9 +270,10 @@ class Grid(Section):
     """The frequency grid the NLP starts from (refined by the exchange)."""
 
     range_hz: Band = (0.1, 30.0)
-    points: Count(10, MAX_GRID_POINTS) = Field(100, description="geometric grid over range_hz (plots, travel)")
-    band_points: Count(3, MAX_BAND_POINTS) = Field(41, description="points in the objective band (refined by the "
-                                                    "exchange)")
+    points: Annotated[Integer, Field(ge=10, le=MAX_GRID_POINTS)] = Field(
+        100, description="geometric grid over range_hz (plots, travel)")
+    band_points: Annotated[Integer, Field(ge=3, le=MAX_BAND_POINTS)] = Field(
+        41, description="points in the objective band (refined by the exchange)")
 
 
 InitialPoint = Annotated[Union[Annotated[Text, Tag("~file")],
@@ -281,16 +290,21 @@ UNSCREENED_BATCH = 16
 class Multistart(Section):
     """Starts of the search and its evidence."""
 
-    starts: Count(1, MAX_STARTS) = Field(32, description="screened Latin-hypercube starts solved to the end")
-    seed: Count(0, MAX_SEED) = Field(0, description="seed of the Latin hypercubes and tunnelling points")
-    screen_factor: Count(1, MAX_SCREEN_FACTOR) = Field(3, description="candidates screened per start")
-    screen_iterations: Count(1, MAX_ITERATIONS) = Field(20, description="IPOPT iterations of each screening solve")
-    unscreened: Count(0, MAX_STARTS) = Field(UNSCREENED_BUDGET, description=(
+    starts: Annotated[Integer, Field(ge=1, le=MAX_STARTS)] = Field(
+        32, description="screened Latin-hypercube starts solved to the end")
+    seed: Annotated[Integer, Field(ge=0, le=MAX_SEED)] = Field(
+        0, description="seed of the Latin hypercubes and tunnelling points")
+    screen_factor: Annotated[Integer, Field(ge=1, le=MAX_SCREEN_FACTOR)] = Field(
+        3, description="candidates screened per start")
+    screen_iterations: Annotated[Integer, Field(ge=1, le=MAX_ITERATIONS)] = Field(
+        20, description="IPOPT iterations of each screening solve")
+    unscreened: Annotated[Integer, Field(ge=0, le=MAX_STARTS)] = Field(UNSCREENED_BUDGET, description=(
         "the budget of unscreened starts, the basin estimate's independent sample: at most this many, run in "
         "batches until the search is conclusive"))
-    batch: Count(1, MAX_STARTS) = Field(UNSCREENED_BATCH, description=(
+    batch: Annotated[Integer, Field(ge=1, le=MAX_STARTS)] = Field(UNSCREENED_BATCH, description=(
         "unscreened starts per batch: after each, the search stops if it is conclusive"))
-    tunnelling: Count(0, MAX_STARTS) = Field(64, description="starts per tunnelling round (0: none)")
+    tunnelling: Annotated[Integer, Field(ge=0, le=MAX_STARTS)] = Field(
+        64, description="starts per tunnelling round (0: none)")
     initial_points: Annotated[list[InitialPoint], Field(max_length=MAX_INITIAL_POINTS)] = []
 
 
@@ -309,7 +323,7 @@ class OrificeSpec(Section):
 class RoadSpec(Section):
     """The ISO 8608 random road of the road_rms objective and the time-domain road."""
 
-    road_class: Literal[tuple(CLASSES)] = Field(Road.road_class, alias="class")
+    road_class: RoadClass = Field(Road.road_class, alias="class")
     speed_m_s: Positive = Road.speed_m_s
     band_hz: Band = Road.band_hz
 
@@ -389,7 +403,7 @@ class StudyConfig(Section):
     description: Text = Field("", description="free text, shown in the report")
     model: ModelRef
     variant: Name | None = Field(None, description="a named variant of the model's equations (default: its first)")
-    vehicle: Literal[VEHICLES] = Field("grounded", description="grounded chassis, or free (with body mass m1)")
+    vehicle: Vehicle = Field("grounded", description="grounded chassis, or free (with body mass m1)")
     fixed: Annotated[dict[Name, Number], Field(min_length=1, max_length=MAX_ENTRIES)] | None = Field(
         None, description="parameter values replacing the model's defaults (SI units)")
     tuned: Annotated[dict[Name, TunedBounds], Field(min_length=1, max_length=MAX_TUNED)] = Field(
@@ -400,7 +414,7 @@ class StudyConfig(Section):
     fairness: Fairness = Fairness.model_construct()
     grid: Grid = Grid.model_construct()
     multistart: Multistart = Multistart.model_construct()
-    linear_solver: Literal[LINEAR_SOLVERS] = Field(
+    linear_solver: LinearSolver = Field(
         "auto", description="IPOPT's KKT solver: auto (the arrowhead solver where it was built at install "
         "and IPOPT is a version it was verified on, else MUMPS, with a warning saying why), arrow (an error "
         "where auto would not use it) or mumps; the --linear-solver option overrides it")
@@ -434,7 +448,7 @@ class Span(Section):
 
 
 class GridSpan(Span):
-    points: Count(2, MAX_AXIS_VALUES) = 5
+    points: Annotated[Integer, Field(ge=2, le=MAX_AXIS_VALUES)] = 5
 
 
 def _study_key(key: str) -> str:
@@ -473,8 +487,10 @@ class WarmStarts(Section):
     scaled to its range) with the search ``multistart`` gives (overrides of
     its study's ``multistart``); the first wave searches as its study says."""
 
-    wave: Count(1, MAX_CASES) = Field(4, description="cases per wave (raise it to at least the workers of a cluster)")
-    seeds: Count(1, MAX_INITIAL_POINTS) = Field(2, description="optima of earlier cases a case starts from")
+    wave: Annotated[Integer, Field(ge=1, le=MAX_CASES)] = Field(
+        4, description="cases per wave (raise it to at least the workers of a cluster)")
+    seeds: Annotated[Integer, Field(ge=1, le=MAX_INITIAL_POINTS)] = Field(
+        2, description="optima of earlier cases a case starts from")
     multistart: Annotated[dict[Name, Any], Field(min_length=1)] = Field(
         default_factory=lambda: {"starts": 8, "screen_factor": 1, "unscreened": 0, "tunnelling": 0},
         description="the search of a seeded case (overrides of its study's multistart)")
@@ -490,9 +506,10 @@ class SweepConfig(Section):
     set: Annotated[dict[Name, Any], Field(min_length=1)] | None = Field(
         None, description="overrides applied to every case")
     axes: Annotated[list[Axis], Field(min_length=1, max_length=MAX_AXES)]
-    samples: Count(1, MAX_CASES) | None = Field(None, description="space-filling samples of the range axes")
-    seed: Count(0, MAX_SEED) = 0
-    warm: _switchable(WarmStarts) = Field(WarmStarts.model_construct(),
+    samples: Annotated[Integer, Field(ge=1, le=MAX_CASES)] | None = Field(
+        None, description="space-filling samples of the range axes")
+    seed: Annotated[Integer, Field(ge=0, le=MAX_SEED)] = 0
+    warm: Switchable[WarmStarts] = Field(WarmStarts.model_construct(),
                                           description="warm starts from earlier cases (optimise mode), or off")
 
     @model_validator(mode="after")
@@ -511,9 +528,11 @@ class SweepConfig(Section):
 
     @model_validator(mode="after")
     def _cases_capped(self) -> "SweepConfig":
-        n = self.samples if any(a.range is not None for a in self.axes) else 1
-        if any(a.range is not None for a in self.axes) and self.samples is None:
-            raise _fail("missing: range axes need a number of space-filling samples", "samples")
+        n = 1
+        if any(a.range is not None for a in self.axes):
+            if self.samples is None:
+                raise _fail("missing: range axes need a number of space-filling samples", "samples")
+            n = self.samples
         for a in self.axes:
             n *= len(a.values) if a.values is not None else a.grid.points if a.grid is not None else 1
         if n > MAX_CASES:
