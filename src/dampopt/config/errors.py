@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from pydantic import BaseModel, ValidationError
+from pydantic_core import ErrorDetails
 
 from ..errors import InputError
 
@@ -41,7 +42,8 @@ def short(value: Any) -> str:
         return f"{value!r} (yes/no/on/off are booleans in YAML)"
     if isinstance(value, int) and abs(value) >= 10**15:
         return f"an integer of {len(str(abs(value)))} digits"
-    kind = {dict: "a mapping", list: "a list", str: "text"}.get(type(value), type(value).__name__)
+    kinds: dict[type, str] = {dict: "a mapping", list: "a list", str: "text"}
+    kind = kinds.get(type(value), type(value).__name__)
     return f"{kind} {_REPR.repr(value)}"
 
 
@@ -68,8 +70,8 @@ def dotted(loc: Iterable[Any]) -> str:
 _BOUNDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
 
 
-def _expected(err: dict) -> str:
-    kind, ctx, value = err["type"], err.get("ctx") or {}, err.get("input")
+def _expected(err: ErrorDetails) -> str:
+    kind, ctx, value = err["type"], err.get("ctx") or {}, err["input"]
     if kind in _BOUNDS:
         limit = next(iter(ctx.values()))
         cap = " (a cap, see docs/config.md)" if kind.startswith("less") else ""

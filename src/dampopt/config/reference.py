@@ -50,7 +50,7 @@ def _type(prop: dict[str, Any]) -> str:
         if union in prop:
             parts = [_type(p) for p in prop[union] if p.get("type") != "null"]
             return " or ".join(dict.fromkeys(parts))
-    kind = prop.get("type")
+    kind = prop.get("type", "")  # "": a property without one (any)
     if kind == "array":
         if "prefixItems" in prop:
             return f"[{', '.join(_type(p) for p in prop['prefixItems'])}]"
@@ -120,7 +120,7 @@ def markdown() -> str:
         js = json_schema(kind)
         lines += [f"## {TITLES[kind]}", ""]
         if kind == "params":
-            lines += [" ".join(SCHEMAS[kind].__doc__.split()) + " Each value: " + _type(js) + ", "
+            lines += [" ".join(js["description"].split()) + " Each value: " + _type(js) + ", "
                       + _limits(js.get("additionalProperties", {})) + ".", ""]
             continue
         lines += _section(js["title"].replace("dampopt ", "").capitalize(), js)
