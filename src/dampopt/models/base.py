@@ -66,9 +66,10 @@ class Model:
     title: ClassVar[str]
     #: the thesis section, figure or equations a model implements
     source: ClassVar[str]
-    parameters: ClassVar[tuple[Parameter, ...]]
-    #: a parameter computed from the others by ``normalise`` (not settable)
-    normalised: ClassVar[Parameter | None] = None
+    #: the settable parameters and the normalised one (computed from the others by
+    #: ``normalise``): the class's, or a variant's own (set by ``__init__``)
+    parameters: tuple[Parameter, ...]
+    normalised: Parameter | None = None
     #: names of the decoupler-travel outputs of the root equations (each one
     #: is constrained by a study's travel ratio)
     travel_outputs: ClassVar[tuple[str, ...]] = ()

@@ -102,7 +102,7 @@ class Expression:
         for node in reversed(order):  # children before parents
             kids = [c for c in ast.iter_child_nodes(node) if id(c) in named]
             named[id(node)] = isinstance(node, ast.Name) or any(named[id(c)] for c in kids)
-        roots = [self.tree] if not named[id(self.tree)] else []
+        roots: list[ast.AST] = [self.tree] if not named[id(self.tree)] else []
         roots += [c for n in order if named[id(n)] for c in ast.iter_child_nodes(n)
                   if id(c) in named and not named[id(c)]]
         for c in roots:
@@ -175,7 +175,7 @@ def _probe(expressions: list[tuple[str, Expression | None]], params: tuple[Param
     at the defaults (unknowns and inputs 1, a generic s): a division by zero, an
     overflow or a complex power there names the expression. CasADi would fold
     ``XL/(Ap - Ap)`` to a constant and carry on."""
-    env = {q.name: q.default for q in VEHICLE + params} | {u: 1.0 for u in unknowns}
+    env: dict[str, complex] = {q.name: q.default for q in VEHICLE + params} | {u: 1.0 for u in unknowns}
     env |= {"s": _PROBE_S, "x1": 1.0, "x2": 1.0} | ({normalised.name: 1.0} if normalised else {})
     real = {k: v for k, v in env.items() if k != "s"}
     for key, e in expressions:

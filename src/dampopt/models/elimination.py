@@ -174,7 +174,7 @@ def _row_minors(cols: list[list[Poly]], n_rows: int, n_shared: int, mul: _Produc
     (:data:`MAX_PRODUCTS`).
     """
     minors: dict[frozenset, Poly] = {frozenset(): [ca.SX(1)]}
-    layer = [frozenset()]
+    layer: list[frozenset] = [frozenset()]
     for r in range(n_rows):
         nxt: dict[frozenset, Poly] = {}
         tried: set[frozenset] = set()

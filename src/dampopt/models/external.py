@@ -43,7 +43,7 @@ class External(Model):
     variants = ("normalised", "published")
     travel_outputs = ("xd",)
     # Table 3-3 values; C1 and md at the Table 3-4 optimum
-    parameters = (
+    parameters: tuple[Parameter, ...] = (
         Parameter(name="Rd", unit="kg/(s·m^4)", default=1.17e7, description="resistance of fluid flow through the decoupler"),
         Parameter(name="C1", unit="m^5/N", default=5.0098e-10, description="compliance of the mount upper chamber"),
         Parameter(name="C2", unit="m^5/N", default=2.6e-9, description="compliance of the mount lower chamber"),

@@ -63,7 +63,8 @@ def monotube_equations(layout: Layout, p: Mapping[str, ca.SX], s: ca.SX, x1: ca.
     u: dict[str, ca.SX] = {k: ca.SX.sym(k) for k in ("Vh", "PT", "PB")}
     Vh, PT, PB = u["Vh"], u["PT"], u["PB"]
     d = x2 - x1
-    YB = YT = 0.0
+    YB: ca.SX | float = 0.0
+    YT: ca.SX | float = 0.0
     residuals = [PB - PT - Rh * s * Vh]
     if layout.lower_gas:
         YB = u.setdefault("YB", ca.SX.sym("YB"))
@@ -72,7 +73,7 @@ def monotube_equations(layout: Layout, p: Mapping[str, ca.SX], s: ca.SX, x1: ca.
     if layout.upper_gas:
         YT = u.setdefault("YT", ca.SX.sym("YT"))
         residuals.append(PT * (Ap - Ar) - p["kT"] * YT)
-    intake = {"top": 0.0, "bottom": 0.0}
+    intake: dict[str, ca.SX | float] = {"top": 0.0, "bottom": 0.0}
     for i, dec in enumerate(layout.decouplers, start=1):
         tag = "" if i == 1 else str(i)
         VL, PL, XL = (u.setdefault(f"{k}{tag}", ca.SX.sym(f"{k}{tag}")) for k in ("VL", "PL", "XL"))
@@ -123,7 +124,7 @@ class Monotube(Model):
     #: residual row and unknown of the orifice term Rh·s·Vh, for nonlinear orifices
     orifice_term = (0, "Vh")
     normalised = RH
-    travel_outputs = ("XL",)
+    travel_outputs: ClassVar[tuple[str, ...]] = ("XL",)  # two in Model H
 
     def equations(self, p: Mapping[str, ca.SX], s: ca.SX):
         return monotube_equations(self.layout, p, s, self.x1, self.x2)

@@ -125,16 +125,17 @@ class Rational:
 
 def _on_axis(coeffs: Poly, omega: np.ndarray | ca.SX) -> tuple[ca.SX, ca.SX]:
     """Re and Im of Σ c_k (jω)^k at every ω: constant matrices times the coefficients."""
+    n = omega.numel() if isinstance(omega, ca.SX) else len(omega)  # an SX has no len()
     if not coeffs:
-        zero = ca.SX.zeros(len(omega))
+        zero = ca.SX.zeros(n)
         return zero, zero
     c = ca.vertcat(*coeffs)
     if isinstance(omega, ca.SX):  # frequencies as NLP parameters (the exchange's added points)
-        powers = [ca.SX.ones(omega.numel())]
+        powers = [ca.SX.ones(n)]
         for _ in range(1, len(coeffs)):
             powers.append(powers[-1] * omega)
-        re = sum((((-1) ** (k // 2)) * powers[k] * c[k] for k in range(0, len(coeffs), 2)), ca.SX.zeros(omega.numel()))
-        im = sum((((-1) ** (k // 2)) * powers[k] * c[k] for k in range(1, len(coeffs), 2)), ca.SX.zeros(omega.numel()))
+        re = sum((((-1) ** (k // 2)) * powers[k] * c[k] for k in range(0, len(coeffs), 2)), ca.SX.zeros(n))
+        im = sum((((-1) ** (k // 2)) * powers[k] * c[k] for k in range(1, len(coeffs), 2)), ca.SX.zeros(n))
         return re, im
     V = np.vander(np.asarray(omega, dtype=float), len(coeffs), increasing=True) * 1j ** np.arange(len(coeffs))
     return ca.mtimes(ca.DM(V.real), c), ca.mtimes(ca.DM(V.imag), c)
