@@ -205,7 +205,7 @@ class LocalPool(Executor):
 
     def wait(self, pending, timeout: float) -> list[Outcome]:
         done, _ = cf.wait(pending, timeout, return_when=cf.FIRST_COMPLETED)
-        out = []
+        out: list[Outcome] = []
         for fut in done:
             try:
                 out.append((fut, fut.result(), None))
@@ -270,7 +270,7 @@ class DaskCluster(Executor):
             return []
         except DASK_FAILURES as err:  # the futures were cancelled: "scheduler-connection-lost"
             raise self.lost(err) from None
-        out = []
+        out: list[Outcome] = []
         for fut in done:
             try:
                 out.append((fut, fut.result(), None))

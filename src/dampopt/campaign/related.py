@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Protocol, TypeVar
+from typing import Any, Callable, Mapping, Protocol, Self, TypeVar
 
 from ..config.errors import validate
 from ..config.schema import RelatedConfig
@@ -23,7 +23,7 @@ from ..config.yamlfile import read_yaml_file
 class Seedable(Protocol):
     """A study that can be given extra initial points (``dampopt.Study``, or the domain study)."""
 
-    def seeded(self, points: list[Mapping[str, float]]) -> "Seedable": ...
+    def seeded(self, points: list[Mapping[str, float]]) -> Self: ...
 
 
 S = TypeVar("S", bound=Seedable)
@@ -64,7 +64,7 @@ def partners(name: str, relations: list[Relation]) -> list[str]:
     return [r.relaxed if r.strict == name else r.strict for r in relations if name in (r.strict, r.relaxed)]
 
 
-def seeds(name: str, relations: list[Relation], optima: Mapping[str, Mapping[str, Any]]) -> list[dict[str, float]]:
+def seeds(name: str, relations: list[Relation], optima: Mapping[str, Mapping[str, Any]]) -> list[Mapping[str, float]]:
     """The parameters of the related studies' optima that are known (from the
     same campaign run), as initial points for ``name``."""
     return [dict(optima[p]) for p in partners(name, relations) if p in optima]

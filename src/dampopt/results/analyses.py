@@ -94,6 +94,7 @@ class Characterisation:
         doc = self.result.to_dict()
         if c.nonlinear:
             o, semi = c.orifice, c.semi_active
+            assert o is not None and semi is not None  # the nonlinear rig ran with them
             doc["orifice"] = {"low_speed_rate": o.low_speed_rate, "high_speed_rate": o.high_speed_rate,
                               "changeover_velocity": o.changeover_velocity, "rebound_ratio": o.rebound_ratio,
                               "smoothing": o.eps, "opening_velocity": semi.opening_velocity,

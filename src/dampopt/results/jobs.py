@@ -38,10 +38,14 @@ def run_to_folder(study: StudySpec, out: Path, params: dict[str, float] | None =
             painter.submit(plots.preload, None)
         if params is None:
             csv = CsvAppender(stage / "starts.csv", report.starts_header([t.name for t in study.tuned]))
+
+            def record(r: StartRecord) -> None:
+                csv.append(report.starts_row(r))
+                if on_record:
+                    on_record(r)
+
             try:
-                outcome = runner.optimise(study, workers, starts=starts, start_method=start_method,
-                                          on_record=lambda r: (csv.append(report.starts_row(r)),
-                                                               on_record and on_record(r)))
+                outcome = runner.optimise(study, workers, starts=starts, start_method=start_method, on_record=record)
             finally:
                 csv.close()
         else:
