@@ -28,6 +28,8 @@ from .optimise import kkt
 from .optimise.multistart import default_workers
 from .progress import stage_printer, start_printer, sweep_printer
 from .results import output
+from .results.analyses import Characterisation, SensitivityResult
+from .results.result import Result
 
 EXIT_BAD_INPUT = InputError.exit_code
 EXIT_INTERRUPTED = 130
@@ -244,8 +246,10 @@ def _main(argv: list[str] | None) -> int:
             where = ("--linear-solver", "") if args.linear_solver else (study.path, "linear_solver")
             raise kkt.NotBuilt(f"{': '.join(w for w in where if w)}: {study.linear_solver}: {err}") from None
         _check_workers(args)
-    params = api.params(args.params) if args.command != "run" else None
+    else:
+        params = api.params(args.params)
     out = output.check_target(args.out if args.out is not None else output.RUNS / f"{study.name}{SUFFIX[args.command]}")
+    done: Result | Characterisation | SensitivityResult
     try:
         if args.command == "sensitivity":
             done = api.sensitivity(params)
