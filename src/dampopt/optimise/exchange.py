@@ -93,8 +93,10 @@ class Exchange:
         return base.shared[key].for_study(base.fns)
 
     def _gaps(self, nlp: NLP, ver: Verification, t: float | None, x: np.ndarray) -> tuple[float, dict[str, float]]:
+        """(the objective's gap, each constraint's excess) at design x; ``t``:
+        the NLP's epigraph value, None when it has no epigraph."""
         study = nlp.fns.study
-        if nlp.epigraph:
+        if t is not None:
             level = math.sqrt(max(t, 0.0)) * nlp.baseline_peak
             gap = (ver.objective_value - level) / ver.objective_value
         else:
@@ -115,7 +117,7 @@ class Exchange:
         """Relative change of the objective's quadrature over band points f (the
         NLP's by default) at the design x when the points are doubled."""
         f = nlp.band_hz if f is None else f
-        obj = nlp.fns.study.objective
+        obj = nlp.quadrature
         f2 = obj.doubled(f)
         y1 = nlp.fns.evaluate(x, f).magnitude(obj.metric)
         y2 = nlp.fns.evaluate(x, f2).magnitude(obj.metric)
@@ -127,7 +129,7 @@ class Exchange:
         """The first doubling of the NLP's band whose quadrature at x no longer
         changes on doubling (found by evaluation, so that the NLP is rebuilt
         once), or None beyond ``MAX_BAND_POINTS``."""
-        doubled = nlp.fns.study.objective.doubled
+        doubled = nlp.quadrature.doubled
         f = doubled(nlp.band_hz)
         while cls._quadrature_change(nlp, x, f) > EXCHANGE_RTOL:
             f = doubled(f)
@@ -191,17 +193,18 @@ class Exchange:
                               added_hz=added, grid_points=sizes, statuses=statuses, rounds=rounds)
 
     def _new_points(self, nlp: NLP, ver: Verification, t: float | None) -> dict[str, list[float]]:
-        """Peaks at or near the NLP's level, each with its two neighbours."""
-        levels = {}
-        if nlp.epigraph:
+        """Peaks at or near the NLP's level (``t``: its epigraph value, None
+        without one; each constraint's limit), each with its two neighbours."""
+        levels: dict[str, float] = {}
+        if t is not None:
             levels[Rows.BAND] = math.sqrt(max(t, 0.0)) * nlp.baseline_peak
         levels.update({c.label: c.limit for c in nlp.fns.study.gridded() if c.label in nlp.slot_params})
-        out = {}
+        out: dict[str, list[float]] = {}
         for kind, level in levels.items():
             peaks = ver.peaks.get(kind)
             if peaks is None:
                 continue
-            grid = nlp.block(kind).freqs_hz
+            grid = nlp.required_block(kind).grid
             centre = peaks.above(level * (1 - ADD_NEAR))
             pts = np.concatenate([centre, centre * (1 - NEIGHBOUR), centre * (1 + NEIGHBOUR)])
             out[kind] = sorted(float(q) for q in np.clip(pts, grid[0], grid[-1]))
@@ -214,6 +217,6 @@ class Exchange:
         lam = np.zeros(len(new.lbg))
         for b in old.blocks:
             if not b.slot:
-                mine = new.block(b.kind)
+                mine = new.required_block(b.kind)
                 lam[mine.start:mine.start + b.rows] = state.lam_g[b.span]
         return WarmState(state.x.copy(), state.lam_x, lam)

@@ -21,12 +21,14 @@ import math
 from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
+from typing import cast
 
 import casadi as ca
 import numpy as np
 
 from . import compiled, kkt
 from ..models.rational import Rational, abs2_on_axis
+from ..objectives import Quadrature
 from ..physics.response import Response, ResponseFunction
 from ..study import StudySpec
 
@@ -73,7 +75,9 @@ class StudyFunctions:
         self._complex_rows: dict[str, ca.Function] = {}
         if study.vehicle == "grounded":
             ports_r, r_r = self.response.expressions(Rational.s())
-            fractions = {"stiffness": [ports_r.Z[1][1].fraction()], "travel": [t.fraction() for t in r_r.travel]}
+            # Ports is typed for s = jω (cplx.C): built at s = Rational.s(), its entries are Rationals
+            z22 = cast(Rational, ports_r.Z[1][1])
+            fractions = {"stiffness": [z22.fraction()], "travel": [t.fraction() for t in r_r.travel]}
             fractions.update({m: [r_r.metrics[m].fraction()] for m in self.metrics})
             for q in study.quantities:
                 fractions.update({k: [t.fraction() for t in v] for k, v in q.transfers(ports_r, r_r).items()})
@@ -119,7 +123,8 @@ class StudyFunctions:
             n = omega.numel() if isinstance(omega, ca.SX) else len(omega)
             return self._complex_rows[response].map(n)(x, ca.reshape(omega, 1, n)).T
         flat = self._coefficients(x)
-        at, cols = 0, {}
+        at = 0
+        cols: dict[str, list[ca.SX]] = {}
         for key, layout in self._layout.items():
             for n_num, n_den in layout:
                 if key == response:
@@ -206,6 +211,13 @@ class Block:
     @property
     def span(self) -> slice:
         return slice(self.start, self.start + self.rows)
+
+    @property
+    def grid(self) -> np.ndarray:
+        """Its frequencies (Hz); ValueError for rows that are not on a grid."""
+        if self.freqs_hz is None:
+            raise ValueError(f"{self.kind}: rows not on a frequency grid")
+        return self.freqs_hz
 
 
 @dataclass(frozen=True)
@@ -295,7 +307,9 @@ class NLP:
         case: list[ca.SX] = list(bounds)
         x = fns.physical(z, bounds)
         obj = study.objective
-        g, lbg, ubg = [], [], []
+        g: list[ca.SX] = []
+        lbg: list[float] = []
+        ubg: list[float] = []
         excess = [ca.SX(0)]  # how far z is from satisfying the design constraints
         params: list[ca.SX] = []
 
@@ -324,8 +338,8 @@ class NLP:
             add(h2 - t, -ca.inf, 0.0, Rows.BAND, self.band_hz)
             f = t
         else:
-            f, self.scale = obj.merit(h2, self.band_hz, fns.baseline_on(self.band_hz).magnitude(obj.metric),
-                                      baseline_peak)
+            f, self.scale = self.quadrature.merit(h2, self.band_hz, fns.baseline_on(self.band_hz).magnitude(obj.metric),
+                                                  baseline_peak)
         # each constraint's rows at its level, a parameter ((limit·(1 − margin))² and the like,
         # ``Quantity.level``); a gridded one's at its grid, and at its slots for the exchange
         slot_rows = []
@@ -348,7 +362,7 @@ class NLP:
         if validity.numel():
             add(validity, 0.0, ca.inf, Rows.VALIDITY)
         if slots:  # the exchange's rows: free until ``slot_inputs`` gives them bounds
-            if self.epigraph:
+            if self.epigraph and h2_slots is not None:  # (h2_slots is made with the slots)
                 add(h2_slots / baseline_peak**2 - t, -ca.inf, ca.inf, Rows.BAND, slot=True)
             for q, rows in slot_rows:
                 add(rows, -ca.inf, ca.inf, q.label, slot=True)
@@ -451,6 +465,22 @@ class NLP:
         """The block of rows of a kind (grid points, or the exchange's slots), if the NLP has it."""
         return next((b for b in self.blocks if b.kind == kind and b.slot == slot), None)
 
+    def required_block(self, kind: str, slot: bool = False) -> Block:
+        """The block of rows of a kind that the NLP was built with (``block``); KeyError if it has none."""
+        b = self.block(kind, slot)
+        if b is None:
+            raise KeyError(f"the NLP has no {'slot ' if slot else ''}rows of {kind!r}")
+        return b
+
+    @property
+    def quadrature(self) -> Quadrature:
+        """The study's objective as the quadrature over the band that an NLP
+        without an epigraph minimises (``Quadrature.merit``)."""
+        obj = self.fns.study.objective
+        if not isinstance(obj, Quadrature):
+            raise TypeError(f"the objective {obj.aggregate!r} is not a quadrature over the band")
+        return obj
+
     @property
     def screen_split(self) -> tuple[int, int]:
         """Screening iterations before and after the halving of candidates."""
@@ -469,8 +499,8 @@ class NLP:
             if stage not in self.STAGES:
                 raise ValueError(f"unknown stage {stage!r}")
             first, second = self.screen_split
-            options = {"ipopt.max_iter": {"screen": first, "resume": second, "full": 1000, "exchange": 1000,
-                                           "tunnel": TUNNEL_ITERATIONS}[stage]}
+            max_iter = {"screen": first, "resume": second, "full": 1000, "exchange": 1000, "tunnel": TUNNEL_ITERATIONS}
+            options: dict[str, float | str] = {"ipopt.max_iter": max_iter[stage]}
             if stage == "exchange":  # rows of squared magnitudes: 1e-9 there is ~5e-10 on a magnitude
                 options["ipopt.constr_viol_tol"] = EXCHANGE_CONSTR_VIOL_TOL
             if warm:
@@ -523,14 +553,15 @@ class NLP:
         one's grid points), the row of this NLP that states the same constraint."""
         rows = np.empty(len(other.lbg), dtype=int)
         for theirs in other.blocks:
-            mine = self.block(theirs.kind, theirs.slot)
+            mine = self.required_block(theirs.kind, theirs.slot)
             if theirs.freqs_hz is None or theirs.slot:
                 rows[theirs.span] = mine.start + np.arange(theirs.rows)
                 continue
             freqs = theirs.freqs_hz
             per = theirs.rows // len(freqs)  # rows per frequency (several decouplers)
-            at = np.minimum(np.searchsorted(mine.freqs_hz, freqs), len(mine.freqs_hz) - 1)
-            if not np.allclose(mine.freqs_hz[at], freqs, rtol=1e-12, atol=0):
+            grid = mine.grid
+            at = np.minimum(np.searchsorted(grid, freqs), len(grid) - 1)
+            if not np.allclose(grid[at], freqs, rtol=1e-12, atol=0):
                 raise ValueError(f"{theirs.kind}: the other NLP's grid is not a subset of this one's")
             rows[theirs.span] = (mine.start + per * at[:, None] + np.arange(per)).ravel()
         return rows
@@ -557,7 +588,7 @@ class NLP:
             if len(freqs) > self.slots:
                 raise ValueError(f"{kind}: {len(freqs)} points for {self.slots} slots")
             p[self.slot_params[kind][:len(freqs)]] = freqs
-            b = self.block(kind, slot=True)
+            b = self.required_block(kind, slot=True)
             per = b.rows // self.slots
             ubg[b.start:b.start + per * len(freqs)] = self.slot_bounds[kind]
         return {"p": ca.DM(p), "ubg": ca.DM(ubg)}
