@@ -102,7 +102,8 @@ def _passive(fns: StudyFunctions, x: np.ndarray) -> dict:
     _, rel = passivity(Z, fp)
     worst = refine(lambda f: -passivity(fns.evaluate(x, f).Z, f)[1], fp, -rel)
     f_worst = worst.at_hz
-    lam_worst = float(passivity(fns.evaluate(x, [f_worst]).Z, [f_worst])[0][0])
+    at_worst = np.array([f_worst])
+    lam_worst = float(passivity(fns.evaluate(x, at_worst).Z, at_worst)[0][0])
     damping = Z[1, 1].imag / (2 * np.pi * fp)  # what the wheel sees with the chassis grounded
     k = int(np.argmin(damping))
     return {"passive": bool(-worst.max >= -PASSIVITY_RTOL), "band_hz": list(PASSIVITY_BAND_HZ), "points": len(fp),
@@ -141,13 +142,13 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     else:
         value = obj.value(mod.magnitude(obj.metric)[band], fb)
         base_value = obj.value(bas.magnitude(obj.metric)[band], fb)
-    out_peaks = {Rows.BAND: peaks[obj.metric]}
+    out_peaks: dict[str, Peaks] = {Rows.BAND: peaks[obj.metric]}
 
     violations: list[Violation] = []
     measured = {q.key: q.measure(fns, x, f, mod, study.limit(q)) for q in study.quantities}
     for c in study.constraints:
         m = measured[c.quantity.key]
-        if c.quantity.gridded:
+        if c.quantity.gridded and m.peaks is not None:
             out_peaks[c.label] = m.peaks
         if not c.holds(m):
             violations.append(Violation(constraint=c.quantity.violation_name or c.label, value=m.value,
