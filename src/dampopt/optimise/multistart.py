@@ -41,7 +41,7 @@ import time
 import enum
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
-from typing import Callable, Iterator
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -50,8 +50,9 @@ from ..executors import Executor
 from .problem import FEASIBLE_ATOL, NLP, Solve, WarmState, load_libraries
 
 
-def latin_hypercube(n_points: int, dim: int, seed: int) -> np.ndarray:
-    """n_points in [0, 1]^dim, one per stratum in every coordinate."""
+def latin_hypercube(n_points: int, dim: int, seed: int | tuple[int, ...]) -> np.ndarray:
+    """n_points in [0, 1]^dim, one per stratum in every coordinate; ``seed``:
+    an int or a tuple of them (``np.random.default_rng``'s entropy)."""
     rng = np.random.default_rng(seed)
     strata = np.stack([rng.permutation(n_points) for _ in range(dim)], axis=1)
     return (strata + rng.random((n_points, dim))) / n_points
@@ -109,18 +110,28 @@ def prepare(nlp: NLP, factor: int = 1, tunnelling: bool = False) -> State:
     return nlp, nlp.coarse if factor > 1 or tunnelling else None
 
 
+def _coarse(state: State) -> NLP:
+    """The state's coarse NLP, which screening, tunnelling and the solves warm
+    from screening need (``prepare`` makes it for them)."""
+    coarse = state[1]
+    if coarse is None:
+        raise ValueError("the multistart's state has no coarse NLP: prepare it with factor > 1 or tunnelling")
+    return coarse
+
+
 def build_solvers(state: State, screening: bool = False, cold: bool = True, tunnelling: bool = False) -> None:
     """The IPOPT instances the jobs use (screening's with ``screening``, the
     cold solve's with ``cold``, tunnelling's with ``tunnelling``), built now:
     before a pool that forks starts its workers, so that each is built once
     and inherited (under spawn and forkserver each worker builds those it uses)."""
-    nlp, coarse = state
+    nlp = state[0]
     if screening:
+        coarse = _coarse(state)
         coarse.solver("screen"), coarse.solver("resume", warm=True), nlp.solver("full", warm=True)
     if cold:
         nlp.solver("full")
     if tunnelling:
-        coarse.solver("tunnel"), nlp.solver("full", warm=True)
+        _coarse(state).solver("tunnel"), nlp.solver("full", warm=True)
 
 
 def make_executor(state: State, workers: int = 1, start_method: str | None = None) -> Executor:
@@ -142,8 +153,7 @@ def _screen(state: State, job: tuple[int, list[int], np.ndarray, int]) -> tuple[
     ``keep``) for the rest; return the best ``keep`` with their states, after
     the index of the group's first start."""
     first, indices, z0s, keep = job
-    coarse = state[1]
-    assert coarse is not None
+    coarse = _coarse(state)
     t0 = time.perf_counter()
     results = {i: coarse.solve(z, stage="screen") for i, z in zip(indices, z0s)}
     iterations = {i: r.iterations for i, r in results.items()}
@@ -159,9 +169,9 @@ def _screen(state: State, job: tuple[int, list[int], np.ndarray, int]) -> tuple[
 def _solve(state: State, job: tuple[int, np.ndarray, WarmState | None]) -> tuple[int, Solve, float]:
     """The solve to the end on the study's NLP, from z0 or warm from screening."""
     k, z0, warm = job
-    nlp, coarse = state
+    nlp = state[0]
     t0 = time.perf_counter()
-    result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(coarse, warm))
+    result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(_coarse(state), warm))
     return k, replace(result, active=nlp.active_set(result.warm)), time.perf_counter() - t0
 
 
@@ -174,8 +184,7 @@ def _tunnel(state: State, job: tuple[int, np.ndarray, float]) -> tuple[int, Solv
     on the study's grid counts as found (``tunnel``; its measured gain in
     docs/benchmarks.md)."""
     k, z0, level = job
-    nlp, coarse = state
-    assert coarse is not None
+    nlp, coarse = state[0], _coarse(state)
     t0 = time.perf_counter()
     result = coarse.solve(z0, stage="tunnel", t_max=level)
     # a design below the level: IPOPT solved the bounded problem (so its band
@@ -280,9 +289,10 @@ def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Exe
     def submit(fn: Callable, job) -> None:
         executor.submit(fn, job).add_done_callback(lambda fut: done.put((fn, job, fut)))
 
-    def finals(first: int, chosen: Screened, screen_cost: float) -> None:
-        """Queue the solves of ``chosen`` (best first) as starts first, first + 1, …,
-        the worse-ranked (longer) ones first."""
+    def finals(first: int, chosen: Sequence[tuple[int, WarmState | None, int]], screen_cost: float) -> None:
+        """Queue the solves of ``chosen`` (``Screened``, best first; a warm
+        state of None: a cold start) as starts first, first + 1, …, the
+        worse-ranked (longer) ones first."""
         for pos in reversed(range(len(chosen))):
             i, warm, iterations = chosen[pos]
             plan[first + pos] = (cand[i], iterations, screen_cost, Origin.SCREENED if coarse else Origin.UNSCREENED)
