@@ -128,11 +128,14 @@ def rank(basins: list[Basin], rtol: float = BASIN_RTOL) -> list[Basin]:
             return (2, b.objective)
         return (0 if ex.converged and ex.verification.feasible else 1, ex.verification.objective_value)
 
+    def same(m: Basin, b: Basin) -> bool:
+        """Both exchanged, to the same converged objective (within ``rtol``) and active set."""
+        mo, bo = m.converged_objective, b.converged_objective
+        return mo is not None and bo is not None and m.active == b.active and abs(mo - bo) <= rtol * abs(mo)
+
     merged: list[Basin] = []
     for b in sorted(basins, key=key):
-        twin = next((m for m in merged if b.exchanged is not None and m.exchanged is not None
-                     and m.active == b.active and abs(m.converged_objective - b.converged_objective)
-                     <= rtol * abs(m.converged_objective)), None)
+        twin = next((m for m in merged if same(m, b)), None)
         if twin is None:
             merged.append(b)
         else:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, cast
 
 import numpy as np
 
@@ -169,7 +169,7 @@ def optimise(study: StudySpec, workers: int | None = None,
         if not basins:
             raise NoFeasibleStart(f"none of {len(records)} starts reached a feasible point "
                                   f"(statuses: {sorted({r.status for r in records})})")
-        tunnelling = []
+        tunnelling: list[dict[str, float]] = []
         while tunnels and len(tunnelling) < MAX_TUNNEL_ROUNDS:
             below = basins[0].objective * (1 - TUNNEL_MARGIN)
             found = tunnel(nlp, below, study.tunnel_starts, study.seed, len(records),
@@ -193,7 +193,8 @@ def optimise(study: StudySpec, workers: int | None = None,
             if b.exchanged.converged:
                 best_converged = min(best_converged, b.exchanged.verification.objective_value)
         basins = rank(basins)
-        result = basins[0].exchanged
+        # the best basin is always exchanged (the loop's first), and rank puts the exchanged first
+        result = cast(ExchangeResult, basins[0].exchanged)
         x, ver = result.x, result.verification
     else:
         result = None
