@@ -96,7 +96,7 @@ def key(oracle: ca.Function) -> str:
     version, the compiler's identity, the flags and ``FORMAT``."""
     cc = compiler()
     h = hashlib.sha256()
-    for part in (str(FORMAT), ca.__version__, cc[1] if cc else "", " ".join(FLAGS)):
+    for part in (str(FORMAT), ca.__version__, cc[1] if cc else "", " ".join(FLAGS)):  # type: ignore[attr-defined]  # casadi's stubs omit __version__
         h.update(part.encode() + b"\0")
     h.update(oracle.serialize().encode())
     return h.hexdigest()[:32]

@@ -79,7 +79,7 @@ def _unverified() -> str | None:
     if version in TESTED_IPOPT:
         return None
     return (f"the arrowhead KKT solver was not verified on IPOPT {version or '(its version could not be read)'} "
-            f"(CasADi {casadi.__version__}; verified: IPOPT {', '.join(TESTED_IPOPT)})")
+            f"(CasADi {casadi.__version__}; verified: IPOPT {', '.join(TESTED_IPOPT)})")  # type: ignore[attr-defined]  # casadi's stubs omit __version__
 
 
 @cache
