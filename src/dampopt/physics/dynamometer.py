@@ -67,7 +67,8 @@ def characterise(model: Model, values: Mapping[str, float], orifice: Orifice,
     included); ``progress`` is told each stage as it begins (the time domain
     takes seconds per amplitude)."""
     show = progress or (lambda stage: None)
-    freqs = np.linspace(*freq_range_hz, points)
+    f_lo, f_hi = freq_range_hz
+    freqs = np.linspace(f_lo, f_hi, points)
     dyno = Dyno(model, values)
     rows, unstable = [], None
     for i, a in enumerate(amplitudes_m):
@@ -83,7 +84,7 @@ def characterise(model: Model, values: Mapping[str, float], orifice: Orifice,
                   "baseline_force_N": float(values["b12"] * vi),
                   "relative_difference": float(abs(ft - ff) / max(abs(ff), 1e-300))}
                  for f, vi, ff, ft in zip(freqs, v, F_freq, F_time)]
-    curves = DynoCurves(amplitudes_m=tuple(amplitudes_m), freq_range_hz=tuple(freq_range_hz), points=points, linear=rows, time_domain_unstable=unstable)
+    curves = DynoCurves(amplitudes_m=tuple(amplitudes_m), freq_range_hz=(f_lo, f_hi), points=points, linear=rows, time_domain_unstable=unstable)
     if model.orifice_term is None or unstable is not None:
         return curves
     semi = replace(orifice, opening_velocity=orifice.opening_velocity or DEFAULT_OPENING_VELOCITY)

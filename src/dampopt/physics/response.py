@@ -108,7 +108,7 @@ class ResponseFunction:
         self._eliminated = eliminated
         self.x = ca.SX.sym("x", len(self.tuned))
         self.w = ca.SX.sym("w")
-        p = dict(values)
+        p: dict[str, float | ca.SX] = dict(values)
         p.update({name: self.x[i] for i, name in enumerate(self.tuned)})
         self.parameters = (resolve or self._normalise)(p)
         self.ports, self.vehicle_response = self.expressions(jw(self.w))
@@ -151,11 +151,12 @@ class ResponseFunction:
         _, buffer, run = self._maps[n]
         # evaluated into NumPy memory (CasADi's FunctionBuffer): converting a
         # DM result to an array cost more than evaluating it on the dense grids
+        # (each array handed over as its memoryview, ``ndarray.data``)
         x_in, w_in = np.ascontiguousarray(x, dtype=float), 2 * np.pi * f
         out = np.empty((n, self._rows))  # column-major (rows × n), as CasADi writes it
-        buffer.set_arg(0, memoryview(x_in))
-        buffer.set_arg(1, memoryview(w_in))
-        buffer.set_res(0, memoryview(out))
+        buffer.set_arg(0, x_in.data)
+        buffer.set_arg(1, w_in.data)
+        buffer.set_res(0, out.data)
         run()
         vals = out.T
         k = vals.shape[0] // 2
