@@ -104,6 +104,8 @@ def test_every_committed_result_json_satisfies_the_result_schema(root):
 def test_a_committed_result_loads_and_plots(root):
     back = Result.load(root / "results" / "modelB_relaxed")
     assert back.study_config is not None and "dynamic_stiffness" in back.plot_kinds
+    from matplotlib.figure import Figure  # (no backend chosen: see the test below)
+
     ax = back.plot("relative_position", ax=Figure().subplots())
     assert len(ax.lines) == 2  # the design and the baseline
     assert back.verification.exchange is not None and back.verification.exchange.converged

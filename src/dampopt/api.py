@@ -115,8 +115,8 @@ class Study:
         initial points, each clipped into the tuned bounds (the study's own
         value where a point lacks one); a name that is not tuned, or a value
         that is not a finite number, is refused naming ``points[i].NAME``."""
-        points = self._points("Study.seeded", points)
-        extra = [dict(p) for p in self.spec.seeded(points).initial_points[len(self.spec.initial_points):]]
+        checked = self._points("Study.seeded", points)
+        extra = [dict(p) for p in self.spec.seeded(checked).initial_points[len(self.spec.initial_points):]]
         given = (self._config.get("multistart") or {}).get("initial_points", [])
         return self.with_overrides({"multistart.initial_points": [*given, *extra]})
 

@@ -40,7 +40,7 @@ SUFFIX = {"run": "", "evaluate": "_evaluate", "characterise": "_characterise", "
 class _Parser(argparse.ArgumentParser):
     """argparse whose errors are one line (exit 2 through the one error root), not a usage block."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str):
         raise InputError(self.prog, "", f"{message} (see {self.prog} --help)")
 
 

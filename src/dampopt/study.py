@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from .constraints import Constraint, Quantity
 from .objectives import Objective
@@ -104,7 +104,7 @@ class StudySpec:
         return ((starts or self.starts) + self.unscreened_starts + len(self.initial_points)
                 + (self.tunnel_starts if self.objective.epigraph else 0))
 
-    def seeded(self, points: list[Mapping[str, float]]) -> "StudySpec":
+    def seeded(self, points: Sequence[Mapping[str, float]]) -> "StudySpec":
         """The study with ``points`` added to its initial points: each one's
         tuned values (the study's own value where a point lacks one) clipped
         into the tuned bounds."""

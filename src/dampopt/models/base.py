@@ -161,7 +161,7 @@ class Model:
         coeffs = ca.Function(f"{self.name}_coeffs", [pvec], [ca.vertcat(*flat)])
         return eqs, coeffs, keys, lengths
 
-    def transfer_polys(self, p: Mapping[str, ca.SX]) -> tuple[Poly, dict[tuple[str, str], Poly]]:
+    def transfer_polys(self, p: Mapping[str, ca.SX | float]) -> tuple[Poly, dict[tuple[str, str], Poly]]:
         """The eliminated transfers at parameters ``p``: ``(M, {(y, x): N})``, y/x = N(s)/M(s)."""
         _, coeffs, keys, lengths = self._eliminated
         flat = coeffs(ca.vertcat(*[p[name] for name in self.symbols]))
@@ -184,14 +184,14 @@ class Model:
         """Port responses at s; ``p`` must already hold the normalised parameter."""
         return self.closed_form(p, s) or self.eliminated_ports(p, s)
 
-    def quasi_static_damping(self, p: Mapping[str, ca.SX]) -> ca.SX:
+    def quasi_static_damping(self, p: Mapping[str, ca.SX | float]) -> ca.SX:
         """lim_{ω→0} Im Z22(jω)/ω = dZ22/ds at s = 0, from the transfer polynomials."""
         M, N = self.transfer_polys(p)
         n = N[("F2", "x2")] + [0.0, 0.0]
         m = M + [0.0, 0.0]
         return (n[1] * m[0] - n[0] * m[1]) / (m[0] * m[0])
 
-    def static_stiffness(self, p: Mapping[str, ca.SX]) -> ca.SX:
+    def static_stiffness(self, p: Mapping[str, ca.SX | float]) -> ca.SX:
         """Z22(0), the force per unit static compression the absorber adds to the
         wheel rate (N/m), from the transfer polynomials. The normalised
         parameter (a resistance) does not enter it, so it may be absent."""
@@ -200,7 +200,7 @@ class Model:
         M, N = self.transfer_polys(p)
         return (N[("F2", "x2")] + [ca.SX(0)])[0] / M[0]
 
-    def spring_for_static_stiffness(self, p: Mapping[str, ca.SX], target: ca.SX) -> ca.SX:
+    def spring_for_static_stiffness(self, p: Mapping[str, ca.SX | float], target: ca.SX | float) -> ca.SX:
         """For a model whose ports include the coil spring: the k12 that makes
         Z22(0) = target. k12 enters A(0) in one place, so numerator and
         denominator of Z22(0) are affine in it, a + b·k and c + d·k, and
@@ -213,7 +213,7 @@ class Model:
         a, c, b, d = ca.substitute([num, den, ca.jacobian(num, k), ca.jacobian(den, k)], [k], [ca.SX(0)])
         return (target * c - a) / (b - target * d)
 
-    def normalise(self, p: Mapping[str, ca.SX]) -> dict[str, ca.SX]:
+    def normalise(self, p: Mapping[str, ca.SX | float]) -> dict[str, ca.SX | float]:
         """Add the normalised parameter (Rh) so that the quasi-static damping is b12.
 
         The quasi-static damping is affine in Rh (Rh enters A(s) only in its

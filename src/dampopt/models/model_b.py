@@ -85,7 +85,7 @@ class ModelB(Model):
         travel = xL if published else xL + x2
         return residuals, u, {"F1": F1, "F2": F2, "XL": travel}
 
-    def normalise(self, p: Mapping[str, ca.SX]) -> dict[str, ca.SX]:
+    def normalise(self, p: Mapping[str, ca.SX | float]) -> dict[str, ca.SX | float]:
         if self.variant == "published":
             return {**p, "Rh": p["b12"] / (p["Ap"] - p["Ar"]) ** 2}
         return super().normalise(p)

@@ -35,6 +35,8 @@ and stops when the search is conclusive or its budget is spent
 
 from __future__ import annotations
 
+import enum
+
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Iterable
@@ -214,19 +216,22 @@ class SearchEvidence:
                 "detectable_share": self.detectable_share}
 
 
+class StopReason(enum.StrEnum):
+    """Why the batched unscreened sample stopped (result.json's ``search.stop.reason``)."""
+
+    RULE_MET = "rule met"          # the search was conclusive
+    BUDGET_SPENT = "budget spent"  # ``budget`` starts had run
+
+
 @dataclass(kw_only=True, frozen=True)
 class SearchStop:
     """Where the batched unscreened sample stopped: after ``batches`` batches
-    of ``batch`` starts, because the search was conclusive (``rule met``) or
-    ``budget`` starts had run (``budget spent``)."""
+    of ``batch`` starts, and why (``StopReason``)."""
 
     batch: int
     budget: int
     batches: int
-    reason: str
-
-    RULE_MET = "rule met"
-    BUDGET_SPENT = "budget spent"
+    reason: StopReason
 
     def to_dict(self) -> dict:
         return {"batch": self.batch, "budget": self.budget, "batches": self.batches, "reason": self.reason}

@@ -13,7 +13,7 @@ import numpy as np
 from ..errors import InputError, NoFeasibleStart, NonFiniteDesign
 from ..constraints import KINDS
 from ..study import StudySpec
-from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, SearchStop, group, rank
+from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, SearchStop, StopReason, group, rank
 from .exchange import Exchange, ExchangeResult
 from .multistart import Origin, StartRecord, default_workers, executor_for, solve_starts, solve_unscreened, tunnel
 from .problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions
@@ -165,7 +165,7 @@ def optimise(study: StudySpec, workers: int | None = None,
             evidence = SearchEvidence.of(basins, Origin.UNSCREENED)
             batches, sampled = batches + 1, sampled + n
         stop = SearchStop(batch=size, budget=budget, batches=batches,
-                          reason=SearchStop.RULE_MET if evidence.conclusive else SearchStop.BUDGET_SPENT)
+                          reason=StopReason.RULE_MET if evidence.conclusive else StopReason.BUDGET_SPENT)
         if not basins:
             raise NoFeasibleStart(f"none of {len(records)} starts reached a feasible point "
                                   f"(statuses: {sorted({r.status for r in records})})")

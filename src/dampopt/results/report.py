@@ -12,7 +12,7 @@ import numpy as np
 
 from ..constraints import KINDS
 from ..optimise import kkt
-from ..optimise.basins import SearchStop
+from ..optimise.basins import StopReason
 from ..optimise.multistart import Origin, StartRecord
 from ..optimise.runner import Outcome
 from ..optimise.verify import FEASIBILITY_RTOL, VALIDITY_ATOL
@@ -32,7 +32,8 @@ def versions(linear_solver: str = "auto") -> dict[str, str]:
             return metadata.version(pkg)
         except metadata.PackageNotFoundError:
             return "not installed"
-    return {"dampopt": ver("dampopt"), "casadi": casadi.__version__, "numpy": np.__version__,
+    return {"dampopt": ver("dampopt"), "casadi": casadi.__version__,  # type: ignore[attr-defined]  # (casadi's stubs omit it)
+            "numpy": np.__version__,
             "python": sys.version.split()[0], "platform": platform.platform(),
             "ipopt_linear_solver": kkt.resolve(linear_solver)}
 
@@ -52,7 +53,7 @@ def design_values(o: Outcome) -> tuple[dict[str, float], dict[str, str]]:
     return values, units
 
 
-def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], road: dict, sizing: dict) -> dict:
+def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], road: dict, sizing: dict | None) -> dict:
     """The result.json document of an outcome whose post-processing (the
     ``design`` values and units, ``road``, ``sizing``: see
     :mod:`dampopt.results.postprocess`) is done: arrangement only, no physics."""
@@ -126,8 +127,8 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
         },
         "multistart": multistart,
         "basins": [_basin(b, s) for b in o.basins],
-        "search": None if o.evidence is None else {**o.evidence.to_dict(), "stop": o.stop.to_dict(),
-                                                   "tunnelling": o.tunnelling},
+        "search": None if o.evidence is None or o.stop is None else {
+            **o.evidence.to_dict(), "stop": o.stop.to_dict(), "tunnelling": o.tunnelling},
         "reference": reference,
         "versions": versions(o.linear_solver or s.linear_solver),
     }
@@ -270,7 +271,7 @@ def summary(result: dict, folder: str) -> str:
             where = f"{st['batches']} batch{'es' if st['batches'] != 1 else ''} of {st['batch']}, {st['reason']}"
             verdict = (f"conclusive ({where})" if se["conclusive"] else
                        f"NOT conclusive ({se['sample_starts_needed']} starts needed, "
-                       + (f"budget of {st['budget']} spent)" if st["reason"] == SearchStop.BUDGET_SPENT
+                       + (f"budget of {st['budget']} spent)" if st["reason"] == StopReason.BUDGET_SPENT
                           else f"{where})"))
             lines.append(f"{share}; a {100 * se['detect_share']:g} % basin would have been seen with "
                          f"{100 * se['seen_probability']:.0f} % probability: {verdict}")

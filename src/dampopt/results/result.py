@@ -20,7 +20,7 @@ from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, SerializerFunct
 from . import report
 from ..constraints import KINDS
 from ..constraints.harshness import HarshnessEntries
-from ..optimise.basins import SearchStop, meets_rule
+from ..optimise.basins import StopReason, meets_rule
 from ..optimise.runner import evaluate
 from ..config.reader import parse_study
 from .. import arguments, executors
@@ -91,8 +91,9 @@ class _KindEntries(_Section):
         return {k: v for k, v in handler(self).items() if v is not None or k not in self._optional}
 
 
-if TYPE_CHECKING:  # mypy sees the common fields; the kinds' are added below
-    ConstraintsResult = _ConstraintsCommon
+if TYPE_CHECKING:  # mypy sees the common fields; the kinds' are composed at run time
+    class ConstraintsResult(_ConstraintsCommon):
+        def __getattr__(self, name: str) -> Any: ...
 else:
     #: ``constraints``: each kind's entries (its ``entries_model``, in NLP row order), then the verdict
     ConstraintsResult = create_model("ConstraintsResult", __base__=_KindEntries, __doc__=(
@@ -233,7 +234,7 @@ class StopResult(_Section):
     batch: int = Field(description="unscreened starts per batch (multistart.batch)")
     budget: int = Field(description="at most this many unscreened starts (multistart.unscreened)")
     batches: int = Field(description="the batches run")
-    reason: Literal[SearchStop.RULE_MET, SearchStop.BUDGET_SPENT] = Field(description="why the sample stopped there")
+    reason: StopReason = Field(description="why the sample stopped there")
 
 
 #: added with the adaptive stop: absent from result.json written before it
