@@ -18,7 +18,24 @@ from .physics.orifice import Orifice
 from .physics.quarter_car import metrics_available
 from .physics.road import Road
 
-__all__ = ["StudySpec", "Tuned"]
+__all__ = ["StudySpec", "Tuned", "VehicleCase"]
+
+
+@dataclass(kw_only=True, frozen=True)
+class VehicleCase:
+    """A vehicle the absorber serves: a name and overrides of the vehicle's
+    values (m1, m2 kg; k2r N/m). The nominal case overrides nothing."""
+
+    name: str
+    overrides: dict[str, float]
+
+    def label(self, kind: str) -> str:
+        """A row kind of this case: the kind itself for the nominal case, ``kind @ name`` for another."""
+        return kind if not self.overrides and self.name == NOMINAL else f"{kind} @ {self.name}"
+
+
+#: the name of the case that overrides nothing
+NOMINAL = "nominal"
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -81,6 +98,18 @@ class StudySpec:
     linear_solver: str
     #: the config in canonical form (``config.reader.canonical_study``): it parses anywhere into this study
     canonical: dict[str, Any]
+    #: the vehicles the design serves, the nominal first (one physical absorber: Rh and the coil spring
+    #: follow the rules on the nominal vehicle); the min–max runs over frequencies and cases
+    cases: tuple[VehicleCase, ...] = (VehicleCase(name=NOMINAL, overrides={}),)
+
+    @property
+    def robust(self) -> bool:
+        """The study serves more than the nominal vehicle."""
+        return len(self.cases) > 1
+
+    def for_case(self, case: VehicleCase) -> "StudySpec":
+        """The single-case study of one of its cases: the vehicle's values overridden."""
+        return replace(self, values={**self.values, **case.overrides}, cases=(case,))
 
     def limit(self, quantity: Quantity) -> float | None:
         """The limit on ``quantity`` (None: measured, not bounded)."""

@@ -7,8 +7,11 @@ naming the file and the key (``tuned.AL.lower``) and what was expected.
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from ..constraints import KINDS, Constraint, Setting
 from ..models import MODELS, Model
@@ -19,9 +22,9 @@ from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, metrics_available
 from ..physics.road import Road
 from ..objectives import KINDS as OBJECTIVES
-from ..study import StudySpec, Tuned
+from ..study import NOMINAL, StudySpec, Tuned, VehicleCase
 from .errors import ConfigError, suggest, validate
-from .schema import Constraints, ModelFile, Params, StudyConfig
+from .schema import CASE_VALUES, Cases, Constraints, ModelFile, Params, StudyConfig
 from .yamlfile import read_json_file, read_yaml_file
 
 __all__ = ["load_study", "parse_study", "canonical_study", "read_model_file", "load_model_file"]
@@ -169,6 +172,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
                 reference["optimum"][k] = valid(params[k], v, f"reference.optimum.{k}")
         if ref.travel_ratio_max is not None:
             reference["travel_ratio_max"] = ref.travel_ratio_max
+    cases = _cases(cfg.cases, values, cfg.vehicle, fail) if cfg.cases is not None else None
     return StudySpec(name=cfg.study or Path(path).stem, path=str(path), model=model, vehicle=cfg.vehicle,
                  values=values, tuned=tuple(tuned), objective=objective, quantities=tuple(quantities),
                  constraints=tuple(constraints), grid_range_hz=grid.range_hz,
@@ -178,7 +182,30 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
                  description=cfg.description, static_stiffness=cfg.fairness.static_stiffness,
                  initial_points=initial_points, unscreened_starts=ms.unscreened,
                  unscreened_batch=ms.batch, tunnel_starts=ms.tunnelling,
-                 linear_solver=cfg.linear_solver, canonical=_canonical(cfg, path, initial_points))
+                 linear_solver=cfg.linear_solver, canonical=_canonical(cfg, path, initial_points),
+                 **({"cases": cases} if cases else {}))
+
+
+def _cases(spec: Cases, values: dict[str, float], vehicle: str, fail) -> tuple[VehicleCase, ...]:
+    """The nominal case, the named ones, then the grid's combinations (each
+    axis's values the nominal's times 1 + the spread; the all-nominal one left out)."""
+    out = [VehicleCase(name=NOMINAL, overrides={})]
+    for i, c in enumerate(spec.named or []):
+        overrides = {k: float(v) for k in CASE_VALUES if (v := getattr(c, k)) is not None}
+        if not overrides:
+            raise fail(f"cases.named[{i}]", f"{c.name} overrides nothing: give m1, m2 or k2r")
+        out.append(VehicleCase(name=c.name, overrides=overrides))
+    if spec.grid:
+        axes = {k: [float(v) for v in np.linspace(-r.span, r.span, r.points)] for k, r in spec.grid.items()}
+        for combo in itertools.product(*axes.values()):
+            if all(v == 0 for v in combo):
+                continue
+            overrides = {k: values[k] * (1 + v) for k, v in zip(axes, combo)}
+            name = "_".join(f"{k}{100 * v:+.0f}%" for k, v in zip(axes, combo))
+            out.append(VehicleCase(name=name, overrides=overrides))
+    if vehicle != "free" and any("m1" in c.overrides for c in out):
+        raise fail("cases", "m1 (the body mass) needs vehicle: free (the grounded quarter car has no body)")
+    return tuple(out)
 
 
 def _canonical(cfg: StudyConfig, path: str | Path, initial_points: tuple[dict[str, float], ...]) -> dict[str, Any]:

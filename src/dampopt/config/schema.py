@@ -328,6 +328,51 @@ class RoadSpec(Section):
     band_hz: Band = Road.band_hz
 
 
+#: the vehicle values a case may override (SI): body and wheel masses, tyre stiffness
+CASE_VALUES = ("m1", "m2", "k2r")
+MAX_VEHICLE_CASES = 64
+
+
+class NamedCase(Section):
+    """One vehicle case: a name and overrides of the vehicle's masses and tyre (SI; absent: nominal)."""
+
+    name: Name
+    m1: Positive | None = Field(None, description="body (sprung) mass, kg (a free-vehicle study's)")
+    m2: Positive | None = Field(None, description="wheel (unsprung) mass, kg")
+    k2r: Positive | None = Field(None, description="tyre stiffness, N/m")
+
+
+class CaseRange(Section):
+    """A generated axis: the nominal value times 1 + [−span … +span], ``points`` values (2: the ends)."""
+
+    span: Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0, lt=1)]
+    points: Annotated[Integer, Field(ge=2, le=9)] = 2
+
+
+class Cases(Section):
+    """Vehicle cases the absorber must serve: one physical part (its parameters, Rh included, are the
+    nominal case's), the min–max over frequencies and cases, every constraint in every case."""
+
+    aggregate: Literal["max"] = Field(
+        "max", description="max: the worst case, max over cases of peak_c/baseline_peak_c (the only one built)")
+    named: Annotated[list[NamedCase], Field(min_length=1, max_length=MAX_VEHICLE_CASES)] | None = Field(
+        None, description="named cases, beside the nominal one")
+    grid: Annotated[dict[Literal["m1", "m2", "k2r"], CaseRange], Field(min_length=1)] | None = Field(
+        None, description="generated cases: every combination of the axes' values (relative to nominal)")
+
+    @model_validator(mode="after")
+    def _some(self) -> "Cases":
+        if self.named is None and self.grid is None:
+            raise _fail("expected `named`, `grid` or both: the cases beside the nominal one")
+        names = [c.name for c in self.named or []]
+        if "nominal" in names or len(set(names)) != len(names):
+            raise _fail("case names must be unique and not 'nominal' (the nominal case is always there)", "named")
+        n = len(names) + (math.prod(r.points for r in self.grid.values()) if self.grid else 0)
+        if n > MAX_VEHICLE_CASES:
+            raise _fail(f"{n} cases; at most {MAX_VEHICLE_CASES} (a cap, see docs/config.md)")
+        return self
+
+
 class Reference(Section):
     """The thesis' reported numbers, compared in the report."""
 
@@ -421,6 +466,7 @@ class StudyConfig(Section):
     orifice: OrificeSpec = OrificeSpec.model_construct()
     road: RoadSpec = RoadSpec.model_construct()
     reference: Reference | None = Field(None, description="the thesis' numbers to compare with")
+    cases: Cases | None = Field(None, description="vehicle cases for a robust design (default: the nominal vehicle only)")
 
     @model_validator(mode="before")
     @classmethod

@@ -127,6 +127,12 @@ class Quantity(ABC):
         the quantity the study reports (None: not this study's) and its
         limit (None: no constraint)."""
 
+    def varies_with_vehicle(self) -> bool:
+        """Its value depends on the vehicle's masses and tyre, so a study of
+        several vehicle cases bounds and measures it in each; a quantity of
+        the absorber alone is the same in every case (bounded once)."""
+        return False
+
     # ---------------------------------------------------------------- the NLP
     def grid_hz(self) -> np.ndarray:
         """The NLP's frequencies (Hz) of a gridded quantity's rows."""

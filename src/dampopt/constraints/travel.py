@@ -68,6 +68,9 @@ class TravelRatio(Quantity):
     def dense_edges_hz(self):
         return (self.range_hz,)
 
+    def varies_with_vehicle(self) -> bool:
+        return self.per_road  # |X_L/δ| is the absorber's; |X_L/Xr| the vehicle's too
+
     def level(self, limit: float) -> float:
         return (limit * (1 - FEASIBILITY_MARGIN)) ** 2
 

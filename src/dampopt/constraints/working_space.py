@@ -65,6 +65,9 @@ class WorkingSpace(Quantity):
         band = setting.within(section.band_hz or setting.grid_range_hz, "constraints.working_space.band_hz")
         return cls(band, section.points), section.limit
 
+    def varies_with_vehicle(self) -> bool:
+        return True
+
     def grid_hz(self) -> np.ndarray:
         return np.geomspace(*self.band_hz, self.points)
 

@@ -89,7 +89,8 @@ class Exchange:
         key = (band.tobytes(), slots)
         if key not in base.shared:  # built once per structure (``NLP.shared``), viewed for this study
             base.shared[key] = NLP(base.fns, band, base.grids, base.baseline_peak, base.screen_iterations,
-                                    base.linear_solver, slots=slots, compile=base.compile_slots)
+                                    base.linear_solver, slots=slots, compile=base.compile_slots,
+                                    case_peaks=base.case_peaks)
         return base.shared[key].for_study(base.fns)
 
     def _gaps(self, nlp: NLP, ver: Verification, t: float | None, x: np.ndarray) -> tuple[float, dict[str, float]]:
@@ -187,8 +188,8 @@ class Exchange:
             gap, excess = self._gaps(nlp, ver, t, x)
         converged = self._converged(gap, ver)
         ver = verify(fns, x, self.optimiser_points)
-        sizes = {Rows.BAND: len(nlp.band_hz) + len(added.get(Rows.BAND, [])),
-                 **{k: len(f) + len(added.get(k, [])) for k, f in nlp.grids.items()}}
+        sizes = {k: len(nlp.band_hz if k in nlp.band_kinds else nlp.required_block(k).grid) + len(added.get(k, []))
+                 for k in nlp.slot_params}
         return ExchangeResult(x=np.asarray(x), z=np.asarray(z), verification=ver, converged=converged, iterations=iterations, objective_gap=gap, constraint_excess=excess,
                               added_hz=added, grid_points=sizes, statuses=statuses, rounds=rounds)
 
@@ -196,9 +197,10 @@ class Exchange:
         """Peaks at or near the NLP's level (``t``: its epigraph value, None
         without one; each constraint's limit), each with its two neighbours."""
         levels: dict[str, float] = {}
-        if t is not None:
-            levels[Rows.BAND] = math.sqrt(max(t, 0.0)) * nlp.baseline_peak
-        levels.update({c.label: c.limit for c in nlp.fns.study.gridded() if c.label in nlp.slot_params})
+        if t is not None:  # each case's band rows at the epigraph's level in its own scale
+            levels.update({kind: math.sqrt(max(t, 0.0)) * peak for kind, peak in zip(nlp.band_kinds, nlp.case_peaks)})
+        levels.update({kind: c.limit for c in nlp.fns.study.gridded() for kind in
+                       (cf.case.label(c.label) for cf in nlp.fns.cases) if kind in nlp.slot_params})
         out: dict[str, list[float]] = {}
         for kind, level in levels.items():
             peaks = ver.peaks.get(kind)

@@ -56,6 +56,8 @@ class StudyFunctions:
     def __init__(self, study: StudySpec):
         self.study = study
         self.model = study.model
+        #: the vehicle these functions are of (the nominal for a study of several)
+        self.case = study.cases[0]
         self.names = [t.name for t in study.tuned]
         #: the study's responses: what verification evaluates on dense grids
         self.response = ResponseFunction(study.model, study.values, study.vehicle, self.names, study.resolved)
@@ -106,6 +108,9 @@ class StudyFunctions:
         self.derived_names = list(derived)
         self.derived = ca.Function("derived", [x], [ca.vertcat(*derived.values(), *validity.values())])
         self._baseline_grids: dict[bytes, Response] = {}
+        #: the functions of every case of the study, these first (one absorber on several vehicles)
+        self.cases: tuple[StudyFunctions, ...] = (self,) + tuple(
+            StudyFunctions(study.for_case(c)) for c in study.cases[1:])
 
     def __reduce__(self):
         """Pickled as its study (the CasADi expressions are rebuilt from it):
@@ -165,6 +170,7 @@ class StudyFunctions:
         the same CasADi graphs, the study's bounds and limits."""
         other = copy.copy(self)
         other.study = study
+        other.cases = (other,) + tuple(f.for_study(study.for_case(f.case)) for f in self.cases[1:])
         return other
 
     def evaluate(self, x: np.ndarray, freqs_hz: np.ndarray) -> Response:
@@ -283,8 +289,13 @@ class NLP:
 
     def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, grids: dict[str, np.ndarray],
                  baseline_peak: float, screen_iterations: int = 20, linear_solver: str = "auto", slots: int = 0,
-                 compile: bool = False, compile_slots: bool = False):
+                 compile: bool = False, compile_slots: bool = False, case_peaks: tuple[float, ...] | None = None):
         study = fns.study
+        #: each vehicle case's normaliser of its band rows (the baseline's peak there); the
+        #: objective (``baseline_peak`` times the epigraph's root) is then the worst case's ratio
+        self.case_peaks = case_peaks or (baseline_peak,)
+        #: the band rows' kind of each case (``Rows.BAND`` for the nominal)
+        self.band_kinds = [cf.case.label(Rows.BAND) for cf in fns.cases]
         self.fns = fns
         #: IPOPT's KKT solver (``kkt.LINEAR_SOLVERS``), resolved to ``arrow`` or ``mumps``
         self.linear_solver = kkt.resolve(linear_solver)
@@ -318,7 +329,7 @@ class NLP:
             self.blocks.append(Block(kind=kind, start=len(lbg), rows=expr.numel(), freqs_hz=freqs, slot=slot))
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
-            if kind != Rows.BAND and not slot:  # slot rows: judged by the exchange
+            if kind not in self.band_kinds and not slot:  # slot rows: judged by the exchange
                 excess.append(ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
 
         def slot_symbols(kind: str, name: str) -> ca.SX:
@@ -329,13 +340,18 @@ class NLP:
 
         #: what turns the NLP's merit back into the physical objective (``Objective.denormalise``)
         self.scale = 1.0
-        h2 = fns.abs2_rows(x, obj.metric, 2 * np.pi * self.band_hz)
-        h2_slots = fns.abs2_rows(x, obj.metric, 2 * np.pi * slot_symbols(Rows.BAND, "band")) if slots else None
-        h2 = h2 / baseline_peak**2
+        # every case's band rows, each normalised by its baseline's peak: the epigraph is the worst case's
+        bands = [cf.abs2_rows(x, obj.metric, 2 * np.pi * self.band_hz) / peak**2
+                 for cf, peak in zip(fns.cases, self.case_peaks)]
+        h2 = ca.vertcat(*bands)
+        band_slots = [cf.abs2_rows(x, obj.metric, 2 * np.pi * slot_symbols(kind, "band" + (str(i) if i else ""))) / peak**2
+                      for i, (cf, peak, kind) in enumerate(zip(fns.cases, self.case_peaks, self.band_kinds))
+                      ] if slots else []
         #: the NLP minimises the epigraph t (a min–max) rather than a merit of its band rows
         self.epigraph = obj.epigraph
         if self.epigraph:
-            add(h2 - t, -ca.inf, 0.0, Rows.BAND, self.band_hz)
+            for kind, rows in zip(self.band_kinds, bands):
+                add(rows - t, -ca.inf, 0.0, kind, self.band_hz)
             f = t
         else:
             f, self.scale = self.quadrature.merit(h2, self.band_hz, fns.baseline_on(self.band_hz).magnitude(obj.metric),
@@ -349,25 +365,29 @@ class NLP:
                 continue
             level = ca.SX.sym(f"level_{q.key}")
             case.append(level)
-            if q.gridded:
-                freqs = self.grids[c.label]
-                rows = q.rows(fns, x, freqs, level)
-                if slots:
-                    slot_rows.append((q, q.rows(fns, x, slot_symbols(c.label, q.key), level)))
-                add(rows, -ca.inf, q.bound, c.label, freqs)
-            else:
-                add(q.rows(fns, x, None, level), -ca.inf, q.bound, c.label)
+            # a quantity of the vehicle holds in every case; one of the absorber alone, once
+            for i, cf in enumerate(fns.cases if q.varies_with_vehicle() else fns.cases[:1]):
+                kind = cf.case.label(c.label)
+                if q.gridded:
+                    freqs = self.grids[c.label]
+                    if slots:
+                        name = q.key if i == 0 else f"{q.key}{i}"
+                        slot_rows.append((kind, q.bound, q.rows(cf, x, slot_symbols(kind, name), level)))
+                    add(q.rows(cf, x, freqs, level), -ca.inf, q.bound, kind, freqs)
+                else:
+                    add(q.rows(cf, x, None, level), -ca.inf, q.bound, kind)
         k = len(fns.derived_names)
         validity = fns.derived(x)[k:k + len(fns.validity_names)]
         if validity.numel():
             add(validity, 0.0, ca.inf, Rows.VALIDITY)
         if slots:  # the exchange's rows: free until ``slot_inputs`` gives them bounds
-            if self.epigraph and h2_slots is not None:  # (h2_slots is made with the slots)
-                add(h2_slots / baseline_peak**2 - t, -ca.inf, ca.inf, Rows.BAND, slot=True)
-            for q, rows in slot_rows:
-                add(rows, -ca.inf, ca.inf, q.label, slot=True)
+            if self.epigraph:
+                for kind, rows in zip(self.band_kinds, band_slots):
+                    add(rows - t, -ca.inf, ca.inf, kind, slot=True)
+            for kind, _, rows in slot_rows:
+                add(rows, -ca.inf, ca.inf, kind, slot=True)
         #: the upper bound of each grid's rows (its slots get it when they hold a point)
-        self.slot_bounds = {Rows.BAND: 0.0, **{q.label: q.bound for q, _ in slot_rows}}
+        self.slot_bounds = {**dict.fromkeys(self.band_kinds, 0.0), **{kind: bound for kind, bound, _ in slot_rows}}
         #: the number of the exchange's slot frequencies, the first of the NLP's parameters
         self.n_slot_params = sum(q.numel() for q in params)
         case_p = ca.vertcat(*case)
@@ -545,7 +565,7 @@ class NLP:
         if "coarse" not in self.shared:
             self.shared["coarse"] = NLP(self.fns, self.band_hz, {k: half(f) for k, f in self.grids.items()},
                                          self.baseline_peak, self.screen_iterations, self.linear_solver,
-                                         compile=self.compile)
+                                         compile=self.compile, case_peaks=self.case_peaks)
         return self.shared["coarse"].for_study(self.fns)
 
     def shared_rows(self, other: "NLP") -> np.ndarray:
@@ -639,7 +659,7 @@ class NLP:
         g = np.array(self.functions(state.x)[1]).ravel()
         active = []
         for b in self.blocks:
-            if b.kind == Rows.BAND or b.slot:
+            if b.kind in self.band_kinds or b.slot:
                 continue
             rows = b.span
             near = (np.abs(g[rows] - self.ubg[rows]) <= ACTIVE_ATOL) | (np.abs(g[rows] - self.lbg[rows]) <= ACTIVE_ATOL)

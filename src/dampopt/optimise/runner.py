@@ -17,7 +17,7 @@ from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, SearchStop, StopReas
 from .exchange import Exchange, ExchangeResult
 from .multistart import Origin, StartRecord, default_workers, executor_for, solve_starts, solve_unscreened, tunnel
 from .problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions
-from .verify import Verification, verify
+from .verify import Verification, baseline_peak, dense_grid, verify
 
 #: tunnelling looks for designs this much better than the best found (relative) …
 TUNNEL_MARGIN = 0.01
@@ -86,8 +86,13 @@ def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = Non
     evaluating compiled functions with ``compile`` (``NLP``; its exchange's
     slot NLPs too with ``compile_slots``)."""
     study = fns.study
-    return NLP(fns, grids.band, grids.constraints, _baseline_peak(fns, grids.band), study.screen_iterations,
-               linear_solver or study.linear_solver, compile=compile, compile_slots=compile_slots)
+    # several vehicle cases: each case's rows normalised by its baseline's refined peak (what
+    # verification divides by), so that the objective is the worst case's ratio
+    peaks = tuple(baseline_peak(cf, dense_grid(cf, grids.points), study.objective.metric)
+                  for cf in fns.cases) if len(fns.cases) > 1 else None
+    return NLP(fns, grids.band, grids.constraints, 1.0 if peaks else _baseline_peak(fns, grids.band),
+               study.screen_iterations, linear_solver or study.linear_solver, compile=compile,
+               compile_slots=compile_slots, case_peaks=peaks)
 
 
 class Structures:

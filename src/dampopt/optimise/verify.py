@@ -18,7 +18,7 @@ constraint holds only when that converged maximum is within
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -81,8 +81,13 @@ class Verification:
     validity: dict[str, float]
     violations: list[Violation] = field(default_factory=list)
     #: refined local maxima of the objective metric over its band and of every
-    #: gridded constraint (by its label), what the exchange adds
+    #: gridded constraint (by its label; another case's by ``VehicleCase.label``), what the exchange adds
     peaks: dict[str, Peaks] = field(default_factory=dict)
+    #: a study of several vehicle cases: each case's own verification, by name (the
+    #: fields above then hold the worst case's: its ratio as the objective, baseline 1)
+    cases: dict[str, "Verification"] = field(default_factory=dict)
+    #: the case of the worst ratio peak/baseline peak
+    worst_case: str | None = None
 
     @property
     def feasible(self) -> bool:
@@ -116,7 +121,42 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     """Every reported number of a design x (tuned values), with each band
     maximum refined on the continuous frequency (``peaks``). ``physics=False``
     skips what the exchange does not need: passivity and the peaks of the
-    metrics other than the objective's."""
+    metrics other than the objective's. A study of several vehicle cases is
+    verified in each (``cases``) and reported by its worst."""
+    if len(fns.cases) == 1:
+        return _verify(fns, x, optimiser_points, physics)
+    per = {cf.case.name: _verify(cf, x, optimiser_points, physics) for cf in fns.cases}
+    ratios = {name: v.objective_value / v.baseline_value for name, v in per.items()}
+    worst = max(ratios, key=lambda name: ratios[name])
+    nominal, w = per[fns.case.name], per[worst]
+    varying = {q.key for q in fns.study.quantities if q.varies_with_vehicle()}
+    measured = {key: max((v.measured[key] for v in per.values()), key=lambda m: m.value) if key in varying else m
+                for key, m in nominal.measured.items()}
+    peaks, violations = {}, list(nominal.violations)
+    seen = {(v.constraint, v.value) for v in violations}
+    for cf in fns.cases:
+        v = per[cf.case.name]
+        peaks.update({cf.case.label(kind): p for kind, p in v.peaks.items()})
+        violations += [replace(viol, constraint=cf.case.label(viol.constraint)) for viol in v.violations
+                       if (viol.constraint, viol.value) not in seen]  # an absorber's violation, once
+    improvement = {m: min(v.improvement_pct[m] for v in per.values()) for m in nominal.improvement_pct}
+    return Verification(freqs_hz=w.freqs_hz, modified=w.modified, baseline=w.baseline, improvement_pct=improvement,
+                        objective_value=ratios[worst], baseline_value=1.0, measured=measured, passive=nominal.passive,
+                        derived=nominal.derived, validity=nominal.validity, violations=violations, peaks=peaks,
+                        cases=per, worst_case=worst)
+
+
+def baseline_peak(fns: StudyFunctions, f: np.ndarray, metric: str) -> float:
+    """The baseline's peak of ``metric`` over the objective band, refined on
+    the continuous frequency from the dense grid ``f`` (Hz)."""
+    lo, hi = fns.study.objective.band_hz
+    fb = f[(f >= lo) & (f <= hi)]
+    return refine(lambda q: fns.baseline([], q).magnitude(metric), fb, fns.baseline_on(f).magnitude(metric)[
+        (f >= lo) & (f <= hi)]).max
+
+
+def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: bool) -> Verification:
+    """``verify`` on one vehicle."""
     study = fns.study
     base = fns.baseline
     f = dense_grid(fns, optimiser_points)
@@ -134,7 +174,7 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
 
     metrics = fns.metrics if physics else (study.objective.metric,)
     peaks = {m: refine(modified(m), fb, mod.magnitude(m)[band]) for m in metrics}
-    base_peaks = {m: refine(baseline(m), fb, bas.magnitude(m)[band]).max for m in metrics}
+    base_peaks = {m: baseline_peak(fns, f, m) for m in metrics}
     improvement = {m: 100.0 * (1.0 - peaks[m].max / base_peaks[m]) for m in metrics}
     obj = study.objective
     if obj.epigraph:  # the peak, refined on the continuous frequency

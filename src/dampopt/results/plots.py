@@ -86,12 +86,19 @@ def draw(ax, ver: Verification, kind: str, study_name: str, band_hz: tuple[float
             base, mod = np.abs(ver.baseline.stiffness) / scale, np.abs(ver.modified.stiffness) / scale
         what = METRICS.get(kind, kind.replace("_", " "))
         _style(ax, f"{study_name}: {what.split(' |')[0]} (cf. thesis {fig_ref})", ylabel)
-        ax.plot(f, base, color="0.35", lw=1.4, label="Baseline")
-        ax.plot(f, mod, color="C0", lw=1.6, label="Modified")
+        if kind in METRICS and ver.cases:  # each vehicle case, baseline dashed in the same colour
+            for i, (name, case) in enumerate(ver.cases.items()):
+                worst = " (worst)" if name == ver.worst_case else ""
+                ax.plot(case.freqs_hz, case.baseline.magnitude(kind), color=f"C{i}", ls="--", lw=0.9)
+                ax.plot(case.freqs_hz, case.modified.magnitude(kind), color=f"C{i}", lw=1.4, label=name + worst)
+        else:
+            ax.plot(f, base, color="0.35", lw=1.4, label="Baseline")
+            ax.plot(f, mod, color="C0", lw=1.6, label="Modified")
         if kind in METRICS:
             ax.axvspan(*band_hz, color="C1", alpha=0.15, label="Objective band")
     ax.set_xlim(f[0], f[-1])
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7 if ver.cases else 8, title="dashed: baselines" if ver.cases and kind in METRICS else None,
+              title_fontsize=7)
     return ax
 
 

@@ -125,6 +125,7 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
             "refinements_hz": o.exchange.rounds if o.exchange else [],
             "validity": v.validity,
         },
+        **({"cases": cases_section(s, v)} if v.cases else {}),
         "multistart": multistart,
         "basins": [_basin(b, s) for b in o.basins],
         "search": None if o.evidence is None or o.stop is None else {
@@ -132,6 +133,22 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
         "reference": reference,
         "versions": versions(o.linear_solver or s.linear_solver),
     }
+
+
+def cases_section(s, v) -> dict:
+    """A study of several vehicle cases: each case's objective (its peak and its
+    baseline's), ratio, improvements, quantities and verdict, and the worst case."""
+    def case(c) -> dict:
+        cv = v.cases[c.name]
+        return {"name": c.name, "overrides": dict(c.overrides), "value": cv.objective_value,
+                "baseline_value": cv.baseline_value, "ratio": cv.objective_value / cv.baseline_value,
+                "improvement_pct": cv.improvement_pct,
+                "quantities": {q.key: cv.measured[q.key].value for q in s.quantities},
+                "satisfied": cv.feasible, "violations": [str(x) for x in cv.violations]}
+    return {"aggregate": "max", "worst": v.worst_case,
+            "definition": "the objective is the worst case's ratio of its peak to its own baseline's peak; "
+                          "the absorber (Rh and the coil spring by the rules on the nominal vehicle) is the same in every case",
+            "list": [case(c) for c in s.cases]}
 
 
 def quantity_sections(s, measured: dict) -> dict[str, dict]:
@@ -200,13 +217,22 @@ def starts_row(r: StartRecord) -> list:
 def summary(result: dict, folder: str) -> str:
     """The lines printed to stdout after a run."""
     lines = [f"{result['study']} ({result['model_title']}, {result['mode']}): results in {folder}/"]
-    obj = result["objective"]
-    lines.append(f"  objective {obj['aggregate']} {obj['metric']} over {obj['band_hz'][0]:g}-{obj['band_hz'][1]:g} Hz: "
-                 f"{obj['value']:.5g} (baseline {obj['baseline_value']:.5g})")
+    obj, cases = result["objective"], result.get("cases")
+    if cases:
+        lines.append(f"  objective {obj['aggregate']} {obj['metric']} over {obj['band_hz'][0]:g}-{obj['band_hz'][1]:g} Hz "
+                     f"in the worst of {len(cases['list'])} vehicle cases ({cases['worst']}): peak/baseline peak "
+                     f"{obj['value']:.5g}")
+        for c in cases["list"]:
+            what = ", ".join(f"{k} {v:.4g}" for k, v in c["overrides"].items()) or "nominal vehicle"
+            lines.append(f"    {c['name']:<18} {100 * (1 - c['ratio']):6.2f} % ({what})"
+                         f"{'' if c['satisfied'] else ': ' + '; '.join(c['violations'])}")
+    else:
+        lines.append(f"  objective {obj['aggregate']} {obj['metric']} over {obj['band_hz'][0]:g}-{obj['band_hz'][1]:g} Hz: "
+                     f"{obj['value']:.5g} (baseline {obj['baseline_value']:.5g})")
     ref = result["reference"].get("improvement_pct", {})
     for m, x in result["improvement_pct"].items():
         thesis = f"   thesis {ref[m]:.1f} %" if m in ref else ""
-        lines.append(f"  improvement {m:<22} {x:7.2f} %{thesis}")
+        lines.append(f"  improvement {m:<22} {x:7.2f} %{thesis}{'   (the worst case)' if cases else ''}")
     c, p = result["constraints"], result["passive"]
     for kind in KINDS:
         lines += kind.summary(result)

@@ -266,6 +266,29 @@ class SearchResult(_Section):
     tunnelling: list[TunnellingRound]
 
 
+class CaseResult(_Section):
+    """One vehicle case of a robust study."""
+
+    name: str
+    overrides: dict[str, float] = Field(description="the vehicle values it changes (m1, m2 kg; k2r N/m)")
+    value: float = Field(description="its peak of the objective metric over the band, refined")
+    baseline_value: float = Field(description="its baseline's peak")
+    ratio: float = Field(description="value / baseline_value")
+    improvement_pct: dict[str, float]
+    quantities: dict[str, float] = Field(description="each design quantity measured in this case")
+    satisfied: bool = Field(description="every constraint met in this case")
+    violations: list[str]
+
+
+class CasesResult(_Section):
+    """The vehicle cases of a robust study (``cases:`` of the config)."""
+
+    aggregate: Literal["max"]
+    worst: str = Field(description="the case of the largest ratio: the objective")
+    definition: str
+    list: list[CaseResult]
+
+
 class ReferenceResult(_Sparse):
     """The thesis' figures for the study (``reference`` of the config), where it has them."""
 
@@ -464,6 +487,7 @@ class Result(BaseModel):
     sizing: SizingResult | None = Field(description="the hardware sizing, where the model has a layout")
     road: RoadResult
     verification: VerificationResult
+    cases: CasesResult | None = Field(None, description="a robust study's vehicle cases (absent: the nominal only)")
     multistart: MultistartResult
     basins: list[BasinResult]
     search: SearchResult | None
@@ -515,7 +539,7 @@ class Result(BaseModel):
     def to_dict(self) -> dict[str, Any]:
         """The result.json document (keys in their contract order)."""
         doc = self.model_dump(mode="json", by_alias=True)
-        for key in ("study_config", "orifice", "dynamometer"):  # absent where they do not apply
+        for key in ("study_config", "cases", "orifice", "dynamometer"):  # absent where they do not apply
             if doc[key] is None:
                 del doc[key]
         return doc
