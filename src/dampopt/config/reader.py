@@ -173,6 +173,9 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
         if ref.travel_ratio_max is not None:
             reference["travel_ratio_max"] = ref.travel_ratio_max
     cases = _cases(cfg.cases, values, cfg.vehicle, fail) if cfg.cases is not None else None
+    if cases and not objective.epigraph:
+        raise fail("cases", f"a study of several vehicle cases minimises the worst case's peak: it needs "
+                   f"objective.aggregate: max, got {obj.aggregate}")
     return StudySpec(name=cfg.study or Path(path).stem, path=str(path), model=model, vehicle=cfg.vehicle,
                  values=values, tuned=tuple(tuned), objective=objective, quantities=tuple(quantities),
                  constraints=tuple(constraints), grid_range_hz=grid.range_hz,
