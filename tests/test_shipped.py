@@ -41,8 +41,8 @@ def outcomes():
 @pytest.mark.parametrize("config", [p.stem for p in CONFIGS])
 def test_shipped_optimum_is_verified(outcomes, config):
     r = outcomes[config][2]
-    ex = r.verification["exchange"]
-    assert ex["converged"], ex
+    ex = r.verification.exchange
+    assert ex is not None and ex.converged, ex
     c = r.constraints
     assert c.satisfied and r.verified, c.violations
     if c.travel_ratio_limit is not None:
@@ -51,7 +51,7 @@ def test_shipped_optimum_is_verified(outcomes, config):
         assert c.rod_area_ratio <= c.rod_area_limit * (1 + FEASIBILITY_RTOL)
     if r.harshness.limit is not None:
         assert r.harshness.value <= r.harshness.limit * (1 + FEASIBILITY_RTOL)
-    validity = r.verification["validity"]
+    validity = r.verification.validity
     assert all(x >= -VALIDITY_ATOL for x in validity.values()), validity
     assert r.basins and r.search is not None and len(r.starts) >= 1
 

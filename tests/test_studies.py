@@ -68,7 +68,7 @@ def test_optimum_beats_thesis_and_holds_on_dense_grid(root, name, beat, limit, m
     assert r.passive.passive
     # nearly every start reaches the best optimum (screened multistart)
     screened = [s for s in r.starts if s["origin"] == "screened"]
-    best = r.basins[0]["objective"]
+    best = r.basins[0].objective
     assert sum(1 for s in screened if float(s["objective"]) <= best * (1 + 1e-4)
                and float(s["violation"]) <= 1e-6) >= 0.8 * len(screened)
 
