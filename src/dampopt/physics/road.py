@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .response import ResponseFunction
-from .timedomain import quarter_car_matrices, simulate_linear
+from .timedomain import parameter_vector, quarter_car_response
 
 CLASSES = "ABCDEFGH"
 N0 = 0.1  # cycles/m
@@ -80,7 +80,6 @@ def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s:
     over the band, amplitudes √(2·G(f)·Δf), simulated from rest for
     settle_s + record_s seconds (BDF2, fs_hz samples a second); statistics over
     the last record_s."""
-    AA, BB = quarter_car_matrices(model, values)
     df = 1.0 / record_s
     f = np.arange(np.ceil(road.band_hz[0] / df), np.floor(road.band_hz[1] / df) + 1) * df
     A = np.sqrt(2 * road.psd(f) * df)
@@ -89,9 +88,9 @@ def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s:
     xr = np.zeros_like(t)
     for k in range(0, len(f), 200):  # in chunks: len(t) × 200 at a time
         xr += (A[k:k + 200, None] * np.sin(2 * np.pi * f[k:k + 200, None] * t[None] + phase[k:k + 200, None])).sum(0)
-    U, acc = simulate_linear(AA, BB, xr, 1.0 / fs_hz)
+    response = quarter_car_response(model, parameter_vector(model, values), [(1.0 / fs_hz, xr)])
     keep = t >= settle_s
-    x1, x2, a1 = U[keep, -2], U[keep, -1], acc[keep, -2]
+    x1, x2, a1 = (np.array(response[k]).ravel()[keep] for k in ("x1", "x2", "a1"))
     rms = lambda y: float(np.sqrt(np.mean((y - y.mean()) ** 2)))  # noqa: E731
     return {"body_acceleration_rms_m_s2": rms(a1), "tyre_load_rms_N": rms(values["k2r"] * (x2 - xr[keep])),
             "suspension_travel_rms_m": rms(x2 - x1)}

@@ -1,4 +1,5 @@
-"""Time-domain simulation of a model's root equations (the damper dynamometer).
+"""Time-domain simulation of a model's root equations: the damper
+dynamometer and the free quarter car.
 
 The root equations Σ_k A_k s^k u = Σ_k B_k s^k x (``RootEquations``) are
 integrated directly as the descriptor system they are: every s acting on an
@@ -10,20 +11,32 @@ the index-1 and index-2 algebraic constraints these lumped models contain
 cannot take; its error is O((ωh)²). Inputs x(t) are prescribed analytically,
 with exact derivatives.
 
-The rig (thesis Sections 2.1.5, 4.4.5): x1 = 0, x2 = a·sin(2πft); the force
-F2 on the cylinder is recorded over a periodic steady state (successive
-periods agreeing to a relative 1e-9; the linear rig's periodic state is
-solved for as the fixed point of the period's step map rather than by
-running lightly damped transients out, hundreds of periods), and the force
-at peak velocity (t = kT, where the stroke crosses zero) is the F–v point,
-for each frequency.
+One discretisation, two drivers. ``bdf2_maps`` writes the step's linear maps
+in CasADi operations, so the same code gives numbers and expressions:
+
+* the rig (thesis Sections 2.1.5, 4.4.5, ``Dyno``): x1 = 0,
+  x2 = a·sin(2πft); the force F2 on the cylinder is recorded over a periodic
+  steady state (successive periods agreeing to a relative 1e-9; the linear
+  rig's periodic state is solved for as the fixed point of the period's step
+  map rather than by running lightly damped transients out, hundreds of
+  periods), and the force at peak velocity (t = kT, where the stroke crosses
+  zero) is the F–v point, for each frequency. Its maps are evaluated once,
+  numerically; the periodic state and the nonlinear orifice's Newton step
+  are NumPy.
+* the free quarter car (``quarter_car_response``) from rest under a sampled
+  road xr: the maps are expressions of the parameter vector, and the step is
+  folded over the samples (``Function.mapaccum``) in blocks of ``BLOCK``
+  steps, so that a response (and any metric of it) is a CasADi expression of
+  the parameters with exact derivatives, or numbers when they are numbers.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from functools import cached_property
-from typing import Mapping
+from functools import cached_property, lru_cache
+from typing import Any, Mapping, Sequence
+from weakref import WeakKeyDictionary
 
 import casadi as ca
 import numpy as np
@@ -40,58 +53,103 @@ class NoSteadyState(RuntimeError):
 
 
 DEGREES = 3  # coefficient stacks hold s^0, s^1, s^2
+#: the step matrix K = A0 + αA1 + α²A2 spans ~23 decades (Rh·α² beside unit
+#: rows): LU with partial pivoting inverts it to round-off, CasADi's QR loses
+#: 8 digits of it
+LINSOL = "lapacklu"
+#: steps per folded block: one CasADi call per block, not per step (≈8× faster)
+BLOCK = 50
+
+_STACKS: WeakKeyDictionary = WeakKeyDictionary()
+
+
+def _stack_function(model: Model) -> ca.Function:
+    """p (``model.symbols`` order) → the coefficient stacks A0, A1, A2 (n×n),
+    B0.. (n×2), C0.. (m×n), D0.. (m×2), built once per model."""
+    if model not in _STACKS:
+        eqs = model.root_equations()
+        polys = {"A": eqs.A, "B": eqs.B, "C": eqs.Cy, "D": eqs.Dy}
+        if any(len(q) > DEGREES for rows in polys.values() for row in rows for q in row):
+            raise ValueError("root equations above second order in s are not supported in the time domain")
+        n, m, k_in = len(eqs.unknowns), len(eqs.outputs), len(eqs.inputs)
+        shapes = {"A": (n, n), "B": (n, k_in), "C": (m, n), "D": (m, k_in)}
+        out = {key: [ca.SX(*shape) for _ in range(DEGREES)] for key, shape in shapes.items()}
+        for key, rows in polys.items():
+            for i, row in enumerate(rows):
+                for j, q in enumerate(row):
+                    for k, c in enumerate(q):
+                        out[key][k][i, j] = c
+        _STACKS[model] = ca.Function("coefficient_stacks", [ca.vertcat(*model.symbols.values())],
+                                     [M for key in "ABCD" for M in out[key]])
+    return _STACKS[model]
+
+
+def parameter_vector(model: Model, values: Mapping[str, float]) -> ca.DM:
+    """``values`` as the vector the model's symbols are stacked in."""
+    return ca.DM([float(values[name]) for name in model.symbols])
+
+
+def coefficient_stacks(model: Model, p: Any) -> dict[str, list]:
+    """{"A", "B", "C", "D"} → their three coefficient matrices at the parameter
+    vector ``p`` (numbers or a CasADi expression)."""
+    flat = _stack_function(model)(p)
+    return {key: list(flat[i * DEGREES:(i + 1) * DEGREES]) for i, key in enumerate("ABCD")}
 
 
 def _matrices(model: Model, values: Mapping[str, float]):
     """Numeric coefficient stacks A[k] (n×n), B[k] (n×2), C[k] (m×n), D[k] (m×2),
-    k = 0, 1, 2, from one evaluation of all the root-equation coefficients."""
-    eqs = model.root_equations()
-    sym = model.symbols
-    polys = {"A": eqs.A, "B": eqs.B, "C": eqs.Cy, "D": eqs.Dy}
-    if any(len(p) > DEGREES for rows in polys.values() for row in rows for p in row):
-        raise ValueError("root equations above second order in s are not supported in the time domain")
-    n, m, k_in = len(eqs.unknowns), len(eqs.outputs), len(eqs.inputs)
-    shapes = {"A": (n, n), "B": (n, k_in), "C": (m, n), "D": (m, k_in)}
-    slots = [(key, k, i, j, c) for key, rows in polys.items() for i, row in enumerate(rows)
-             for j, p in enumerate(row) for k, c in enumerate(p)]
-    coeffs = ca.Function("coefficients", [ca.vertcat(*sym.values())], [ca.vertcat(*[c for *_, c in slots])])
-    flat = np.array(coeffs([float(values[name]) for name in sym])).ravel() if slots else []
-    out = {key: np.zeros((DEGREES,) + shape) for key, shape in shapes.items()}
-    for (key, k, i, j, _), v in zip(slots, flat):
-        out[key][k, i, j] = v
-    return out, list(eqs.outputs)
+    k = 0, 1, 2, as NumPy arrays."""
+    stacks = coefficient_stacks(model, parameter_vector(model, values))
+    return {key: np.stack([np.array(M) for M in Ms]) for key, Ms in stacks.items()}, \
+        list(model.root_equations().outputs)
 
 
-class _BDF2:
-    """BDF2 on Σ_k A_k s^k u = b with a constant step h, as a linear map of
-    the state S = (u_{n−1}, u_n, d1_{n−1}, d1_n): s acting on y becomes
+@lru_cache(maxsize=None)
+def _inverse(n: int) -> ca.Function:
+    K = ca.MX.sym("K", n, n)
+    return ca.Function("inverse", [K], [ca.solve(K, ca.DM.eye(n), LINSOL, {})])
+
+
+def bdf2_maps(A: Sequence[Any], h: float) -> list:
+    """BDF2 on Σ_k A_k s^k u = b with a constant step h, as linear maps of
+    [S; b], S = (u_{n−1}, u_n, d1_{n−1}, d1_n): s acting on y becomes
     (3y_{n+1} − 4y_n + y_{n−1})/2h, applied once for s and twice for s², so
     d1 = α·u_{n+1} + β1 and d2 = α·d1_{n+1} + β2 with α = 3/2h, and each step
     solves K·u_{n+1} = b − A1·β1 − A2·(α·β1 + β2), K = A0 + α·A1 + α²·A2.
+    Returns the maps [S; b] → u, d1, d2 at the new step (each n × 5n), in the
+    type of ``A`` (numbers or CasADi expressions)."""
+    n = A[0].shape[1]
+    alpha = 3.0 / (2.0 * h)
+    K_inv = _inverse(n)(A[0] + alpha * A[1] + alpha**2 * A[2])  # constant step: factor once (n ≤ ~12)
+    eye, zero = np.eye(n), np.zeros((n, n))
+    beta1 = np.hstack([eye, -4 * eye, zero, zero]) / (2 * h)  # β1, β2 as maps of S
+    beta2 = np.hstack([zero, zero, eye, -4 * eye]) / (2 * h)
+    U = ca.horzcat(-ca.mtimes(K_inv, ca.mtimes(A[1], beta1) + ca.mtimes(A[2], alpha * beta1 + beta2)), K_inv)
+    D1 = alpha * U + np.hstack([beta1, zero])
+    return [U, D1, alpha * D1 + np.hstack([beta2, zero])]
 
-    One step is S' = TE·[S; b] = T·S + E·b (+ e·φ, a force φ added to one
-    row, the nonlinear orifice), and [u, d1, d2] at the new step are
+
+class _BDF2:
+    """``bdf2_maps`` at numeric A, as NumPy: one step is
+    S' = TE·[S; b] = T·S + E·b (+ e·φ, a force φ added to one row, the
+    nonlinear orifice: ``force_column``), and [u, d1, d2] at the new step are
     ``W`` · [S; b]."""
 
-    def __init__(self, A: np.ndarray, h: float, row: int | None = None):
+    def __init__(self, A: np.ndarray, h: float):
         n = A.shape[1]
         self.n = n
-        alpha = 3.0 / (2.0 * h)
-        K_inv = np.linalg.inv(A[0] + alpha * A[1] + alpha**2 * A[2])  # constant step: factor once (n ≤ ~12)
-        eye, zero = np.eye(n), np.zeros((n, n))
-        beta1 = np.hstack([eye, -4 * eye, zero, zero]) / (2 * h)  # β1, β2 as maps of S
-        beta2 = np.hstack([zero, zero, eye, -4 * eye]) / (2 * h)
-        U = np.hstack([-K_inv @ (A[1] @ beta1 + A[2] @ (alpha * beta1 + beta2)), K_inv])  # u_{n+1} of [S; b]
-        D1 = alpha * U + np.hstack([beta1, zero])
-        self.W = np.stack([U, D1, alpha * D1 + np.hstack([beta2, zero])])  # u, d1, d2 of [S; b]
+        self.W = np.stack([np.array(M) for M in bdf2_maps([ca.DM(Ak) for Ak in A], h)])
         shift = np.zeros((2 * n, 5 * n))  # u_n and d1_n move down a place
-        shift[:n, n:2 * n] = shift[n:, 3 * n:4 * n] = eye
+        shift[:n, n:2 * n] = shift[n:, 3 * n:4 * n] = np.eye(n)
         #: the step map of [S; b], and its parts acting on S and on b
-        self.TE = np.vstack([shift[:n], U, shift[n:], D1])
+        self.TE = np.vstack([shift[:n], self.W[0], shift[n:], self.W[1]])
         self.T, self.E = self.TE[:, :4 * n], self.TE[:, 4 * n:]
-        #: where a force on equation ``row`` enters: u, d1, d2 and the state
-        self.w = None if row is None else np.stack([K_inv[:, row], alpha * K_inv[:, row], alpha**2 * K_inv[:, row]])
-        self.e = None if row is None else np.concatenate([np.zeros(n), self.w[0], np.zeros(n), self.w[1]])
+
+    def force_column(self, row: int) -> tuple[np.ndarray, np.ndarray]:
+        """Where a force on equation ``row`` enters: u, d1, d2 at the new step
+        (3 × n, the maps' column of b_row) and the state (4n)."""
+        w = self.W[:, :, 4 * self.n + row]
+        return w, np.concatenate([np.zeros(self.n), w[0], np.zeros(self.n), w[1]])
 
     @cached_property
     def spectral_radius(self) -> float:
@@ -112,6 +170,19 @@ class _BDF2:
         return np.linalg.solve(np.eye(4 * self.n) - np.linalg.matrix_power(self.T, len(b)), c)
 
 
+@dataclass(kw_only=True, frozen=True)
+class _NonlinearOrifice:
+    """Where the rig's nonlinear orifice acts: its equation ``row``, the flow
+    unknown ``col``, the piston's annulus ``area`` = Ap − Ar (m²), the
+    linear Rh (N·s/m⁵) and the ``law``."""
+
+    row: int
+    col: int
+    area: float
+    Rh: float
+    law: Orifice
+
+
 @dataclass
 class Dyno:
     """The dynamometer rig on one model at fixed parameter values; with an
@@ -123,10 +194,10 @@ class Dyno:
     values: Mapping[str, float]
     orifice: Orifice | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.m, self.outputs = _matrices(self.model, self.values)
         self.linear_A = self.m["A"].copy()  # with the model's linear orifice: the start of a nonlinear run
-        self.nonlinear = None
+        self.nonlinear: _NonlinearOrifice | None = None
         if self.orifice is not None:
             term = self.model.orifice_term
             if term is None:
@@ -136,7 +207,7 @@ class Dyno:
             col = list(self.model.root_equations().unknowns).index(unknown)
             area = self.values["Ap"] - self.values["Ar"]
             self.m["A"][1, row, col] = 0.0  # the linear orifice leaves; Φ takes its place
-            self.nonlinear = (row, col, area, self.values["Rh"])
+            self.nonlinear = _NonlinearOrifice(row=row, col=col, area=area, Rh=self.values["Rh"], law=self.orifice)
 
     def force_at_peak_velocity(self, amplitude: float, freqs_hz: np.ndarray, steps_per_period: int = 400,
                                max_periods: int = 400, output: str = "F2",
@@ -169,8 +240,8 @@ class Dyno:
         t = (np.arange(steps_per_period) + 1) * h
         xs = [np.stack([np.zeros_like(t), amplitude * w**k * np.sin(w * t + k * np.pi / 2)], axis=1)
               for k in range(DEGREES)]
-        b = sum(x @ Bk.T for x, Bk in zip(xs, B))
-        dx = sum(x @ Dk[iy] for x, Dk in zip(xs, D))
+        b = np.asarray(sum(x @ Bk.T for x, Bk in zip(xs, B)))
+        dx = np.asarray(sum(x @ Dk[iy] for x, Dk in zip(xs, D)))
         linear = _BDF2(self.linear_A, h)
         unstable = linear.spectral_radius > 1 + 1e-9
         if unstable and self.nonlinear is None:
@@ -178,14 +249,15 @@ class Dyno:
                                 f"dynamics are unstable on the rig")
         state = None if unstable else linear.periodic_state(b)
         state = np.zeros(4 * linear.n) if state is None else state
-        bdf = linear if self.nonlinear is None else _BDF2(self.m["A"], h, row=self.nonlinear[0])
+        nl = self.nonlinear
+        bdf = linear if nl is None else _BDF2(self.m["A"], h)
         Y = sum(C[k][iy] @ bdf.W[k] for k in range(DEGREES))  # the output of [S; b], less D·x
-        if self.nonlinear is not None:
-            row, col, area, Rh = self.nonlinear
-            gain = Rh * area / (self.orifice.low_speed_rate * self.orifice.control(amplitude * w * np.cos(w * t)))
-            flow = bdf.W[1][col]  # the orifice flow q = d1[col] of [S; b], less the force's share
-            q_phi = bdf.w[1][col]  # and per unit force
-            y_phi = sum(C[k][iy] @ bdf.w[k] for k in range(DEGREES))
+        if nl is not None:
+            w_phi, e_phi = bdf.force_column(nl.row)
+            gain = nl.Rh * nl.area / (nl.law.low_speed_rate * nl.law.control(amplitude * w * np.cos(w * t)))
+            flow = bdf.W[1][nl.col]  # the orifice flow q = d1[col] of [S; b], less the force's share
+            q_phi = w_phi[1][nl.col]  # and per unit force
+            y_phi = sum(C[k][iy] @ w_phi[k] for k in range(DEGREES))
         previous = None
         for period in range(max_periods):
             y = np.empty(steps_per_period)
@@ -193,10 +265,10 @@ class Dyno:
                 sb = np.concatenate([state, b[j]])
                 y[j] = Y @ sb + dx[j]
                 state = bdf.TE @ sb
-                if self.nonlinear is not None:
-                    phi = gain[j] * self._orifice_law(flow @ sb, q_phi * gain[j], area, sb[3 * bdf.n + col])
+                if nl is not None:
+                    phi = gain[j] * _orifice_law(nl, flow @ sb, q_phi * gain[j], sb[3 * bdf.n + nl.col])
                     y[j] += y_phi * phi
-                    state += bdf.e * phi
+                    state += e_phi * phi
             if not np.all(np.isfinite(y)) or (previous is not None and np.max(np.abs(y)) > 1e6 * np.max(np.abs(previous))):
                 raise NoSteadyState(f"the response grows without bound at {freq_hz:g} Hz: the model's internal "
                                     f"dynamics are unstable on the rig")
@@ -209,19 +281,20 @@ class Dyno:
         y = np.roll(y, 1)
         return np.arange(steps_per_period) * h, y
 
-    def _orifice_law(self, q_linear: float, c: float, area: float, q: float) -> float:
-        """The orifice law F(q/area) (times the step's gain: the force Φ on
-        the orifice's equation) at the flow q solving q = q_linear + c·F(q/area),
-        the step's one nonlinear equation (the flow is linear in the force),
-        by Newton's method from the previous step's flow ``q``."""
-        o = self.orifice
-        for _ in range(50):
-            residual = q - q_linear - c * o.passive_force(q / area)
-            dq = -residual / (1.0 - c * o.passive_slope(q / area) / area)
-            q += dq
-            if abs(dq) <= 1e-12 * max(abs(q), 1e-300):
-                return float(o.passive_force(q / area))
-        raise NoSteadyState("Newton's method did not converge on the orifice law; increase its smoothing")
+
+def _orifice_law(nl: _NonlinearOrifice, q_linear: float, c: float, q: float) -> float:
+    """The orifice law F(q/area) (times the step's gain: the force Φ on the
+    orifice's equation) at the flow q solving q = q_linear + c·F(q/area), the
+    step's one nonlinear equation (the flow is linear in the force), by
+    Newton's method from the previous step's flow ``q``."""
+    o, area = nl.law, nl.area
+    for _ in range(50):
+        residual = q - q_linear - c * o.passive_force(q / area)
+        dq = -residual / (1.0 - c * o.passive_slope(q / area) / area)
+        q += dq
+        if abs(dq) <= 1e-12 * max(abs(q), 1e-300):
+            return float(o.passive_force(q / area))
+    raise NoSteadyState("Newton's method did not converge on the orifice law; increase its smoothing")
 
 
 def frequency_domain_fv(model: Model, values: Mapping[str, float], amplitude: float,
@@ -232,42 +305,100 @@ def frequency_domain_fv(model: Model, values: Mapping[str, float], amplitude: fl
     return amplitude * 2 * np.pi * np.asarray(freqs_hz), amplitude * D.imag
 
 
-def quarter_car_matrices(model: Model, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+@dataclass(kw_only=True, frozen=True)
+class QuarterCarSystem:
     """The free quarter car (``quarter_car.QuarterCar``, the statement the
     frequency responses use) around the absorber's root equations, as one
     descriptor system in unknowns [u, x1, x2] driven by the road xr:
     A(s)u = B(s)[x1; x2] and (M s² + K)[x1; x2] − S·[F1; F2] = r·xr with
-    F = C(s)u + D(s)[x1; x2]. Returns coefficient stacks AA (3 × N × N) and
-    BB (3 × N × 1)."""
-    m, outputs = _matrices(model, values)
-    A, B, C, D = (m[k] for k in "ABCD")
-    car = QuarterCar.of(values, model.includes_spring)
-    n = A.shape[1]
-    N = n + 2
+    F = C(s)u + D(s)[x1; x2]; entries are numbers or expressions of the
+    parameter vector."""
+
+    #: the coefficient stacks of s^0, s^1, s^2 (N × N)
+    A: list
+    #: the road's column (N × 1): it enters without derivatives
+    b: Any
+    #: probe rows over [u; d1; d2] (3N columns): the body acceleration s²x1,
+    #: then each travel output (``Model.travel_outputs``)
+    probes: Any
+    probe_names: tuple[str, ...]
+
+    @property
+    def size(self) -> int:
+        return self.A[0].shape[1]
+
+
+def quarter_car_matrices(model: Model, p: Any) -> QuarterCarSystem:
+    """The free quarter car around ``model`` at the parameter vector ``p``."""
+    stacks = coefficient_stacks(model, p)
+    A, B, C, D = (stacks[k] for k in "ABCD")
+    car = QuarterCar.of(dict(zip(model.symbols, ca.vertsplit(p))), model.includes_spring)
+    outputs = list(model.root_equations().outputs)
     forces = [outputs.index("F1"), outputs.index("F2")]
-    AA = np.zeros((3, N, N))
-    BB = np.zeros((3, N, 1))
-    AA[:, :n, :n], AA[:, :n, n:] = A, -B
-    for i in range(2):
-        row = n + i
-        AA[2, row, n:] += car.M[i]
-        AA[0, row, n:] += car.K[i]
-        AA[:, row, :n] -= car.S[i] * C[:, forces[i]]
-        AA[:, row, n:] -= car.S[i] * D[:, forces[i]]
-        BB[0, row, 0] = car.r[i]
-    return AA, BB
+    AA = []
+    for k in range(DEGREES):
+        car_k = car.M if k == 2 else car.K if k == 0 else ((0.0, 0.0), (0.0, 0.0))
+        rows = [ca.horzcat(-car.S[i] * C[k][forces[i], :], ca.horzcat(*car_k[i]) - car.S[i] * D[k][forces[i], :])
+                for i in range(2)]
+        AA.append(ca.vertcat(ca.horzcat(A[k], -B[k]), *rows))
+    n = A[0].shape[1]
+    N = n + 2
+    body = np.zeros((1, 3 * N))
+    body[0, 2 * N + n] = 1.0  # d2 of x1
+    travel = [ca.horzcat(*[ca.horzcat(C[k][outputs.index(y), :], D[k][outputs.index(y), :]) for k in range(DEGREES)])
+              for y in model.travel_outputs]
+    return QuarterCarSystem(A=AA, b=ca.vertcat(ca.DM.zeros(n), 0.0, car.r[1]), probes=ca.vertcat(body, *travel),
+                            probe_names=("a1",) + tuple(model.travel_outputs))
 
 
-def simulate_linear(AA: np.ndarray, BB: np.ndarray, xr: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """BDF2 (as in ``Dyno``) on Σ AA_k s^k u = BB_0·xr for a sampled input xr
-    (step h, from rest); returns u and its BDF2 second derivative per step."""
-    if np.any(BB[1:]):
-        raise ValueError("input derivatives are not supported here")
-    bdf = _BDF2(AA, h)
-    U, acc = np.empty((len(xr), AA.shape[1])), np.empty((len(xr), AA.shape[1]))
-    state, b = np.zeros(4 * bdf.n), BB[0][:, 0]
-    for j, x in enumerate(xr):
-        sb = np.concatenate([state, b * x])
-        U[j], acc[j] = bdf.W[0] @ sb, bdf.W[2] @ sb
-        state = bdf.TE @ sb
-    return U, acc
+@lru_cache(maxsize=None)
+def _block(N: int, probes: int) -> ca.Function:
+    """``BLOCK`` BDF2 steps of an N-unknown system in one SX function:
+    (S, r[1 × BLOCK], U, G, c) → (S after the block, histories), U the map
+    [S; r] → u_{n+1} (``bdf2_maps`` with the road's column folded in), G the
+    probe rows, c = 1/2h; histories are [u; d1; G·[u; d1; d2]] per step."""
+    S0, r = ca.SX.sym("S", 4 * N), ca.SX.sym("r", 1, BLOCK)
+    U, G, c = ca.SX.sym("U", N, 4 * N + 1), ca.SX.sym("G", probes, 3 * N), ca.SX.sym("c")
+    S, out = S0, []
+    for j in range(BLOCK):
+        u_prev, u, d_prev, d = S[:N], S[N:2 * N], S[2 * N:3 * N], S[3 * N:]
+        u_new = ca.mtimes(U, ca.vertcat(S, r[j]))
+        d_new = (3 * u_new - 4 * u + u_prev) * c  # as bdf2_maps: the BDF2 derivative, once and twice
+        dd_new = (3 * d_new - 4 * d + d_prev) * c
+        out.append(ca.vertcat(u_new, d_new, ca.mtimes(G, ca.vertcat(u_new, d_new, dd_new))))
+        S = ca.vertcat(u, u_new, d, d_new)
+    return ca.Function("bdf2_block", [S0, r, U, G, c], [S, ca.horzcat(*out)])
+
+
+def quarter_car_response(model: Model, p: Any, segments: Sequence[tuple[float, np.ndarray]]) -> dict[str, Any]:
+    """Histories of the free quarter car from rest under the road xr, sampled
+    over ``segments`` of constant step: (h, xr at t_0 + h, t_0 + 2h, …), the
+    first from t = 0 at its first sample (xr(0)), each next step an integer
+    multiple of the one before, its BDF2 history read off the previous
+    segment's samples. Returns "x1", "x2" (m), "a1" (the BDF2 second
+    derivative of x1, m/s²) and each travel output (m) as 1 × samples rows,
+    numbers or expressions of the parameter vector ``p`` as ``p`` is."""
+    system = quarter_car_matrices(model, p)
+    N = system.size
+    block = _block(N, len(system.probe_names))
+    rows, state, h_prev = [], ca.DM.zeros(4 * N), None
+    for h, xr in segments:
+        xr = np.asarray(xr, dtype=float).ravel()
+        if h_prev is not None:
+            k = round(h / h_prev)
+            if abs(k * h_prev - h) > 1e-9 * h or k < 1 or k >= rows[-1].shape[1]:
+                raise ValueError(f"a segment's step {h:g} s is not a multiple of the last's {h_prev:g} s")
+            last = rows[-1]
+            j = last.shape[1] - 1
+            state = ca.vertcat(last[:N, j - k], last[:N, j], last[N:2 * N, j - k], last[N:2 * N, j])
+        U = bdf2_maps(system.A, h)[0]
+        U_r = ca.horzcat(U[:, :4 * N], ca.mtimes(U[:, 4 * N:], system.b))
+        blocks = math.ceil(len(xr) / BLOCK)
+        padded = np.zeros((1, blocks * BLOCK))
+        padded[0, :len(xr)] = xr  # the tail past the last sample is computed and dropped
+        _, out = block.mapaccum("bdf2_run", blocks, 1, {"base": -1})(state, padded, U_r, system.probes, 1.0 / (2 * h))
+        rows.append(out[:, :len(xr)])
+        h_prev = h
+    Y = ca.horzcat(*rows)
+    n = N - 2
+    return {"x1": Y[n, :], "x2": Y[n + 1, :], **{name: Y[2 * N + i, :] for i, name in enumerate(system.probe_names)}}
