@@ -100,6 +100,7 @@ class RoadEvent:
 
     @property
     def default_step_s(self) -> float:
+        """The input's duration / ``STEPS_PER_INPUT``, at most ``FREE_STEP_S`` (s)."""
         return min(self.input_s / STEPS_PER_INPUT, FREE_STEP_S)
 
     @property
@@ -107,22 +108,24 @@ class RoadEvent:
         """Steps after the input are this many input steps."""
         return max(1, math.floor(FREE_STEP_S / self.default_step_s + 1e-9))
 
+    @property
+    def _half_periods(self) -> float:
+        """Half cosine periods over L: 2 for a bump, 1 for a step."""
+        return 2.0 if self.shape is Shape.BUMP else 1.0
+
     def _phase(self, t: np.ndarray) -> np.ndarray:
         """The profile's phase θ ∈ [0, 1] at times t (s)."""
         return np.clip(np.asarray(t, dtype=float) * self.speed_m_s / self.length_m, 0.0, 1.0)
 
     def xr(self, t: np.ndarray) -> np.ndarray:
         """The road displacement xr(t) (m) under the wheel."""
-        theta = self._phase(t)
-        cycles = 2.0 if self.shape is Shape.BUMP else 1.0
-        return self.height_m / 2 * (1 - np.cos(cycles * np.pi * theta))
+        return self.height_m / 2 * (1 - np.cos(self._half_periods * np.pi * self._phase(t)))
 
     def xr_rate(self, t: np.ndarray) -> np.ndarray:
         """Its derivative dxr/dt (m/s), exact: 0 outside the input."""
         t = np.asarray(t, dtype=float)
-        theta = self._phase(t)
-        cycles = 2.0 if self.shape is Shape.BUMP else 1.0
-        rate = self.height_m / 2 * cycles * np.pi * self.speed_m_s / self.length_m * np.sin(cycles * np.pi * theta)
+        w = self._half_periods * np.pi * self.speed_m_s / self.length_m  # rad/s
+        rate = self.height_m / 2 * w * np.sin(w * t)
         return np.where((t > 0) & (t < self.input_s), rate, 0.0)
 
     def grid(self, step_s: float) -> tuple[list[tuple[float, np.ndarray]], np.ndarray]:
@@ -146,12 +149,13 @@ DEFAULT_EVENTS: tuple[RoadEvent, ...] = (
 
 
 def metric_names(model: Model) -> tuple[str, ...]:
+    """The metrics of an event on ``model``, in ``metric_function``'s order."""
     return tuple(METRICS) + tuple(f"{y}_peak_m" for y in model.travel_outputs)
 
 
 def _histories_and_metrics(model: Model, p: Any, event: RoadEvent, step_s: float):
-    """(t, xr, histories, metrics) at the parameter vector ``p``: numbers or
-    CasADi expressions of it, as ``p`` is."""
+    """(sample times, histories, metrics) at the parameter vector ``p``:
+    numbers or CasADi expressions of it, as ``p`` is."""
     segments, t = event.grid(step_s)
     xr = np.concatenate([x for _, x in segments])
     hist = quarter_car_response(model, p, segments)
