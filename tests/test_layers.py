@@ -17,7 +17,7 @@ LAYERS = [
     ("models and their arithmetic", ["models", "models.*"]),
     ("physics", ["physics", "physics.quarter_car", "physics.road", "physics.orifice", "physics.timedomain",
                  "physics.sizing", "physics.response", "physics.modelcheck",
-                 "physics.dynamometer", "physics.frequency"]),
+                 "physics.dynamometer", "physics.frequency", "physics.events"]),
     ("design quantities, constraints and objectives", ["constraints", "constraints.*", "objectives"]),
     ("the study (domain)", ["study"]),
     ("optimise", ["optimise", "optimise.*", "physics.sensitivity"]),
