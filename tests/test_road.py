@@ -5,7 +5,6 @@ a random-phase multisine every 0.025 Hz over 0.5-30 Hz, seed 0); and the
 time domain, now the CasADi fold of ``timedomain.quarter_car_response``,
 gives the numbers the NumPy BDF2 loop it replaced gave."""
 
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -60,17 +59,15 @@ def test_time_domain_rms_unchanged_by_the_casadi_fold(root, config):
     assert tuple(td.values()) == pytest.approx(NUMPY_BDF2[config], rel=1e-6)
 
 
-@pytest.mark.slow
-def test_road_objective_optimises_the_rms_it_reports(root):
-    """objective.aggregate: road_rms minimises the RMS on the study's road; the
-    verified value equals road.frequency_rms and is no worse than the baseline."""
-    from dampopt.optimise.runner import optimise
+def test_road_objective_is_the_rms_it_reports(root):
+    """objective.aggregate: road_rms minimises the RMS on the study's road: the
+    committed optimum's verified value equals road.frequency_rms at its design
+    and is no worse than the baseline (test_shipped.py optimises the study)."""
+    from dampopt import Result
 
     study = load_study(root / "configs/modelA_road.yaml")
-    out = optimise(replace(study, unscreened_starts=4), workers=2, starts=4)
-    v = out.verification
-    assert v.feasible, v.violations
-    values = {**study.values, **dict(zip([t.name for t in study.tuned], out.x)), "Rh": v.derived["Rh"]}
-    rms = frequency_rms(study.model, values, study.road)["body_acceleration_rms_m_s2"]
-    assert v.objective_value == pytest.approx(rms, rel=2e-3)
-    assert v.objective_value <= v.baseline_value
+    r = Result.load(root / "results" / "modelA_road")
+    assert r.verified
+    rms = frequency_rms(study.model, r.parameters, study.road)["body_acceleration_rms_m_s2"]
+    assert r.objective.value == pytest.approx(rms, rel=2e-3)
+    assert r.objective.value <= r.objective.baseline_value
