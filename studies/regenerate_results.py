@@ -5,7 +5,7 @@
 Each folder under results/ that dampopt wrote records its command in its
 manifest (``.dampopt-manifest.json``); this reruns those commands from the
 repository root, one after another, the campaigns first (results/thesis,
-results/embodiments: their scripts), then the single-study folders, then the
+results/embodiments, results/robust: their scripts), then the single-study folders, then the
 sweeps (which compute only the cases their store lacks), each given its
 folder explicitly (``--out results/...``): the CLI's own default is the
 uncommitted ``runs/``, so results/ changes only here. Then compare with
@@ -24,7 +24,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 MANIFEST = ".dampopt-manifest.json"
-CAMPAIGNS = {"thesis": "python studies/reproduce_thesis.py", "embodiments": "python studies/embodiments.py"}
+CAMPAIGNS = {"thesis": "python studies/reproduce_thesis.py", "embodiments": "python studies/embodiments.py",
+             "robust": "python studies/robust.py"}
 
 
 def commands() -> list[str]:

@@ -117,6 +117,8 @@ def _expected(err: ErrorDetails) -> str:
     if kind == "string_pattern_mismatch":
         if ctx.get("pattern", "").startswith("^[A-Za-z_][A-Za-z0-9_]*$"):
             return f"expected a name (letters, digits, _), got {short(value)}"
+        if ctx.get("pattern", "").startswith("^[A-Za-z_][A-Za-z0-9_+"):
+            return f"expected a case name (a letter or _, then letters, digits, _ + - % .), got {short(value)}"
         return f"expected a dotted key such as fixed.m2, got {short(value)}"
     return f"{err['msg'][0].lower()}{err['msg'][1:]}, got {short(value)}"
 

@@ -333,10 +333,14 @@ CASE_VALUES = ("m1", "m2", "k2r")
 MAX_VEHICLE_CASES = 64
 
 
+#: a vehicle case's name: a name, or one as the grid makes them (``m2+20%_k2r-20%``)
+CaseName = Annotated[str, Strict(), StringConstraints(pattern=r"^[A-Za-z_][A-Za-z0-9_+\-%.]*$", max_length=64)]
+
+
 class NamedCase(Section):
     """One vehicle case: a name and overrides of the vehicle's masses and tyre (SI; absent: nominal)."""
 
-    name: Name
+    name: CaseName
     m1: Positive | None = Field(None, description="body (sprung) mass, kg (a free-vehicle study's)")
     m2: Positive | None = Field(None, description="wheel (unsprung) mass, kg")
     k2r: Positive | None = Field(None, description="tyre stiffness, N/m")
