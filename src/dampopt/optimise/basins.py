@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING, Iterable
 from .multistart import Origin, StartRecord
 
 if TYPE_CHECKING:
-    from .exchange import ExchangeResult
+    from .exchange import Exchanged
 
 #: the same optimum after the exchange: objectives within this (relative), same active set
 BASIN_RTOL = 1e-6
@@ -81,7 +81,7 @@ class Basin:
     active: tuple[str, ...]
     records: list[StartRecord] = field(default_factory=list)
     #: the exchange from the representative (basins within EXCHANGE_WITHIN of the best)
-    exchanged: "ExchangeResult | None" = None
+    exchanged: "Exchanged | None" = None
 
     @property
     def converged_objective(self) -> float | None:

@@ -43,7 +43,7 @@ MAX_BAND_POINTS = 5000
 
 
 @dataclass(kw_only=True)
-class ExchangeResult:
+class Exchanged:
     """A design after the exchange, with the evidence that it converged."""
 
     x: np.ndarray
@@ -138,7 +138,7 @@ class Exchange:
                 return None
         return f
 
-    def run(self, result: Solve) -> ExchangeResult:
+    def run(self, result: Solve) -> Exchanged:
         """Exchange from a finished solve of the study NLP."""
         base = self.nlp
         fns = base.fns
@@ -190,7 +190,7 @@ class Exchange:
         ver = verify(fns, x, self.optimiser_points)
         sizes = {k: len(nlp.band_hz if k in nlp.band_kinds else nlp.required_block(k).grid) + len(added.get(k, []))
                  for k in nlp.slot_params}
-        return ExchangeResult(x=np.asarray(x), z=np.asarray(z), verification=ver, converged=converged, iterations=iterations, objective_gap=gap, constraint_excess=excess,
+        return Exchanged(x=np.asarray(x), z=np.asarray(z), verification=ver, converged=converged, iterations=iterations, objective_gap=gap, constraint_excess=excess,
                               added_hz=added, grid_points=sizes, statuses=statuses, rounds=rounds)
 
     def _new_points(self, nlp: NLP, ver: Verification, t: float | None) -> dict[str, list[float]]:

@@ -14,7 +14,7 @@ from ..errors import InputError, NoFeasibleStart, NonFiniteDesign
 from ..constraints import KINDS
 from ..study import StudySpec
 from .basins import EXCHANGE_WITHIN, Basin, SearchEvidence, SearchStop, StopReason, group, rank
-from .exchange import Exchange, ExchangeResult
+from .exchange import Exchange, Exchanged
 from .multistart import Origin, StartRecord, default_workers, executor_for, solve_starts, solve_unscreened, tunnel
 from .problem import NLP, SAME_OPTIMUM_RTOL, StudyFunctions
 from .verify import Verification, baseline_peak, dense_grid, verify
@@ -44,7 +44,7 @@ class Outcome:
     #: where the batched unscreened sample stopped
     stop: SearchStop | None = None
     #: the exchange of the reported design (None when it was not run)
-    exchange: ExchangeResult | None = None
+    exchange: Exchanged | None = None
     #: tunnelling rounds: the level searched below, starts, how many found a better design
     tunnelling: list[dict] = field(default_factory=list)
     #: the KKT solver IPOPT factorized with (``arrow`` or ``mumps``; None: no NLP was solved)
@@ -199,7 +199,7 @@ def optimise(study: StudySpec, workers: int | None = None,
                 best_converged = min(best_converged, b.exchanged.verification.objective_value)
         basins = rank(basins)
         # the best basin is always exchanged (the loop's first), and rank puts the exchanged first
-        result = cast(ExchangeResult, basins[0].exchanged)
+        result = cast(Exchanged, basins[0].exchanged)
         x, ver = result.x, result.verification
     else:
         result = None
