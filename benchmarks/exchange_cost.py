@@ -39,7 +39,7 @@ def main() -> None:
     for study in studies:
         ratios = []
         for k in range(args.seeds):
-            s = replace(study, seed=study.seed + k)
+            s = study.searching(seed=study.multistart.seed + k)
             times, outcomes = {}, {}
             for exchange in ((True, False) if k % 2 == 0 else (False, True)):
                 t0 = time.perf_counter()
@@ -48,7 +48,7 @@ def main() -> None:
             w, wo = outcomes[True], outcomes[False]
             ratio = times[True] / times[False]
             ratios.append(ratio)
-            print(f"{study.name:<28}{s.seed:>5}{times[True]:>9.2f}{times[False]:>11.2f}{ratio:>7.2f}"
+            print(f"{study.name:<28}{s.multistart.seed:>5}{times[True]:>9.2f}{times[False]:>11.2f}{ratio:>7.2f}"
                   f"{w.verification.objective_value:>16.7g}{wo.verification.objective_value:>12.7g}"
                   f"{'yes' if wo.verification.feasible else 'no':>18}{w.exchange.iterations:>11}")
         ratios.sort()

@@ -38,10 +38,10 @@ def main() -> None:
         nlps = {ls: study_nlp(fns, grids, ls) for ls in SOLVERS}
         wall = dict.fromkeys(SOLVERS, 0.0)
         records: dict[str, list] = {ls: [] for ls in SOLVERS}
-        for seed in range(study.seed, study.seed + args.seeds):
+        for seed in range(study.multistart.seed, study.multistart.seed + args.seeds):
             for ls in SOLVERS:
                 t0 = time.perf_counter()
-                recs, _ = solve_starts(nlps[ls], study.starts, seed, study.screen_factor, workers=1)
+                recs, _ = solve_starts(nlps[ls], study.multistart.starts, seed, study.multistart.screen_factor, workers=1)
                 wall[ls] += time.perf_counter() - t0
                 records[ls] += recs
         best = min(r.objective for rs in records.values() for r in rs if r.violation <= 1e-6)

@@ -297,7 +297,7 @@ def bench(config: str, repeat: int, starts: int, with_fd: bool, log) -> dict:
     answers = {"exact": [], "fd": []}
     process_best, inprocess_best = [], []
     for rep in range(repeat):
-        seed = spec.seed + rep
+        seed = spec.multistart.seed + rep
         d = dampopt_run(config)
         runs["dampopt"].append(d)
         a, wall = exact.multistart(starts, seed)
@@ -424,12 +424,12 @@ def ftol_scan(config: str, starts: int, out) -> None:
     spec = load_study(config)
     res = Study.from_yaml(config).optimise(workers=1)
     best = res.improvement_pct[res.objective.metric]
-    out(f"\n== ftol scan, {spec.name}: {starts} starts (seed {spec.seed}), against {best:.4f} %")
+    out(f"\n== ftol scan, {spec.name}: {starts} starts (seed {spec.multistart.seed}), against {best:.4f} %")
     out(f"{'rival':<13}{'ftol':>8}{'s/start':>9}{'iter':>7}{'at best':>10}{'s to best':>11}{'n95 s':>8}")
     for exact in (True, False):
         for ftol in FTOL_SCAN:
             rival = Rival(spec, exact=exact, options={**SLSQP_OPTIONS, "ftol": ftol})
-            answers, wall = rival.multistart(starts, spec.seed)
+            answers, wall = rival.multistart(starts, spec.multistart.seed)
             hits = sum(1 for a in answers if (c := check(rival, a.x)).ok and c.improvement >= best - IMPROVEMENT_PP)
             tps, p = wall / starts, hits / starts
             out(f"{rival.name:<13}{ftol:>8.0e}{tps:>9.4f}{np.mean([a.iterations for a in answers]):>7.1f}"

@@ -72,13 +72,13 @@ def main() -> None:
     rows = {ipopt: [], ipopt_par: [], sl_same: [], sl_raw: []}
     walls = {k: 0.0 for k in rows}
     for rep in range(args.repeat):
-        seed = study.seed + rep
+        seed = study.multistart.seed + rep
         t0 = time.perf_counter()
-        recs, _ = solve_starts(nlp, study.starts, seed, study.screen_factor, workers=1)
+        recs, _ = solve_starts(nlp, study.multistart.starts, seed, study.multistart.screen_factor, workers=1)
         walls[ipopt] += time.perf_counter() - t0
         rows[ipopt] += [(r.objective, r.violation, r.time_s, r.iterations) for r in recs]
         t0 = time.perf_counter()
-        par, _ = solve_starts(nlp, study.starts, seed, study.screen_factor, workers=default_workers())
+        par, _ = solve_starts(nlp, study.multistart.starts, seed, study.multistart.screen_factor, workers=default_workers())
         walls[ipopt_par] += time.perf_counter() - t0
         rows[ipopt_par] += [(r.objective, r.violation, r.time_s, r.iterations) for r in par]
         starts = [np.array([t.to_unit(v) for t, v in zip(study.tuned, r.x0)]) for r in recs]
@@ -87,7 +87,7 @@ def main() -> None:
             rows[key] += [slsqp(nlp, z) for z in zs]
             walls[key] += time.perf_counter() - t0
     best = min(o for k in rows for o, v, _, _ in rows[k] if v <= 1e-6)
-    print(f"{study.name}: {args.repeat}×{study.starts} starts, best peak {best:.6f} "
+    print(f"{study.name}: {args.repeat}×{study.multistart.starts} starts, best peak {best:.6f} "
           f"({100 * (1 - best / nlp.baseline_peak):.2f} % relative-position improvement on the optimiser grid)")
     print(f"{'solver':<34}{'median s/start':>15}{'mean s/start':>13}{'iterations':>11}{'at best':>10}"
           f"{'wall s':>9}{'s per best':>12}{'own best':>11}")

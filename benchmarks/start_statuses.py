@@ -38,8 +38,8 @@ def main() -> None:
         statuses: collections.Counter = collections.Counter()
         bests = []
         t0 = time.perf_counter()
-        for seed in range(study.seed, study.seed + args.seeds):
-            records, _ = solve_starts(nlp, args.starts or study.starts, seed, study.screen_factor,
+        for seed in range(study.multistart.seed, study.multistart.seed + args.seeds):
+            records, _ = solve_starts(nlp, args.starts or study.multistart.starts, seed, study.multistart.screen_factor,
                                       workers=default_workers())
             statuses.update(r.status for r in records)
             bests.append(min((r.objective for r in records if r.violation <= 1e-6), default=float("nan")))

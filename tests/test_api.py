@@ -36,8 +36,8 @@ def test_from_yaml_and_from_dict_are_the_same_study(modelA, root):
 
 def test_overrides_are_validated_like_the_yaml(modelA):
     assert modelA.with_overrides({"tuned.mL.upper": 1.0}).tuned["mL"] == (0.0, 1.0)
-    assert modelA.with_overrides({"grid": {"points": 50}}).spec.grid_points == 50
-    assert modelA.spec.grid_points == 100  # the original is unchanged
+    assert modelA.with_overrides({"grid": {"points": 50}}).spec.grid.points == 50
+    assert modelA.spec.grid.points == 100  # the original is unchanged
     with pytest.raises(ConfigError, match=r"grid\.points: expected a value <= 20000"):
         modelA.with_overrides({"grid.points": 100000000})
     with pytest.raises(ConfigError, match="passes through"):

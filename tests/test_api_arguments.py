@@ -416,8 +416,8 @@ def test_numeric_text_only_in_numeric_fields(objects):
 def test_numpy_scalars_are_numbers_everywhere(objects, place):
     study = objects["study"]
     raw = dict(PLAIN_YAML, grid={"range_hz": np.array([0.1, 30.0]), "points": np.int64(100)})
-    assert Study.from_dict(raw, base_dir=CONFIGS).spec.grid_points == 100
-    assert study.with_overrides({"multistart.starts": np.int64(8)}).spec.starts == 8
+    assert Study.from_dict(raw, base_dir=CONFIGS).spec.grid.points == 100
+    assert study.with_overrides({"multistart.starts": np.int64(8)}).spec.multistart.starts == 8
     thesis = study.params("thesis")
     assert study.params({k: np.float64(v) for k, v in thesis.items()}) == thesis
     assert study.seeded([{"mL": np.float64(0.25)}]).spec.initial_points[-1]["mL"] == 0.25

@@ -265,7 +265,7 @@ def test_absurd_frequency_range_refused(here, capsys, no_work, band):
 
 def test_ordinary_frequency_range_accepted(tmp_path):
     cfg = mutate(copy_config(tmp_path), lambda c: c["grid"].update(range_hz=[0.1, 30]))
-    assert load_study(cfg).grid_range_hz == (0.1, 30.0)
+    assert load_study(cfg).grid.range_hz == (0.1, 30.0)
 
 
 # ----------------------------------------------------------------------------- 6. division by zero

@@ -54,7 +54,7 @@ def test_nlp_rows_equal_the_complex_path(config):
     study = load_study(ROOT / config)
     fns = StudyFunctions(study)
     x = ca.SX.sym("x", len(fns.names))
-    freqs = np.linspace(*study.grid_range_hz, 200)
+    freqs = np.linspace(*study.grid.range_hz, 200)
     w = 2 * np.pi * freqs
     names = [*fns.metrics, "stiffness"] + (["travel"] if fns.has_travel else [])
     rows = ca.Function("rows", [x], [fns.abs2_rows(x, name, w) for name in names])

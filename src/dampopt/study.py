@@ -18,7 +18,7 @@ from .physics.orifice import Orifice
 from .physics.quarter_car import metrics_available
 from .physics.road import Road
 
-__all__ = ["StudySpec", "Tuned", "VehicleCase"]
+__all__ = ["FrequencyGrid", "SearchSettings", "StudySpec", "Tuned", "VehicleCase"]
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -54,6 +54,31 @@ class Tuned:
 
 
 @dataclass(kw_only=True, frozen=True)
+class FrequencyGrid:
+    """The config's ``grid``: the frequency range (Hz) and points the NLP starts from."""
+
+    range_hz: tuple[float, float]
+    points: int
+    band_points: int
+
+
+@dataclass(kw_only=True, frozen=True)
+class SearchSettings:
+    """The config's ``multistart`` (its names): screened ``starts`` from a Latin
+    hypercube of ``seed``, ``screen_factor`` candidates each screened for
+    ``screen_iterations``; at most ``unscreened`` independent starts in batches
+    of ``batch``; ``tunnelling`` starts per tunnelling round (0: none)."""
+
+    starts: int
+    seed: int
+    screen_factor: int
+    screen_iterations: int
+    unscreened: int
+    batch: int
+    tunnelling: int
+
+
+@dataclass(kw_only=True, frozen=True)
 class StudySpec:
     """A validated study. ``values`` holds every parameter's value (defaults,
     then ``fixed`` overrides); tuned ones there are only defaults. Its
@@ -70,13 +95,9 @@ class StudySpec:
     quantities: tuple[Quantity, ...]
     #: the limits on them the design must meet, in the same order; a constraint that is off is absent
     constraints: tuple[Constraint, ...]
-    grid_range_hz: tuple[float, float]
-    grid_points: int
-    band_points: int
-    starts: int
-    seed: int
-    screen_factor: int
-    screen_iterations: int
+    grid: FrequencyGrid
+    #: the search (the config's ``multistart`` but its initial points, ``initial_points`` below)
+    multistart: SearchSettings
     orifice: Orifice
     road: Road
     reference: dict[str, Any]
@@ -85,15 +106,8 @@ class StudySpec:
     #: the static wheel rate stays k12) or "free" (the absorber's static
     #: stiffness adds to k12, as the thesis' tables assume)
     static_stiffness: str
-    #: extra starting points (tuned name → value), solved to the end unscreened
+    #: extra starting points (tuned name → value, files read, clipped into the bounds), solved to the end unscreened
     initial_points: tuple[dict[str, float], ...]
-    #: at most this many unscreened Latin-hypercube starts, run beside the
-    #: screened ones: the independent sample the estimate of unseen basins needs
-    unscreened_starts: int
-    #: unscreened starts per batch: the search stops after a batch if it is conclusive
-    unscreened_batch: int
-    #: starts of each tunnelling round below the best found (0: none)
-    tunnel_starts: int
     #: IPOPT's KKT solver as asked for (``kkt.LINEAR_SOLVERS``: auto, arrow, mumps); ``kkt.resolve`` says which runs
     linear_solver: str
     #: the config in canonical form (``config.reader.canonical_study``): it parses anywhere into this study
@@ -130,8 +144,13 @@ class StudySpec:
         """The starts a multistart plans: screened (``starts`` overrides),
         unscreened (its budget: it may stop earlier), given, and one tunnelling round (further rounds come on
         top when a round finds a better design)."""
-        return ((starts or self.starts) + self.unscreened_starts + len(self.initial_points)
-                + (self.tunnel_starts if self.objective.epigraph else 0))
+        ms = self.multistart
+        return ((starts or ms.starts) + ms.unscreened + len(self.initial_points)
+                + (ms.tunnelling if self.objective.epigraph else 0))
+
+    def searching(self, **settings: int) -> "StudySpec":
+        """The study with multistart settings changed (by their config names: starts, unscreened, …)."""
+        return replace(self, multistart=replace(self.multistart, **settings))
 
     def seeded(self, points: Sequence[Mapping[str, float]]) -> "StudySpec":
         """The study with ``points`` added to its initial points: each one's

@@ -129,7 +129,7 @@ def structure_key(canonical: dict, study) -> str:
     rest = {k: v for k, v in canonical.items() if k not in ("study", "description", "reference", "tuned", "multistart")}
     rest["constraints"] = {name: {k: v for k, v in c.items() if k not in NLP_NUMBERS} if isinstance(c, dict) else c
                            for name, c in (canonical.get("constraints") or {}).items()}
-    blob = [rest, [(t.name, t.log) for t in study.tuned], study.screen_iterations]
+    blob = [rest, [(t.name, t.log) for t in study.tuned], study.multistart.screen_iterations]
     return hashlib.sha256(json.dumps(blob, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 

@@ -74,7 +74,7 @@ def _probe(study: StudySpec, values: dict[str, float], source: str, where: str) 
     from ..physics.modelcheck import CHECK_HZ
     from ..physics.response import ResponseFunction
 
-    bands = [study.grid_range_hz, *filter(None, (q.probe_band_hz() for q in study.quantities))]
+    bands = [study.grid.range_hz, *filter(None, (q.probe_band_hz() for q in study.quantities))]
     hz = np.concatenate([*(np.geomspace(*band, PROBE_POINTS) for band in bands), CHECK_HZ])
     point = {**study.values, **values}
     with np.errstate(all="ignore"):

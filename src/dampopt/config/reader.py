@@ -22,7 +22,7 @@ from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, metrics_available
 from ..physics.road import Road
 from ..objectives import KINDS as OBJECTIVES
-from ..study import NOMINAL, StudySpec, Tuned, VehicleCase
+from ..study import NOMINAL, FrequencyGrid, SearchSettings, StudySpec, Tuned, VehicleCase
 from .errors import ConfigError, suggest, validate
 from .schema import CASE_VALUES, Cases, Constraints, ModelFile, Params, StudyConfig
 from .yamlfile import read_json_file, read_yaml_file
@@ -178,13 +178,11 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
                    f"objective.aggregate: max, got {obj.aggregate}")
     return StudySpec(name=cfg.study or Path(path).stem, path=str(path), model=model, vehicle=cfg.vehicle,
                  values=values, tuned=tuple(tuned), objective=objective, quantities=tuple(quantities),
-                 constraints=tuple(constraints), grid_range_hz=grid.range_hz,
-                 grid_points=grid.points, band_points=grid.band_points, starts=ms.starts, seed=ms.seed,
-                 screen_factor=ms.screen_factor, screen_iterations=ms.screen_iterations,
+                 constraints=tuple(constraints), grid=FrequencyGrid(**grid.model_dump()),
+                 multistart=SearchSettings(**ms.model_dump(exclude={"initial_points"})),
                  orifice=orifice, road=road, reference=reference,
                  description=cfg.description, static_stiffness=cfg.fairness.static_stiffness,
-                 initial_points=initial_points, unscreened_starts=ms.unscreened,
-                 unscreened_batch=ms.batch, tunnel_starts=ms.tunnelling,
+                 initial_points=initial_points,
                  linear_solver=cfg.linear_solver, canonical=_canonical(cfg, path, initial_points),
                  **({"cases": cases} if cases else {}))
 

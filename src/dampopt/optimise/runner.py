@@ -56,7 +56,7 @@ class Grids:
     and each gridded constraint's own (``Quantity.grid_hz``), by its label."""
 
     def __init__(self, study: StudySpec):
-        self.band = study.objective.band_grid(study.band_points)
+        self.band = study.objective.band_grid(study.grid.band_points)
         self.constraints = {c.label: c.quantity.grid_hz() for c in study.gridded()}
 
     @property
@@ -91,7 +91,7 @@ def study_nlp(fns: StudyFunctions, grids: Grids, linear_solver: str | None = Non
     peaks = tuple(baseline_peak(cf, dense_grid(cf, grids.points), study.objective.metric)
                   for cf in fns.cases) if len(fns.cases) > 1 else None
     return NLP(fns, grids.band, grids.constraints, 1.0 if peaks else _baseline_peak(fns, grids.band),
-               study.screen_iterations, linear_solver or study.linear_solver, compile=compile,
+               study.multistart.screen_iterations, linear_solver or study.linear_solver, compile=compile,
                compile_slots=compile_slots, case_peaks=peaks)
 
 
@@ -152,12 +152,13 @@ def optimise(study: StudySpec, workers: int | None = None,
         nlp = study_nlp(StudyFunctions(study), grids, compile=compile)
     fns = nlp.fns
     initial = tuple(np.array([t.to_unit(p[t.name]) for t in study.tuned]) for p in study.initial_points)
-    tunnels = bool(nlp.epigraph and study.tunnel_starts)
+    ms = study.multistart
+    tunnels = bool(nlp.epigraph and ms.tunnelling)
     # one executor for the starts and every tunnelling round: a pool starts once
-    with executor_for(nlp, workers, start_method, study.screen_factor, tunnelling=tunnels,
-                      cold=study.screen_factor <= 1 or bool(study.unscreened_starts or initial)) as executor:
-        budget, size = study.unscreened_starts, study.unscreened_batch
-        records, candidates = solve_starts(nlp, starts or study.starts, study.seed, study.screen_factor,
+    with executor_for(nlp, workers, start_method, ms.screen_factor, tunnelling=tunnels,
+                      cold=ms.screen_factor <= 1 or bool(ms.unscreened or initial)) as executor:
+        budget, size = ms.unscreened, ms.batch
+        records, candidates = solve_starts(nlp, starts or ms.starts, ms.seed, ms.screen_factor,
                                            workers, on_record, min(size, budget), initial, executor)
         basins = group(records)
         batches, sampled = int(budget > 0), min(size, budget)
@@ -165,7 +166,7 @@ def optimise(study: StudySpec, workers: int | None = None,
         # each decision on the records of the batches so far, in start order
         while sampled < budget and not evidence.conclusive:
             n = min(size, budget - sampled)
-            records += solve_unscreened(nlp, study.seed, batches, n, len(records), executor, on_record)
+            records += solve_unscreened(nlp, ms.seed, batches, n, len(records), executor, on_record)
             basins = group(records)
             evidence = SearchEvidence.of(basins, Origin.UNSCREENED)
             batches, sampled = batches + 1, sampled + n
@@ -177,7 +178,7 @@ def optimise(study: StudySpec, workers: int | None = None,
         tunnelling: list[dict[str, float]] = []
         while tunnels and len(tunnelling) < MAX_TUNNEL_ROUNDS:
             below = basins[0].objective * (1 - TUNNEL_MARGIN)
-            found = tunnel(nlp, below, study.tunnel_starts, study.seed, len(records),
+            found = tunnel(nlp, below, ms.tunnelling, ms.seed, len(records),
                            basins[0].representative.result.z, workers, on_record, len(tunnelling), executor)
             records += found
             better = sum(1 for r in found if r.feasible and r.objective <= below)

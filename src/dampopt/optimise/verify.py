@@ -98,7 +98,7 @@ def dense_grid(fns: StudyFunctions, optimiser_points: int) -> np.ndarray:
     s = fns.study
     n = max(MIN_DENSE_POINTS, DENSE_FACTOR * optimiser_points)
     edges = (s.objective.band_hz,) + tuple(e for q in s.quantities for e in q.dense_edges_hz())
-    return band_grid(*s.grid_range_hz, n, edges)
+    return band_grid(*s.grid.range_hz, n, edges)
 
 
 def _passive(fns: StudyFunctions, x: np.ndarray) -> dict:

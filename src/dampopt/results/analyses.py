@@ -234,7 +234,7 @@ def characterise(study: StudySpec, params: dict[str, float], amplitudes_m: tuple
 def sensitivity(study: StudySpec, params: dict[str, float], points: int = SENSITIVITY_POINTS) -> SensitivityResult:
     """The sensitivities at tuned values ``params`` on ``points`` frequencies over the study's grid range."""
     fns = SensitivityFunctions(study)
-    freqs = np.linspace(*study.grid_range_hz, points)
+    freqs = np.linspace(*study.grid.range_hz, points)
     x = np.array([params[n] for n in fns.names])
     return SensitivityResult(study=study.name, model=study.model.name, parameters=dict(zip(fns.names, x.tolist())), sensitivity=fns.evaluate(x, freqs),
                              versions=report.versions(study.linear_solver))

@@ -74,13 +74,13 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
     converged = sum(1 for r in records if r.feasible)
     multistart = {
         "starts": len(records), "candidates_screened": o.candidates,
-        "screen_iterations": s.screen_iterations if o.candidates > len(records) else 0,
+        "screen_iterations": s.multistart.screen_iterations if o.candidates > len(records) else 0,
         "unscreened_starts": sum(1 for r in records if r.origin is Origin.UNSCREENED),
         "initial_points": sum(1 for r in records if r.origin is Origin.INITIAL),
         "tunnelling_starts": sum(1 for r in records if r.origin is Origin.TUNNELLING),
         "converged": converged, "at_best": o.at_best, "wall_s": round(o.wall_s, 3),
         "median_start_s": float(np.median([r.time_s for r in records])) if records else None,
-        "workers": o.workers, "seed": s.seed,
+        "workers": o.workers, "seed": s.multistart.seed,
     }
     reference = dict(s.reference)
     if "improvement_pct" in reference:
@@ -118,7 +118,7 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
         "road": road,
         "verification": {
             "grid_points": int(len(v.freqs_hz)),
-            "grid_range_hz": list(s.grid_range_hz),
+            "grid_range_hz": list(s.grid.range_hz),
             "peaks_refined": "golden-section on the continuous frequency around every local maximum",
             "optimiser_grid": o.optimiser_grid,
             "exchange": o.exchange.to_dict() if o.exchange else None,
