@@ -43,7 +43,7 @@ BAD = {
     "unknown variant": (GOOD.replace("model: modelA", "model: modelB\nvariant: publised").replace("AL:", "kT: [10, 1e4]\n  AL:"),
                         "variant", "did you mean 'published'"),
     "negative harshness epsilon": (GOOD.replace("rod_area: {k: 0.625}}", "rod_area: {k: 0.625}, harshness: {epsilon: -1}}"),
-                                   "constraints.harshness.epsilon", ">= 0"),
+                                   "constraints.harshness.epsilon", "> -1"),
     "harshness unknown key": (GOOD.replace("rod_area: {k: 0.625}}", "rod_area: {k: 0.625}, harshness: {eps: 0.1}}"),
                               "constraints.harshness.eps", "did you mean 'epsilon'"),
     "orifice unknown key": (GOOD + "orifice: {rebound: 2}\n", "orifice.rebound", "did you mean 'rebound_ratio'"),

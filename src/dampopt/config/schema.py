@@ -222,7 +222,9 @@ class RodArea(Section):
 class Harshness(Section):
     """Transmitted force above the wheel hop, relative to the baseline: <= 1 + epsilon."""
 
-    epsilon: NonNegative = Field(harshness.EPSILON, description="allowed relative increase over the baseline")
+    # ε < 0 asks for a design quieter than the baseline (a harshness front's tight levels); 1 + ε stays > 0
+    epsilon: Annotated[float, Strict(), Field(allow_inf_nan=False, gt=-1, le=MAX_VALUE)] = Field(
+        harshness.EPSILON, description="allowed relative increase over the baseline (negative: a decrease required)")
     band_hz: Band = harshness.BAND_HZ
     points: Annotated[Integer, Field(ge=2, le=MAX_HARSHNESS_POINTS)] = Field(
         harshness.POINTS, description="NLP points (verification refines every peak)")
