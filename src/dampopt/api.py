@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import yaml
 from pydantic import TypeAdapter, ValidationError
@@ -32,7 +32,8 @@ from .config.yamlfile import load_yaml, read_yaml_file
 from .errors import argument_error
 from . import executors
 from .campaign.cases import SweepSpec, load_sweep
-from .campaign import compute
+from .campaign import compute, front
+from .campaign.front import Front
 from .campaign.report import write_report
 from .campaign.results import SweepResults
 from .campaign.store import check_folder
@@ -225,6 +226,41 @@ class Study:
             progress = start_printer(self.spec.planned_starts(starts))
         return run_to_folder(self.spec, out, workers=workers, starts=starts, on_record=progress or None,
                              start_method=start_method, command=command)
+
+    def front(self, metric: str, levels: Sequence[float] | None = None, points: int | None = None,
+              workers: int | None = None, progress: Callable[[str], None] | bool | None = None) -> Front:
+        """A trade-off front by the ε-constraint method (``campaign.front``):
+        the objective against ``metric``, one of ``"harshness"`` (the limit
+        1 + ε), ``"travel_ratio"``, ``"working_space"`` (a free vehicle) or
+        ``"mL"`` (the decoupler mass's upper bound, kg), each point this study
+        with that constraint at one level, optimised, verified and seeded from
+        its neighbours. ``levels``: 2 to ``front.MAX_POINTS`` values in the
+        metric's unit; default ``points`` (8) levels from the tight end (the
+        smallest level whose optimum beats the baseline, by bisection) to the
+        loose end (the metric at the optimum with that constraint off; for
+        mL, this study's own). ``workers`` processes per optimisation (the
+        front does not depend on them); ``progress``: a callable given a line
+        per solve, or True for those lines on stderr.
+
+        Raises
+        ------
+        dampopt.InputError
+            A bad argument, or a metric the study has no front of, named,
+            before any work.
+        dampopt.NoFeasibleStart
+            A level with no feasible design.
+        """
+        call = "Study.front"
+        metric = arguments.text(call, "metric", metric, tuple(front.METRICS))
+        kind = front.METRICS[metric]
+        why = kind.refusal(self)
+        if why is not None:
+            raise argument_error(call, "metric", f"{metric}: {why}")
+        checked, count = front.check_levels(self, kind, levels, points)
+        workers = _workers(call, workers)
+        progress = arguments.progress(call, "progress", progress)
+        return front.trace(self, kind, checked, count, workers or default_workers(),
+                           stage_printer(self.name) if progress is True else progress or None)
 
     def characterise(self, params: str | Mapping[str, float] = "thesis", amplitudes_m: tuple[float, ...] = AMPLITUDES_M,
                      freq_range_hz: tuple[float, float] = FREQ_RANGE_HZ, points: int = POINTS,
@@ -431,4 +467,4 @@ class Sweep:
         return SweepResults.load(folder)
 
 
-__all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError"]
+__all__ = ["Study", "Sweep", "SweepResults", "Result", "Front", "ConfigError"]

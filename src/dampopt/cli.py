@@ -3,7 +3,7 @@
 Bad input ends with one line on stderr naming the file and key, exit status 2,
 and nothing written. Results go to ``runs/<study>/`` (``_evaluate``,
 ``_characterise``, ``_sensitivity`` appended for those commands; a sweep to
-``runs/sweeps/<sweep>/``) or ``--out DIR``: ``runs/`` is ignored by git, so
+``runs/sweeps/<sweep>/``, a front to ``runs/fronts/<study>_<metric>/``) or ``--out DIR``: ``runs/`` is ignored by git, so
 trying the quick start leaves the committed ``results/`` (written by
 ``studies/regenerate_results.py``) as they are. A target dampopt did not
 write, or changed since, is refused before any work.
@@ -14,12 +14,14 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import shlex
 import sys
 import warnings
 from pathlib import Path
 
 from .api import Study
+from .campaign.front import MAX_POINTS as MAX_FRONT_POINTS, METRICS as FRONT_METRICS, POINTS as FRONT_POINTS
 from .config.errors import ConfigError
 from .config.schema import MAX_CASES, MAX_STARTS
 from .errors import DampoptError, DampoptWarning, InputError, NoFeasibleStart
@@ -55,6 +57,42 @@ def _count(high: int):
             raise argparse.ArgumentTypeError(f"expected an integer from 1 to {high}, got {value}")
         return value
     return parse
+
+
+def _levels(text: str) -> tuple[float, ...]:
+    """An argparse type: comma-separated finite numbers (their range is ``Study.front``'s to check)."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
+    return values
+
+
+def _front(args, command: str) -> int:
+    """``dampopt front``: the folder and every argument checked (``Study.front``'s refusals in the
+    command line's terms) before any work; the front saved whole at the end."""
+    api = Study.from_yaml(args.config)
+    _check_workers(args)
+    out = output.check_target(args.out if args.out is not None
+                              else output.RUNS / "fronts" / f"{api.name}_{args.metric}")
+    try:
+        front = api.front(args.metric, levels=args.levels, points=args.points, workers=args.workers,
+                          progress=None if args.quiet else stage_printer(api.name))
+        front.save(out, command=command)
+    except InputError as err:
+        if err.path != "Study.front":
+            raise
+        flag = f"--{err.key.split('[')[0]}"
+        raise InputError(args.config, flag, str(err).removeprefix(f"{err.path}: {err.key}: ")) from None
+    except KeyboardInterrupt:
+        print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except NoFeasibleStart as err:
+        raise type(err)(f"{api.path}: {err}") from None
+    print(front.summary(str(out)))
+    return 0
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -111,6 +149,21 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786; "
                     "the workers need dampopt installed, not the sweep's files")
     start_method(sw)
+    fr = sub.add_parser("front", help="a trade-off front (epsilon-constraint): the objective against harshness, "
+                        "travel_ratio, working_space or the decoupler mass mL, each point optimised and verified")
+    fr.add_argument("config", help="study config (YAML), e.g. configs/modelB_relaxed.yaml")
+    fr.add_argument("--metric", required=True, choices=tuple(FRONT_METRICS), help="the second metric of the front")
+    fr.add_argument("--levels", type=_levels, default=None, metavar="L1,L2,...",
+                    help="its levels in its unit (harshness: 1 + epsilon; mL: kg), comma-separated (default: "
+                    "--points levels from the tight end, found by bisection, to the loose end)")
+    fr.add_argument("--points", type=_count(MAX_FRONT_POINTS), default=None,
+                    help=f"how many default levels (default {FRONT_POINTS}; not with --levels)")
+    fr.add_argument("--out", metavar="DIR", help="results folder (default: runs/fronts/<study>_<metric>); "
+                    "replaced only if empty, or dampopt wrote it and nothing in it changed since")
+    fr.add_argument("--workers", type=_count(MAX_STARTS), default=None,
+                    help="processes per optimisation (default: all cores; the same front)")
+    fr.add_argument("--oversubscribe", action="store_true", help="allow more --workers than cores")
+    fr.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sc = sub.add_parser("schema", help="print the JSON Schema of an input file (for editors; see docs/config.md)")
     sc.add_argument("kind", nargs="?", default="study", choices=("study", "model", "sweep", "params", "related"),
                     help="which input (default: study)")
@@ -230,6 +283,8 @@ def _main(argv: list[str] | None) -> int:
     command = shlex.join(["dampopt", *(sys.argv[1:] if argv is None else map(str, argv))])
     if args.command in ("sweep", "report"):
         return _sweep_commands(args, command)
+    if args.command == "front":
+        return _front(args, command)
     if args.command == "schema":
         from .config.reference import json_schema
 
