@@ -6,7 +6,8 @@ Each folder under results/ that dampopt wrote records its command in its
 manifest (``.dampopt-manifest.json``); this reruns those commands from the
 repository root, one after another, the campaigns first (results/thesis,
 results/embodiments: their scripts), then the single-study folders, then the
-sweeps (which compute only the cases their store lacks), each given its
+sweeps (which compute only the cases their store lacks), then the fronts
+(results/fronts/*: ``dampopt front``), each given its
 folder explicitly (``--out results/...``): the CLI's own default is the
 uncommitted ``runs/``, so results/ changes only here. Then compare with
 ``python studies/compare_results.py --base REV``. Exit status 1 if a command
@@ -29,8 +30,9 @@ CAMPAIGNS = {"thesis": "python studies/reproduce_thesis.py", "embodiments": "pyt
 
 def commands() -> list[str]:
     out = [f"{CAMPAIGNS[name]} --out results/{name}" for name in CAMPAIGNS if (ROOT / "results" / name).is_dir()]
-    for folder in sorted((ROOT / "results").glob("*")) + sorted((ROOT / "results" / "sweeps").glob("*")):
-        if folder.name in CAMPAIGNS or folder.name == "sweeps" or not (folder / MANIFEST).is_file():
+    for folder in sorted((ROOT / "results").glob("*")) + sorted((ROOT / "results" / "sweeps").glob("*")) \
+            + sorted((ROOT / "results" / "fronts").glob("*")):
+        if folder.name in CAMPAIGNS or folder.name in ("sweeps", "fronts") or not (folder / MANIFEST).is_file():
             continue
         argv = shlex.split(json.loads((folder / MANIFEST).read_text())["written_by"]["command"])
         if "--out" in argv:  # the folder it is regenerated into is this one, wherever it was first written
