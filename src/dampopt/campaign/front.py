@@ -26,7 +26,7 @@ import math
 import time
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -35,14 +35,34 @@ from ..config.yamlfile import read_json_file
 from ..errors import NoFeasibleStart, argument_error
 from ..optimise import runner
 from ..physics.quarter_car import METRICS as RESPONSE_METRICS
-from ..results.output import api_call, save_folder, write_json
+from ..results.output import api_call, save_folder, write_json, write_manifest
 from ..results.plots import new_axes
 from ..results.postprocess import summarise
 from ..results.result import Result, write_folder
+from ..study import StudySpec
 from .cases import structure_key
 
-if TYPE_CHECKING:
-    from ..api import Study
+
+
+class StudyLike(Protocol):
+    """What a front uses of ``dampopt.api.Study`` (the API sits above this module)."""
+
+    spec: StudySpec
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def tuned(self) -> dict[str, tuple[float, float]]: ...
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> "StudyLike": ...
+
+    def seeded(self, points: list[Mapping[str, float]]) -> "StudyLike": ...
+
+    def evaluate(self, params: str | Mapping[str, float] = "thesis") -> Result: ...
+
+    def canonical(self) -> dict[str, Any]: ...
+
 
 log = logging.getLogger("dampopt")
 
@@ -75,7 +95,7 @@ class Metric:
     #: the config's number is the level minus this (harshness: ε = level − 1)
     offset: float = 0.0
 
-    def refusal(self, study: "Study") -> str | None:
+    def refusal(self, study: StudyLike) -> str | None:
         """Why this metric makes no front of ``study``, or None."""
         spec = study.spec
         if self.section is None:
@@ -86,7 +106,7 @@ class Metric:
             return f"{spec.model.name} has no decoupler travel output"
         return None
 
-    def floor(self, study: "Study") -> float:
+    def floor(self, study: StudyLike) -> float:
         """Levels must lie above this: the tuned lower bound (mL), else 0 (a limit on a magnitude)."""
         return study.tuned[self.name][0] if self.section is None else 0.0
 
@@ -236,13 +256,16 @@ class Front:
         for p in self.points:
             if p.result is None or p.result._outcome is None:
                 raise ValueError("Front.save needs the computed front (this one was read from front.json)")
-        return save_folder(folder, self._write, command)
+        return save_folder(folder, lambda stage: self._write(stage, command), command)
 
-    def _write(self, stage: Path) -> None:
+    def _write(self, stage: Path, command: str) -> None:
         for i, p in enumerate(self.points):
             assert p.result is not None  # save checked it
             (stage / _folder(i)).mkdir(parents=True)
             write_folder(p.result, stage / _folder(i))
+            # each point is a results folder of its own (Result.load, the checks of a study's folder); the
+            # front's manifest then records its manifest like any file, so a changed point is seen from both
+            write_manifest(stage / _folder(i), command=command)
         tuned = list(self.points[0].design) if self.points else []
         units = self.points[0].result.units if self.points and self.points[0].result else {}
         with (stage / "front.csv").open("w", newline="") as fh:
@@ -271,9 +294,10 @@ class Front:
         try:
             points = [FrontPoint(**{k: v for k, v in p.items() if k != "folder"},
                                  result=Result.load(folder / p["folder"])) for p in doc["points"]]
-            marks = {k: None if doc[k] is None else Marker(**doc[k]) for k in ("baseline", "nominal", "thesis")}
-            return cls(**{k: v for k, v in doc.items() if k not in ("format", "points", *marks)}, points=points,
-                       **marks)
+            marked = ("baseline", "nominal", "thesis")
+            return cls(**{k: v for k, v in doc.items() if k not in ("format", "points", *marked)}, points=points,
+                       baseline=Marker(**doc["baseline"]), nominal=Marker(**doc["nominal"]),
+                       thesis=None if doc["thesis"] is None else Marker(**doc["thesis"]))
         except (KeyError, TypeError) as err:
             raise argument_error("Front.load", "folder", f"{folder}/front.json is not a front's "
                                  f"({type(err).__name__}: {err})") from None
@@ -354,7 +378,7 @@ def dominator(solved: Sequence[Result], i: int) -> int | None:
 
 
 # ---------------------------------------------------------------------- tracing a front
-def check_levels(study: "Study", metric: Metric, levels: Any, points: Any) -> tuple[tuple[float, ...] | None, int]:
+def check_levels(study: StudyLike, metric: Metric, levels: Any, points: Any) -> tuple[tuple[float, ...] | None, int]:
     """``levels`` (None, or 2 to ``MAX_POINTS`` distinct numbers above the
     metric's floor, in its unit) and ``points`` (None, or 2 to ``MAX_POINTS``;
     not with levels), checked for ``Study.front``."""
@@ -371,7 +395,7 @@ def check_levels(study: "Study", metric: Metric, levels: Any, points: Any) -> tu
     return tuple(sorted(levels)), len(levels)
 
 
-def trace(study: "Study", metric: Metric, levels: tuple[float, ...] | None, points: int, workers: int,
+def trace(study: StudyLike, metric: Metric, levels: tuple[float, ...] | None, points: int, workers: int,
           progress: Callable[[str], None] | None = None) -> Front:
     """The front of ``study`` against ``metric`` (checked by the caller,
     ``Study.front``): each level's study built (so validated) before any
@@ -380,8 +404,8 @@ def trace(study: "Study", metric: Metric, levels: tuple[float, ...] | None, poin
     at = {lv: study.with_overrides(metric.bounded(lv)) for lv in levels or ()}
     structures = runner.Structures()
 
-    def optimum(s: "Study", seeds: list[dict[str, float]]) -> Result:
-        spec = (s.seeded(seeds) if seeds else s).spec
+    def optimum(s: StudyLike, seeds: list[dict[str, float]]) -> Result:
+        spec = (s.seeded([*seeds]) if seeds else s).spec
         # the levels share one NLP (the limits and bounds are its parameters): built once, like a sweep's cases
         return summarise(runner.optimise(spec, workers, nlp=structures.nlp(spec, structure_key(spec.canonical, spec))))
 
@@ -454,7 +478,7 @@ def trace(study: "Study", metric: Metric, levels: tuple[float, ...] | None, poin
         thesis=thesis, seconds=time.perf_counter() - t0, workers=workers, study_config=study.canonical())
 
 
-def _measured(metric: Metric, r: Result, bounded: "Study") -> float:
+def _measured(metric: Metric, r: Result, bounded: StudyLike) -> float:
     """The metric at ``r``'s design: as ``r`` reports it, else (a kind a study
     reports only where it bounds it) from ``bounded``, a study that bounds it,
     evaluated there."""
