@@ -66,6 +66,16 @@ def test_a_travel_front_meets_its_limits(modelA):
     assert f.points[-1].metric == pytest.approx(2.0, rel=1e-5)  # the limit is active at the optimum
 
 
+@pytest.mark.slow
+def test_default_levels_run_from_the_bisected_tight_end_to_the_loose_end(modelA):
+    f = modelA.front("travel_ratio", points=2, workers=1)
+    _monotone_within_levels(f)
+    assert "bisection" in f.levels_rule and len(f.points) == 2
+    assert f.points[0].improvement_pct > 0  # the tight end still beats the baseline
+    assert f.points[-1].level > 2  # the travel at the optimum with its limit (2) off
+    assert f.points[-1].objective < f.nominal.objective
+
+
 def _result(value: float, x: float) -> SimpleNamespace:
     """What the schedule reads of a Result: the objective and the design."""
     return SimpleNamespace(objective=SimpleNamespace(value=value), parameters={"x": x}, tuned=["x"])

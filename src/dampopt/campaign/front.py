@@ -12,9 +12,10 @@ neighbours and the dominating point, keeping the better of the two solves.
 What is still dominated after that is reported per point. Without given
 levels, the loose end is the metric at the study's optimum with that
 constraint off (for mL, the study as given) and the tight end the smallest
-level, found by bisection, whose optimum still beats the baseline: tighter
-than that the modified absorber loses to the conventional damper on the
-objective, so the trade-off is over. :class:`Front` holds the points and
+level, found by bisection, whose optimum still beats the baseline (by more
+than ``DOMINANCE_RTOL``): tighter than that the modified absorber is no
+better than the conventional damper on the objective, so the trade-off is
+over. :class:`Front` holds the points and
 saves, loads and plots itself.
 """
 
@@ -430,7 +431,7 @@ def trace(study: StudyLike, metric: Metric, levels: tuple[float, ...] | None, po
             mid = (lo + hi) / 2
             try:
                 r = optimum(study.with_overrides(metric.bounded(mid)), seeds)
-                beats = r.objective.value <= baseline_objective
+                beats = r.objective.value < baseline_objective * (1 - DOMINANCE_RTOL)
             except NoFeasibleStart:
                 r, beats = None, False
             say(f"bisection: {metric.name} <= {mid:.6g}: {'beats' if beats else 'does not beat'} the baseline")
