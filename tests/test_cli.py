@@ -54,11 +54,21 @@ BAD = {
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(BAD))
-def test_bad_config_one_line_exit_2_nothing_written(tmp_path, case):
+def test_bad_config_one_line_exit_2_nothing_written(tmp_path, case, capsys, monkeypatch):
+    """``run`` in a process of its own (no traceback reaches the terminal); the
+    other commands, which read the config the same way, through ``cli.main``."""
+    from dampopt import cli
+
     text, key, message = BAD[case]
     cfg = write(tmp_path, text)
+    monkeypatch.chdir(tmp_path)
     for cmd in (["run"], ["evaluate", "--params", "thesis"], ["sensitivity"], ["characterise"]):
-        r = dampopt(*cmd, cfg, cwd=tmp_path)
+        if cmd == ["run"]:
+            r = dampopt(*cmd, cfg, cwd=tmp_path)
+        else:
+            code = cli.main([*cmd, str(cfg)])
+            out = capsys.readouterr()
+            r = subprocess.CompletedProcess(cmd, code, out.out, out.err)
         assert r.returncode == 2, r.stderr
         assert r.stdout == ""
         lines = r.stderr.strip().splitlines()
