@@ -22,7 +22,8 @@ from dampopt.optimise import compiled
 from test_determinism import starts_rows, without_run
 
 ROOT = Path(__file__).resolve().parents[1]
-SMALL = {"multistart.starts": 16, "multistart.unscreened": 4, "multistart.tunnelling": 4, "multistart.seed": 5}
+#: a search small enough that the build, not the solves, is most of a test (each property holds for any search)
+SMALL = {"multistart.starts": 4, "multistart.unscreened": 2, "multistart.tunnelling": 2, "multistart.seed": 5}
 pytestmark = pytest.mark.skipif(compiled.compiler() is None, reason="no C compiler")
 
 
