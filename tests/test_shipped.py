@@ -17,8 +17,10 @@ from dampopt.optimise.verify import FEASIBILITY_RTOL, VALIDITY_ATOL
 pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the robust studies (``cases:``) are optimised by tests/test_robust.py and checked there, case by case,
+#: against the independent solve
 CONFIGS = sorted(p for p in [*ROOT.glob("configs/*.yaml"), *ROOT.glob("configs/embodiments/*.yaml")]
-                 if p.name != "related.yaml")
+                 if p.name != "related.yaml" and "cases" not in Study.from_yaml(p).config)
 RELATIONS = load_relations(ROOT / "configs/related.yaml")
 REDUCED = {"multistart.starts": 4, "multistart.unscreened": 2, "multistart.tunnelling": 4}
 
