@@ -289,7 +289,7 @@ def iteration_cost(configs: list[str], n_starts: int, repeat: int) -> list[Cost]
         if nlp.linear_solver != "arrow":
             raise SystemExit(f"iteration_cost: {study.name}: IPOPT factorizes with {nlp.linear_solver}; the "
                              "count is the arrowhead solver's (dampopt.optimise.kkt)")
-        starts = latin_hypercube(n_starts, nlp.n, study.seed)
+        starts = latin_hypercube(n_starts, nlp.n, study.multistart.seed)
         timing = twin(nlp, TIMING)
         counted = count(nlp, timing)
         # the counts are the same every repetition (deterministic): the census twin runs once
@@ -343,7 +343,7 @@ def growth(configs: list[str], n_starts: int, repeat: int) -> float:
     (tuned parameters n; the Model H family, ``FAMILY``); prints the table and the check."""
     studies = load_studies(configs, "iteration_cost")
     nlps = [study_nlp(StudyFunctions(s), Grids(s)) for s in studies]
-    starts = [latin_hypercube(n_starts, nlp.n, s.seed) for s, nlp in zip(studies, nlps)]
+    starts = [latin_hypercube(n_starts, nlp.n, s.multistart.seed) for s, nlp in zip(studies, nlps)]
     times: list[list[float]] = [[] for _ in nlps]
     last: list[Sample] = []  # the counts are the same every repetition (deterministic)
     for _ in range(repeat):  # members interleaved, so that drift in the machine's speed hits all alike

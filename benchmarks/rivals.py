@@ -33,7 +33,7 @@ SLSQP-exact (STARTS starts in this process), the CLI ``dampopt run CONFIG
 --workers 1 --quiet`` (a subprocess), the exact rival's own multistart process
 (a subprocess: import, build, STARTS starts, its best answer), SLSQP-FD
 (STARTS starts). Repetition r draws the rivals' hypercube with seed
-study.seed + r (the same points for both rivals and the rival process);
+study.multistart.seed + r (the same points for both rivals and the rival process);
 dampopt runs its config as shipped (deterministic: the same records every
 repetition). Times are medians over the repetitions; a rival's share of
 starts at a best (p) is pooled over them.

@@ -82,7 +82,7 @@ def main() -> None:
         walls[ipopt_par] += time.perf_counter() - t0
         rows[ipopt_par] += [(r.objective, r.violation, r.time_s, r.iterations) for r in par]
         starts = [np.array([t.to_unit(v) for t, v in zip(study.tuned, r.x0)]) for r in recs]
-        for key, zs in ((sl_same, starts), (sl_raw, latin_hypercube(study.starts, nlp.n, seed))):
+        for key, zs in ((sl_same, starts), (sl_raw, latin_hypercube(study.multistart.starts, nlp.n, seed))):
             t0 = time.perf_counter()
             rows[key] += [slsqp(nlp, z) for z in zs]
             walls[key] += time.perf_counter() - t0

@@ -89,7 +89,7 @@ def main() -> None:
     for case in small.cases:
         study = parse_study(case.config, small.base)
         nlp = study_nlp(StudyFunctions(study), Grids(study))
-        best = min((o for o, v, _, _ in (slsqp(nlp, z) for z in latin_hypercube(16, nlp.n, study.seed)) if v <= 1e-6),
+        best = min((o for o, v, _, _ in (slsqp(nlp, z) for z in latin_hypercube(16, nlp.n, study.multistart.seed)) if v <= 1e-6),
                    default=np.inf)
         found += best <= ref[case.key] * (1 + 1e-3)  # dense-grid value vs optimiser-grid: 0.1 %
     rows["SciPy SLSQP-FD loop, serial"] = time.perf_counter() - t0
