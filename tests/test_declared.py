@@ -42,8 +42,8 @@ def test_declared_equals_builtin(root, file, builtin, sampler):
 
 def test_declared_model_a_study_gives_the_builtin_result(root):
     quick = {"unscreened": 4, "tunnelling": 8}  # the same search for both
-    declared = optimise(load_study(root / "configs/modelA_declared.yaml").searching(**quick), workers=2)
-    builtin = optimise(load_study(root / "configs/modelA.yaml").searching(**quick), workers=2)
+    declared = optimise(load_study(root / "configs/modelA_declared.yaml").searching(**quick), workers=1)
+    builtin = optimise(load_study(root / "configs/modelA.yaml").searching(**quick), workers=1)
     for m, x in builtin.verification.improvement_pct.items():
         assert declared.verification.improvement_pct[m] == pytest.approx(x, abs=1e-4)
     assert (declared.verification.measured["travel_ratio"].value

@@ -104,7 +104,7 @@ def test_corrected_study_holds_harshness_and_b12(root):
     study = load_study(root / "configs/modelB.yaml")
     assert {c.quantity.key: c.limit for c in study.constraints}["harshness"] == 1.01
     assert study.model.variant == "corrected"
-    out = optimise(study.searching(unscreened=4, tunnelling=8), workers=2, starts=8)
+    out = optimise(study.searching(unscreened=4, tunnelling=8), workers=1, starts=8)
     v = out.verification
     assert v.feasible, v.violations
     assert v.measured["harshness"].value <= 1.01 * (1 + 1e-6)

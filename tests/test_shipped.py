@@ -26,7 +26,7 @@ REDUCED = {"multistart.starts": 4, "multistart.unscreened": 2, "multistart.tunne
 
 
 def run(study: Study) -> tuple[float, dict[str, float], Result]:
-    r = study.optimise(workers=2)
+    r = study.optimise(workers=1)  # one core each: the suite runs two test processes
     return r.objective.value, {t: r.parameters[t] for t in r.tuned}, r
 
 

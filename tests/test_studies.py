@@ -51,7 +51,7 @@ def test_optimum_beats_thesis_and_holds_on_dense_grid(root, name, beat, limit, m
     api = Study.from_yaml(root / f"configs/{name}.yaml")
     study = api.spec
     assert {c.quantity.key: c.limit for c in study.constraints}["travel_ratio"] == limit
-    r = api.optimise(workers=2)
+    r = api.optimise(workers=1)
     x = {t: r.parameters[t] for t in r.tuned}
     for t in study.tuned:  # within bounds
         assert t.lower * (1 - 1e-9) <= x[t.name] <= t.upper * (1 + 1e-9)

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def model_b_bounded():
     """modelB_relaxed (harshness ≤ 1.01) with its default multistart."""
-    return Study.from_yaml(ROOT / "configs/modelB_relaxed.yaml").optimise(workers=2).objective.value
+    return Study.from_yaml(ROOT / "configs/modelB_relaxed.yaml").optimise(workers=1).objective.value
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
@@ -32,5 +32,5 @@ def test_looser_model_b_finds_the_bounded_optimum_unaided(model_b_bounded, seed)
     assert bounded == pytest.approx(4.3743, rel=1e-4)
     study = Study.from_yaml(ROOT / "configs/modelB_relaxed_no_harshness.yaml")
     assert "harshness" not in [c.quantity.key for c in study.spec.constraints] and not study.spec.initial_points
-    value = study.with_overrides({"multistart.seed": seed}).optimise(workers=2).objective.value
+    value = study.with_overrides({"multistart.seed": seed}).optimise(workers=1).objective.value
     assert value <= bounded * (1 + 1e-6), (value, bounded)

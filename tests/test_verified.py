@@ -92,7 +92,7 @@ def test_conclusive_only_when_a_one_percent_basin_would_have_been_seen():
 
 @pytest.fixture(scope="module")
 def model_a():
-    return optimise(load_study(ROOT / "configs/modelA.yaml"), workers=2)
+    return optimise(load_study(ROOT / "configs/modelA.yaml"), workers=1)
 
 
 @pytest.mark.slow
@@ -122,7 +122,7 @@ def test_tightened_travel_limit_is_met_exactly(root):
     """Before the exchange, modelA_relaxed reported travel 3.0034 against a
     limit of 3 as satisfied (0.5 % tolerance); now the limit holds to 1e-6."""
     study = load_study(root / "configs/modelA_relaxed.yaml")
-    o = optimise(study.searching(starts=8, unscreened=4, tunnelling=8), workers=2)
+    o = optimise(study.searching(starts=8, unscreened=4, tunnelling=8), workers=1)
     assert o.exchange.converged
     assert o.verification.measured["travel_ratio"].value <= 3 * (1 + FEASIBILITY_RTOL)
 
