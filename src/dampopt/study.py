@@ -112,6 +112,10 @@ class StudySpec:
     linear_solver: str
     #: the config in canonical form (``config.reader.canonical_study``): it parses anywhere into this study
     canonical: dict[str, Any]
+    #: the quasi-static damping rule is an equality row of the NLP, the normalised parameter
+    #: (Rh) one of the tuned variables, because the model's damping is not affine in it
+    #: (``Model.damping_rule_affine``); elsewhere ``Model.normalise`` solves the rule exactly
+    damping_in_nlp: bool = False
     #: the vehicles the design serves, the nominal first (one physical absorber: Rh and the coil spring
     #: follow the rules on the nominal vehicle); the min–max runs over frequencies and cases
     cases: tuple[VehicleCase, ...] = (VehicleCase(name=NOMINAL, overrides={}),)
@@ -156,8 +160,9 @@ class StudySpec:
         """The study with ``points`` added to its initial points: each one's
         tuned values (the study's own value where a point lacks one) clipped
         into the tuned bounds."""
-        extra = tuple({t.name: min(max(float(pt.get(t.name, self.values[t.name])), t.lower), t.upper)
-                       for t in self.tuned} for pt in points)
+        def value(pt: Mapping[str, float], t: Tuned) -> float:  # (Rh, where tuned, has no default value)
+            return float(pt.get(t.name, self.values.get(t.name, math.sqrt(t.lower * t.upper))))
+        extra = tuple({t.name: min(max(value(pt, t), t.lower), t.upper) for t in self.tuned} for pt in points)
         initial = self.initial_points + extra
         canonical = {**self.canonical, "multistart": {**self.canonical["multistart"],
                                                       "initial_points": [dict(p) for p in initial]}}
@@ -177,4 +182,4 @@ class StudySpec:
                 p["k12"] = self.model.spring_for_static_stiffness(p, k12)
             else:
                 p["k12"] = k12 - self.model.static_stiffness(p)
-        return self.model.normalise(p)
+        return p if self.damping_in_nlp else self.model.normalise(p)

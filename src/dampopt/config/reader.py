@@ -8,6 +8,7 @@ naming the file and the key (``tuned.AL.lower``) and what was expected.
 from __future__ import annotations
 
 import itertools
+import math
 from pathlib import Path
 from typing import Any
 
@@ -149,6 +150,13 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
     ms = cfg.multistart
     initial_points = tuple(_initial_point(p, f"multistart.initial_points[{i}]", tuned, path)
                            for i, p in enumerate(ms.initial_points))
+    # a damping rule normalise cannot solve exactly: Rh a variable of the NLP, the rule its equality
+    damping_in_nlp = model.normalised is not None and not model.damping_rule_affine
+    given = initial_points  # the canonical form's: the config's own
+    if model.normalised is not None and damping_in_nlp:
+        lo, hi, rh = *RH_BOUNDS, model.normalised.name
+        tuned.append(Tuned(name=rh, lower=lo, upper=hi, log=True))
+        initial_points = tuple({**p, rh: math.sqrt(lo * hi)} for p in initial_points)
     orf = cfg.orifice
     orifice = Orifice(**{k: v for k, v in orf.model_dump().items() if v is not None}
                       | {"low_speed_rate": orf.low_speed_rate or values["b12"],
@@ -183,7 +191,8 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
                  orifice=orifice, road=road, reference=reference,
                  description=cfg.description, static_stiffness=cfg.fairness.static_stiffness,
                  initial_points=initial_points,
-                 linear_solver=cfg.linear_solver, canonical=_canonical(cfg, path, initial_points),
+                 linear_solver=cfg.linear_solver, canonical=_canonical(cfg, path, given),
+                 damping_in_nlp=damping_in_nlp,
                  **({"cases": cases} if cases else {}))
 
 
@@ -207,6 +216,11 @@ def _cases(spec: Cases, values: dict[str, float], vehicle: str, fail) -> tuple[V
     if vehicle != "free" and any("m1" in c.overrides for c in out):
         raise fail("cases", "m1 (the body mass) needs vehicle: free (the grounded quarter car has no body)")
     return tuple(out)
+
+
+#: the bounds of the normalised parameter (Rh, N·s/m^5) where the NLP holds the damping rule as an
+#: equality: 8 decades around the orifice resistances of the thesis' designs (~1e8 – 1e9)
+RH_BOUNDS = (1.0e5, 1.0e13)
 
 
 def _canonical(cfg: StudyConfig, path: str | Path, initial_points: tuple[dict[str, float], ...]) -> dict[str, Any]:

@@ -213,6 +213,20 @@ class Model:
         a, c, b, d = ca.substitute([num, den, ca.jacobian(num, k), ca.jacobian(den, k)], [k], [ca.SX(0)])
         return (target * c - a) / (b - target * d)
 
+    @cached_property
+    def damping_rule_affine(self) -> bool:
+        """Whether the quasi-static damping is affine in the normalised
+        parameter, so that ``normalise`` solves the rule exactly (Rh in the
+        s¹ terms alone: Models A–I, B, the external design). Where it is not
+        (Rh in parallel with another resistance, as in the inertia-track
+        example), the study holds the rule as an equality of its NLP, the
+        normalised parameter one of its variables (``StudySpec.damping_rule``)."""
+        if self.normalised is None:
+            return True
+        r = self.symbols[self.normalised.name]
+        q = self.quasi_static_damping(self.symbols)
+        return not ca.depends_on(ca.jacobian(q, r), r)
+
     def normalise(self, p: Mapping[str, ca.SX | float]) -> dict[str, ca.SX | float]:
         """Add the normalised parameter (Rh) so that the quasi-static damping is b12.
 

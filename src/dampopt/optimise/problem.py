@@ -199,6 +199,7 @@ class Rows(enum.StrEnum):
 
     BAND = "objective band"      # |H(ω)|²/peak² ≤ t over the objective band (epigraph)
     VALIDITY = "validity"        # the model's validity expressions ≥ 0
+    DAMPING = "quasi-static damping"  # = b12, where the rule is not affine in Rh (``StudySpec.damping_in_nlp``)
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -330,7 +331,8 @@ class NLP:
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
             if kind not in self.band_kinds and not slot:  # slot rows: judged by the exchange
-                excess.append(ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
+                excess.append(ca.mmax(ca.fabs(expr - hi)) if lo == hi else
+                              ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
 
         def slot_symbols(kind: str, name: str) -> ca.SX:
             """The exchange's slot frequencies (Hz) of a grid: parameters of the NLP."""
@@ -380,6 +382,9 @@ class NLP:
         validity = fns.derived(x)[k:k + len(fns.validity_names)]
         if validity.numel():
             add(validity, 0.0, ca.inf, Rows.VALIDITY)
+        if study.damping_in_nlp:  # the fairness rule as an equality, Rh a variable: qsd/b12 − 1 = 0
+            add(fns.derived(x)[fns.derived_names.index("quasi_static_damping")] / study.values["b12"] - 1,
+                0.0, 0.0, Rows.DAMPING)
         if slots:  # the exchange's rows: free until ``slot_inputs`` gives them bounds
             if self.epigraph:
                 for kind, rows in zip(self.band_kinds, band_slots):

@@ -173,7 +173,9 @@ def optimise(study: StudySpec, workers: int | None = None,
         stop = SearchStop(batch=size, budget=budget, batches=batches,
                           reason=StopReason.RULE_MET if evidence.conclusive else StopReason.BUDGET_SPENT)
         if not basins:
-            raise NoFeasibleStart(f"none of {len(records)} starts reached a feasible point "
+            why = (f"no fair design within the bounds (the quasi-static damping held at b12 = "
+                   f"{study.values['b12']:g} N·s/m as an equality, Rh tuned): " if study.damping_in_nlp else "")
+            raise NoFeasibleStart(f"{why}none of {len(records)} starts reached a feasible point "
                                   f"(statuses: {sorted({r.status for r in records})})")
         tunnelling: list[dict[str, float]] = []
         while tunnels and len(tunnelling) < MAX_TUNNEL_ROUNDS:

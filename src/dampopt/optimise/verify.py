@@ -55,6 +55,8 @@ class Violation:
         return (self.value - self.limit) / abs(self.limit) if self.limit else self.limit - self.value
 
     def __str__(self) -> str:
+        if self.constraint == Rows.DAMPING:
+            return f"{self.constraint} {self.value:.7g} N·s/m, not b12 = {self.limit:g}"
         where = f" at {self.at_hz:.4g} Hz" if self.at_hz is not None else ""
         if self.limit == 0:
             return f"{self.constraint} {self.value:.3g} < 0{where}"
@@ -195,6 +197,9 @@ def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: 
                                         limit=c.limit, at_hz=m.at_hz))
     derived, validity = fns.derived_values(x)
     violations += [Violation(constraint=name, value=v, limit=0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
+    qsd, b12 = derived["quasi_static_damping"], study.values["b12"]
+    if study.damping_in_nlp and not abs(qsd - b12) <= FEASIBILITY_RTOL * b12:  # the rule, held by the NLP
+        violations.append(Violation(constraint=Rows.DAMPING, value=qsd, limit=b12))
     passive = _passive(fns, x) if physics else {}
     numbers = {"the objective": value, **{f"the {q.label}": m.value for q, m in zip(study.quantities, measured.values())},
                **{f"the improvement in {m}": v for m, v in improvement.items()},
