@@ -129,7 +129,7 @@ class Metric:
         if self.name == "travel_ratio":
             return result.constraints.travel_ratio_max
         ws = result.constraints.working_space
-        return None if ws is None else ws["max"] if isinstance(ws, dict) else ws.max
+        return None if ws is None else ws.max
 
 
 METRICS: dict[str, Metric] = {m.name: m for m in (
