@@ -107,7 +107,7 @@ def test_a_point_still_dominated_after_pass_2_keeps_its_better_solve_and_is_repo
 
 
 @pytest.mark.parametrize("args, flag, words", [
-    (["--metric", "working_space"], "--metric", "free-vehicle"),
+    (["--metric", "working_space"], "--metric", "needs vehicle: free"),
     (["--metric", "mL", "--levels", "0.1"], "--levels", "2 to 64"),
     (["--metric", "mL", "--levels", "0,0.5"], "--levels", "> 0"),
     (["--metric", "mL", "--levels", "0.2,0.2"], "--levels", "given twice"),

@@ -32,7 +32,9 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 import numpy as np
 
 from .. import arguments
+from ..config.errors import ConfigError
 from ..config.yamlfile import read_json_file
+from ..constraints import KINDS, Quantity
 from ..errors import NoFeasibleStart, argument_error
 from ..optimise import runner
 from ..physics.quarter_car import METRICS as RESPONSE_METRICS
@@ -80,67 +82,55 @@ FRONT_FORMAT = 1
 
 @dataclass(frozen=True, kw_only=True)
 class Metric:
-    """A front's second metric: how a level bounds the study (``bounded``),
-    how it is loosened (``loose``, None: the study as given), where it is
-    read on a result (``measure``, None where the result does not report it)
-    and the lowest level that makes sense (``floor``, exclusive)."""
+    """A front's second metric: a constraint kind that declares its front
+    (``Quantity.front_key``), or the decoupler mass mL (a tuned bound). How a
+    level bounds the study (``bounded``), how it is loosened (``loose``,
+    None: the study as given), where it is read on a result (``measure``,
+    None where the result does not report it) and the lowest level that
+    makes sense (``floor``, exclusive)."""
 
     name: str
     label: str
     unit: str
     #: the baseline's value where it has one (harshness 1 by definition, no decoupler mass)
     baseline: float | None
-    #: the constraints section it sets (None: a tuned bound) and the key of that section the level sets
-    section: str | None
-    key: str
-    #: the config's number is the level minus this (harshness: ε = level − 1)
-    offset: float = 0.0
+    #: the constraint kind it bounds (None: the tuned upper bound of ``name``)
+    kind: type[Quantity] | None = None
 
     def refusal(self, study: StudyLike) -> str | None:
-        """Why this metric makes no front of ``study``, or None."""
-        spec = study.spec
-        if self.section is None:
-            return None if self.name in study.tuned else f"{self.name} is not tuned in {spec.name}"
-        if self.name == "working_space" and spec.vehicle != "free":
-            return "the working space needs a free-vehicle study (vehicle: free)"
-        if self.name == "travel_ratio" and not spec.model.travel_outputs:
-            return f"{spec.model.name} has no decoupler travel output"
+        """Why this metric makes no front of ``study``, or None: the kind's
+        own refusal of its section in this study (its config reader's)."""
+        if self.kind is None:
+            return None if self.name in study.tuned else f"{self.name} is not tuned in {study.spec.name}"
+        try:
+            study.with_overrides(self.bounded(1.0))
+        except ConfigError as err:
+            return str(err).removeprefix(f"{study.spec.path}: ")
         return None
 
     def floor(self, study: StudyLike) -> float:
         """Levels must lie above this: the tuned lower bound (mL), else 0 (a limit on a magnitude)."""
-        return study.tuned[self.name][0] if self.section is None else 0.0
+        return study.tuned[self.name][0] if self.kind is None else 0.0
 
     def bounded(self, level: float) -> dict[str, Any]:
         """The overrides that put the constraint at ``level`` (a section set by
         nesting, so that its other keys stay and an ``off`` section is replaced)."""
-        if self.section is None:
+        if self.kind is None:
             return {f"tuned.{self.name}.upper": level}
-        return {"constraints": {self.section: {self.key: level - self.offset}}}
+        return {"constraints": {self.kind.key: {self.kind.front_key: level - self.kind.front_offset}}}
 
     def loose(self) -> dict[str, Any] | None:
-        return None if self.section is None else {"constraints": {self.section: "off"}}
+        return None if self.kind is None else {"constraints": {self.kind.key: "off"}}
 
     def measure(self, result: Result) -> float | None:
-        if self.section is None:
-            return result.parameters[self.name]
-        if self.name == "harshness":
-            return result.harshness.value
-        if self.name == "travel_ratio":
-            return result.constraints.travel_ratio_max
-        ws = result.constraints.working_space
-        return None if ws is None else ws.max
+        return result.parameters[self.name] if self.kind is None else self.kind.reported(result.to_dict())
 
 
-METRICS: dict[str, Metric] = {m.name: m for m in (
-    Metric(name="harshness", label="harshness max |D|/|D_baseline|", unit="-", baseline=1.0,
-           section="harshness", key="epsilon", offset=1.0),
-    Metric(name="travel_ratio", label="decoupler travel ratio max", unit="-", baseline=None,
-           section="travel_ratio", key="limit"),
-    Metric(name="working_space", label="working space max |X2 − X1|/|Xr|", unit="-", baseline=None,
-           section="working_space", key="limit"),
-    Metric(name="mL", label="decoupler mass mL", unit="kg", baseline=0.0, section=None, key="upper"),
-)}
+METRICS: dict[str, Metric] = {
+    **{k.key: Metric(name=k.key, label=k.label, unit="-", baseline=k.baseline_level, kind=k)
+       for k in KINDS if k.front_key is not None},
+    "mL": Metric(name="mL", label="decoupler mass mL", unit="kg", baseline=0.0),
+}
 
 
 @dataclass(kw_only=True)

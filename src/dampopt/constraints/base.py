@@ -186,6 +186,16 @@ class Quantity(ABC):
     section: ClassVar[str] = "constraints"
     #: the pydantic model of its entries (``entries`` and ``absent_entries`` write its fields)
     entries_model: ClassVar[type[Entries]]
+    #: a trade-off front against it (``campaign.front``): the key of its config section whose number
+    #: sets the limit (None: no front), the limit minus that number, and the baseline's value, if any
+    front_key: ClassVar[str | None] = None
+    front_offset: ClassVar[float] = 0.0
+    baseline_level: ClassVar[float | None] = None
+
+    @classmethod
+    def reported(cls, doc: dict) -> float | None:
+        """Its measured value in a result.json document (None where the study does not report it)."""
+        return None
 
     @classmethod
     def summary(cls, doc: dict) -> list[str]:

@@ -52,6 +52,11 @@ class Harshness(Quantity):
     always_reported = True
     section = "harshness"
     entries_model = HarshnessEntries
+    front_key, front_offset, baseline_level = "epsilon", 1.0, 1.0  # the limit is 1 + ε; the baseline's is 1
+
+    @classmethod
+    def reported(cls, doc: dict) -> float | None:
+        return doc["harshness"]["value"]
 
     @classmethod
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:

@@ -46,6 +46,11 @@ class TravelRatio(Quantity):
     points_key = "travel_points"
     always_reported = True
     entries_model = TravelEntries
+    front_key = "limit"
+
+    @classmethod
+    def reported(cls, doc: dict) -> float | None:
+        return doc["constraints"]["travel_ratio_max"]
 
     @classmethod
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:

@@ -54,6 +54,12 @@ class WorkingSpace(Quantity):
     order = 25
     points_key = "working_space_points"
     entries_model = WorkingSpaceEntries
+    front_key = "limit"
+
+    @classmethod
+    def reported(cls, doc: dict) -> float | None:
+        ws = doc["constraints"].get("working_space")
+        return None if ws is None else ws["max"]
 
     @classmethod
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:
