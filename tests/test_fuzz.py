@@ -189,8 +189,8 @@ def but(*excluded) -> list:
     return [v for v in ANY_WRONG if not any(v is e or (isinstance(v, str) and v == e) for e in excluded)]
 
 
-def pick(draw, options: list, label: str):
-    return options[draw(st.integers(0, len(options) - 1), label=label)]
+def pick(draw, options: list):
+    return options[draw(st.integers(0, len(options) - 1))]
 
 
 # ----------------------------------------------------------------------------- study configs
@@ -249,7 +249,7 @@ def common_mutation(draw, doc, kind: str, choice, wrong_at: dict, free_keyed: se
         drop(doc, choice)
         done.append(f"delete {dotted(choice)}")
     elif kind == "wrong":
-        value = copy.deepcopy(pick(draw, wrong_at[pattern(choice, free_keyed)], "value"))
+        value = copy.deepcopy(pick(draw, wrong_at[pattern(choice, free_keyed)]))
         put(doc, choice, value)
         done.append(f"{dotted(choice)} = {value!r}")
     elif kind == "typo":
@@ -294,8 +294,8 @@ def bad_studies(draw):
                              and free(("reference", "optimum"), touched)
                              and free(("multistart", "initial_points"), touched)) else [],
         }
-        kind = draw(st.sampled_from(sorted(k for k, v in options.items() if v)), label="mutation")
-        choice = pick(draw, options[kind], kind)
+        kind = draw(st.sampled_from(sorted(k for k, v in options.items() if v)))
+        choice = pick(draw, options[kind])
         handled, twice = common_mutation(draw, cfg, kind, choice, WRONG_AT, STUDY_FREE, touched, done)
         duplicate = twice or duplicate
         if handled:
@@ -384,8 +384,8 @@ def bad_models(draw):
             "alias": [(a, b) for a in params for b in params if a != b and free(a, touched) and free(b, touched)][:6]
             if len(params) > 1 else [],
         }
-        kind = draw(st.sampled_from(sorted(k for k, v in options.items() if v)), label="mutation")
-        choice = pick(draw, options[kind], kind)
+        kind = draw(st.sampled_from(sorted(k for k, v in options.items() if v)))
+        choice = pick(draw, options[kind])
         handled, twice = common_mutation(draw, m, kind, choice, MODEL_WRONG, MODEL_FREE, touched, done)
         duplicate = twice or duplicate
         if handled:
@@ -402,7 +402,7 @@ def bad_models(draw):
         elif kind == "non-square":
             k = choice[0]
             if k == "equations":
-                if draw(st.booleans(), label="drop an equation"):
+                if draw(st.booleans()):
                     m[k].pop(draw(st.integers(0, len(m[k]) - 1)))
                 else:
                     m[k].append(m[k][0])
@@ -484,8 +484,8 @@ def bad_sweeps(draw):
             "both values and grid": [a for a in axes if free(a, touched)],
             "duplicate": [(k,) for k in sw if free((k,), touched)] if duplicate is None else [],
         }
-        kind = draw(st.sampled_from(sorted(k for k, v in options.items() if v)), label="mutation")
-        choice = pick(draw, options[kind], kind)
+        kind = draw(st.sampled_from(sorted(k for k, v in options.items() if v)))
+        choice = pick(draw, options[kind])
         handled, twice = common_mutation(draw, sw, kind, choice, SWEEP_WRONG, set(), touched, done)
         duplicate = twice or duplicate
         if handled:
@@ -535,7 +535,7 @@ def bad_params(draw):
     doc: Any = values if shape == "flat" else {"study": "modelA", "parameters": {**values, "m2": 30.0}}
     if shape == "result.json":
         values = doc["parameters"]
-    if draw(st.integers(0, 9), label="whole document") == 0:
+    if draw(st.integers(0, 9)) == 0:
         kinds = ["not an object", "truncated"] + (["parameters"] if shape == "result.json" else [])
         kind = draw(st.sampled_from(kinds))
         if kind == "not an object":
@@ -549,7 +549,7 @@ def bad_params(draw):
         return text[:n], f"truncated to {n} characters"
     names = sorted(OPTIMUM)
     done, tokens = [], {}
-    for name in draw(st.lists(st.sampled_from(names), min_size=1, max_size=3, unique=True), label="names"):
+    for name in draw(st.lists(st.sampled_from(names), min_size=1, max_size=3, unique=True)):
         kind = draw(st.sampled_from(["delete", "wrong", "non-finite", "negative"]
                                     + (["unknown name"] if shape == "flat" else [])))
         if kind == "delete":
