@@ -230,3 +230,59 @@ def write_fv_plots(folder: Path, study_name: str, rows: list[dict], b12: float,
         fig.savefig(folder / f"{kind}.png")
         written.append(f"{kind}.png")
     return written
+
+
+#: an event's panels: (history key or None for the suspension travel x2 − x1, y label, scale)
+EVENT_PANELS = (("a1", "Body accel. (m/s²)", 1.0), ("tyre_load", "Dyn. tyre load (kN)", 1e-3),
+                (None, "Susp. travel (mm)", 1e3))
+
+
+def event_kind(name: str) -> str:
+    """The plot kind (file stem) of the road event ``name``."""
+    return f"event_{name}"
+
+
+def draw_event(ax, study_name: str, pair) -> list:
+    """A road event's time histories (``results.events.EventPair``), baseline
+    and modified: body acceleration, dynamic tyre load and suspension travel,
+    in three Axes stacked in the place of ``ax`` (returned, top first), up to
+    the later settling time."""
+    fig, spec = ax.figure, ax.get_subplotspec()
+    ax.remove()
+    axes = [fig.add_subplot(s) for s in spec.subgridspec(len(EVENT_PANELS), 1, hspace=0.1)]
+    e = pair.event
+    end = min(e.window_s, 1.1 * max(pair.modified.metrics["settling_time_s"], pair.baseline.metrics["settling_time_s"]))
+    for a, (key, label, scale) in zip(axes, EVENT_PANELS):
+        for run, name, style in ((pair.baseline, "Baseline", {"color": "0.35", "lw": 1.1}),
+                                 (pair.modified, "Modified", {"color": "C0", "lw": 1.3})):
+            h = run.histories
+            y = h["x2"] - h["x1"] if key is None else h[key]
+            sel = run.t <= end
+            a.plot(run.t[sel], scale * y[sel], label=name, **style)
+        a.set_ylabel(label, fontsize=8)
+        a.set_xlim(0, end)
+        a.grid(True, alpha=0.3)
+        a.tick_params(labelsize=7)
+    for a in axes[:-1]:
+        a.tick_params(labelbottom=False)
+    axes[-1].set_xlabel("Time (s)")
+    axes[0].set_title(f"{study_name}: {e.name}, {1000 * e.height_m:g} mm × {e.length_m:g} m at {e.speed_m_s:g} m/s "
+                      f"(free quarter car)", fontsize=10)
+    axes[0].legend(fontsize=8)
+    return axes
+
+
+#: one event plot to write: (folder, study name, the event's runs); plain data, for a painter process
+EventPlotJob = tuple[Path, str, object]
+
+
+def write_event_plot(job: EventPlotJob) -> str:
+    """Write one road event's plot as ``event_<name>.png``; return its file name."""
+    folder, study_name, pair = job
+    ax = new_axes((6.4, 6.0))
+    fig = ax.figure
+    draw_event(ax, study_name, pair)
+    fig.tight_layout()
+    name = f"{event_kind(pair.event.name)}.png"
+    fig.savefig(folder / name)
+    return name

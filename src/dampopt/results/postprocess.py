@@ -9,6 +9,7 @@ from ..models import Baseline
 from ..optimise.runner import Outcome
 from ..physics.road import frequency_rms
 from ..physics.sizing import sizing
+from .events import event_runs, events_section
 from .report import design_values, result_dict
 from .result import Result
 
@@ -29,5 +30,12 @@ def summarise(o: Outcome) -> Result:
     """The Result of an outcome: post-processing done, every section typed."""
     design = design_values(o)
     values = design[0]
-    doc = result_dict(o, design, road=road_metrics(o, values), sizing=sizing(values, o.study.model.decoupler_layout))
-    return Result.of(doc, o)
+    s, passive = o.study, o.verification.passive["passive"]
+    # the events at the final design only (2-3 s for Model A: docs/events.md); a
+    # non-passive absorber's vehicle need not be stable, so it has none
+    runs = event_runs(s, values) if s.vehicle == "free" and passive else None
+    doc = result_dict(o, design, road=road_metrics(o, values), sizing=sizing(values, s.model.decoupler_layout),
+                      events=events_section(runs, passive) if s.vehicle == "free" else None)
+    result = Result.of(doc, o)
+    result._events = runs
+    return result

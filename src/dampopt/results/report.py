@@ -53,9 +53,10 @@ def design_values(o: Outcome) -> tuple[dict[str, float], dict[str, str]]:
     return values, units
 
 
-def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], road: dict, sizing: dict | None) -> dict:
+def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], road: dict, sizing: dict | None,
+                events: dict | None = None) -> dict:
     """The result.json document of an outcome whose post-processing (the
-    ``design`` values and units, ``road``, ``sizing``: see
+    ``design`` values and units, ``road``, ``sizing``, a free vehicle's ``events``: see
     :mod:`dampopt.results.postprocess`) is done: arrangement only, no physics."""
     s, v = o.study, o.verification
     values, units = design
@@ -116,6 +117,7 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
         "fair": fair["fair"],
         "sizing": sizing,
         "road": road,
+        **({"events": events} if events is not None else {}),
         "verification": {
             "grid_points": int(len(v.freqs_hz)),
             "grid_range_hz": list(s.grid.range_hz),
@@ -133,6 +135,28 @@ def result_dict(o: Outcome, design: tuple[dict[str, float], dict[str, str]], roa
         "reference": reference,
         "versions": versions(o.linear_solver or s.linear_solver),
     }
+
+
+def event_lines(events: dict | None) -> list[str]:
+    """One summary line per road event: the design's peaks and contact loss, the baseline's in brackets."""
+    if events is None:
+        return []
+    if not events["valid"]:
+        return ["  road events: not simulated (the absorber is not passive, so the vehicle need not be stable)"]
+    lines = []
+    for e in events["list"]:
+        m, b = e["modified"], e["baseline"]
+
+        def both(key: str, scale: float, unit: str, digits: str = ".4g") -> str:
+            return f"{scale * m[key]:{digits}} {unit} ({scale * b[key]:{digits}})"
+        travel = [f"{k.removesuffix('_peak_m')} {1000 * v:.4g} mm" for k, v in m.items()
+                  if k.endswith("_peak_m") and k != "suspension_travel_peak_m"]
+        lines.append(f"  event {e['name']} ({1000 * e['height_m']:g} mm × {e['length_m']:g} m at {e['speed_m_s']:g} m/s),"
+                     f" design (baseline): peak body acceleration {both('body_acceleration_peak_m_s2', 1, 'm/s²')}, "
+                     f"tyre load {both('tyre_load_peak_N', 1, 'N', '.0f')}, contact lost "
+                     f"{both('contact_loss_s', 1000, 'ms', '.3g')}, suspension travel "
+                     f"{both('suspension_travel_peak_m', 1000, 'mm')}" + "".join(f", {t}" for t in travel))
+    return lines
 
 
 def cases_section(s, v) -> dict:
@@ -271,6 +295,7 @@ def summary(result: dict, folder: str) -> str:
                  + (", ".join(f"{k.rsplit('_rms', 1)[0].replace('_', ' ')} {v:+.2f} %"
                               for k, v in rd["improvement_pct"].items()) if rd["valid"]
                     else "not valid (the absorber is not passive, so the vehicle need not be stable)"))
+    lines += event_lines(result.get("events"))
     ms = result["multistart"]
     if ms["starts"]:
         lines.append(f"  multistart: {ms['at_best']}/{ms['starts']} starts at the best optimum "

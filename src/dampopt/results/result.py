@@ -29,7 +29,8 @@ from ..config.yamlfile import read_json_file
 from ..errors import WorkerLost, argument_error
 from ..executors import Executor
 from .output import CsvAppender, api_call, save_folder, write_json
-from .plots import draw, kinds, new_axes, plot_jobs, write_plot
+from .events import event_runs
+from .plots import draw, draw_event, event_kind, kinds, new_axes, plot_jobs, write_event_plot, write_plot
 
 Number = float | None
 
@@ -136,6 +137,35 @@ class RoadResult(_Section):
     improvement_pct: dict[str, float]
     band_hz: tuple[float, float] | None = None
     vehicle: str | None = None
+
+
+class EventHalfSteps(_Section):
+    modified: dict[str, float]
+    baseline: dict[str, float]
+
+
+class EventResult(_Section):
+    """One road event (``physics.events``) at the design and at the baseline."""
+
+    name: str
+    shape: str = Field(description="bump: H/2·(1 − cos 2πx/L); step: H/2·(1 − cos πx/L), then H")
+    height_m: float = Field(description="H (negative: a dip)")
+    length_m: float = Field(description="L")
+    speed_m_s: float
+    window_s: float = Field(description="the time simulated from rest")
+    step_s: float = Field(description="the BDF2 step over the input")
+    modified: dict[str, float] = Field(description="the design's metrics, SI units in their names")
+    baseline: dict[str, float]
+    half_step_difference: EventHalfSteps = Field(description="each metric at step_s minus at step_s/2")
+
+
+class EventsResult(_Section):
+    """The road events of a free-vehicle study (the nominal vehicle of a robust one)."""
+
+    vehicle: str
+    valid: bool = Field(description="false (and no events) where the absorber is not passive")
+    definition: str
+    list: list[EventResult]
 
 
 class Bound(_Section):
@@ -486,6 +516,8 @@ class Result(BaseModel):
     fair: bool
     sizing: SizingResult | None = Field(description="the hardware sizing, where the model has a layout")
     road: RoadResult
+    events: EventsResult | None = Field(None, description=(
+        "the road events of a free-vehicle study (absent: a grounded one, or result.json written before them)"))
     verification: VerificationResult
     cases: CasesResult | None = Field(None, description="a robust study's vehicle cases (absent: the nominal only)")
     multistart: MultistartResult
@@ -504,6 +536,8 @@ class Result(BaseModel):
     _evaluated: Any = PrivateAttr(default=None)
     #: the folder a loaded result was read from (its starts.csv)
     _folder: Path | None = PrivateAttr(default=None)
+    #: the road events simulated at the design (``results.events``), for their plots
+    _events: Any = PrivateAttr(default=None)
 
     @classmethod
     def of(cls, document: Mapping[str, Any], outcome: Any = None) -> "Result":
@@ -539,7 +573,7 @@ class Result(BaseModel):
     def to_dict(self) -> dict[str, Any]:
         """The result.json document (keys in their contract order)."""
         doc = self.model_dump(mode="json", by_alias=True)
-        for key in ("study_config", "cases", "orifice", "dynamometer"):  # absent where they do not apply
+        for key in ("study_config", "events", "cases", "orifice", "dynamometer"):  # absent where they do not apply
             if doc[key] is None:
                 del doc[key]
         return doc
@@ -578,23 +612,36 @@ class Result(BaseModel):
             self._evaluated = evaluate(study, {name: self.parameters[name] for name in self.tuned})
         return self._evaluated
 
+    def _event_runs(self) -> dict:
+        """The road events at the design by name (``results.events``): the
+        computed ones, or for a loaded result simulated again at its design."""
+        if self._events is None and self.events is not None and self.events.valid:
+            self._events = event_runs(self._curves("the event plots").study, self.parameters)
+        return self._events or {}
+
     @property
     def plot_kinds(self) -> list[str]:
         o = self._curves("the plot kinds")
-        return list(kinds(o.verification, o.study))
+        events = [event_kind(e.name) for e in self.events.list] if self.events is not None else []
+        return list(kinds(o.verification, o.study)) + events
 
     def plot(self, kind: str = "relative_position", ax=None):
         """Draw one response plot (a metric, ``dynamic_stiffness``,
         ``dynamic_damping`` or a quantity's, such as ``travel``) onto ``ax`` (a new Figure's Axes when
-        None); returns the Axes."""
+        None); returns the Axes. A road event's (``event_bump``, …) time histories take
+        three Axes stacked in the place of ``ax``: it returns them, top first."""
         kind, ax = arguments.text("Result.plot", "kind", kind), arguments.axes("Result.plot", "ax", ax)
         o = self._curves("plot()")
         if kind not in self.plot_kinds:
             raise argument_error("Result.plot", "kind", f"no plot {kind!r}; this result has: "
                                  f"{', '.join(self.plot_kinds)}")
-        if ax is None:
-            ax = new_axes()
         s = o.study
+        events = {event_kind(name): pair for name, pair in self._event_runs().items()} if kind.startswith(
+            event_kind("")) else {}
+        if ax is None:
+            ax = new_axes((6.4, 6.0) if events else (6.4, 4.0))
+        if kind in events:
+            return draw_event(ax, s.name, events[kind])
         return draw(ax, o.verification, kind, s.name, s.objective.band_hz, kinds(o.verification, s)[kind])
 
     @property
@@ -642,9 +689,10 @@ def write_folder(result: Result, folder: Path, document: bool = True, painter: E
     ``results.jobs.run_to_folder``), one job each, while the rest is written,
     or here."""
     o = result._computed("writing a results folder")
-    jobs = plot_jobs(folder, o.verification, o.study)
+    jobs: list[tuple[Any, Any]] = [(write_plot, job) for job in plot_jobs(folder, o.verification, o.study)]
+    jobs += [(write_event_plot, (folder, o.study.name, pair)) for pair in (result._events or {}).values()]
     try:
-        drawn = [painter.submit(write_plot, job) for job in jobs] if painter else []
+        drawn = [painter.submit(write, job) for write, job in jobs] if painter else []
     except WorkerLost:  # a painter process died: drawn here instead
         drawn = []
     if o.records:
@@ -653,8 +701,8 @@ def write_folder(result: Result, folder: Path, document: bool = True, painter: E
             csv.append(report.starts_row(r))
         csv.close()
     try:
-        result.plots = [executors.result(d) for d in drawn] if drawn else [write_plot(job) for job in jobs]
+        result.plots = [executors.result(d) for d in drawn] if drawn else [write(job) for write, job in jobs]
     except WorkerLost:  # a painter process died: drawn here instead
-        result.plots = [write_plot(job) for job in jobs]
+        result.plots = [write(job) for write, job in jobs]
     if document:
         write_json(folder / "result.json", result.to_dict())
