@@ -5,6 +5,7 @@ decoupler travel, against its limit: ``Quantity.plot``)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -272,8 +273,9 @@ def draw_event(ax, study_name: str, pair) -> list:
     return axes
 
 
-#: one event plot to write: (folder, study name, the event's runs); plain data, for a painter process
-EventPlotJob = tuple[Path, str, object]
+#: one event plot to write: (folder, study name, the event's runs, a ``results.events.EventPair``);
+#: plain data, for a painter process
+EventPlotJob = tuple[Path, str, Any]
 
 
 def write_event_plot(job: EventPlotJob) -> str:
