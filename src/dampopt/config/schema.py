@@ -197,7 +197,7 @@ TunedBounds = Annotated[Bounds, BeforeValidator(_pair, json_schema_input_type=Un
                         Field(description="[lower, upper], or {lower, upper, scale}")]
 
 
-class Objective(Section):
+class ObjectiveSpec(Section):
     """What is minimised: the metric's peak (max), mean (sum) or road RMS over a band."""
 
     metric: Metric = Field(description="; ".join(f"{k}: {v}" for k, v in METRICS.items()))
@@ -459,7 +459,7 @@ class StudyConfig(Section):
         None, description="parameter values replacing the model's defaults (SI units)")
     tuned: Annotated[dict[Name, TunedBounds], Field(min_length=1, max_length=MAX_TUNED)] = Field(
         description="the parameters the optimiser sets, each within [lower, upper] (SI units)")
-    objective: Objective
+    objective: ObjectiveSpec
     constraints: Constraints | None = Field(None, description="default: none, except the model's default "
                                             "harshness bound")
     fairness: Fairness = Fairness.model_construct()

@@ -14,8 +14,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Iterable, Literal, Mapping
 
-from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, SerializerFunctionWrapHandler, ValidationError,
-                      create_model, model_serializer)
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, create_model
 
 from . import report
 from ..constraints import KINDS
@@ -40,11 +39,7 @@ class _Section(BaseModel):
 
 
 class _Sparse(_Section):
-    """A section whose keys are written only where they apply (no nulls)."""
-
-    @model_serializer(mode="wrap")
-    def _present(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
-        return {k: v for k, v in handler(self).items() if v is not None}
+    """A section whose keys are written only where they apply (no nulls: ``Result.to_dict``)."""
 
 
 class ObjectiveResult(_Section):
@@ -80,16 +75,10 @@ class _ConstraintsCommon(_Section):
     violation_sizes: list[ViolationSize]
 
 
-class _KindEntries(_Section):
-    """Entries of kinds: those of a kind result.json does not always state are absent where null."""
-
-    _optional: ClassVar[frozenset[str]] = frozenset(
-        name for kind in KINDS if kind.section == "constraints" and not kind.always_reported
-        for name in kind.entries_model.model_fields)
-
-    @model_serializer(mode="wrap")
-    def _present(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
-        return {k: v for k, v in handler(self).items() if v is not None or k not in self._optional}
+#: the constraints section's keys written only where they apply: those of a kind result.json does not
+#: always state (``Result.to_dict`` leaves them out where null)
+_OPTIONAL_ENTRIES = frozenset(name for kind in KINDS if kind.section == "constraints" and not kind.always_reported
+                              for name in kind.entries_model.model_fields)
 
 
 if TYPE_CHECKING:  # mypy sees the common fields; the kinds' are composed at run time
@@ -97,7 +86,7 @@ if TYPE_CHECKING:  # mypy sees the common fields; the kinds' are composed at run
         def __getattr__(self, name: str) -> Any: ...
 else:
     #: ``constraints``: each kind's entries (its ``entries_model``, in NLP row order), then the verdict
-    ConstraintsResult = create_model("ConstraintsResult", __base__=_KindEntries, __doc__=(
+    ConstraintsResult = create_model("ConstraintsResult", __base__=_Section, __doc__=(
         "result.json's constraints: each constraint kind's entries, then the verdict"),
         **_kind_fields("constraints"), **{n: (f.annotation, f) for n, f in _ConstraintsCommon.model_fields.items()})
 
@@ -573,6 +562,11 @@ class Result(BaseModel):
     def to_dict(self) -> dict[str, Any]:
         """The result.json document (keys in their contract order)."""
         doc = self.model_dump(mode="json", by_alias=True)
+        # keys written only where they apply (the schema keeps every field; the dump leaves these out)
+        for key, section in self:
+            if isinstance(section, _Sparse):
+                doc[key] = {k: v for k, v in doc[key].items() if v is not None}
+        doc["constraints"] = {k: v for k, v in doc["constraints"].items() if v is not None or k not in _OPTIONAL_ENTRIES}
         for key in ("study_config", "events", "cases", "orifice", "dynamometer"):  # absent where they do not apply
             if doc[key] is None:
                 del doc[key]
