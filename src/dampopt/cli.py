@@ -19,6 +19,7 @@ import shlex
 import sys
 import warnings
 from pathlib import Path
+from typing import Any, Callable
 
 from .api import Study
 from .campaign.front import MAX_POINTS as MAX_FRONT_POINTS, METRICS as FRONT_METRICS, POINTS as FRONT_POINTS
@@ -77,21 +78,32 @@ def _front(args, command: str) -> int:
     _check_workers(args)
     out = output.check_target(args.out if args.out is not None
                               else output.RUNS / "fronts" / f"{api.name}_{args.metric}")
-    try:
-        front = api.front(args.metric, levels=args.levels, points=args.points, workers=args.workers,
-                          progress=None if args.quiet else stage_printer(api.name))
+
+    def work():
+        try:
+            front = api.front(args.metric, levels=args.levels, points=args.points, workers=args.workers,
+                              progress=None if args.quiet else stage_printer(api.name))
+        except InputError as err:
+            if err.path != "Study.front":
+                raise
+            flag = f"--{err.key.split('[')[0]}"
+            raise InputError(args.config, flag, str(err).removeprefix(f"{err.path}: {err.key}: ")) from None
         front.save(out, command=command)
-    except InputError as err:
-        if err.path != "Study.front":
-            raise
-        flag = f"--{err.key.split('[')[0]}"
-        raise InputError(args.config, flag, str(err).removeprefix(f"{err.path}: {err.key}: ")) from None
+        return front
+    return _computed(work, out, api.path)
+
+
+def _computed(work: Callable[[], Any], out: Path, path: Path | str) -> int:
+    """Run a command's work and print its summary; an interrupt leaves ``out``
+    as it was (exit 130), no feasible start is named by the config ``path``."""
+    try:
+        done = work()
     except KeyboardInterrupt:
         print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
         return EXIT_INTERRUPTED
     except NoFeasibleStart as err:
-        raise type(err)(f"{api.path}: {err}") from None
-    print(front.summary(str(out)))
+        raise type(err)(f"{path}: {err}") from None
+    print(done.summary(str(out)))
     return 0
 
 
@@ -304,8 +316,9 @@ def _main(argv: list[str] | None) -> int:
     else:
         params = api.params(args.params)
     out = output.check_target(args.out if args.out is not None else output.RUNS / f"{study.name}{SUFFIX[args.command]}")
-    done: Result | Characterisation | SensitivityResult
-    try:
+
+    def work() -> Result | Characterisation | SensitivityResult:
+        done: Result | Characterisation | SensitivityResult
         if args.command == "sensitivity":
             done = api.sensitivity(params)
         elif args.command == "characterise":  # the time domain takes minutes
@@ -313,18 +326,12 @@ def _main(argv: list[str] | None) -> int:
         elif args.command == "evaluate":
             done = api.evaluate(params)
         else:
-            done = api.run(out, workers=args.workers, starts=args.starts, start_method=args.start_method,
+            return api.run(out, workers=args.workers, starts=args.starts, start_method=args.start_method,
                            progress=None if args.quiet else start_printer(study.planned_starts(args.starts)),
                            command=command)
-        if args.command != "run":
-            done.save(out, command=command)
-    except KeyboardInterrupt:
-        print(f"dampopt: interrupted; {out} left as it was", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except NoFeasibleStart as err:
-        raise type(err)(f"{study.path}: {err}") from None
-    print(done.summary(str(out)))
-    return 0
+        done.save(out, command=command)
+        return done
+    return _computed(work, out, study.path)
 
 
 if __name__ == "__main__":  # pragma: no cover
