@@ -127,7 +127,8 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     verified in each (``cases``) and reported by its worst."""
     if len(fns.cases) == 1:
         return _verify(fns, x, optimiser_points, physics)
-    per = {cf.case.name: _verify(cf, x, optimiser_points, physics) for cf in fns.cases}
+    # passivity is the absorber's alone: checked once, on the nominal vehicle
+    per = {cf.case.name: _verify(cf, x, optimiser_points, physics, passivity=physics and cf is fns) for cf in fns.cases}
     ratios = {name: v.objective_value / v.baseline_value for name, v in per.items()}
     worst = max(ratios, key=lambda name: ratios[name])
     nominal, w = per[fns.case.name], per[worst]
@@ -152,15 +153,15 @@ def baseline_peak(fns: StudyFunctions, f: np.ndarray, metric: str) -> float:
     """The baseline's peak of ``metric`` over the objective band, refined on
     the continuous frequency from the dense grid ``f`` (Hz)."""
     lo, hi = fns.study.objective.band_hz
-    fb = f[(f >= lo) & (f <= hi)]
-    return refine(lambda q: fns.baseline([], q).magnitude(metric), fb, fns.baseline_on(f).magnitude(metric)[
-        (f >= lo) & (f <= hi)]).max
+    band = (f >= lo) & (f <= hi)
+    return refine(lambda q: fns.baseline([], q).magnitude(metric), f[band],
+                  fns.baseline_on(f).magnitude(metric)[band]).max
 
 
-def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: bool) -> Verification:
-    """``verify`` on one vehicle."""
+def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: bool,
+            passivity: bool | None = None) -> Verification:
+    """``verify`` on one vehicle (``passivity``: check it too; default with ``physics``)."""
     study = fns.study
-    base = fns.baseline
     f = dense_grid(fns, optimiser_points)
     mod, bas = fns.evaluate(x, f), fns.baseline_on(f)
     _finite(fns, x, mod.nonfinite())
@@ -170,9 +171,6 @@ def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: 
 
     def modified(metric: str) -> Callable[[np.ndarray], np.ndarray]:
         return lambda q: fns.evaluate(x, q).magnitude(metric)
-
-    def baseline(metric: str) -> Callable[[np.ndarray], np.ndarray]:
-        return lambda q: base([], q).magnitude(metric)
 
     metrics = fns.metrics if physics else (study.objective.metric,)
     peaks = {m: refine(modified(m), fb, mod.magnitude(m)[band]) for m in metrics}
@@ -200,7 +198,7 @@ def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: 
     qsd, b12 = derived["quasi_static_damping"], study.values["b12"]
     if study.damping_in_nlp and not abs(qsd - b12) <= FEASIBILITY_RTOL * b12:  # the rule, held by the NLP
         violations.append(Violation(constraint=Rows.DAMPING, value=qsd, limit=b12))
-    passive = _passive(fns, x) if physics else {}
+    passive = _passive(fns, x) if (physics if passivity is None else passivity) else {}
     numbers = {"the objective": value, **{f"the {q.label}": m.value for q, m in zip(study.quantities, measured.values())},
                **{f"the improvement in {m}": v for m, v in improvement.items()},
                **{f"the derived {k}": v for k, v in derived.items()}, **{f"the validity {k}": v for k, v in validity.items()},
