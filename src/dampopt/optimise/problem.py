@@ -379,11 +379,12 @@ class NLP:
                 else:
                     add(q.rows(cf, x, None, level), -ca.inf, q.bound, kind)
         k = len(fns.derived_names)
-        validity = fns.derived(x)[k:k + len(fns.validity_names)]
+        derived = fns.derived(x)
+        validity = derived[k:k + len(fns.validity_names)]
         if validity.numel():
             add(validity, 0.0, ca.inf, Rows.VALIDITY)
         if study.damping_in_nlp:  # the fairness rule as an equality, Rh a variable: qsd/b12 − 1 = 0
-            add(fns.derived(x)[fns.derived_names.index("quasi_static_damping")] / study.values["b12"] - 1,
+            add(derived[fns.derived_names.index("quasi_static_damping")] / study.values["b12"] - 1,
                 0.0, 0.0, Rows.DAMPING)
         if slots:  # the exchange's rows: free until ``slot_inputs`` gives them bounds
             if self.epigraph:
