@@ -121,6 +121,13 @@ class StudySpec:
     cases: tuple[VehicleCase, ...] = (VehicleCase(name=NOMINAL, overrides={}),)
 
     @property
+    def b12_tuned(self) -> bool:
+        """b12 is a tuned parameter (of the design and, along a front, of the
+        conventional damper it is compared with): the damping rule holds the
+        design's quasi-static damping to its own b12."""
+        return any(t.name == "b12" for t in self.tuned)
+
+    @property
     def robust(self) -> bool:
         """The study serves more than the nominal vehicle."""
         return len(self.cases) > 1

@@ -38,6 +38,7 @@ from ..constraints import KINDS, Quantity
 from ..errors import NoFeasibleStart, argument_error
 from ..optimise import runner
 from ..physics.quarter_car import METRICS as RESPONSE_METRICS
+from ..physics.response import ResponseFunction
 from ..results.output import api_call, save_folder, write_json, write_manifest
 from ..results.plots import new_axes
 from ..results.postprocess import summarise
@@ -78,6 +79,9 @@ BISECTION_STEPS = 5
 POINTS = 8
 MAX_POINTS = 64
 FRONT_FORMAT = 1
+#: the conventional damper's curve where a study tunes b12: its rates, and the objective's quadrature points
+DAMPER_POINTS = 65
+DAMPER_BAND_POINTS = 2**13 + 1
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -86,14 +90,11 @@ class Metric:
     (``Quantity.front_key``), or the decoupler mass mL (a tuned bound). How a
     level bounds the study (``bounded``), how it is loosened (``loose``,
     None: the study as given), where it is read on a result (``measure``,
-    None where the result does not report it) and the lowest level that
-    makes sense (``floor``, exclusive)."""
+    None where the result does not report it), the baseline's value
+    (``baseline_of``) and the lowest level that makes sense (``floor``, exclusive)."""
 
     name: str
     label: str
-    unit: str
-    #: the baseline's value where it has one (harshness 1 by definition, no decoupler mass)
-    baseline: float | None
     #: the constraint kind it bounds (None: the tuned upper bound of ``name``)
     kind: type[Quantity] | None = None
 
@@ -107,6 +108,17 @@ class Metric:
         except ConfigError as err:
             return str(err).removeprefix(f"{study.spec.path}: ")
         return None
+
+    def quantity(self, study: StudyLike) -> Quantity | None:
+        """The quantity it bounds in ``study`` (None: mL)."""
+        if self.kind is None:
+            return None
+        return next(q for q in study.with_overrides(self.bounded(1.0)).spec.quantities if isinstance(q, self.kind))
+
+    def axis(self, study: StudyLike) -> tuple[str, str]:
+        """(what it is, its unit) in ``study``."""
+        q = self.quantity(study)
+        return (self.label, "kg") if q is None else q.front_axis()
 
     def floor(self, study: StudyLike) -> float:
         """Levels must lie above this: the tuned lower bound (mL), else 0 (a limit on a magnitude)."""
@@ -125,11 +137,14 @@ class Metric:
     def measure(self, result: Result) -> float | None:
         return result.parameters[self.name] if self.kind is None else self.kind.reported(result.to_dict())
 
+    def baseline_of(self, result: Result) -> float | None:
+        """The baseline's value, as ``result`` reports it (the baseline has no decoupler mass)."""
+        return 0.0 if self.kind is None else self.kind.reported_baseline(result.to_dict())
+
 
 METRICS: dict[str, Metric] = {
-    **{k.key: Metric(name=k.key, label=k.label, unit="-", baseline=k.baseline_level, kind=k)
-       for k in KINDS if k.front_key is not None},
-    "mL": Metric(name="mL", label="decoupler mass mL", unit="kg", baseline=0.0),
+    **{k.key: Metric(name=k.key, label=k.label, kind=k) for k in KINDS if k.front_key is not None},
+    "mL": Metric(name="mL", label="decoupler mass mL"),
 }
 
 
@@ -150,6 +165,9 @@ class FrontPoint:
     resolved: bool
     seconds: float
     design: dict[str, float]
+    #: where the study tunes b12: the conventional damper's best objective at this point's metric, b12 varied
+    #: (``Front.damper``; None: no damper curve, or the damper cannot reach the metric)
+    damper_objective: float | None = None
     result: Result | None = field(default=None, repr=False, compare=False)
 
 
@@ -185,6 +203,9 @@ class Front:
     seconds: float
     workers: int
     study_config: dict[str, Any]
+    #: where the study tunes b12: the conventional damper's own curve, b12 varied over its tuned range
+    #: (each marker's label gives its b12), by increasing b12; empty otherwise
+    damper: list[Marker] = field(default_factory=list)
 
     @property
     def monotone(self) -> bool:
@@ -197,42 +218,60 @@ class Front:
         doc: dict[str, Any] = {"format": FRONT_FORMAT}
         for f in fields(self):
             value = getattr(self, f.name)
-            doc[f.name] = asdict(value) if isinstance(value, Marker) else value
+            doc[f.name] = (asdict(value) if isinstance(value, Marker) else
+                           [asdict(m) for m in value] if f.name == "damper" else value)
         doc["points"] = [{**{f.name: getattr(p, f.name) for f in fields(p) if f.name != "result"},
                           "folder": _folder(i)} for i, p in enumerate(self.points)]
         return doc
 
-    def plot(self, ax=None, y: str = "improvement"):
+    def plot(self, ax=None, y: str | None = None):
         """The front onto ``ax`` (a new Figure's Axes when None): the
-        improvement % (``y="improvement"``) or the objective (``"objective"``)
+        improvement % (``y="improvement"``) or the objective (``"objective"``,
+        the default where the front has a conventional damper's curve)
         against the metric measured at each design, dominated points circled
-        in red, the baseline, the nominal optimum and the thesis design
-        marked. Returns the Axes."""
+        in red, the baseline, the nominal optimum, the thesis design and the
+        conventional damper's own curve (b12 varied) marked. Returns the Axes."""
         ax = arguments.axes("Front.plot", "ax", ax)
-        y = arguments.text("Front.plot", "y", y, ("improvement", "objective"))
+        y = arguments.text("Front.plot", "y", y or ("objective" if self.damper else "improvement"),
+                           ("improvement", "objective"))
         if ax is None:
             ax = new_axes()
 
         def value(m: FrontPoint | Marker) -> float:
             return m.improvement_pct if y == "improvement" else m.objective
-        xs, ys = [p.metric for p in self.points], [value(p) for p in self.points]
-        ax.plot(xs, ys, "-o", color="C0", ms=4, label=f"front ({self.metric} bounded)")
-        bad = [p for p in self.points if p.dominated]
-        if bad:
-            ax.plot([p.metric for p in bad], [value(p) for p in bad], "o", mfc="none", mec="C3", ms=9,
-                    label="dominated")
-        ax.axhline(value(self.baseline), color="0.35", ls="--", lw=1.0, label="baseline")
-        for marker, style in ((self.baseline, "s"), (self.nominal, "*"), (self.thesis, "D")):
-            if marker is not None and marker.metric is not None:
-                ax.plot(marker.metric, value(marker), style, ms=10 if style == "*" else 7, color={
-                    "s": "0.35", "*": "C2", "D": "C1"}[style], zorder=3,
-                    label="_nolegend_" if marker is self.baseline else marker.label)
+
+        def draw(on, legend: bool) -> None:
+            xs, ys = [p.metric for p in self.points], [value(p) for p in self.points]
+            on.plot(xs, ys, "-o", color="C0", ms=4, label=f"front ({self.metric_label} bounded)")
+            bad = [p for p in self.points if p.dominated]
+            if bad:
+                on.plot([p.metric for p in bad], [value(p) for p in bad], "o", mfc="none", mec="C3", ms=9,
+                        label="dominated")
+            if self.damper:
+                on.plot([m.metric for m in self.damper], [value(m) for m in self.damper], "--", color="C1", lw=1.2,
+                        label="conventional damper, b12 varied")
+            on.axhline(value(self.baseline), color="0.35", ls="--", lw=1.0, label="baseline")
+            for marker, style in ((self.baseline, "s"), (self.nominal, "*"), (self.thesis, "D")):
+                if marker is not None and marker.metric is not None:
+                    on.plot(marker.metric, value(marker), style, ms=10 if style == "*" else 7, color={
+                        "s": "0.35", "*": "C2", "D": "C1"}[style], zorder=3,
+                        label="_nolegend_" if marker is self.baseline or not legend else marker.label)
+            on.grid(True, alpha=0.3)
+        draw(ax, True)
+        if self.damper:  # the damper's curve spans its whole b12 range: the trade-off itself, enlarged
+            inset = ax.inset_axes((0.5, 0.42, 0.47, 0.4))
+            draw(inset, False)
+            xs, ys = [p.metric for p in self.points], [value(p) for p in self.points]
+            dx, dy = (max(xs) - min(xs)) or abs(xs[0]) * 0.01, (max(ys) - min(ys)) or abs(ys[0]) * 0.01
+            inset.set_xlim(min(xs) - 0.3 * dx, max(xs) + 0.3 * dx)
+            inset.set_ylim(min(ys) - 0.3 * dy, max(ys) + 0.3 * dy)
+            inset.tick_params(labelsize=7)
         ax.set_xlabel(f"{self.metric_label} ({self.unit})")
         ax.set_ylabel(f"{self.objective_metric.replace('_', ' ')} improvement (%)" if y == "improvement"
                       else self.objective_label)
-        ax.set_title(f"{self.study}: {self.objective_metric.replace('_', ' ')} against {self.metric}", fontsize=10)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.set_title(f"{self.study}: {self.objective_metric.replace('_', ' ')} against {self.metric_label}",
+                     fontsize=10)
+        ax.legend(fontsize=8, loc="upper left")
         return ax
 
     def save(self, folder: str | Path, command: str | None = None) -> Path:
@@ -264,10 +303,12 @@ class Front:
             out.writerow([f"level ({self.unit})", f"objective: {self.objective_label}",
                           f"{self.objective_metric} improvement (%)", f"{self.metric} at the design ({self.unit})",
                           "verified", "conclusive", "dominated", "resolved", "seconds (s)",
+                          "conventional damper's objective at the metric (b12 varied)",
                           *(f"{n} ({units.get(n, '-')})" for n in tuned), "folder"])
             for i, p in enumerate(self.points):
                 out.writerow([repr(p.level), repr(p.objective), repr(p.improvement_pct), repr(p.metric),
                               p.verified, p.conclusive, p.dominated, p.resolved, f"{p.seconds:.2f}",
+                              "" if p.damper_objective is None else repr(p.damper_objective),
                               *(repr(p.design[n]) for n in tuned), _folder(i)])
         write_json(stage / "front.json", self.to_dict())
         ax = self.plot()
@@ -286,7 +327,8 @@ class Front:
             points = [FrontPoint(**{k: v for k, v in p.items() if k != "folder"},
                                  result=Result.load(folder / p["folder"])) for p in doc["points"]]
             marked = ("baseline", "nominal", "thesis")
-            return cls(**{k: v for k, v in doc.items() if k not in ("format", "points", *marked)}, points=points,
+            return cls(**{k: v for k, v in doc.items() if k not in ("format", "points", "damper", *marked)},
+                       points=points, damper=[Marker(**m) for m in doc.get("damper", [])],
                        baseline=Marker(**doc["baseline"]), nominal=Marker(**doc["nominal"]),
                        thesis=None if doc["thesis"] is None else Marker(**doc["thesis"]))
         except (KeyError, TypeError) as err:
@@ -302,6 +344,18 @@ class Front:
             lines.append(f"  {p.level:>10.5g} {p.metric:>12.6g} {p.objective:>10.6g} {p.improvement_pct:>8.3f}  "
                          f"{_yes(p.verified):>8} {_yes(p.conclusive):>10} {_yes(p.dominated):>9}"
                          f"{' (re-solved)' if p.resolved else ''}")
+        if self.damper:
+            best = min(self.damper, key=lambda m: m.objective)
+            lines.append(f"  conventional damper, {best.label.split(' = ')[0]} varied over "
+                         f"{self.damper[0].label.split(' = ')[1]}-{self.damper[-1].label.split(' = ')[1]}: best "
+                         f"objective {best.objective:.6g} at {best.label} ({self.metric} {best.metric:.6g})")
+            for p in self.points:
+                if p.damper_objective is not None:
+                    lines.append(f"    at {self.metric} {p.metric:.6g}: decoupler {p.objective:.6g}, damper "
+                                 f"{p.damper_objective:.6g} ({100 * (1 - p.objective / p.damper_objective):+.3f} %)")
+                else:
+                    lines.append(f"    at {self.metric} {p.metric:.6g}: decoupler {p.objective:.6g}, beyond the "
+                                 f"damper's reach")
         lines.append(f"  monotone: {_yes(self.monotone)}" + (f"; results in {folder}/" if folder else ""))
         return "\n".join(lines)
 
@@ -321,7 +375,10 @@ def _design(r: Result) -> dict[str, float]:
 def _objective_label(r: Result) -> str:
     """What the objective is, with its unit, from result.json's objective section."""
     o = r.objective
-    unit = RESPONSE_METRICS[o.metric].rsplit("(", 1)[-1].rstrip(")") if o.aggregate != "road_rms" else "SI"
+    if o.aggregate == "road_rms":  # per unit road displacement integrated over the road's PSD (m²/Hz)
+        unit = "m/s²" if o.metric.endswith("acceleration") else "m"
+        return f"RMS {o.metric.replace('_', ' ')} on the road, {o.band_hz[0]:g}-{o.band_hz[1]:g} Hz ({unit})"
+    unit = RESPONSE_METRICS[o.metric].rsplit("(", 1)[-1].rstrip(")")
     return f"{o.aggregate} of {o.metric} over {o.band_hz[0]:g}-{o.band_hz[1]:g} Hz ({unit})"
 
 
@@ -380,7 +437,7 @@ def check_levels(study: StudyLike, metric: Metric, levels: Any, points: Any) -> 
     if levels is None:
         return None, points
     floor = metric.floor(study)
-    levels = arguments.numbers(call, "levels", levels, floor, 1e15, metric.unit, MAX_POINTS, min_length=2)
+    levels = arguments.numbers(call, "levels", levels, floor, 1e15, metric.axis(study)[1], MAX_POINTS, min_length=2)
     if len(set(levels)) != len(levels):
         raise argument_error(call, "levels", f"a level is given twice: {sorted(levels)}")
     return tuple(sorted(levels)), len(levels)
@@ -410,7 +467,7 @@ def trace(study: StudyLike, metric: Metric, levels: tuple[float, ...] | None, po
         loose_study = study.with_overrides(metric.loose() or {})
         loose = nominal if metric.loose() is None else optimum(loose_study, [_design(nominal)])
         loose_level = _measured(metric, loose, study if metric.loose() is None else
-                                loose_study.with_overrides(metric.bounded(1.0)))
+                                study.with_overrides(metric.bounded(1.0)))
         floor = metric.floor(study)
         if not loose_level > floor:
             raise NoFeasibleStart(f"the {metric.name} at the optimum with it loose is {loose_level:g}, "
@@ -441,13 +498,16 @@ def trace(study: StudyLike, metric: Metric, levels: tuple[float, ...] | None, po
         rule = f"levels given: {', '.join(f'{v:g}' for v in levels)}"
     solved, resolved, seconds = passes(len(levels), lambda i, seeds: optimum(at[levels[i]], seeds), first, say)
     loosest = at[levels[-1]]
+    damper = _damper(study, metric, baseline_objective)
     front_points = []
     for i, (lv, r) in enumerate(zip(levels, solved)):
+        measured = _measured(metric, r, at[lv])
         front_points.append(FrontPoint(
             level=lv, objective=r.objective.value, improvement_pct=r.improvement_pct[r.objective.metric],
-            metric=_measured(metric, r, at[lv]), verified=r.verified,
+            metric=measured, verified=r.verified,
             conclusive=bool(r.search is not None and r.search.conclusive), dominated=dominator(solved, i) is not None,
-            resolved=resolved[i], seconds=seconds[i], design=_design(r), result=r))
+            resolved=resolved[i], seconds=seconds[i], design=_design(r), result=r,
+            damper_objective=_damper_at(damper, measured)))
     for i, p in enumerate(front_points):
         if p.dominated:
             log.warning("%s: front against %s: the point at level %g is still dominated after pass 2 (objective "
@@ -458,15 +518,52 @@ def trace(study: StudyLike, metric: Metric, levels: tuple[float, ...] | None, po
         t = loosest.evaluate("thesis")
         thesis = Marker(label="thesis design", metric=_measured(metric, t, loosest), objective=t.objective.value,
                         improvement_pct=t.improvement_pct[t.objective.metric])
+    label, unit = metric.axis(study)
     return Front(
-        study=study.name, metric=metric.name, metric_label=metric.label, unit=metric.unit,
+        study=study.name, metric=metric.name, metric_label=label, unit=unit, damper=damper,
         objective_metric=nominal.objective.metric, objective_label=_objective_label(nominal), levels_rule=rule,
         points=front_points,
-        baseline=Marker(label="baseline", metric=metric.baseline, objective=baseline_objective, improvement_pct=0.0),
+        baseline=Marker(label="baseline", metric=metric.baseline_of(solved[-1]), objective=baseline_objective,
+                        improvement_pct=0.0),
         nominal=Marker(label="nominal optimum", metric=_measured(metric, nominal, loosest),
                        objective=nominal.objective.value,
                        improvement_pct=nominal.improvement_pct[nominal.objective.metric]),
         thesis=thesis, seconds=time.perf_counter() - t0, workers=workers, study_config=study.canonical())
+
+
+def _damper(study: StudyLike, metric: Metric, baseline_objective: float) -> list[Marker]:
+    """Where ``study`` tunes b12 (and the metric is defined for a plain
+    damper): the conventional damper's own curve, its objective against the
+    metric at ``DAMPER_POINTS`` rates b12 geometric over the tuned range, each
+    the same evaluation as the study's baseline at that rate."""
+    quantity = metric.quantity(study)
+    spec = study.spec
+    if not spec.b12_tuned or quantity is None or quantity.of_damper(spec, spec.values["b12"]) is None:
+        return []
+    obj = spec.objective
+    f = obj.band_grid(DAMPER_BAND_POINTS)
+    out = []
+    for b12 in np.geomspace(*study.tuned["b12"], DAMPER_POINTS):
+        values = {**spec.values, "b12": float(b12)}
+        damper = ResponseFunction.of_baseline(values, spec.vehicle, spec.model.includes_spring)
+        objective = obj.value(damper([], f).magnitude(obj.metric), f)
+        out.append(Marker(label=f"b12 = {b12:.5g} N·s/m", metric=quantity.of_damper(spec, float(b12)),
+                          objective=objective, improvement_pct=100 * (1 - objective / baseline_objective)))
+    return out
+
+
+def _damper_at(damper: list[Marker], metric: float) -> float | None:
+    """The damper's best objective with its metric at most ``metric`` (its own
+    ε-constraint front, the curve linear between its rates); None without a
+    curve or below its smallest metric."""
+    pts = [(m.metric, m.objective) for m in damper if m.metric is not None]
+    if not pts or metric < min(m for m, _ in pts):
+        return None
+    best = min(o for m, o in pts if m <= metric)
+    for (m0, o0), (m1, o1) in zip(pts, pts[1:]):
+        if (m0 - metric) * (m1 - metric) < 0:  # the segment crosses the level
+            best = min(best, o0 + (o1 - o0) * (metric - m0) / (m1 - m0))
+    return best
 
 
 def _measured(metric: Metric, r: Result, bounded: StudyLike) -> float:

@@ -138,7 +138,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
 
     cons = cfg.constraints or Constraints.model_construct()
     setting = Setting(model=model, vehicle=cfg.vehicle, values=values, params=frozenset(params), tuned=frozenset(t.name for t in tuned),
-                      grid_range_hz=grid.range_hz, grid_points=grid.points, fail=fail, within=within)
+                      grid_range_hz=grid.range_hz, grid_points=grid.points, road=road, fail=fail, within=within)
     quantities, constraints = [], []
     for kind in KINDS:  # each reads its own section
         quantity, limit = kind.read(getattr(cons, kind.key), setting)

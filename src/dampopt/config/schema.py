@@ -239,6 +239,18 @@ class WorkingSpace(Section):
         100, description="NLP points over the band (verification refines every peak)")
 
 
+class RoadRMSLimit(Section):
+    """An RMS response of the free vehicle on the study's ISO 8608 road (``road:``) <= limit."""
+
+    response: Literal["body_acceleration", "tyre_load", "suspension_travel"] = Field(
+        description="body acceleration |s²X1/Xr| (m/s²), dynamic tyre load k2r·|X2/Xr − 1| (N), or suspension "
+        "travel |X2 − X1|/|Xr| (m)")
+    limit: Positive = Field(description="in the response's unit: m/s², N or m")
+    points: Annotated[Integer, Field(ge=17, le=MAX_GRID_POINTS)] = Field(
+        401, description="NLP quadrature points, geometric over the road band (verification doubles them until "
+        "the RMS converges)")
+
+
 class Constraints(Section):
     """Optional constraints; each is switched off by ``off``."""
 
@@ -248,6 +260,7 @@ class Constraints(Section):
         None, description="default: on (its defaults) for models whose thesis study bounds it (Model B), "
         "else off")
     working_space: Switchable[WorkingSpace] = "off"
+    road_rms: Switchable[RoadRMSLimit] = "off"
 
     @model_validator(mode="before")
     @classmethod

@@ -23,6 +23,7 @@ from pydantic import BaseModel, ConfigDict
 from ..models.base import Model
 from ..models.peaks import Peaks
 from ..physics.response import Response, ResponseFunction
+from ..physics.road import Road
 
 #: the NLP's limits are backed off by this (relative, on magnitudes), so that a
 #: solution within IPOPT's constraint tolerance still meets every limit to 1e-6
@@ -62,6 +63,7 @@ class Setting:
     tuned: frozenset[str]
     grid_range_hz: tuple[float, float]
     grid_points: int
+    road: Road
     fail: Callable[[str, str], Exception]
     within: Callable[[tuple[float, float], str], tuple[float, float]]
 
@@ -196,6 +198,21 @@ class Quantity(ABC):
     def reported(cls, doc: dict) -> float | None:
         """Its measured value in a result.json document (None where the study does not report it)."""
         return None
+
+    def front_axis(self) -> tuple[str, str]:
+        """(what it is, its unit): a front's axis against it."""
+        return self.label, "-"
+
+    def of_damper(self, study: Any, b12: float) -> float | None:
+        """Its value for the conventional damper of rate ``b12`` (N·s/m) on
+        ``study``'s nominal vehicle, where that is defined (a front's
+        conventional-damper curve, b12 varied); None elsewhere."""
+        return None
+
+    @classmethod
+    def reported_baseline(cls, doc: dict) -> float | None:
+        """The baseline's value in a result.json document (``baseline_level`` where it is one number)."""
+        return cls.baseline_level
 
     @classmethod
     def summary(cls, doc: dict) -> list[str]:

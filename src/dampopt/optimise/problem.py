@@ -102,7 +102,8 @@ class StudyFunctions:
         self.validity_names = list(validity)
         #: design quantities the fairness rules and reports use (SI units)
         derived = {"quasi_static_damping": self.model.quasi_static_damping(p),
-                   "static_stiffness": self.model.static_stiffness(p), "coil_spring": p["k12"]}
+                   "static_stiffness": self.model.static_stiffness(p), "coil_spring": p["k12"],
+                   "b12": p["b12"]}  # the damping rule's target: the study's b12, or the design's where tuned
         if self.model.normalised:
             derived[self.model.normalised.name] = p[self.model.normalised.name]
         self.derived_names = list(derived)
@@ -384,7 +385,7 @@ class NLP:
         if validity.numel():
             add(validity, 0.0, ca.inf, Rows.VALIDITY)
         if study.damping_in_nlp:  # the fairness rule as an equality, Rh a variable: qsd/b12 − 1 = 0
-            add(derived[fns.derived_names.index("quasi_static_damping")] / study.values["b12"] - 1,
+            add(derived[fns.derived_names.index("quasi_static_damping")] / derived[fns.derived_names.index("b12")] - 1,
                 0.0, 0.0, Rows.DAMPING)
         if slots:  # the exchange's rows: free until ``slot_inputs`` gives them bounds
             if self.epigraph:

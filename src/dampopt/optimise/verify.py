@@ -195,7 +195,7 @@ def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: 
                                         limit=c.limit, at_hz=m.at_hz))
     derived, validity = fns.derived_values(x)
     violations += [Violation(constraint=name, value=v, limit=0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
-    qsd, b12 = derived["quasi_static_damping"], study.values["b12"]
+    qsd, b12 = derived["quasi_static_damping"], derived["b12"]
     if study.damping_in_nlp and not abs(qsd - b12) <= FEASIBILITY_RTOL * b12:  # the rule, held by the NLP
         violations.append(Violation(constraint=Rows.DAMPING, value=qsd, limit=b12))
     passive = _passive(fns, x) if (physics if passivity is None else passivity) else {}

@@ -191,9 +191,10 @@ def quantity_sections(s, measured: dict) -> dict[str, dict]:
 
 
 def fairness(s, derived: dict[str, float]) -> dict:
-    """The fairness rules, measured: the quasi-static damping equals b12 and
-    the total static wheel rate equals k12, each to ``FAIR_RTOL``."""
-    b12, k12 = s.values["b12"], s.values["k12"]
+    """The fairness rules, measured: the quasi-static damping equals b12 (the
+    design's own where b12 is tuned: the same rule at every design, as along a
+    ride–handling front) and the total static wheel rate equals k12, each to ``FAIR_RTOL``."""
+    b12, k12 = derived["b12"], s.values["k12"]
     qsd, z0, coil = derived["quasi_static_damping"], derived["static_stiffness"], derived["coil_spring"]
     total = z0 if s.model.includes_spring else z0 + coil
     reasons = []
@@ -205,7 +206,12 @@ def fairness(s, derived: dict[str, float]) -> dict:
             "static_stiffness_rule": s.static_stiffness,
             "quasi_static_damping_Ns_per_m": qsd, "baseline_damping_Ns_per_m": b12,
             "absorber_static_stiffness_N_per_m": z0, "coil_spring_N_per_m": coil,
-            "total_static_stiffness_N_per_m": total, "baseline_static_stiffness_N_per_m": k12}
+            "total_static_stiffness_N_per_m": total, "baseline_static_stiffness_N_per_m": k12,
+            "damping_rule": B12_TUNED if s.b12_tuned else None}
+
+
+#: the fairness line of a study that tunes b12
+B12_TUNED = "b12 tuned along the front: the quasi-static damping equals the design's own b12"
 
 
 def _basin(b, s) -> dict:
@@ -277,7 +283,8 @@ def summary(result: dict, folder: str) -> str:
                     else "VIOLATED: " + "; ".join(c["violations"])))
     fr = result["fairness"]
     rule = "" if fr["static_stiffness_rule"] == "hold" else ", static stiffness free (rule off)"
-    lines.append(f"  fair: {'yes' if fr['fair'] else 'NO (' + '; '.join(fr['reasons']) + ')'}: quasi-static "
+    tuned = f" ({fr['damping_rule']}, b12 = {fr['baseline_damping_Ns_per_m']:.1f} N·s/m)" if fr.get("damping_rule") else ""
+    lines.append(f"  fair: {'yes' if fr['fair'] else 'NO (' + '; '.join(fr['reasons']) + ')'}{tuned}: quasi-static "
                  f"damping {fr['quasi_static_damping_Ns_per_m']:.1f} N·s/m, static wheel rate "
                  f"{fr['total_static_stiffness_N_per_m']:.1f} N/m (coil {fr['coil_spring_N_per_m']:.1f}){rule}")
     sz = result.get("sizing")

@@ -104,7 +104,7 @@ class PassiveResult(_Section):
     min_grounded_damping_at_hz: Number = None
 
 
-class FairnessResult(_Section):
+class FairnessResult(_Sparse):
     fair: bool
     reasons: list[str]
     static_stiffness_rule: Literal["hold", "free"]
@@ -115,6 +115,8 @@ class FairnessResult(_Section):
     coil_spring_N_per_m: Number = None
     total_static_stiffness_N_per_m: Number = None
     baseline_static_stiffness_N_per_m: Number = None
+    damping_rule: str | None = Field(None, description="where b12 is tuned: the rule the design's quasi-static "
+                                     "damping is held to (its own b12), in place of the baseline's")
 
 
 class RoadResult(_Section):
