@@ -7,12 +7,9 @@ naming the file and the key (``tuned.AL.lower``) and what was expected.
 
 from __future__ import annotations
 
-import itertools
 import math
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from ..constraints import KINDS, Constraint, Setting
 from ..models import MODELS, Model
@@ -197,22 +194,15 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
 
 
 def _cases(spec: Cases, values: dict[str, float], vehicle: str, fail) -> tuple[VehicleCase, ...]:
-    """The nominal case, the named ones, then the grid's combinations (each
-    axis's values the nominal's times 1 + the spread; the all-nominal one left out)."""
+    """The nominal case, the named ones, then the grid's combinations (``Cases.grid_cases``)."""
     out = [VehicleCase(name=NOMINAL, overrides={})]
     for i, c in enumerate(spec.named or []):
         overrides = {k: float(v) for k in CASE_VALUES if (v := getattr(c, k)) is not None}
         if not overrides:
             raise fail(f"cases.named[{i}]", f"{c.name} overrides nothing: give m1, m2 or k2r")
         out.append(VehicleCase(name=c.name, overrides=overrides))
-    if spec.grid:
-        axes = {k: [float(v) for v in np.linspace(-r.span, r.span, r.points)] for k, r in spec.grid.items()}
-        for combo in itertools.product(*axes.values()):
-            if all(v == 0 for v in combo):
-                continue
-            overrides = {k: values[k] * (1 + v) for k, v in zip(axes, combo)}
-            name = "_".join(f"{k}{100 * v:+.0f}%" for k, v in zip(axes, combo))
-            out.append(VehicleCase(name=name, overrides=overrides))
+    for name, relative in spec.grid_cases():
+        out.append(VehicleCase(name=name, overrides={k: values[k] * (1 + v) for k, v in relative.items()}))
     if vehicle != "free" and any("m1" in c.overrides for c in out):
         raise fail("cases", "m1 (the body mass) needs vehicle: free (the grounded quarter car has no body)")
     return tuple(out)

@@ -11,9 +11,11 @@ empty or null section is an error, never a silent default.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeVar, Union
 
+import numpy as np
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, RootModel,
                       Strict, StringConstraints, Tag, model_validator)
 from pydantic_core import PydanticCustomError
@@ -377,6 +379,17 @@ class Cases(Section):
         if n > MAX_VEHICLE_CASES:
             raise _fail(f"{n} cases; at most {MAX_VEHICLE_CASES} (a cap, see docs/config.md)")
         return self
+
+    def grid_cases(self) -> list[tuple[str, dict[str, float]]]:
+        """The generated cases, each a name (``m2+20%_k2r-20%``) and its values relative to the nominal's
+        (the nominal one times 1 + each): every combination of the axes' values but the all-nominal one."""
+        axes: dict[str, list[float]] = {k: [float(v) for v in np.linspace(-r.span, r.span, r.points)]
+                                        for k, r in (self.grid or {}).items()}
+        out = []
+        for combo in itertools.product(*axes.values()):
+            if not all(v == 0 for v in combo):
+                out.append(("_".join(f"{k}{100 * v:+.0f}%" for k, v in zip(axes, combo)), dict(zip(axes, combo))))
+        return out
 
 
 class Reference(Section):
