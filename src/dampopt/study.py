@@ -28,6 +28,8 @@ class VehicleCase:
 
     name: str
     overrides: dict[str, float]
+    #: its weight in the weighted mean over the cases (``StudySpec.case_weights`` normalises them)
+    weight: float = 1.0
 
     def label(self, kind: str) -> str:
         """A row kind of this case: the kind itself for the nominal case, ``kind @ name`` for another."""
@@ -119,11 +121,20 @@ class StudySpec:
     #: the vehicles the design serves, the nominal first (one physical absorber: Rh and the coil spring
     #: follow the rules on the nominal vehicle); the min–max runs over frequencies and cases
     cases: tuple[VehicleCase, ...] = (VehicleCase(name=NOMINAL, overrides={}),)
+    #: how the objective aggregates the cases' ratios peak_c/baseline_peak_c: ``max`` (the worst
+    #: case) or ``mean`` (their mean weighted by ``case_weights``)
+    case_aggregate: str = "max"
 
     @property
     def robust(self) -> bool:
         """The study serves more than the nominal vehicle."""
         return len(self.cases) > 1
+
+    @property
+    def case_weights(self) -> tuple[float, ...]:
+        """Each case's weight (``VehicleCase.weight``) normalised so that they sum to 1, in case order."""
+        total = math.fsum(c.weight for c in self.cases)
+        return tuple(c.weight / total for c in self.cases)
 
     def for_case(self, case: VehicleCase) -> "StudySpec":
         """The single-case study of one of its cases: the vehicle's values overridden."""

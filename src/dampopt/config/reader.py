@@ -190,19 +190,21 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
                  initial_points=initial_points,
                  linear_solver=cfg.linear_solver, canonical=_canonical(cfg, path, given),
                  damping_in_nlp=damping_in_nlp,
-                 **({"cases": cases} if cases else {}))
+                 **({"cases": cases, "case_aggregate": cfg.cases.aggregate} if cfg.cases is not None else {}))
 
 
 def _cases(spec: Cases, values: dict[str, float], vehicle: str, fail) -> tuple[VehicleCase, ...]:
-    """The nominal case, the named ones, then the grid's combinations (``Cases.grid_cases``)."""
-    out = [VehicleCase(name=NOMINAL, overrides={})]
+    """The nominal case, the named ones, then the grid's combinations (``Cases.grid_cases``), each
+    with its weight (1 unless given; it counts in ``cases.aggregate: mean``)."""
+    out = [VehicleCase(name=NOMINAL, overrides={}, weight=spec.nominal_weight or 1.0)]
     for i, c in enumerate(spec.named or []):
         overrides = {k: float(v) for k in CASE_VALUES if (v := getattr(c, k)) is not None}
         if not overrides:
             raise fail(f"cases.named[{i}]", f"{c.name} overrides nothing: give m1, m2 or k2r")
-        out.append(VehicleCase(name=c.name, overrides=overrides))
+        out.append(VehicleCase(name=c.name, overrides=overrides, weight=c.weight or 1.0))
     for name, relative in spec.grid_cases():
-        out.append(VehicleCase(name=name, overrides={k: values[k] * (1 + v) for k, v in relative.items()}))
+        overrides = {k: values[k] * (1 + v) for k, v in relative.items()}
+        out.append(VehicleCase(name=name, overrides=overrides, weight=(spec.grid_weights or {}).get(name, 1.0)))
     if vehicle != "free" and any("m1" in c.overrides for c in out):
         raise fail("cases", "m1 (the body mass) needs vehicle: free (the grounded quarter car has no body)")
     return tuple(out)

@@ -348,6 +348,7 @@ class NamedCase(Section):
     m1: Positive | None = Field(None, description="body (sprung) mass, kg (a free-vehicle study's)")
     m2: Positive | None = Field(None, description="wheel (unsprung) mass, kg")
     k2r: Positive | None = Field(None, description="tyre stiffness, N/m")
+    weight: Positive | None = Field(None, description="its weight in aggregate: mean (default 1)")
 
 
 class CaseRange(Section):
@@ -359,14 +360,21 @@ class CaseRange(Section):
 
 class Cases(Section):
     """Vehicle cases the absorber must serve: one physical part (its parameters, Rh included, are the
-    nominal case's), the min–max over frequencies and cases, every constraint in every case."""
+    nominal case's), the min–max over frequencies and, by ``aggregate``, the worst case or the weighted
+    mean over the cases, every constraint in every case."""
 
-    aggregate: Literal["max"] = Field(
-        "max", description="max: the worst case, max over cases of peak_c/baseline_peak_c (the only one built)")
+    aggregate: Literal["max", "mean"] = Field(
+        "max", description="max: the worst case, max over cases of peak_c/baseline_peak_c; mean: the weighted "
+        "mean of those ratios, Σ w_c·peak_c/baseline_peak_c, the weights normalised to sum 1")
+    nominal_weight: Positive | None = Field(None, description="the nominal case's weight in aggregate: mean "
+                                            "(default 1)")
     named: Annotated[list[NamedCase], Field(min_length=1, max_length=MAX_VEHICLE_CASES)] | None = Field(
         None, description="named cases, beside the nominal one")
     grid: Annotated[dict[Literal["m1", "m2", "k2r"], CaseRange], Field(min_length=1)] | None = Field(
         None, description="generated cases: every combination of the axes' values (relative to nominal)")
+    grid_weights: Annotated[dict[CaseName, Positive], Field(min_length=1)] | None = Field(
+        None, description="weights in aggregate: mean of generated cases, by their names (m2+20%_k2r-20%; "
+        "each > 0, default 1)")
 
     @model_validator(mode="after")
     def _some(self) -> "Cases":
@@ -378,6 +386,22 @@ class Cases(Section):
         n = len(names) + (math.prod(r.points for r in self.grid.values()) if self.grid else 0)
         if n > MAX_VEHICLE_CASES:
             raise _fail(f"{n} cases; at most {MAX_VEHICLE_CASES} (a cap, see docs/config.md)")
+        return self
+
+    @model_validator(mode="after")
+    def _weights(self) -> "Cases":
+        """Weights only where they count (a weighted mean), and each on a case there is."""
+        given = ((["nominal_weight"] if self.nominal_weight is not None else [])
+                 + [f"named[{i}].weight" for i, c in enumerate(self.named or []) if c.weight is not None]
+                 + (["grid_weights"] if self.grid_weights is not None else []))
+        if given and self.aggregate != "mean":
+            raise _fail("a weight counts only in a weighted mean over the cases: give aggregate: mean, or "
+                        "remove the weights", given[0])
+        generated = [name for name, _ in self.grid_cases()]
+        for name in self.grid_weights or {}:
+            if name not in generated:
+                raise _fail(f"no generated case {name!r}{suggest(name, generated)}; expected one of: "
+                            f"{', '.join(generated) or 'none (no grid)'}", f"grid_weights.{name}")
         return self
 
     def grid_cases(self) -> list[tuple[str, dict[str, float]]]:

@@ -23,7 +23,7 @@ doubled (and the NLP rebuilt) until it does.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -51,7 +51,8 @@ class Exchanged:
     verification: Verification
     converged: bool
     iterations: int
-    #: (continuous peak − NLP epigraph value)/peak, or the quadrature's change on doubling
+    #: (continuous peak − NLP epigraph value)/peak (the largest case's under a weighted mean), or the
+    #: quadrature's change on doubling
     objective_gap: float
     #: per constraint: (converged maximum − limit)/limit (≤ 0 holds)
     constraint_excess: dict[str, float]
@@ -93,13 +94,15 @@ class Exchange:
                                     case_peaks=base.case_peaks)
         return base.shared[key].for_study(base.fns)
 
-    def _gaps(self, nlp: NLP, ver: Verification, t: float | None, x: np.ndarray) -> tuple[float, dict[str, float]]:
+    def _gaps(self, nlp: NLP, ver: Verification, t: list[float] | None, x: np.ndarray) -> tuple[float, dict[str, float]]:
         """(the objective's gap, each constraint's excess) at design x; ``t``:
-        the NLP's epigraph value, None when it has no epigraph."""
+        the NLP's epigraph level of each case (``NLP.case_levels``), None when it has no epigraph."""
         study = nlp.fns.study
-        if t is not None:
-            level = math.sqrt(max(t, 0.0)) * nlp.baseline_peak
+        if t is not None and nlp.weights is None:  # the worst case's: one level
+            level = math.sqrt(max(t[0], 0.0)) * nlp.baseline_peak
             gap = (ver.objective_value - level) / ver.objective_value
+        elif t is not None:  # a weighted mean: each case's continuous ratio against its own level
+            gap = max((r - math.sqrt(max(tc, 0.0))) / r for r, tc in zip(ver.ratios.values(), t))
         else:
             gap = self._quadrature_change(nlp, x)
         excess = {c.label: c.excess(ver.measured[c.quantity.key]) for c in study.constraints}
@@ -145,7 +148,7 @@ class Exchange:
         nlp = self.slot_nlp()
         state = nlp.warm_from(base, result.warm)
         x, z = result.x, result.z
-        t = float(result.warm.x[-1]) if base.epigraph else None
+        t = base.case_levels(result.warm.x) if base.epigraph else None
         ver = verify(fns, x, self.optimiser_points, physics=False)
         added: dict[str, list[float]] = {kind: [] for kind in nlp.slot_params}
         statuses: list[str] = []
@@ -175,15 +178,16 @@ class Exchange:
                 old = nlp
                 nlp = self.slot_nlp(nlp.band_hz, slots=2 ** math.ceil(math.log2(need)))
                 state = self._carry(nlp, old, state)
-            if nlp.epigraph:  # start feasible for the band rows just added
-                state = state.with_t(max(state.x[-1], (ver.objective_value / nlp.baseline_peak) ** 2))
+            if nlp.epigraph:  # start feasible for the band rows just added: each case's continuous peak
+                ratios = list(ver.ratios.values()) or [ver.objective_value / nlp.baseline_peak]
+                state = replace(state, x=nlp.lifted(state.x, [r ** 2 for r in ratios]))
             r = nlp.solve(warm=state, stage="exchange", points={k: np.asarray(v) for k, v in added.items() if v})
             iterations += 1
             statuses.append(r.status)
             rounds.append(this_round)
             state = r.warm
             x, z = r.x, r.z
-            t = float(state.x[-1]) if nlp.epigraph else None
+            t = nlp.case_levels(state.x) if nlp.epigraph else None
             ver = verify(fns, x, self.optimiser_points, physics=False)
             gap, excess = self._gaps(nlp, ver, t, x)
         converged = self._converged(gap, ver)
@@ -193,12 +197,13 @@ class Exchange:
         return Exchanged(x=np.asarray(x), z=np.asarray(z), verification=ver, converged=converged, iterations=iterations, objective_gap=gap, constraint_excess=excess,
                               added_hz=added, grid_points=sizes, statuses=statuses, rounds=rounds)
 
-    def _new_points(self, nlp: NLP, ver: Verification, t: float | None) -> dict[str, list[float]]:
-        """Peaks at or near the NLP's level (``t``: its epigraph value, None
+    def _new_points(self, nlp: NLP, ver: Verification, t: list[float] | None) -> dict[str, list[float]]:
+        """Peaks at or near the NLP's level (``t``: each case's epigraph level, None
         without one; each constraint's limit), each with its two neighbours."""
         levels: dict[str, float] = {}
-        if t is not None:  # each case's band rows at the epigraph's level in its own scale
-            levels.update({kind: math.sqrt(max(t, 0.0)) * peak for kind, peak in zip(nlp.band_kinds, nlp.case_peaks)})
+        if t is not None:  # each case's band rows at its epigraph level in its own scale
+            levels.update({kind: math.sqrt(max(tc, 0.0)) * peak
+                           for kind, peak, tc in zip(nlp.band_kinds, nlp.case_peaks, t)})
         levels.update({kind: c.limit for c in nlp.fns.study.gridded() for kind in
                        (cf.case.label(c.label) for cf in nlp.fns.cases) if kind in nlp.slot_params})
         out: dict[str, list[float]] = {}

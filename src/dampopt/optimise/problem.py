@@ -10,7 +10,10 @@ is the epigraph form of the min–max objective
                  Ar ≤ k·Ap,  validity (Rh ≥ 0, …) ≥ 0,
 
 in unit-scaled variables (log10 for parameters spanning decades), with exact
-derivatives (IPOPT sees the CasADi Hessian of the Lagrangian).
+derivatives (IPOPT sees the CasADi Hessian of the Lagrangian). Over vehicle
+cases each case's band rows are normalised by its own baseline's peak, under
+one t (the worst case) or, under ``cases.aggregate: mean``, each at a level
+t_c of its own with (Σ w_c·√t_c)² ≤ t (the weighted mean of the ratios).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from __future__ import annotations
 import copy
 import enum
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import cast
@@ -198,6 +201,7 @@ class Rows(enum.StrEnum):
     constraint's rows are named by its label (``Quantity.label``)."""
 
     BAND = "objective band"      # |H(ω)|²/peak² ≤ t over the objective band (epigraph)
+    MEAN = "weighted mean"       # (Σ w_c·√t_c)² ≤ t: the cases' mean ratio (``cases.aggregate: mean``)
     VALIDITY = "validity"        # the model's validity expressions ≥ 0
     DAMPING = "quasi-static damping"  # = b12, where the rule is not affine in Rh (``StudySpec.damping_in_nlp``)
 
@@ -230,7 +234,7 @@ class Block:
 @dataclass(frozen=True)
 class WarmState:
     """A primal–dual point of an NLP: its variables (unit-scaled z, then the
-    epigraph t), the bound multipliers and the constraint multipliers."""
+    epigraph variables, ``NLP.lifted``), the bound multipliers and the constraint multipliers."""
 
     x: np.ndarray
     lam_x: np.ndarray
@@ -239,12 +243,6 @@ class WarmState:
     @property
     def finite(self) -> bool:
         return all(bool(np.all(np.isfinite(v))) for v in (self.x, self.lam_x, self.lam_g))
-
-    def with_t(self, t: float) -> "WarmState":
-        """The same point with the epigraph variable (the last) set to t."""
-        x = self.x.copy()
-        x[-1] = t
-        return replace(self, x=x)
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -292,11 +290,13 @@ class NLP:
                  baseline_peak: float, screen_iterations: int = 20, linear_solver: str = "auto", slots: int = 0,
                  compile: bool = False, compile_slots: bool = False, case_peaks: tuple[float, ...] | None = None):
         study = fns.study
-        #: each vehicle case's normaliser of its band rows (the baseline's peak there); the
-        #: objective (``baseline_peak`` times the epigraph's root) is then the worst case's ratio
+        #: each vehicle case's normaliser of its band rows (the baseline's peak there); the objective
+        #: (``baseline_peak`` times the epigraph's root) is then the worst case's ratio, or their weighted mean
         self.case_peaks = case_peaks or (baseline_peak,)
         #: the band rows' kind of each case (``Rows.BAND`` for the nominal)
         self.band_kinds = [cf.case.label(Rows.BAND) for cf in fns.cases]
+        #: under ``cases.aggregate: mean`` each case's weight (normalised, summing to 1); None: the worst case counts
+        self.weights = study.case_weights if study.robust and study.case_aggregate == "mean" else None
         self.fns = fns
         #: IPOPT's KKT solver (``kkt.LINEAR_SOLVERS``), resolved to ``arrow`` or ``mumps``
         self.linear_solver = kkt.resolve(linear_solver)
@@ -330,7 +330,7 @@ class NLP:
             self.blocks.append(Block(kind=kind, start=len(lbg), rows=expr.numel(), freqs_hz=freqs, slot=slot))
             g.append(expr)
             lbg.extend([lo] * expr.numel()); ubg.extend([hi] * expr.numel())
-            if kind not in self.band_kinds and not slot:  # slot rows: judged by the exchange
+            if kind not in self.band_kinds and kind != Rows.MEAN and not slot:  # slot rows: judged by the exchange
                 excess.append(ca.mmax(ca.fabs(expr - hi)) if lo == hi else
                               ca.mmax(expr - hi) if hi != ca.inf else ca.mmax(lo - expr))
 
@@ -342,7 +342,7 @@ class NLP:
 
         #: what turns the NLP's merit back into the physical objective (``Objective.denormalise``)
         self.scale = 1.0
-        # every case's band rows, each normalised by its baseline's peak: the epigraph is the worst case's
+        # every case's band rows, each normalised by its baseline's peak
         bands = [cf.abs2_rows(x, obj.metric, 2 * np.pi * self.band_hz) / peak**2
                  for cf, peak in zip(fns.cases, self.case_peaks)]
         h2 = ca.vertcat(*bands)
@@ -351,9 +351,20 @@ class NLP:
                       ] if slots else []
         #: the NLP minimises the epigraph t (a min–max) rather than a merit of its band rows
         self.epigraph = obj.epigraph
+        # each case's level of its band rows: the one t (the worst case's), or under a weighted mean
+        # a t_c of its own, the mean's row bounding t by them
+        t_case = ca.SX.sym("t_case", len(bands)) if self.weights else None
+        levels = [t] * len(bands) if t_case is None else ca.vertsplit(t_case)
         if self.epigraph:
-            for kind, rows in zip(self.band_kinds, bands):
-                add(rows - t, -ca.inf, 0.0, kind, self.band_hz)
+            for kind, rows, level in zip(self.band_kinds, bands, levels):
+                add(rows - level, -ca.inf, 0.0, kind, self.band_hz)
+            if self.weights:
+                # Σ w_c·√t_c is the cases' ratios peak_c/baseline_peak_c weighted (t_c the square of one,
+                # tight at the optimum as w_c > 0); it is smooth where every t_c > 0, which the band rows force
+                # (|H| > 0) and IPOPT's interior iterates keep to (the bound t_c ≥ 0). Its square bounds t, so
+                # that t is the squared normalised objective in either aggregate: the tunnelling bound on t,
+                # the starts and ``denormalise`` are the worst case's
+                add(self._mean(levels) ** 2 - t, -ca.inf, 0.0, Rows.MEAN)
             f = t
         else:
             f, self.scale = self.quadrature.merit(h2, self.band_hz, fns.baseline_on(self.band_hz).magnitude(obj.metric),
@@ -388,8 +399,8 @@ class NLP:
                 0.0, 0.0, Rows.DAMPING)
         if slots:  # the exchange's rows: free until ``slot_inputs`` gives them bounds
             if self.epigraph:
-                for kind, rows in zip(self.band_kinds, band_slots):
-                    add(rows - t, -ca.inf, ca.inf, kind, slot=True)
+                for kind, rows, level in zip(self.band_kinds, band_slots, levels):
+                    add(rows - level, -ca.inf, ca.inf, kind, slot=True)
             for kind, _, rows in slot_rows:
                 add(rows, -ca.inf, ca.inf, kind, slot=True)
         #: the upper bound of each grid's rows (its slots get it when they hold a point)
@@ -404,13 +415,18 @@ class NLP:
         self.n = n
         #: the peak of the normalised |H|² over the band (the epigraph's t where it is tight), at (z, case)
         self._peak2 = ca.Function("peak2", [z, case_p], [ca.mmax(h2)])
+        case_peak2 = [ca.mmax(b) for b in bands] if self.weights else []
+        #: under a weighted mean, each case's peak of its normalised |H|² (its t_c where tight), at (z, case)
+        self._case_peak2 = ca.Function("case_peak2", [z, case_p], [ca.vertcat(*case_peak2)]) if self.weights else None
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         lbx, ubx = np.zeros(n), np.ones(n)
+        if t_case is not None:
+            lbx, ubx = np.append(lbx, np.zeros(len(bands))), np.append(ubx, np.full(len(bands), np.inf))
         if self.epigraph:
             lbx, ubx = np.append(lbx, -np.inf), np.append(ubx, np.inf)
         # as DM once, not converted from NumPy on every solve (~0.04 ms of a ~4.5 ms screening run)
         self._bounds = {"lbx": ca.DM(lbx), "ubx": ca.DM(ubx), "lbg": ca.DM(self.lbg), "ubg": ca.DM(self.ubg)}
-        variables = ca.vertcat(z, t) if self.epigraph else z
+        variables = ca.vertcat(z, *([] if t_case is None else [t_case]), t) if self.epigraph else z
         # each block of rows (band, travel, harshness) inlines the coefficient
         # expressions afresh; merging them (CSE) cuts the exact Hessian by
         # 12 % (Model A) to 17 % (Model B, with harshness rows)
@@ -422,7 +438,7 @@ class NLP:
         self._oracle = ca.Function("nlp", [variables, p_all], [f, g_all], ["x", "p"], ["f", "g"])
         self._solvers: dict[tuple[str, bool], ca.Function] = {}
         self.compile, self.compile_slots = compile, compile_slots
-        peak_or_mean = ca.mmax(h2) if self.epigraph else f
+        peak_or_mean = (ca.mmax(h2) if not self.weights else self._mean(case_peak2) ** 2) if self.epigraph else f
         #: (objective normalised by the baseline, constraint excess) at (z, case) (grid rows only)
         self._merit = ca.Function("merit", [z, case_p], [peak_or_mean, ca.mmax(ca.vertcat(*excess))])
         self._case = ca.DM(self.case_values())
@@ -441,6 +457,43 @@ class NLP:
         lo, span = self.fns.unit_bounds()
         levels = [c.quantity.level(c.limit) for c in self.fns.study.constraints if self.block(c.label)]
         return np.array([*lo, *span, *levels], dtype=float)
+
+    def _mean(self, levels):
+        """Σ w_c·√t_c over the cases' levels t_c (symbols, or numbers): the weighted mean of the ratios."""
+        assert self.weights is not None
+        return sum(w * (ca.sqrt(v) if isinstance(v, ca.SX) else math.sqrt(max(float(v), 0.0)))
+                   for w, v in zip(self.weights, levels))
+
+    def case_levels(self, x: np.ndarray) -> list[float]:
+        """Each case's level of its band rows at the NLP's variables x (its normalised peak squared where
+        tight): the one epigraph t in every case, or each case's own t_c under a weighted mean."""
+        if self.weights is None:
+            return [float(x[-1])] * len(self.band_kinds)
+        return [float(v) for v in x[self.n:self.n + len(self.band_kinds)]]
+
+    def lifted(self, x: np.ndarray, levels: list[float]) -> np.ndarray:
+        """The NLP's variables x with the epigraph's raised so that each case's band rows hold where its
+        normalised |H|² is at most ``levels`` (one per case, or one for all; the mean's row too)."""
+        x = x.copy()
+        if self.weights is None:
+            x[-1] = max(x[-1], max(levels))
+        else:
+            k = len(self.band_kinds)
+            x[self.n:self.n + k] = np.maximum(x[self.n:self.n + k], levels)
+            x[-1] = max(x[-1], self._mean(x[self.n:self.n + k]) ** 2)
+        return x
+
+    def peak_levels(self, z: np.ndarray) -> list[float]:
+        """The band rows' levels where tight at unit-scaled z (``lifted``'s ``levels``): the peak of
+        the normalised |H|² over the band and cases, or under a weighted mean each case's."""
+        if self._case_peak2 is None:
+            return [self.peak2(z)]
+        return [float(v) for v in np.array(self._case_peak2(z, self._case)).ravel()]
+
+    def tight(self, z: np.ndarray) -> np.ndarray:
+        """The epigraph's variables where every band row (and the mean's) is tight at unit-scaled z."""
+        levels = self.peak_levels(z)
+        return np.array(levels if self.weights is None else [*levels, self._mean(levels) ** 2])
 
     def for_study(self, fns: StudyFunctions) -> "NLP":
         """This NLP for the functions of a study of the same structure
@@ -599,9 +652,7 @@ class NLP:
         raised to this grid's peak so that every band constraint holds."""
         lam = np.zeros(len(self.lbg))
         lam[self.shared_rows(other)] = warm.lam_g
-        x = warm.x.copy()
-        if self.epigraph:
-            x[-1] = max(x[-1], self.peak2(np.clip(x[:self.n], 0.0, 1.0)))
+        x = self.lifted(warm.x, self.peak_levels(np.clip(warm.x[:self.n], 0.0, 1.0))) if self.epigraph else warm.x.copy()
         return WarmState(x, warm.lam_x, lam)
 
     def slot_inputs(self, points: dict[str, np.ndarray]) -> dict:
@@ -642,7 +693,11 @@ class NLP:
         else:
             solver = self.solver(stage)
             z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
-            x0 = np.append(z0, min(self.peak2(z0), t_max or np.inf)) if self.epigraph else z0
+            x0 = z0
+            if self.epigraph:  # tight at z0, t at most t_max
+                tail = self.tight(z0)
+                tail[-1] = min(tail[-1], t_max or np.inf)
+                x0 = np.append(z0, tail)
             sol = solver(x0=x0, **inputs)
         stats = solver.stats()
         state = WarmState(*(np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")))
@@ -665,7 +720,7 @@ class NLP:
         g = np.array(self.functions(state.x)[1]).ravel()
         active = []
         for b in self.blocks:
-            if b.kind in self.band_kinds or b.slot:
+            if b.kind in self.band_kinds or b.kind == Rows.MEAN or b.slot:
                 continue
             rows = b.span
             near = (np.abs(g[rows] - self.ubg[rows]) <= ACTIVE_ATOL) | (np.abs(g[rows] - self.lbg[rows]) <= ACTIVE_ATOL)

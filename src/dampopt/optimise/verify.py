@@ -18,6 +18,7 @@ constraint holds only when that converged maximum is within
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
@@ -86,14 +87,26 @@ class Verification:
     #: gridded constraint (by its label; another case's by ``VehicleCase.label``), what the exchange adds
     peaks: dict[str, Peaks] = field(default_factory=dict)
     #: a study of several vehicle cases: each case's own verification, by name (the
-    #: fields above then hold the worst case's: its ratio as the objective, baseline 1)
+    #: fields above then hold the worst case's curves, the objective as a ratio, baseline 1:
+    #: the worst case's ratio, or under ``cases.aggregate: mean`` the weighted mean)
     cases: dict[str, "Verification"] = field(default_factory=dict)
     #: the case of the worst ratio peak/baseline peak
     worst_case: str | None = None
+    #: the cases' ratios weighted by ``StudySpec.case_weights`` (the objective under ``cases.aggregate: mean``)
+    weighted_mean: float | None = None
 
     @property
     def feasible(self) -> bool:
         return not self.violations
+
+    @property
+    def ratios(self) -> dict[str, float]:
+        """Each vehicle case's ratio of its peak to its own baseline's, by name (none for one vehicle)."""
+        return _ratios(self.cases)
+
+
+def _ratios(per: dict[str, Verification]) -> dict[str, float]:
+    return {name: v.objective_value / v.baseline_value for name, v in per.items()}
 
 
 def dense_grid(fns: StudyFunctions, optimiser_points: int) -> np.ndarray:
@@ -124,13 +137,15 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
     maximum refined on the continuous frequency (``peaks``). ``physics=False``
     skips what the exchange does not need: passivity and the peaks of the
     metrics other than the objective's. A study of several vehicle cases is
-    verified in each (``cases``) and reported by its worst."""
+    verified in each (``cases``) and reported by its worst case, its objective the
+    worst ratio or (``cases.aggregate: mean``) the ratios' weighted mean."""
     if len(fns.cases) == 1:
         return _verify(fns, x, optimiser_points, physics)
     # passivity is the absorber's alone: checked once, on the nominal vehicle
     per = {cf.case.name: _verify(cf, x, optimiser_points, physics, passivity=physics and cf is fns) for cf in fns.cases}
-    ratios = {name: v.objective_value / v.baseline_value for name, v in per.items()}
+    ratios = _ratios(per)
     worst = max(ratios, key=lambda name: ratios[name])
+    mean = math.fsum(w * ratios[cf.case.name] for w, cf in zip(fns.study.case_weights, fns.cases))
     nominal, w = per[fns.case.name], per[worst]
     varying = {q.key for q in fns.study.quantities if q.varies_with_vehicle()}
     measured = {key: max((v.measured[key] for v in per.values()), key=lambda m: m.value) if key in varying else m
@@ -143,10 +158,11 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
         violations += [replace(viol, constraint=cf.case.label(viol.constraint)) for viol in v.violations
                        if (viol.constraint, viol.value) not in seen]  # an absorber's violation, once
     improvement = {m: min(v.improvement_pct[m] for v in per.values()) for m in nominal.improvement_pct}
+    objective = mean if fns.study.case_aggregate == "mean" else ratios[worst]
     return Verification(freqs_hz=w.freqs_hz, modified=w.modified, baseline=w.baseline, improvement_pct=improvement,
-                        objective_value=ratios[worst], baseline_value=1.0, measured=measured, passive=nominal.passive,
+                        objective_value=objective, baseline_value=1.0, measured=measured, passive=nominal.passive,
                         derived=nominal.derived, validity=nominal.validity, violations=violations, peaks=peaks,
-                        cases=per, worst_case=worst)
+                        cases=per, worst_case=worst, weighted_mean=mean)
 
 
 def baseline_peak(fns: StudyFunctions, f: np.ndarray, metric: str) -> float:

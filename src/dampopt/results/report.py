@@ -159,20 +159,28 @@ def event_lines(events: dict | None) -> list[str]:
     return lines
 
 
+#: what the objective of a study of several vehicle cases is, by ``cases.aggregate``
+CASES_DEFINITION = {
+    "max": "the objective is the worst case's ratio of its peak to its own baseline's peak",
+    "mean": "the objective is the mean, weighted by the cases' weights (normalised to sum 1), of each case's "
+            "ratio of its peak to its own baseline's peak"}
+
+
 def cases_section(s, v) -> dict:
     """A study of several vehicle cases: each case's objective (its peak and its
-    baseline's), ratio, improvements, quantities and verdict, and the worst case."""
-    def case(c) -> dict:
+    baseline's), ratio, weight, improvements, quantities and verdict, the worst
+    case and the ratios' weighted mean."""
+    def case(c, weight: float) -> dict:
         cv = v.cases[c.name]
         return {"name": c.name, "overrides": dict(c.overrides), "value": cv.objective_value,
                 "baseline_value": cv.baseline_value, "ratio": cv.objective_value / cv.baseline_value,
-                "improvement_pct": cv.improvement_pct,
+                "weight": weight, "improvement_pct": cv.improvement_pct,
                 "quantities": {q.key: cv.measured[q.key].value for q in s.quantities},
                 "satisfied": cv.feasible, "violations": [str(x) for x in cv.violations]}
-    return {"aggregate": "max", "worst": v.worst_case,
-            "definition": "the objective is the worst case's ratio of its peak to its own baseline's peak; "
-                          "the absorber (Rh and the coil spring by the rules on the nominal vehicle) is the same in every case",
-            "list": [case(c) for c in s.cases]}
+    return {"aggregate": s.case_aggregate, "worst": v.worst_case, "weighted_mean_ratio": v.weighted_mean,
+            "definition": f"{CASES_DEFINITION[s.case_aggregate]}; the absorber (Rh and the coil spring by the "
+                          "rules on the nominal vehicle) is the same in every case",
+            "list": [case(c, w) for c, w in zip(s.cases, s.case_weights)]}
 
 
 def quantity_sections(s, measured: dict) -> dict[str, dict]:
@@ -243,12 +251,19 @@ def summary(result: dict, folder: str) -> str:
     lines = [f"{result['study']} ({result['model_title']}, {result['mode']}): results in {folder}/"]
     obj, cases = result["objective"], result.get("cases")
     if cases:
-        lines.append(f"  objective {obj['aggregate']} {obj['metric']} over {obj['band_hz'][0]:g}-{obj['band_hz'][1]:g} Hz "
-                     f"in the worst of {len(cases['list'])} vehicle cases ({cases['worst']}): peak/baseline peak "
-                     f"{obj['value']:.5g}")
+        band = f"{obj['aggregate']} {obj['metric']} over {obj['band_hz'][0]:g}-{obj['band_hz'][1]:g} Hz"
+        mean = cases.get("aggregate") == "mean"
+        if mean:
+            lines.append(f"  objective {band}, the weighted mean over {len(cases['list'])} vehicle cases of peak/baseline "
+                         f"peak {obj['value']:.5g} (the worst, {cases['worst']}: "
+                         f"{max(c['ratio'] for c in cases['list']):.5g})")
+        else:
+            lines.append(f"  objective {band} in the worst of {len(cases['list'])} vehicle cases ({cases['worst']}): "
+                         f"peak/baseline peak {obj['value']:.5g}")
         for c in cases["list"]:
             what = ", ".join(f"{k} {v:.4g}" for k, v in c["overrides"].items()) or "nominal vehicle"
-            lines.append(f"    {c['name']:<18} {100 * (1 - c['ratio']):6.2f} % ({what})"
+            lines.append(f"    {c['name']:<18} {100 * (1 - c['ratio']):6.2f} % ({what}"
+                         f"{', weight %.3g' % c['weight'] if mean else ''})"
                          f"{'' if c['satisfied'] else ': ' + '; '.join(c['violations'])}")
     else:
         lines.append(f"  objective {obj['aggregate']} {obj['metric']} over {obj['band_hz'][0]:g}-{obj['band_hz'][1]:g} Hz: "

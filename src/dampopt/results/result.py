@@ -285,6 +285,10 @@ class SearchResult(_Section):
     tunnelling: list[TunnellingRound]
 
 
+#: added with the weighted mean over cases: absent from result.json written before it
+_SINCE_MEAN = "; absent in result.json written before the weighted mean over cases"
+
+
 class CaseResult(_Section):
     """One vehicle case of a robust study."""
 
@@ -293,6 +297,8 @@ class CaseResult(_Section):
     value: float = Field(description="its peak of the objective metric over the band, refined")
     baseline_value: float = Field(description="its baseline's peak")
     ratio: float = Field(description="value / baseline_value")
+    weight: Number = Field(None, description="its weight in the weighted mean (cases.aggregate: mean), normalised "
+                           "so that the cases' weights sum to 1 (equal unless the config gives weights)" + _SINCE_MEAN)
     improvement_pct: dict[str, float]
     quantities: dict[str, float] = Field(description="each design quantity measured in this case")
     satisfied: bool = Field(description="every constraint met in this case")
@@ -302,8 +308,11 @@ class CaseResult(_Section):
 class CasesResult(_Section):
     """The vehicle cases of a robust study (``cases:`` of the config)."""
 
-    aggregate: Literal["max"]
-    worst: str = Field(description="the case of the largest ratio: the objective")
+    aggregate: Literal["max", "mean"] = Field(description="max: the objective is the worst case's ratio; mean: "
+                                              "the ratios' weighted mean")
+    worst: str = Field(description="the case of the largest ratio (the objective under max)")
+    weighted_mean_ratio: Number = Field(None, description="Σ weight·ratio over the cases (the objective under mean)"
+                                        + _SINCE_MEAN)
     definition: str
     list: list[CaseResult]
 
@@ -567,6 +576,11 @@ class Result(BaseModel):
             if isinstance(section, _Sparse):
                 doc[key] = {k: v for k, v in doc[key].items() if v is not None}
         doc["constraints"] = {k: v for k, v in doc["constraints"].items() if v is not None or k not in _OPTIONAL_ENTRIES}
+        if doc["cases"] is not None:  # the weighted mean's keys, left out where null (``_SINCE_MEAN``)
+            cases = doc["cases"]
+            if cases["weighted_mean_ratio"] is None:
+                del cases["weighted_mean_ratio"]
+            cases["list"] = [{k: v for k, v in c.items() if k != "weight" or v is not None} for c in cases["list"]]
         for key in ("study_config", "events", "cases", "orifice", "dynamometer"):  # absent where they do not apply
             if doc[key] is None:
                 del doc[key]
