@@ -75,9 +75,8 @@ def test_the_front_is_monotone_and_the_decoupler_beats_the_damper_retuned(ride_f
         assert p.damper_objective is not None and p.objective <= p.damper_objective * (1 + 1e-6)
     # the damper's own curve: each rate's two RMS values are the independent ones
     for m in ride_front.damper[:: len(ride_front.damper) // 4]:
-        b12 = float(m.label.split(" = ")[1].split()[0])
-        body, tyre = _independent_rms({**VEHICLE, "b12": b12}, damper_only=True)
-        assert m.objective == pytest.approx(body, rel=1e-5) and m.metric == pytest.approx(tyre, rel=1e-5)
+        body, tyre = _independent_rms({**VEHICLE, "b12": m.b12}, damper_only=True)
+        assert m.objective == pytest.approx(body, rel=1e-6) and m.metric == pytest.approx(tyre, rel=1e-6)
     saved = json.loads((FRONT / "front.json").read_text())
     assert saved["metric"] == "road_rms" and saved["unit"] == "N" and len(saved["damper"]) == len(ride_front.damper)
 

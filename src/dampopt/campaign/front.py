@@ -174,12 +174,14 @@ class FrontPoint:
 @dataclass(kw_only=True)
 class Marker:
     """A design marked on the front's plot: the metric at it (None: the
-    baseline has none), its objective and improvement %."""
+    baseline has none), its objective and improvement %; a point of the
+    conventional damper's curve also its rate b12 (N·s/m)."""
 
     label: str
     metric: float | None
     objective: float
     improvement_pct: float
+    b12: float | None = None
 
 
 @dataclass(kw_only=True)
@@ -346,13 +348,12 @@ class Front:
                          f"{' (re-solved)' if p.resolved else ''}")
         if self.damper:
             best = min(self.damper, key=lambda m: m.objective)
-            lines.append(f"  conventional damper, {best.label.split(' = ')[0]} varied over "
-                         f"{self.damper[0].label.split(' = ')[1]}-{self.damper[-1].label.split(' = ')[1]}: best "
-                         f"objective {best.objective:.6g} at {best.label} ({self.metric} {best.metric:.6g})")
+            lines.append(f"  conventional damper, b12 varied over {self.damper[0].b12:g}-{self.damper[-1].b12:g} N·s/m: "
+                         f"best objective {best.objective:.6g} at {best.label} ({self.metric} {best.metric:.6g})")
             for p in self.points:
                 if p.damper_objective is not None:
                     lines.append(f"    at {self.metric} {p.metric:.6g}: decoupler {p.objective:.6g}, damper "
-                                 f"{p.damper_objective:.6g} ({100 * (1 - p.objective / p.damper_objective):+.3f} %)")
+                                 f"{p.damper_objective:.6g} (the decoupler {100 * (1 - p.objective / p.damper_objective):.3f} % lower)")
                 else:
                     lines.append(f"    at {self.metric} {p.metric:.6g}: decoupler {p.objective:.6g}, beyond the "
                                  f"damper's reach")
@@ -548,7 +549,8 @@ def _damper(study: StudyLike, metric: Metric, baseline_objective: float) -> list
         damper = ResponseFunction.of_baseline(values, spec.vehicle, spec.model.includes_spring)
         objective = obj.value(damper([], f).magnitude(obj.metric), f)
         out.append(Marker(label=f"b12 = {b12:.5g} N·s/m", metric=quantity.of_damper(spec, float(b12)),
-                          objective=objective, improvement_pct=100 * (1 - objective / baseline_objective)))
+                          objective=objective, improvement_pct=100 * (1 - objective / baseline_objective),
+                          b12=float(b12)))
     return out
 
 
