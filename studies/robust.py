@@ -25,7 +25,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from script import run  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = [ROOT / "configs/modelA_robust.yaml", ROOT / "configs/modelA_robust_free.yaml"]
+CONFIGS = [ROOT / "configs/modelA_robust.yaml", ROOT / "configs/modelA_robust_free.yaml",
+           ROOT / "configs/modelA_robust_mean.yaml"]
 
 
 def nominal(study: Study) -> Study:
@@ -45,6 +46,7 @@ def row(label: str, r) -> str:
     broken = [f"{v} ({'every case' if len(names) == len(cases.list) else ', '.join(names)})"
               for v, names in where.items()]
     return (f"| {label} | {100 * (1 - worst.ratio):.2f} % | {cases.worst} | "
+            f"{100 * (1 - cases.weighted_mean_ratio):.2f} % | "
             f"{min(100 * (1 - c.ratio) for c in cases.list if c.name == 'nominal'):.2f} % | "
             f"{'none' if not broken else '<br>'.join(broken)} |")
 
@@ -58,7 +60,8 @@ def main() -> None:
     out = campaign_folder(args.out, names, shlex.join(["python", *sys.argv]))
     lines = ["# Robust designs over vehicle cases", "",
              "Regenerate with `python studies/robust.py`. Each robust study minimises the worst case's peak "
-             "wheel-ground relative position over 12–16 Hz, each case's divided by its own baseline's peak, "
+             "wheel-ground relative position over 12–16 Hz, each case's divided by its own baseline's peak "
+             "(modelA_robust_mean: the weighted mean of those ratios, 100·(1 − mean) its improvement), "
              "with |XL/δ| ≤ 2 and Ar ≤ 5/8·Ap in every case (the Table 4-1 bounds). Three designs evaluated on "
              "the same cases: the robust optimum, the optimum of the same study on the nominal vehicle alone, "
              "and the thesis design (Table 4-1). Improvement = 100·(1 − peak/baseline peak).", ""]
@@ -69,13 +72,15 @@ def main() -> None:
                    ("thesis design (Table 4-1)", "thesis")]
         cases = ", ".join(f"{c.name}" for c in robust.cases.list)
         lines += [f"## {study.name} ({robust.vehicle} vehicle; cases: {cases})", "",
-                  "| design | worst-case improvement | worst case | nominal-case improvement | constraints violated |",
-                  "|---|---|---|---|---|"]
+                  "| design | worst-case improvement | worst case | weighted-mean improvement | nominal-case improvement "
+                  "| constraints violated |",
+                  "|---|---|---|---|---|---|"]
         for label, params in designs:
             r = robust if label == "robust optimum" else study.evaluate(
                 params if isinstance(params, str) else {k: params[k] for k in robust.tuned})
             lines.append(row(label, r))
-            print(f"{study.name}: {label}: worst case {100 * (1 - r.objective.value):.2f} %", flush=True)
+            print(f"{study.name}: {label}: objective {r.objective.value:.6f} ({r.cases.aggregate} of the cases' ratios)",
+                  flush=True)
         lines += ["", f"Plots: [{study.name}]({study.name}/relative_position.png) (every case, baselines dashed); "
                   f"the nominal optimum's run: [{study.name}_nominal]({study.name}_nominal/).", ""]
     replace_files(out, lambda into: (into / "report.md").write_text("\n".join(lines)))
