@@ -95,3 +95,9 @@ def test_a_bad_road_rms_section_is_refused_naming_the_key(section, key, words):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")) as err:
         Study.from_dict(config, ROOT)
     assert words in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_front_against_a_road_rms_the_config_does_not_describe_says_what_to_give():
+    from dampopt.errors import InputError
+    with pytest.raises(InputError, match=r"constraints\.road_rms\.response.*give the section's other keys"):
+        Study.from_yaml(ROOT / "configs/modelA_road.yaml").front("road_rms", levels=[600, 700])

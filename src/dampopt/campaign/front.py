@@ -106,7 +106,11 @@ class Metric:
         try:
             study.with_overrides(self.bounded(1.0))
         except ConfigError as err:
-            return str(err).removeprefix(f"{study.spec.path}: ")
+            why = str(err).removeprefix(f"{study.spec.path}: ")
+            if "missing" in why and why.startswith(f"constraints.{self.kind.key}."):
+                why += (f" (the front sets constraints.{self.kind.key}.{self.kind.front_key}; give the section's "
+                        "other keys in the config)")
+            return why
         return None
 
     def quantity(self, study: StudyLike) -> Quantity | None:
