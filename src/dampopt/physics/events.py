@@ -153,9 +153,22 @@ def metric_names(model: Model) -> tuple[str, ...]:
     return tuple(METRICS) + tuple(f"{y}_peak_m" for y in model.travel_outputs)
 
 
+def peak_metrics(model: Model) -> tuple[str, ...]:
+    """The metrics that are a peak max_k |y(t_k)| of one signal y (``peak_signal_function``)."""
+    return ("body_acceleration_peak_m_s2", "tyre_load_peak_N", "suspension_travel_peak_m") + tuple(
+        f"{y}_peak_m" for y in model.travel_outputs)
+
+
+def _peak_signals(model: Model, hist: dict[str, Any], load: Any) -> dict[str, Any]:
+    """Each peak metric's signal y over the samples (1 × samples; m/s², N or m)."""
+    return {"body_acceleration_peak_m_s2": hist["a1"], "tyre_load_peak_N": load,
+            "suspension_travel_peak_m": hist["x2"] - hist["x1"],
+            **{f"{y}_peak_m": hist[y] for y in model.travel_outputs}}
+
+
 def _histories_and_metrics(model: Model, p: Any, event: RoadEvent, step_s: float):
-    """(sample times, histories, metrics) at the parameter vector ``p``:
-    numbers or CasADi expressions of it, as ``p`` is."""
+    """(sample times, histories, peak signals, metrics) at the parameter
+    vector ``p``: numbers or CasADi expressions of it, as ``p`` is."""
     segments, t = event.grid(step_s)
     xr = np.concatenate([x for _, x in segments])
     hist = quarter_car_response(model, p, segments)
@@ -165,30 +178,25 @@ def _histories_and_metrics(model: Model, p: Any, event: RoadEvent, step_s: float
     load = k2r * (ca.DM(xr).T - x2)
     dt = np.diff(t)
     trapezoid = np.concatenate([dt, [0.0]]) / 2 + np.concatenate([[0.0], dt]) / 2  # ∫ y dt ≈ Σ w·y
-    peak_a = ca.mmax(ca.fabs(a1))
+    signals = _peak_signals(model, hist, load)
+    peaks = {name: ca.mmax(ca.fabs(y)) for name, y in signals.items()}
     # the tyre force linear between samples: the share of each interval where it is ≤ 0
     force = weight + load
     fa, fb = force[:, :-1], force[:, 1:]
     lost = ca.fmax(-fa, 0) + ca.fmax(-fb, 0)
     contact_loss = ca.mtimes(lost / ca.fmax(ca.fabs(fa) + ca.fabs(fb), 1e-300), ca.DM(dt))
     # settling: the last downward crossing of |a1| through the threshold, interpolated
-    g = ca.fabs(a1) - SETTLING_SHARE * peak_a
+    g = ca.fabs(a1) - SETTLING_SHARE * peaks["body_acceleration_peak_m_s2"]
     ga, gb = g[:, :-1], g[:, 1:]
     down = (ga > 0) * (gb <= 0)
     crossing = ca.DM(t[:-1]).T + ca.DM(dt).T * ga / ca.if_else(down, ga - gb, 1)
     settling = ca.if_else(g[:, -1] > 0, t[-1], ca.mmax(ca.if_else(down, crossing, 0)))
-    metrics = {
-        "body_acceleration_peak_m_s2": peak_a,
-        "tyre_load_peak_N": ca.mmax(ca.fabs(load)),
-        "tyre_load_rms_N": ca.sqrt(ca.mtimes(load**2, ca.DM(trapezoid)) / (t[-1] - t[0])),
-        "contact_loss_s": contact_loss,
-        "suspension_travel_peak_m": ca.mmax(ca.fabs(x2 - x1)),
-        "settling_time_s": settling,
-        **{f"{y}_peak_m": ca.mmax(ca.fabs(hist[y])) for y in model.travel_outputs},
-    }
+    metrics = {**peaks,
+               "tyre_load_rms_N": ca.sqrt(ca.mtimes(load**2, ca.DM(trapezoid)) / (t[-1] - t[0])),
+               "contact_loss_s": contact_loss, "settling_time_s": settling}
     histories = {"xr": xr, "x1": x1, "x2": x2, "a1": a1, "tyre_load": load,
                  **{y: hist[y] for y in model.travel_outputs}}
-    return t, histories, metrics
+    return t, histories, signals, {name: metrics[name] for name in metric_names(model)}
 
 
 def metric_function(model: Model, event: RoadEvent, step_s: float | None = None) -> ca.Function:
@@ -197,8 +205,17 @@ def metric_function(model: Model, event: RoadEvent, step_s: float | None = None)
     scalar output per metric (``metric_names``); ``.jacobian()`` gives their
     exact derivatives."""
     p = ca.MX.sym("p", len(model.symbols))
-    _, _, metrics = _histories_and_metrics(model, p, event, step_s or event.default_step_s)
+    metrics = _histories_and_metrics(model, p, event, step_s or event.default_step_s)[3]
     return ca.Function(f"event_{event.name}", [p], list(metrics.values()), ["p"], list(metrics))
+
+
+def peak_signal_function(model: Model, event: RoadEvent, metric: str, step_s: float | None = None) -> ca.Function:
+    """The signal y of a peak metric (``peak_metrics``: the metric is max_k |y(t_k)|) as a CasADi
+    Function of the parameter vector p (as ``metric_function``'s) to y at every sample of
+    ``event.grid(step_s)`` (1 × samples, the metric's unit), from the same simulation."""
+    p = ca.MX.sym("p", len(model.symbols))
+    signal = _histories_and_metrics(model, p, event, step_s or event.default_step_s)[2][metric]
+    return ca.Function(f"event_{event.name}_{metric}", [p], [signal], ["p"], ["y"])
 
 
 @dataclass(kw_only=True)
@@ -228,12 +245,12 @@ def simulate(model: Model, values: Mapping[str, float], event: RoadEvent, step_s
     metrics' differences at half the step too."""
     h = step_s or event.default_step_s
     p = parameter_vector(model, values)
-    t, hist, metrics = _histories_and_metrics(model, p, event, h)
+    t, hist, _, metrics = _histories_and_metrics(model, p, event, h)
     run = EventRun(event=event, step_s=h, t=t, histories={k: np.array(v, dtype=float).ravel() for k, v in hist.items()},
                    metrics=_numbers(metrics))
     if run.metrics["settling_time_s"] >= t[-1]:
         log.warning("%s: the body acceleration has not settled within the %g s window", event.name, event.window_s)
     if half_step:
-        fine = _numbers(_histories_and_metrics(model, p, event, h / 2)[2])
+        fine = _numbers(_histories_and_metrics(model, p, event, h / 2)[3])
         run.half_step_difference = {k: run.metrics[k] - fine[k] for k in run.metrics}
     return run
