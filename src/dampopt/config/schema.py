@@ -21,7 +21,9 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Di
 from pydantic_core import PydanticCustomError
 
 from ..constraints import harshness
+from ..constraints.event import NOT_CONSTRAINABLE
 from ..optimise.kkt import LINEAR_SOLVERS
+from ..physics.events import DEFAULT_EVENTS, METRICS as EVENT_METRICS
 from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, VEHICLES
 from ..physics.road import CLASSES, Road
@@ -106,9 +108,11 @@ if TYPE_CHECKING:
     Vehicle = str
     RoadClass = str
     LinearSolver = str
+    EventName = str
 else:
-    Metric, Vehicle, RoadClass, LinearSolver = (Literal[tuple(choices)]
-                                                for choices in (METRICS, VEHICLES, CLASSES, LINEAR_SOLVERS))
+    Metric, Vehicle, RoadClass, LinearSolver, EventName = (
+        Literal[tuple(choices)] for choices in (METRICS, VEHICLES, CLASSES, LINEAR_SOLVERS,
+                                                [e.name for e in DEFAULT_EVENTS]))
 
 
 def _tag(kinds: dict[type, str], default: str):
@@ -253,6 +257,19 @@ class RoadRMSLimit(Section):
         "the RMS converges)")
 
 
+class EventConstraint(Section):
+    """A peak metric of a road event on the free vehicle <= limit (physics.events; verified with its half-step
+    margin)."""
+
+    event: EventName = Field(description="one of the default road events: " + ", ".join(
+        f"{e.name} ({1000 * e.height_m:g} mm × {e.length_m:g} m at {e.speed_m_s:g} m/s)" for e in DEFAULT_EVENTS))
+    metric: Name = Field(
+        description="a peak metric of the event with its SI unit in the name: " + ", ".join(
+            f"{k} ({v})" for k, v in EVENT_METRICS.items() if k not in NOT_CONSTRAINABLE)
+        + ", or {y}_peak_m for a travel output y of the model (XL_peak_m: the decoupler's peak travel)")
+    limit: Positive = Field(description="in the metric's unit")
+
+
 class Constraints(Section):
     """Optional constraints; each is switched off by ``off``."""
 
@@ -263,6 +280,7 @@ class Constraints(Section):
         "else off")
     working_space: Switchable[WorkingSpace] = "off"
     road_rms: Switchable[RoadRMSLimit] = "off"
+    event: Switchable[EventConstraint] = "off"
 
     @model_validator(mode="before")
     @classmethod

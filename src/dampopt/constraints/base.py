@@ -121,6 +121,9 @@ class Quantity(ABC):
     points_key: ClassVar[str | None] = None
     #: its entries are written for every study (null where it does not apply), a contract of result.json
     always_reported: ClassVar[bool] = False
+    #: IPOPT may take its rows' exact second derivatives; False: a study bounding it runs IPOPT on a
+    #: limited-memory (L-BFGS) Hessian of the Lagrangian, its rows' being too dear to evaluate
+    exact_hessian: ClassVar[bool] = True
 
     @classmethod
     @abstractmethod

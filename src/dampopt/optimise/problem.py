@@ -583,6 +583,8 @@ class NLP:
             options: dict[str, float | str] = {"ipopt.max_iter": max_iter[stage]}
             if stage == "exchange":  # rows of squared magnitudes: 1e-9 there is ~5e-10 on a magnitude
                 options["ipopt.constr_viol_tol"] = EXCHANGE_CONSTR_VIOL_TOL
+            if not all(c.quantity.exact_hessian for c in self.fns.study.constraints):
+                options["ipopt.hessian_approximation"] = "limited-memory"
             if warm:
                 push = 1e-3
                 options.update({"ipopt.warm_start_init_point": "yes",
