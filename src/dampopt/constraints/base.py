@@ -85,6 +85,9 @@ class Measurement:
     value: float
     at_hz: float | None = None
     peaks: Peaks | None = None
+    #: what the value must stay below its limit by: the bound on its own discretisation error
+    #: (a time-domain metric's, from its half-step re-simulation); 0 where it is converged
+    margin: float = 0.0
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -234,7 +237,7 @@ def limit_note(limit: float | None) -> str:
 
 @dataclass(frozen=True)
 class Constraint:
-    """A limit on a quantity: holds when the measured value ≤ limit·(1 + FEASIBILITY_RTOL)."""
+    """A limit on a quantity: holds when the measured value plus its margin ≤ limit·(1 + FEASIBILITY_RTOL)."""
 
     quantity: Quantity
     limit: float
@@ -244,8 +247,8 @@ class Constraint:
         return self.quantity.label
 
     def excess(self, m: Measurement) -> float:
-        """(measured − limit)/limit: ≤ 0 where it holds."""
-        return m.value / self.limit - 1
+        """(measured + margin − limit)/limit: ≤ 0 where it holds."""
+        return (m.value + m.margin) / self.limit - 1
 
     def holds(self, m: Measurement) -> bool:
-        return m.value <= self.limit * (1 + FEASIBILITY_RTOL)
+        return m.value + m.margin <= self.limit * (1 + FEASIBILITY_RTOL)

@@ -4,13 +4,15 @@ limit: e.g. the decoupler's peak travel over the 50 mm bump ≤ the stroke it ha
 The NLP states the peak max_k |y(t_k)| as an epigraph without a variable: one
 pair of rows y_k/level ≤ 1 and −y_k/level ≤ 1 per sample of the signal y
 (``events.peak_signal_function``), over the first ``NLP_WINDOW_S`` of the event
-at its default step. Every row is smooth in the parameters (no arg-max jumps),
-and IPOPT gets their exact second derivatives. Verification re-simulates the
-whole window at the default step and at half the step: the value is the
-default step's, and it holds when value + margin ≤ limit, margin =
-max(2·|half-step difference|, 1e-4·value). The NLP's rows are the same
-samples, so the two agree unless the peak falls after the NLP's window; where
-they differ by more than the margin the design is reported violated.
+at its default step. Every row is smooth in the parameters (no arg-max jumps);
+their exact second derivatives through the fold cost too much (``exact_hessian``),
+so a study bounding one runs IPOPT on a limited-memory Hessian. Verification
+re-simulates the whole window at the default step and at half the step: the
+value is the default step's, and it holds when value + margin ≤ limit, margin
+= max(2·|half-step difference|, 1e-4·value) (``Measurement.margin``). The NLP's
+rows are the same samples, so the two agree unless the peak falls after the
+NLP's window; the NLP's own peak is reported beside the value, and a peak it
+missed is still judged by the whole window's value.
 """
 
 from __future__ import annotations
@@ -42,8 +44,8 @@ NOT_CONSTRAINABLE = {"tyre_load_rms_N": "an RMS over the whole window, not a pea
                      "settling_time_s": "a crossing time that jumps where a local peak crosses its threshold, "
                                         "not a peak"}
 
-DEFINITION = ("the metric over the whole window at the default step; holds when value + margin ≤ limit and the "
-              "NLP's peak agrees with it within the margin; margin = max(2·|half_step_difference|, 1e-4·value), "
+DEFINITION = ("the metric over the whole window at the default step; holds when value + margin ≤ limit; "
+              "margin = max(2·|half_step_difference|, 1e-4·value), "
               "half_step_difference = the value at the step minus at half the step")
 
 
@@ -55,8 +57,7 @@ class EventResult(BaseModel):
     value: float = Field(description="the metric over the whole window at the default step")
     half_step_difference: float = Field(description="the value minus the value at half the step")
     margin: float = Field(description="max(2·|half_step_difference|, 1e-4·value)")
-    bound: float = Field(description="what verification holds below the limit: value + margin, or where the NLP's "
-                                     "peak disagrees beyond the margin at least the limit plus the disagreement")
+    bound: float = Field(description="what verification holds below the limit: value + margin")
     nlp_value: float = Field(description="the peak over the NLP's rows (its window at the default step)")
     nlp_window_s: float = Field(description="the NLP's window from t = 0 (s)")
     limit: float | None = Field(description="its limit (null: measured, not bounded)")
@@ -86,12 +87,10 @@ def _rows_signal(model: Model, event: str, metric: str) -> ca.Function:
 
 @dataclass(frozen=True)
 class EventMeasurement(Measurement):
-    """An event metric measured: ``value`` is the bound verification judges (``EventResult.bound``); the
-    metric, its half-step difference, margin, the NLP's peak and the default step (s) beside it."""
+    """An event metric measured (``value``, at the default step; ``margin`` from its half-step
+    difference), the NLP's peak and the default step (s) beside it."""
 
-    metric_value: float = 0.0
     half_step_difference: float = 0.0
-    margin: float = 0.0
     nlp_value: float = 0.0
     step_s: float = 0.0
 
@@ -151,16 +150,13 @@ class RoadEventPeak(Quantity):
         margin = max(2 * abs(diff), MARGIN_RTOL * abs(value))
         rows = _rows_signal(s.model, self.event, self.metric)(parameter_vector(s.model, values))
         nlp_value = float(np.max(np.abs(np.array(rows))))
-        disagreement = abs(value - nlp_value)
-        # the NLP bounded other samples than the peak's: never reported as holding
-        bound = value + margin if disagreement <= margin else max(value + margin, (limit or 0.0) + disagreement)
-        return EventMeasurement(bound, metric_value=value, half_step_difference=diff, margin=margin,
-                                nlp_value=nlp_value, step_s=run.step_s)
+        return EventMeasurement(value, margin=margin, half_step_difference=diff, nlp_value=nlp_value,
+                                step_s=run.step_s)
 
     def entries(self, m, limit):
         assert isinstance(m, EventMeasurement)
-        return {"event": {"event": self.event, "metric": self.metric, "value": m.metric_value,
-                          "half_step_difference": m.half_step_difference, "margin": m.margin, "bound": m.value,
+        return {"event": {"event": self.event, "metric": self.metric, "value": m.value,
+                          "half_step_difference": m.half_step_difference, "margin": m.margin, "bound": m.value + m.margin,
                           "nlp_value": m.nlp_value, "nlp_window_s": NLP_WINDOW_S, "limit": limit,
                           "step_s": m.step_s, "definition": DEFINITION}}
 

@@ -207,8 +207,9 @@ def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: 
         if c.quantity.gridded and m.peaks is not None:
             out_peaks[c.label] = m.peaks
         if not c.holds(m):
+            # a margin is the measurement's own error bound: the violation is of the limit less it
             violations.append(Violation(constraint=c.quantity.violation_name or c.label, value=m.value,
-                                        limit=c.limit, at_hz=m.at_hz))
+                                        limit=c.limit - m.margin, at_hz=m.at_hz))
     derived, validity = fns.derived_values(x)
     violations += [Violation(constraint=name, value=v, limit=0.0) for name, v in validity.items() if not v >= -VALIDITY_ATOL]
     qsd, b12 = derived["quasi_static_damping"], derived["b12"]
