@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dampopt import Study
+from dampopt import Result, Study
 from dampopt.config.errors import ConfigError
 from dampopt.constraints import event as kind
 from dampopt.physics import events
@@ -75,8 +75,19 @@ def test_the_verified_value_is_a_resimulation_and_holds_only_with_its_margin(sla
 
 
 #: the optimum of configs/modelA_bump_travel.yaml (objective 3.99386, XL_peak_m 0.069944 m)
-OPTIMUM = {"AL": 0.0012681388491016224, "Ap": 0.00174003041833991, "Ar": 0.0008668851569324512,
-           "CL": 3.2320817052216905e-06, "kB": 7756.785057911909, "mL": 0.4999999239599844, "RL": 9794432.416954584}
+#: the committed optimum (``dampopt run configs/modelA_bump_travel.yaml``, results/modelA_bump_travel)
+COMMITTED = Result.load(ROOT / "results/modelA_bump_travel")
+OPTIMUM = {name: COMMITTED.parameters[name] for name in COMMITTED.tuned}
+
+
+def test_the_committed_optimum_is_verified_the_limit_active_its_value_a_resimulation():
+    e = COMMITTED.constraints.event
+    assert COMMITTED.verified and COMMITTED.constraints.satisfied
+    assert e.value + e.margin <= e.limit and abs(e.value / e.limit - 1) <= 1e-3
+    values = {**COMMITTED.parameters}
+    run = events.simulate(Study.from_yaml(ROOT / "configs/modelA_bump_travel.yaml").spec.model, values,
+                          next(ev for ev in events.DEFAULT_EVENTS if ev.name == "bump"))
+    assert run.metrics["XL_peak_m"] == pytest.approx(e.value, rel=1e-9)
 
 
 def test_an_optimum_meets_the_limit_with_its_margin_the_limit_active():

@@ -18,9 +18,11 @@ pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the robust studies (``cases:``) are optimised by tests/test_robust.py and checked there, case by case,
-#: against the independent solve
+#: against the independent solve; a study bounding a road event (minutes on a limited-memory Hessian,
+#: docs/events.md) by tests/test_event_constraint.py, from its committed optimum
 CONFIGS = sorted(p for p in [*ROOT.glob("configs/*.yaml"), *ROOT.glob("configs/embodiments/*.yaml")]
-                 if p.name != "related.yaml" and "cases" not in Study.from_yaml(p).config)
+                 if p.name != "related.yaml" and "cases" not in Study.from_yaml(p).config
+                 and "event" not in Study.from_yaml(p).config.get("constraints", {}))
 RELATIONS = load_relations(ROOT / "configs/related.yaml")
 REDUCED = {"multistart.starts": 4, "multistart.unscreened": 2, "multistart.tunnelling": 4}
 
