@@ -100,6 +100,21 @@ def test_the_cache_is_the_users_and_keyed_by_graph_casadi_and_compiler(monkeypat
     assert compiled.key(b) != before
 
 
+def test_an_nlp_too_large_to_repay_its_build_runs_in_the_virtual_machine_unless_forced(monkeypatch, tmp_path):
+    monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("DAMPOPT_COMPILE", raising=False)
+    oracle = _tiny()
+    monkeypatch.setattr(compiled, "MAX_INSTRUCTIONS", oracle.n_instructions() - 1)
+    monkeypatch.setattr(compiled, "_build", lambda *a: pytest.fail("built an NLP above the cap"))
+    with pytest.warns(Warning, match="not compiled .*DAMPOPT_COMPILE=force"):
+        assert compiled.libraries([oracle], "tiny's NLP") == [None]
+    built = []
+    monkeypatch.setattr(compiled, "_build", lambda oracles, *a: built.append(len(oracles)))
+    monkeypatch.setenv("DAMPOPT_COMPILE", "force")
+    compiled.libraries([oracle], "tiny's NLP")
+    assert built == [1]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("cc", ["missing", "failing"])
 def test_without_a_working_compiler_one_notice_and_the_virtual_machine(tmp_path, cc):

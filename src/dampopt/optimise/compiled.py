@@ -24,7 +24,11 @@ fails, dampopt uses the virtual machine, saying so once per process (a
 ``DampoptWarning``). The build's progress is logged (``logging``, logger
 ``dampopt``: the command line shows it on stderr).
 ``DAMPOPT_COMPILE=off`` chooses the virtual machine (the test suite does,
-where every study is a new graph).
+where every study is a new graph). An NLP of more than ``MAX_INSTRUCTIONS``
+is not compiled unless ``DAMPOPT_COMPILE=force``: its build takes minutes
+(the 401 quadrature rows of a road RMS constraint: 42 359 instructions,
+197 s to build), which a run in the virtual machine (1.4–1.5× slower) does
+not make up; the run says so once.
 """
 
 from __future__ import annotations
@@ -49,8 +53,11 @@ from ..errors import warn_once
 FLAGS = ("-O0", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
 #: bumped when the way a library is generated changes (a new key for every graph)
 FORMAT = 1
-#: the environment variable that switches compiling off (``off``, ``0``, ``no``)
+#: the environment variable that switches compiling off (``off``, ``0``, ``no``), or on for every NLP (``force``)
 SWITCH = "DAMPOPT_COMPILE"
+#: NLPs larger than this (CasADi instructions of the oracle: f and g) run in the virtual machine unless forced;
+#: the largest shipped study compiled by default, a robust free-vehicle one, has 19 271
+MAX_INSTRUCTIONS = 30_000
 SUFFIX = ".dylib" if sys.platform == "darwin" else ".so"
 
 log = logging.getLogger(__name__)
@@ -110,6 +117,12 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
     found or the build failed (the virtual machine is used then)."""
     if not enabled() or not oracles:
         return [None] * len(oracles)
+    if os.environ.get(SWITCH, "").strip().lower() != "force":
+        large = [o.n_instructions() for o in oracles if o.n_instructions() > MAX_INSTRUCTIONS]
+        if large:
+            warn_once(f"{label}: not compiled ({max(large)} instructions, more than {MAX_INSTRUCTIONS}: minutes to "
+                      f"build); CasADi's virtual machine runs them ({SWITCH}=force builds them)")
+            return [None] * len(oracles)
     cc = compiler()
     if cc is None:
         warn_once("no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)")
