@@ -6,11 +6,17 @@ section and the time-history plots (``plots.draw_event``).
 Each simulation runs at the event's default step and again at half the
 step (``events.simulate``): the section states each metric's half-step
 difference, the estimate of its discretisation error.
+
+The baseline's runs depend on the vehicle alone (``Baseline().symbols``), so
+each process simulates them once per vehicle (``_baseline_runs``) and every
+result gets its own copy.
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
+from functools import lru_cache
 
 from ..models import Baseline
 from ..physics import events
@@ -29,10 +35,20 @@ class EventPair:
     baseline: events.EventRun
 
 
+@lru_cache(maxsize=4)  # ~5 MB of histories a vehicle; a study has one (its robust cases a few)
+def _baseline_runs(vehicle: tuple[float, ...]) -> dict[str, events.EventRun]:
+    """Every default event at the baseline on ``vehicle`` (the values of
+    ``Baseline().symbols``, SI), by event name."""
+    values = dict(zip(Baseline().symbols, vehicle))
+    return {e.name: events.simulate(Baseline(), values, e) for e in events.DEFAULT_EVENTS}
+
+
 def event_runs(study: StudySpec, values: dict[str, float]) -> dict[str, EventPair]:
     """Every default event at the design ``values`` (every parameter, the
     normalised one included) and at the baseline, by event name."""
-    return {e.name: EventPair(e, events.simulate(study.model, values, e), events.simulate(Baseline(), study.values, e))
+    baseline = _baseline_runs(tuple(float(study.values[name]) for name in Baseline().symbols))
+    # a copy: a result's runs are its own, whatever a caller does to them
+    return {e.name: EventPair(e, events.simulate(study.model, values, e), copy.deepcopy(baseline[e.name]))
             for e in events.DEFAULT_EVENTS}
 
 
