@@ -15,6 +15,25 @@ os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"),
 # would cost more than it saves; tests/test_compiled.py switches it on
 os.environ["DAMPOPT_COMPILE"] = "off"
 
+#: the test files that take longest under `-n 2` (one full run's --durations, summed per file), slowest
+#: first: pytest-xdist hands out whole files in collection order (pyproject: --no-loadscope-reorder),
+#: so these start first and the short ones fill in at the end, instead of a long file starting last
+#: while the other process idles (ordered by test count, as xdist would, the run ended 87 s apart)
+SLOWEST_FIRST = ("test_shipped.py", "test_executors.py", "test_unaided.py", "test_sweep.py", "test_events.py",
+                 "test_dask_sweep.py", "test_working_space.py", "test_compiled.py", "test_types.py",
+                 "test_embodiments.py", "test_sweep_warm.py", "test_front.py", "test_studies.py", "test_fuzz.py",
+                 "test_robust.py", "test_road.py")
+
+
+def pytest_collection_modifyitems(items):
+    """``SLOWEST_FIRST``'s files first, then the others with the most tests first (xdist's own
+    order); a file's tests stay together and in order."""
+    rank = {name: i for i, name in enumerate(SLOWEST_FIRST)}
+    count: dict[Path, int] = {}
+    for item in items:
+        count[item.path] = count.get(item.path, 0) + 1
+    items.sort(key=lambda item: (rank.get(item.path.name, len(rank)), -count[item.path]))
+
 
 @pytest.fixture
 def root() -> Path:
