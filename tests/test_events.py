@@ -46,7 +46,8 @@ def designs(root):
 
 
 def force_and_decoupler(v, z):
-    """The absorber's force F (N) and the parcel's IL·VL'' (N/m²) at state z."""
+    """The absorber's force F (N) and the parcel's IL·VL'' (N/m²) at state z
+    (or at each column of a 6 × n array of states)."""
     x1, v1, x2, v2, VL, qL = z
     if "AL" not in v:  # the baseline
         return v["b12"] * (v2 - v1), 0.0
@@ -77,7 +78,7 @@ def reference(v, event, t):
         z.append(sol.sol(t[keep]))
         start = sol.y[:, -1]
     Z = np.concatenate(z, axis=1)
-    F = np.array([force_and_decoupler(v, Z[:, j])[0] for j in range(Z.shape[1])])
+    F = force_and_decoupler(v, Z)[0]
     a1 = (v["k12"] * (Z[2] - Z[0]) + F) / v["m1"]
     return Z, a1
 
@@ -90,15 +91,11 @@ def reference_metrics(v, event, t):
     xr = event.xr(t)
     load = v["k2r"] * (xr - Z[2])
     force = (v["m1"] + v["m2"]) * G + load
-    lost = 0.0
-    for j in range(len(t) - 1):
-        a, b, dt = force[j], force[j + 1], t[j + 1] - t[j]
-        if a <= 0 and b <= 0:
-            lost += dt
-        elif a <= 0 < b:
-            lost += dt * a / (a - b)
-        elif b <= 0 < a:
-            lost += dt * b / (b - a)
+    a, b, dt = force[:-1], force[1:], np.diff(t)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a = b where neither crosses: not selected
+        share = np.select([(a <= 0) & (b <= 0), (a <= 0) & (0 < b), (b <= 0) & (0 < a)],
+                          [dt, dt * a / (a - b), dt * b / (b - a)], 0.0)
+    lost = np.cumsum(share)[-1]  # summed in order, as a loop would
     peak = np.max(np.abs(a1))
     above = np.nonzero(np.abs(a1) > 0.02 * peak)[0]
     j = above[-1]
