@@ -20,9 +20,9 @@ os.environ["DAMPOPT_COMPILE"] = "off"
 #: so these start first and the short ones fill in at the end, instead of a long file starting last
 #: while the other process idles (ordered by test count, as xdist would, the run ended 87 s apart)
 SLOWEST_FIRST = ("test_shipped.py", "test_executors.py", "test_unaided.py", "test_sweep.py", "test_events.py",
-                 "test_dask_sweep.py", "test_working_space.py", "test_compiled.py", "test_types.py",
-                 "test_embodiments.py", "test_sweep_warm.py", "test_front.py", "test_studies.py", "test_fuzz.py",
-                 "test_robust.py", "test_road.py")
+                 "test_dask_sweep.py", "test_compiled.py", "test_types.py", "test_embodiments.py",
+                 "test_sweep_warm.py", "test_front.py", "test_studies.py", "test_fuzz.py", "test_robust.py",
+                 "test_road.py", "test_working_space.py")
 
 
 def pytest_collection_modifyitems(items):

@@ -13,6 +13,7 @@ import pytest
 from dampopt import Result, Study
 from dampopt.campaign.related import load_relations, optimise_related, violations
 from dampopt.optimise.verify import FEASIBILITY_RTOL, VALIDITY_ATOL
+from test_working_space import dense_max
 
 pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
 
@@ -62,3 +63,14 @@ def test_related_pairs_are_monotone(outcomes):
     objectives = {n: r[0] for n, r in outcomes.items()}
     assert not violations(RELATIONS, objectives)
     assert {r.strict for r in RELATIONS} | {r.relaxed for r in RELATIONS} <= set(objectives)
+
+
+def test_working_space_optimum_meets_its_limit_on_the_independent_grid(outcomes):
+    """The optimum under the working space constraint meets it on the
+    independent dense grid (tests/test_working_space.py), bound."""
+    r = outcomes["modelA_working_space"][2]
+    ws = r.to_dict()["constraints"]["working_space"]
+    peak, _ = dense_max(r.parameters, ws["band_hz"])
+    assert r.verified and peak <= ws["limit"] * (1 + 1e-6)
+    assert peak == pytest.approx(ws["limit"], rel=1e-4)  # bound: the limit decides the design
+    assert "working space" in r.to_dict()["verification"]["exchange"]["constraint_excess_relative"]

@@ -1,6 +1,8 @@
 """The suspension working space constraint (constraints/working_space.py):
 its measurement equals an independent NumPy evaluation of the free quarter
-car on a dense grid, and an optimum under it meets it there, bound."""
+car on a dense grid, and an optimum under it meets it there, bound (the
+optimum tests/test_shipped.py makes of configs/modelA_working_space.yaml:
+``test_working_space_optimum_meets_its_limit_on_the_independent_grid``)."""
 
 from pathlib import Path
 
@@ -11,8 +13,7 @@ from dampopt import Study
 from independent import VEHICLE, model_a_solve
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs/modelA_working_space.yaml"
-REDUCED = {"multistart.starts": 4, "multistart.unscreened": 2, "multistart.tunnelling": 4}
-pytestmark = pytest.mark.slow  # an evaluation and an optimisation, 2-10 s each
+pytestmark = pytest.mark.slow  # an evaluation, 2-10 s
 
 
 def working_space(parameters: dict, freqs_hz: np.ndarray) -> np.ndarray:
@@ -27,7 +28,7 @@ def working_space(parameters: dict, freqs_hz: np.ndarray) -> np.ndarray:
     return np.abs(X2 - X1)
 
 
-def _dense_max(parameters: dict, band_hz) -> tuple[float, float]:
+def dense_max(parameters: dict, band_hz) -> tuple[float, float]:
     f = np.linspace(*band_hz, 400_001)
     y = working_space(parameters, f)
     return float(y.max()), float(f[y.argmax()])
@@ -36,16 +37,7 @@ def _dense_max(parameters: dict, band_hz) -> tuple[float, float]:
 def test_measured_working_space_is_the_independent_one():
     r = Study.from_yaml(CONFIG).evaluate("thesis")
     ws = r.to_dict()["constraints"]["working_space"]
-    peak, at = _dense_max(r.parameters, ws["band_hz"])
+    peak, at = dense_max(r.parameters, ws["band_hz"])
     assert ws["max"] == pytest.approx(peak, rel=1e-6) and ws["at_hz"] == pytest.approx(at, abs=1e-3)
     assert ws["max"] > ws["limit"] and not r.constraints.satisfied  # the thesis design uses more than 7.15
     assert any(v.startswith("working space") for v in r.constraints.violations)
-
-
-def test_optimum_meets_the_working_space_limit_on_the_independent_grid():
-    r = Study.from_yaml(CONFIG).with_overrides(REDUCED).optimise(workers=1)
-    ws = r.to_dict()["constraints"]["working_space"]
-    peak, _ = _dense_max(r.parameters, ws["band_hz"])
-    assert r.verified and peak <= ws["limit"] * (1 + 1e-6)
-    assert peak == pytest.approx(ws["limit"], rel=1e-4)  # bound: the limit decides the design
-    assert "working space" in r.to_dict()["verification"]["exchange"]["constraint_excess_relative"]
