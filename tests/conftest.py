@@ -21,8 +21,8 @@ os.environ["DAMPOPT_COMPILE"] = "off"
 #: while the other process idles (ordered by test count, as xdist would, the run ended 87 s apart)
 SLOWEST_FIRST = ("test_shipped.py", "test_executors.py", "test_unaided.py", "test_sweep.py", "test_events.py",
                  "test_dask_sweep.py", "test_compiled.py", "test_types.py", "test_embodiments.py",
-                 "test_sweep_warm.py", "test_front.py", "test_studies.py", "test_fuzz.py", "test_robust.py",
-                 "test_road.py", "test_working_space.py")
+                 "test_sweep_warm.py", "test_event_constraint.py", "test_front.py", "test_studies.py", "test_fuzz.py",
+                 "test_robust.py", "test_road.py", "test_working_space.py", "test_robust_mean.py")
 
 
 def pytest_collection_modifyitems(items):
