@@ -543,7 +543,7 @@ def _damper(study: StudyLike, metric: Metric, baseline_objective: float) -> list
     the same evaluation as the study's baseline at that rate."""
     quantity = metric.quantity(study)
     spec = study.spec
-    if not spec.b12_tuned or quantity is None or quantity.of_damper(spec, spec.values["b12"]) is None:
+    if not spec.b12_tuned or quantity is None:
         return []
     obj = spec.objective
     f = obj.band_grid(DAMPER_BAND_POINTS)
@@ -551,10 +551,13 @@ def _damper(study: StudyLike, metric: Metric, baseline_objective: float) -> list
     for b12 in np.geomspace(*study.tuned["b12"], DAMPER_POINTS):
         values = {**spec.values, "b12": float(b12)}
         damper = ResponseFunction.of_baseline(values, spec.vehicle, spec.model.includes_spring)
-        objective = obj.value(damper([], f).magnitude(obj.metric), f)
-        out.append(Marker(label=f"b12 = {b12:.5g} N·s/m", metric=quantity.of_damper(spec, float(b12)),
-                          objective=objective, improvement_pct=100 * (1 - objective / baseline_objective),
-                          b12=float(b12)))
+        at = lambda freqs: damper([], freqs)  # noqa: E731
+        value = quantity.of_damper(at, values)
+        if value is None:  # the metric means nothing for a plain damper (a decoupler's travel)
+            return []
+        objective = obj.value(at(f).magnitude(obj.metric), f)
+        out.append(Marker(label=f"b12 = {b12:.5g} N·s/m", metric=value, objective=objective,
+                          improvement_pct=100 * (1 - objective / baseline_objective), b12=float(b12)))
     return out
 
 

@@ -209,10 +209,10 @@ class Quantity(ABC):
         """(what it is, its unit): a front's axis against it."""
         return self.label, "-"
 
-    def of_damper(self, study: Any, b12: float) -> float | None:
-        """Its value for the conventional damper of rate ``b12`` (N·s/m) on
-        ``study``'s nominal vehicle, where that is defined (a front's
-        conventional-damper curve, b12 varied); None elsewhere."""
+    def of_damper(self, damper_at: Callable[[np.ndarray], Response], values: dict[str, float]) -> float | None:
+        """Its value for a plain damper (a front's conventional-damper curve,
+        b12 varied) whose responses on a grid (Hz) ``damper_at`` gives, on a
+        vehicle of ``values`` (SI); None where it means nothing for a damper."""
         return None
 
     @classmethod

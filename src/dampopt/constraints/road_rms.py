@@ -20,7 +20,6 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from ..physics.frequency import road_weights
-from ..physics.response import ResponseFunction
 from ..physics.road import Road
 from .base import FEASIBILITY_MARGIN, Entries, Measurement, Quantity, Setting, limit_note
 
@@ -126,10 +125,8 @@ class RoadRMSLimit(Quantity):
         what, unit = RESPONSES[self.response]
         return f"RMS {what.split(' |')[0].split(' k2r')[0]} on the road", unit
 
-    def of_damper(self, study, b12):
-        values = {**study.values, "b12": b12}
-        damper = ResponseFunction.of_baseline(values, study.vehicle, study.model.includes_spring)
-        return self.converged(lambda f: damper([], f), values)[0]
+    def of_damper(self, damper_at, values):
+        return self.converged(damper_at, values)[0]
 
     def grid(self, points: int | None = None) -> np.ndarray:
         """The quadrature's frequencies (Hz): the NLP's, or ``points`` of them."""
