@@ -219,6 +219,10 @@ def _canonical(cfg: StudyConfig, path: str | Path, initial_points: tuple[dict[st
     """The canonical form of a validated config: every default filled in, the
     model file and the initial-point files inlined by content."""
     form = cfg.model_dump(mode="json", by_alias=True, exclude_none=True)
+    # a constraint off by default is left out where it is off: a kind added later leaves every
+    # existing study's form, and so every sweep case's key, as it was
+    off = {name for name, f in Constraints.model_fields.items() if f.default == "off"}
+    form["constraints"] = {k: v for k, v in form.get("constraints", {}).items() if not (k in off and v == "off")}
     if isinstance(cfg.model, str) and cfg.model.endswith((".yaml", ".yml")):
         form["model"] = read_model_file(Path(path).parent / cfg.model).model_dump(mode="json", exclude_none=True)
     form["multistart"]["initial_points"] = [dict(p) for p in initial_points]
