@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
-from .physics.frequency import mean_weights, road_weights
+from .physics.frequency import mean_weights, road_rms, road_weights
 from .physics.road import Road
 
 
@@ -124,7 +124,7 @@ class RoadRMS(Quadrature):
         return baseline_peak**2 * ca.dot(ca.DM(wts), h2) / scale, scale
 
     def value(self, values, freqs_hz):
-        return float(np.sqrt(np.sum(road_weights(freqs_hz, self.road) * values**2)))
+        return road_rms(values, freqs_hz, self.road)
 
     def denormalise(self, merit, baseline_peak, scale):
         return math.sqrt(max(merit, 0.0) * scale)

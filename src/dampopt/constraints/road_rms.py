@@ -19,7 +19,8 @@ import casadi as ca
 import numpy as np
 from pydantic import BaseModel, Field
 
-from ..physics.frequency import road_weights
+from ..physics.frequency import road_rms, road_weights
+from ..physics.response import magnitude
 from ..physics.road import Road
 from .base import FEASIBILITY_MARGIN, Entries, Measurement, Quantity, Setting, limit_note
 
@@ -138,19 +139,19 @@ class RoadRMSLimit(Quantity):
     def transfers(self, ports, vehicle_response):
         return {"road_rms": [transfer(self.response, vehicle_response)]}
 
-    def _gain2(self, values: dict) -> float:
-        return values["k2r"] ** 2 if self.response == "tyre_load" else 1.0
+    def _gain(self, values: dict) -> float:
+        """The response per unit of its transfer: the tyre rate k2r (N/m) for the tyre load, else 1."""
+        return values["k2r"] if self.response == "tyre_load" else 1.0
 
     def rows(self, fns, x, freqs_hz, level):
         f = self.grid()
-        weights = road_weights(f, self.road) * self._gain2(fns.study.values)
+        weights = road_weights(f, self.road) * self._gain(fns.study.values) ** 2
         return ca.dot(ca.DM(weights), fns.abs2_rows(x, "road_rms", 2 * np.pi * f)) / level
 
     def rms(self, response_at: Any, values: dict, points: int) -> float:
         """σ on ``points`` quadrature frequencies, ``response_at(f)`` the responses there (``Response``)."""
         f = self.grid(points)
-        h = transfer(self.response, response_at(f))
-        return float(np.sqrt(self._gain2(values) * np.sum(road_weights(f, self.road) * (h.real**2 + h.imag**2))))
+        return self._gain(values) * road_rms(magnitude(transfer(self.response, response_at(f))), f, self.road)
 
     def converged(self, response_at: Any, values: dict) -> tuple[float, float, int, float]:
         """(σ converged by doubling the points, σ on the NLP's points, the points, the last change)."""

@@ -50,6 +50,12 @@ def road_weights(freqs_hz: np.ndarray, road) -> np.ndarray:
     return quadrature_weights(freqs_hz) * road.psd(np.asarray(freqs_hz, dtype=float))
 
 
+def road_rms(magnitudes: np.ndarray, freqs_hz: np.ndarray, road) -> float:
+    """√Σ w·|H|² ≈ √∫|H|²·G df: the RMS on ``road`` of a response whose
+    magnitude per unit road input is ``magnitudes`` at ``freqs_hz`` (Hz)."""
+    return float(np.sqrt(np.sum(road_weights(freqs_hz, road) * np.asarray(magnitudes) ** 2)))
+
+
 def mean_weights(freqs_hz: np.ndarray) -> np.ndarray:
     """Weights of the mean over a band: Σ w·y ≈ ∫y df / (f_hi − f_lo)."""
     f = np.asarray(freqs_hz, dtype=float)
