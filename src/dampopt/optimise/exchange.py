@@ -37,8 +37,12 @@ MAX_EXCHANGE_ITERATIONS = 12
 ADD_NEAR = 1e-3
 #: each added peak's neighbours, relative frequency offset
 NEIGHBOUR = 2e-4
-#: parametric rows per grid in the exchange NLP (doubled when full)
+#: parametric rows per grid in the exchange NLP at the start of a run
 SLOTS = 24
+#: a rebuilt slot NLP gets ROOM times the slots (at least ROOM × SLOTS on a
+#: refined band): a large band's NLP is then rarely built twice (modelA_road's
+#: 3841-point band: 4 s to build, 9 s to derive, docs/benchmarks.md)
+ROOM = 4
 MAX_BAND_POINTS = 5000
 
 
@@ -160,7 +164,7 @@ class Exchange:
             if not nlp.epigraph and gap > EXCHANGE_RTOL:  # refine the quadrature
                 band = self._converged_band(nlp, x)  # None: not within MAX_BAND_POINTS at this design
                 if band is not None:
-                    old, nlp = nlp, self.slot_nlp(band)
+                    old, nlp = nlp, self.slot_nlp(band, slots=max(nlp.slots, ROOM * SLOTS))
                     state = nlp.warm_from(old, state)
                     changed = True
             this_round = {}
@@ -176,7 +180,7 @@ class Exchange:
             need = max((len(v) for v in added.values()), default=0)
             if need > nlp.slots:
                 old = nlp
-                nlp = self.slot_nlp(nlp.band_hz, slots=2 ** math.ceil(math.log2(need)))
+                nlp = self.slot_nlp(nlp.band_hz, slots=max(ROOM * nlp.slots, need))
                 state = self._carry(nlp, old, state)
             if nlp.epigraph:  # start feasible for the band rows just added: each case's continuous peak
                 ratios = list(ver.ratios.values()) or [ver.objective_value / nlp.baseline_peak]

@@ -370,6 +370,13 @@ def _block(N: int, probes: int) -> ca.Function:
     return ca.Function("bdf2_block", [S0, r, U, G, c], [S, ca.horzcat(*out)])
 
 
+@lru_cache(maxsize=None)
+def _run(N: int, probes: int, blocks: int) -> ca.Function:
+    """``blocks`` of ``_block`` in sequence (a mapaccum), built once per size:
+    building it costs more than a numeric run (25 ms against 15 ms)."""
+    return _block(N, probes).mapaccum("bdf2_run", blocks, 1, {"base": -1})
+
+
 def quarter_car_response(model: Model, p: Any, segments: Sequence[tuple[float, np.ndarray]]) -> dict[str, Any]:
     """Histories of the free quarter car from rest under the road xr, sampled
     over ``segments`` of constant step: (h, xr at t_0 + h, t_0 + 2h, …), the
@@ -380,7 +387,6 @@ def quarter_car_response(model: Model, p: Any, segments: Sequence[tuple[float, n
     numbers or expressions of the parameter vector ``p`` as ``p`` is."""
     system = quarter_car_matrices(model, p)
     N = system.size
-    block = _block(N, len(system.probe_names))
     rows, state, h_prev = [], ca.DM.zeros(4 * N), None
     for h, xr in segments:
         xr = np.asarray(xr, dtype=float).ravel()
@@ -396,7 +402,7 @@ def quarter_car_response(model: Model, p: Any, segments: Sequence[tuple[float, n
         blocks = math.ceil(len(xr) / BLOCK)
         padded = np.zeros((1, blocks * BLOCK))
         padded[0, :len(xr)] = xr  # the tail past the last sample is computed and dropped
-        _, out = block.mapaccum("bdf2_run", blocks, 1, {"base": -1})(state, padded, U_r, system.probes, 1.0 / (2 * h))
+        _, out = _run(N, len(system.probe_names), blocks)(state, padded, U_r, system.probes, 1.0 / (2 * h))
         rows.append(out[:, :len(xr)])
         h_prev = h
     Y = ca.horzcat(*rows)
