@@ -387,24 +387,27 @@ def quarter_car_response(model: Model, p: Any, segments: Sequence[tuple[float, n
     numbers or expressions of the parameter vector ``p`` as ``p`` is."""
     system = quarter_car_matrices(model, p)
     N = system.size
-    rows, state, h_prev = [], ca.DM.zeros(4 * N), None
+    n = N - 2
+    # the rows returned (x1, x2, the probes): taken from each segment's whole
+    # history at once, as slicing and joining the whole of it cost 1.2 s of a
+    # free-vehicle result's 1.6 s of events
+    keep = [n, n + 1, *range(2 * N, 2 * N + len(system.probe_names))]
+    rows, state, h_prev, last, samples = [], ca.DM.zeros(4 * N), None, None, 0
     for h, xr in segments:
         xr = np.asarray(xr, dtype=float).ravel()
         if h_prev is not None:
             k = round(h / h_prev)
-            if abs(k * h_prev - h) > 1e-9 * h or k < 1 or k >= rows[-1].shape[1]:
+            if abs(k * h_prev - h) > 1e-9 * h or k < 1 or k >= samples:
                 raise ValueError(f"a segment's step {h:g} s is not a multiple of the last's {h_prev:g} s")
-            last = rows[-1]
-            j = last.shape[1] - 1
+            j = samples - 1
             state = ca.vertcat(last[:N, j - k], last[:N, j], last[N:2 * N, j - k], last[N:2 * N, j])
         U = bdf2_maps(system.A, h)[0]
         U_r = ca.horzcat(U[:, :4 * N], ca.mtimes(U[:, 4 * N:], system.b))
         blocks = math.ceil(len(xr) / BLOCK)
         padded = np.zeros((1, blocks * BLOCK))
         padded[0, :len(xr)] = xr  # the tail past the last sample is computed and dropped
-        _, out = _run(N, len(system.probe_names), blocks)(state, padded, U_r, system.probes, 1.0 / (2 * h))
-        rows.append(out[:, :len(xr)])
-        h_prev = h
+        _, last = _run(N, len(system.probe_names), blocks)(state, padded, U_r, system.probes, 1.0 / (2 * h))
+        rows.append(last[keep, :len(xr)])
+        h_prev, samples = h, len(xr)
     Y = ca.horzcat(*rows)
-    n = N - 2
-    return {"x1": Y[n, :], "x2": Y[n + 1, :], **{name: Y[2 * N + i, :] for i, name in enumerate(system.probe_names)}}
+    return {"x1": Y[0, :], "x2": Y[1, :], **{name: Y[2 + i, :] for i, name in enumerate(system.probe_names)}}
