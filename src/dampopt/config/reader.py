@@ -8,6 +8,7 @@ naming the file and the key (``tuned.AL.lower``) and what was expected.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +70,15 @@ def _model_class(ref: str | ModelFile, path: str | Path) -> type[Model]:
                       f"{', '.join(MODELS)}, or a model file (*.yaml)")
 
 
+@lru_cache(maxsize=None)
+def _builtin_model(name: str, variant: str | None) -> Model:
+    """One instance of a built-in model and variant in a process: a model is
+    immutable, so the expressions it derives on first use (its elimination
+    and the damping rule's form, 50 ms for Model A) are derived once, not for
+    every study parsed (a sweep parses each case)."""
+    return MODELS[name](variant)
+
+
 def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
     """Validate a parsed config (schema first, then the checks that need the
     model) and build the StudySpec; raise ConfigError on the first problem."""
@@ -85,7 +95,7 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
     if cfg.variant is not None and cfg.variant not in cls.variants:
         raise fail("variant", f"expected one of {', '.join(cls.variants)}, got {cfg.variant!r}"
                    + suggest(cfg.variant, cls.variants))
-    model = cls(cfg.variant)
+    model = _builtin_model(cls.name, cfg.variant) if MODELS.get(cls.name) is cls else cls(cfg.variant)
     params = {q.name: q for q in VEHICLE + model.parameters}
     derived = model.normalised.name if model.normalised else None
 

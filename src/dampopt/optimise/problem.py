@@ -18,7 +18,6 @@ t_c of its own with (Σ w_c·√t_c)² ≤ t (the weighted mean of the ratios).
 
 from __future__ import annotations
 
-import copy
 import enum
 import math
 from dataclasses import dataclass
@@ -50,6 +49,16 @@ ACTIVE_MULTIPLIER = 1e-6
 TUNNEL_ITERATIONS = 60
 #: IPOPT's constr_viol_tol in the exchange's solves (default 1e-4)
 EXCHANGE_CONSTR_VIOL_TOL = 1e-9
+
+
+def _view(obj):
+    """A shallow copy of ``obj`` that shares every attribute: not ``copy.copy``,
+    which goes through the pickling hooks (``StudyFunctions.__reduce__``
+    rebuilds every graph from the study, ``NLP.__getstate__`` drops the IPOPT
+    instances), what a worker started by spawn needs, not a view."""
+    other = object.__new__(type(obj))
+    other.__dict__.update(obj.__dict__)
+    return other
 
 
 class StudyFunctions:
@@ -172,7 +181,7 @@ class StudyFunctions:
     def for_study(self, study: StudySpec) -> "StudyFunctions":
         """These functions for a study of the same structure (``structure``):
         the same CasADi graphs, the study's bounds and limits."""
-        other = copy.copy(self)
+        other = _view(self)
         other.study = study
         other.cases = (other,) + tuple(f.for_study(study.for_case(f.case)) for f in self.cases[1:])
         return other
@@ -501,7 +510,7 @@ class NLP:
         (``StudyFunctions.for_study``: other tuned bounds and limits): the
         same graph, compiled library and IPOPT instances (and screening and
         slot NLPs, in views of their own), that study's numbers as parameters."""
-        other = copy.copy(self)
+        other = _view(self)
         other.fns = fns
         other._case = ca.DM(other.case_values())
         other.__dict__.pop("coarse", None)  # this study's view of it, made on first use

@@ -82,6 +82,10 @@ class Response:
         return magnitude(self.travel).max(axis=0) if len(self.travel) else None
 
 
+#: the most frequencies one map evaluates (``ResponseFunction.__call__``)
+CHUNK = 2048
+
+
 class ResponseFunction:
     """The responses of ``model`` on ``vehicle`` as one CasADi function of the
     tuned values x (``tuned``, in order) and ω, built once.
@@ -145,20 +149,26 @@ class ResponseFunction:
         """The responses at tuned values x over frequencies (Hz)."""
         f = np.asarray(freqs_hz, dtype=float).ravel()
         n = len(f)
-        if n not in self._maps:  # peak refinement evaluates the same sizes many times
-            mapped = self.function.map("response_map", "serial", n, [0], [])  # x shared by every ω
-            self._maps[n] = (mapped, *mapped.buffer())
-        _, buffer, run = self._maps[n]
+        # a grid longer than CHUNK in chunks of CHUNK: building a map costs
+        # O(its size) (35 ms for 20 000 points, more than evaluating it)
+        size = min(n, CHUNK)
+        chunks = -(-n // size) if n else 0
+        if size not in self._maps:  # peak refinement evaluates the same sizes many times
+            mapped = self.function.map("response_map", "serial", size, [0], [])  # x shared by every ω
+            self._maps[size] = (mapped, *mapped.buffer())
+        _, buffer, run = self._maps[size]
         # evaluated into NumPy memory (CasADi's FunctionBuffer): converting a
         # DM result to an array cost more than evaluating it on the dense grids
         # (each array handed over as its memoryview, ``ndarray.data``)
-        x_in, w_in = np.ascontiguousarray(x, dtype=float), 2 * np.pi * f
-        out = np.empty((n, self._rows))  # column-major (rows × n), as CasADi writes it
+        x_in = np.ascontiguousarray(x, dtype=float)
+        w_in = 2 * np.pi * np.concatenate([f, np.full(chunks * size - n, f[-1] if n else 0.0)])  # the last chunk padded
+        out = np.empty((chunks * size, self._rows))  # column-major (rows × points), as CasADi writes it
         buffer.set_arg(0, x_in.data)
-        buffer.set_arg(1, w_in.data)
-        buffer.set_res(0, out.data)
-        run()
-        vals = out.T
+        for k in range(chunks):
+            buffer.set_arg(1, w_in[k * size:(k + 1) * size].data)
+            buffer.set_res(0, out[k * size:(k + 1) * size].data)
+            run()
+        vals = out[:n].T
         k = vals.shape[0] // 2
         c = vals[:k] + 1j * vals[k:]
         nT, nm = len(self.ports.T), len(self.metrics)

@@ -392,7 +392,8 @@ def quarter_car_response(model: Model, p: Any, segments: Sequence[tuple[float, n
     # history at once, as slicing and joining the whole of it cost 1.2 s of a
     # free-vehicle result's 1.6 s of events
     keep = [n, n + 1, *range(2 * N, 2 * N + len(system.probe_names))]
-    rows, state, h_prev, last, samples = [], ca.DM.zeros(4 * N), None, None, 0
+    rows, state, h_prev, samples = [], ca.DM.zeros(4 * N), None, 0
+    last: Any = None  # the last segment's whole history
     for h, xr in segments:
         xr = np.asarray(xr, dtype=float).ravel()
         if h_prev is not None:
