@@ -121,6 +121,8 @@ class StudyFunctions:
         self.derived_names = list(derived)
         self.derived = ca.Function("derived", [x], [ca.vertcat(*derived.values(), *validity.values())])
         self._baseline_grids: dict[bytes, Response] = {}
+        #: the baseline's refined band peak by (grid, metric, band) (``verify.baseline_peak``)
+        self.baseline_peaks: dict[tuple[bytes, str, float, float], float] = {}
         #: the functions of every case of the study, these first (one absorber on several vehicles)
         self.cases: tuple[StudyFunctions, ...] = (self,) + tuple(
             StudyFunctions(study.for_case(c)) for c in study.cases[1:])

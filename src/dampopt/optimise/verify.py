@@ -169,9 +169,12 @@ def baseline_peak(fns: StudyFunctions, f: np.ndarray, metric: str) -> float:
     """The baseline's peak of ``metric`` over the objective band, refined on
     the continuous frequency from the dense grid ``f`` (Hz)."""
     lo, hi = fns.study.objective.band_hz
-    band = (f >= lo) & (f <= hi)
-    return refine(lambda q: fns.baseline([], q).magnitude(metric), f[band],
-                  fns.baseline_on(f).magnitude(metric)[band]).max
+    key = (np.asarray(f, dtype=float).tobytes(), metric, lo, hi)
+    if key not in fns.baseline_peaks:  # the same at every design: once per grid, metric and band
+        band = (f >= lo) & (f <= hi)
+        fns.baseline_peaks[key] = refine(lambda q: fns.baseline([], q).magnitude(metric), f[band],
+                                         fns.baseline_on(f).magnitude(metric)[band]).max
+    return fns.baseline_peaks[key]
 
 
 def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: bool,

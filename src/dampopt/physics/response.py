@@ -161,7 +161,8 @@ class ResponseFunction:
         # DM result to an array cost more than evaluating it on the dense grids
         # (each array handed over as its memoryview, ``ndarray.data``)
         x_in = np.ascontiguousarray(x, dtype=float)
-        w_in = 2 * np.pi * np.concatenate([f, np.full(chunks * size - n, f[-1] if n else 0.0)])  # the last chunk padded
+        pad = chunks * size - n  # the last chunk padded with the last frequency
+        w_in = 2 * np.pi * (np.concatenate([f, np.full(pad, f[-1])]) if pad else f)
         out = np.empty((chunks * size, self._rows))  # column-major (rows × points), as CasADi writes it
         buffer.set_arg(0, x_in.data)
         for k in range(chunks):
