@@ -1,3 +1,4 @@
+import compileall
 import os
 import sys
 from pathlib import Path
@@ -23,6 +24,15 @@ SLOWEST_FIRST = ("test_shipped.py", "test_executors.py", "test_unaided.py", "tes
                  "test_dask_sweep.py", "test_compiled.py", "test_types.py", "test_embodiments.py",
                  "test_sweep_warm.py", "test_event_constraint.py", "test_front.py", "test_studies.py", "test_fuzz.py",
                  "test_robust.py", "test_road.py", "test_working_space.py", "test_robust_mean.py")
+
+
+def pytest_configure(config):
+    """The package compiled to bytecode once, in the controlling process, before any test: with
+    PYTHONDONTWRITEBYTECODE set (as on this machine) and an editable install, which pip does not
+    compile, every process the suite starts (the CLI's, spawned and Dask workers, the painters)
+    would otherwise compile dampopt from source on import (0.15 s of its 0.6 s)."""
+    if not hasattr(config, "workerinput"):
+        compileall.compile_dir(ROOT / "src" / "dampopt", quiet=1)
 
 
 def pytest_collection_modifyitems(items):
