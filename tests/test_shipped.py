@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+import yaml
 
 from dampopt import Result, Study
 from dampopt.campaign.related import load_relations, optimise_related, violations
@@ -18,12 +19,19 @@ from test_working_space import dense_max
 pytestmark = pytest.mark.slow  # every test here takes seconds (docs/development.md)
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _shipped(path: Path) -> bool:
+    """A study this file optimises: not the relations, a robust study or one bounding an event (read as
+    YAML: every test process collects this module, and parsing each study cost 2 s there)."""
+    raw = yaml.safe_load(path.read_text()) if path.name != "related.yaml" else None
+    return isinstance(raw, dict) and "cases" not in raw and "event" not in (raw.get("constraints") or {})
+
+
 #: the robust studies (``cases:``) are optimised by tests/test_robust.py and checked there, case by case,
 #: against the independent solve; a study bounding a road event (minutes on a limited-memory Hessian,
 #: docs/events.md) by tests/test_event_constraint.py, from its committed optimum
-CONFIGS = sorted(p for p in [*ROOT.glob("configs/*.yaml"), *ROOT.glob("configs/embodiments/*.yaml")]
-                 if p.name != "related.yaml" and "cases" not in Study.from_yaml(p).config
-                 and "event" not in Study.from_yaml(p).config.get("constraints", {}))
+CONFIGS = sorted(p for p in [*ROOT.glob("configs/*.yaml"), *ROOT.glob("configs/embodiments/*.yaml")] if _shipped(p))
 RELATIONS = load_relations(ROOT / "configs/related.yaml")
 REDUCED = {"multistart.starts": 4, "multistart.unscreened": 2, "multistart.tunnelling": 4}
 
