@@ -25,6 +25,12 @@ class Baseline(Model):
     def closed_form(self, p: Mapping[str, ca.SX], s: C) -> Ports:
         return Ports.one_port(s * p["b12"])
 
+    @classmethod
+    def vehicle(cls, values: Mapping[str, float]) -> tuple[float, ...]:
+        """The values (SI) of the baseline's symbols among ``values``: all its
+        responses depend on, so the key of what is computed once per vehicle."""
+        return tuple(float(values[name]) for name in cls().symbols)
+
 
 class BaselineWithSpring(Baseline):
     """The baseline with the coil spring counted in its ports, D(s) = k12 + b12·s:

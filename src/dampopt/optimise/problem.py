@@ -52,10 +52,10 @@ EXCHANGE_CONSTR_VIOL_TOL = 1e-9
 
 
 def _view(obj):
-    """A shallow copy of ``obj`` that shares every attribute: not ``copy.copy``,
-    which goes through the pickling hooks (``StudyFunctions.__reduce__``
-    rebuilds every graph from the study, ``NLP.__getstate__`` drops the IPOPT
-    instances), what a worker started by spawn needs, not a view."""
+    """A shallow copy of ``obj`` sharing every attribute. Not ``copy.copy``: it
+    goes through the pickling hooks, which serve a worker started by spawn
+    (``StudyFunctions.__reduce__`` rebuilds every graph from the study,
+    ``NLP.__getstate__`` leaves the IPOPT instances out), not a view."""
     other = object.__new__(type(obj))
     other.__dict__.update(obj.__dict__)
     return other

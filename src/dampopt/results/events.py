@@ -37,8 +37,7 @@ class EventPair:
 
 @lru_cache(maxsize=4)  # ~5 MB of histories a vehicle; a study has one (its robust cases a few)
 def _baseline_runs(vehicle: tuple[float, ...]) -> dict[str, events.EventRun]:
-    """Every default event at the baseline on ``vehicle`` (the values of
-    ``Baseline().symbols``, SI), by event name."""
+    """Every default event at the baseline on ``vehicle`` (``Baseline.vehicle``), by event name."""
     values = dict(zip(Baseline().symbols, vehicle))
     return {e.name: events.simulate(Baseline(), values, e) for e in events.DEFAULT_EVENTS}
 
@@ -46,7 +45,7 @@ def _baseline_runs(vehicle: tuple[float, ...]) -> dict[str, events.EventRun]:
 def event_runs(study: StudySpec, values: dict[str, float]) -> dict[str, EventPair]:
     """Every default event at the design ``values`` (every parameter, the
     normalised one included) and at the baseline, by event name."""
-    baseline = _baseline_runs(tuple(float(study.values[name]) for name in Baseline().symbols))
+    baseline = _baseline_runs(Baseline.vehicle(study.values))
     # a copy: a result's runs are its own, whatever a caller does to them
     return {e.name: EventPair(e, events.simulate(study.model, values, e), copy.deepcopy(baseline[e.name]))
             for e in events.DEFAULT_EVENTS}

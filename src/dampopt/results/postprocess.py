@@ -22,7 +22,7 @@ def road_metrics(o: Outcome, values: dict[str, float]) -> dict:
     non-passive one they are flagged as not valid."""
     s = o.study
     mod = frequency_rms(s.model, values, s.road)
-    base = dict(_baseline_road(tuple(float(s.values[name]) for name in Baseline().symbols), s.road))
+    base = dict(_baseline_road(Baseline.vehicle(s.values), s.road))
     return {"class": s.road.road_class, "speed_m_s": s.road.speed_m_s, "band_hz": list(s.road.band_hz),
             "vehicle": "free 2-DOF quarter car", "valid": o.verification.passive["passive"], "modified": mod,
             "baseline": base, "improvement_pct": {k: 100 * (1 - mod[k] / base[k]) for k in mod}}
@@ -30,7 +30,7 @@ def road_metrics(o: Outcome, values: dict[str, float]) -> dict:
 
 @lru_cache(maxsize=8)
 def _baseline_road(vehicle: tuple[float, ...], road: Road) -> dict[str, float]:
-    """The baseline's road metrics on ``vehicle`` (the values of ``Baseline().symbols``, SI):
+    """The baseline's road metrics on ``vehicle`` (``Baseline.vehicle``):
     the same for every design on it, so computed once per process (a sweep's cases, a front's points)."""
     return frequency_rms(Baseline(), dict(zip(Baseline().symbols, vehicle)), road)
 
