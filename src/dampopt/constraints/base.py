@@ -67,6 +67,12 @@ class Setting:
     fail: Callable[[str, str], Exception]
     within: Callable[[tuple[float, float], str], tuple[float, float]]
 
+    def needs_free(self, key: str, what: str, because: str) -> None:
+        """Refuse the section at ``key`` unless the study's vehicle is the free quarter car:
+        "{what} needs vehicle: free ({because})"."""
+        if self.vehicle != "free":
+            raise self.fail(key, f"{what} needs vehicle: free ({because})")
+
 
 class Entries(BaseModel):
     """A kind's result.json entries, typed: what ``Result`` reads them back as

@@ -114,9 +114,7 @@ class RoadEventPeak(Quantity):
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:
         if section in (None, "off", False):
             return None, None
-        if setting.vehicle != "free":
-            raise setting.fail("constraints.event", "a road event needs vehicle: free (the grounded quarter car "
-                               "has no body and no tyre)")
+        setting.needs_free("constraints.event", "a road event", "the grounded quarter car has no body and no tyre")
         if section.metric in NOT_CONSTRAINABLE:
             raise setting.fail("constraints.event.metric", f"{section.metric} is reported, not bounded: "
                                f"{NOT_CONSTRAINABLE[section.metric]}")

@@ -101,9 +101,7 @@ class RoadRMSLimit(Quantity):
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:
         if section in (None, "off", False):
             return None, None
-        if setting.vehicle != "free":
-            raise setting.fail("constraints.road_rms", "a road RMS needs vehicle: free (the ISO 8608 road "
-                               "moves the whole quarter car)")
+        setting.needs_free("constraints.road_rms", "a road RMS", "the ISO 8608 road moves the whole quarter car")
         return cls(section.response, setting.road, section.points), section.limit
 
     @classmethod

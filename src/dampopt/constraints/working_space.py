@@ -65,9 +65,8 @@ class WorkingSpace(Quantity):
     def read(cls, section: Any, setting: Setting) -> tuple[Quantity | None, float | None]:
         if section in (None, "off", False):
             return None, None
-        if setting.vehicle != "free":
-            raise setting.fail("constraints.working_space", "the working space |X2 − X1| needs vehicle: free "
-                               "(the grounded quarter car has no body motion)")
+        setting.needs_free("constraints.working_space", "the working space |X2 − X1|",
+                           "the grounded quarter car has no body motion")
         band = setting.within(section.band_hz or setting.grid_range_hz, "constraints.working_space.band_hz")
         return cls(band, section.points), section.limit
 
