@@ -6,6 +6,7 @@ multistart, the fairness rules). It is built from a config by
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass, replace
 from typing import Any, Mapping, Sequence
@@ -19,6 +20,13 @@ from .physics.quarter_car import metrics_available
 from .physics.road import Road
 
 __all__ = ["FrequencyGrid", "SearchSettings", "StudySpec", "Tuned", "VehicleCase"]
+
+
+class CaseAggregate(enum.StrEnum):
+    """How a study of several vehicle cases aggregates their ratios peak_c/baseline_peak_c."""
+
+    MAX = "max"    # the worst case
+    MEAN = "mean"  # their mean, weighted by ``StudySpec.case_weights``
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -121,9 +129,8 @@ class StudySpec:
     #: the vehicles the design serves, the nominal first (one physical absorber: Rh and the coil spring
     #: follow the rules on the nominal vehicle); the min–max runs over frequencies and cases
     cases: tuple[VehicleCase, ...] = (VehicleCase(name=NOMINAL, overrides={}),)
-    #: how the objective aggregates the cases' ratios peak_c/baseline_peak_c: ``max`` (the worst
-    #: case) or ``mean`` (their mean weighted by ``case_weights``)
-    case_aggregate: str = "max"
+    #: how the objective aggregates the cases' ratios (``CaseAggregate``)
+    case_aggregate: CaseAggregate = CaseAggregate.MAX
 
     @property
     def b12_tuned(self) -> bool:

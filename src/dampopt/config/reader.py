@@ -21,7 +21,7 @@ from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, metrics_available
 from ..physics.road import Road
 from ..objectives import KINDS as OBJECTIVES
-from ..study import NOMINAL, FrequencyGrid, SearchSettings, StudySpec, Tuned, VehicleCase
+from ..study import NOMINAL, CaseAggregate, FrequencyGrid, SearchSettings, StudySpec, Tuned, VehicleCase
 from .errors import ConfigError, suggest, validate
 from .schema import CASE_VALUES, Cases, Constraints, ModelFile, Params, StudyConfig
 from .yamlfile import read_json_file, read_yaml_file
@@ -200,7 +200,8 @@ def parse_study(raw: Any, path: str | Path = "<config>") -> StudySpec:
                  initial_points=initial_points,
                  linear_solver=cfg.linear_solver, canonical=_canonical(cfg, path, given),
                  damping_in_nlp=damping_in_nlp,
-                 **({"cases": cases, "case_aggregate": cfg.cases.aggregate} if cfg.cases is not None else {}))
+                 case_aggregate=CaseAggregate.MAX if cfg.cases is None else CaseAggregate(cfg.cases.aggregate),
+                 **({"cases": cases} if cases is not None else {}))
 
 
 def _cases(spec: Cases, values: dict[str, float], vehicle: str, fail) -> tuple[VehicleCase, ...]:

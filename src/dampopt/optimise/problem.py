@@ -32,7 +32,7 @@ from . import compiled, kkt
 from ..models.rational import Rational, abs2_on_axis
 from ..objectives import Quadrature
 from ..physics.response import Response, ResponseFunction
-from ..study import StudySpec
+from ..study import CaseAggregate, StudySpec
 
 #: relative step that counts as "the same optimum" across starts
 SAME_OPTIMUM_RTOL = 1e-4
@@ -308,7 +308,7 @@ class NLP:
         #: the band rows' kind of each case (``Rows.BAND`` for the nominal)
         self.band_kinds = [cf.case.label(Rows.BAND) for cf in fns.cases]
         #: under ``cases.aggregate: mean`` each case's weight (normalised, summing to 1); None: the worst case counts
-        self.weights = study.case_weights if study.robust and study.case_aggregate == "mean" else None
+        self.weights = study.case_weights if study.robust and study.case_aggregate == CaseAggregate.MEAN else None
         self.fns = fns
         #: IPOPT's KKT solver (``kkt.LINEAR_SOLVERS``), resolved to ``arrow`` or ``mumps``
         self.linear_solver = kkt.resolve(linear_solver)

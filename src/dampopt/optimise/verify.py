@@ -30,6 +30,7 @@ from ..models.peaks import Peaks, refine
 from ..physics.response import Response
 from ..constraints import FEASIBILITY_RTOL, Measurement
 from ..physics.frequency import band_grid
+from ..study import CaseAggregate
 from .problem import Rows, StudyFunctions
 
 MIN_DENSE_POINTS = 10_000
@@ -158,7 +159,7 @@ def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: b
         violations += [replace(viol, constraint=cf.case.label(viol.constraint)) for viol in v.violations
                        if (viol.constraint, viol.value) not in seen]  # an absorber's violation, once
     improvement = {m: min(v.improvement_pct[m] for v in per.values()) for m in nominal.improvement_pct}
-    objective = mean if fns.study.case_aggregate == "mean" else ratios[worst]
+    objective = mean if fns.study.case_aggregate == CaseAggregate.MEAN else ratios[worst]
     return Verification(freqs_hz=w.freqs_hz, modified=w.modified, baseline=w.baseline, improvement_pct=improvement,
                         objective_value=objective, baseline_value=1.0, measured=measured, passive=nominal.passive,
                         derived=nominal.derived, validity=nominal.validity, violations=violations, peaks=peaks,
