@@ -155,15 +155,17 @@ def metric_names(model: Model) -> tuple[str, ...]:
 
 def peak_metrics(model: Model) -> tuple[str, ...]:
     """The metrics that are a peak max_k |y(t_k)| of one signal y (``peak_signal_function``)."""
-    return ("body_acceleration_peak_m_s2", "tyre_load_peak_N", "suspension_travel_peak_m") + tuple(
-        f"{y}_peak_m" for y in model.travel_outputs)
+    return _PEAKS + tuple(f"{y}_peak_m" for y in model.travel_outputs)
+
+
+#: the peak metrics of every model, whose signals ``_peak_signals`` gives in this order
+_PEAKS = ("body_acceleration_peak_m_s2", "tyre_load_peak_N", "suspension_travel_peak_m")
 
 
 def _peak_signals(model: Model, hist: dict[str, Any], load: Any) -> dict[str, Any]:
-    """Each peak metric's signal y over the samples (1 × samples; m/s², N or m)."""
-    return {"body_acceleration_peak_m_s2": hist["a1"], "tyre_load_peak_N": load,
-            "suspension_travel_peak_m": hist["x2"] - hist["x1"],
-            **{f"{y}_peak_m": hist[y] for y in model.travel_outputs}}
+    """Each peak metric's signal y over the samples (1 × samples; m/s², N or m), in ``peak_metrics``' order."""
+    return dict(zip(peak_metrics(model), (hist["a1"], load, hist["x2"] - hist["x1"],
+                                          *(hist[y] for y in model.travel_outputs))))
 
 
 def _histories_and_metrics(model: Model, p: Any, event: RoadEvent, step_s: float):
