@@ -46,6 +46,9 @@ class VehicleCase:
 
 #: the name of the case that overrides nothing
 NOMINAL = "nominal"
+#: the most points of an objective band: a config's ``grid.band_points``, and
+#: what the exchange doubles a quadrature's band up to
+MAX_BAND_POINTS = 5000
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -65,7 +68,8 @@ class Tuned:
 
 @dataclass(kw_only=True, frozen=True)
 class FrequencyGrid:
-    """The config's ``grid``: the frequency range (Hz) and points the NLP starts from."""
+    """The config's ``grid``: the frequency range (Hz) and points the NLP starts
+    from; ``band_points`` at most ``MAX_BAND_POINTS``."""
 
     range_hz: tuple[float, float]
     points: int

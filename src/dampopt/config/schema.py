@@ -23,6 +23,7 @@ from pydantic_core import PydanticCustomError
 from ..constraints import harshness
 from ..constraints.event import NOT_CONSTRAINABLE
 from ..optimise.kkt import LINEAR_SOLVERS
+from ..study import MAX_BAND_POINTS
 from ..physics.events import DEFAULT_EVENTS, METRICS as EVENT_METRICS
 from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, VEHICLES
@@ -37,7 +38,6 @@ MAX_FREQUENCY_HZ = 1e5           # any frequency
 MIN_FREQUENCY_HZ = 1e-6          # any frequency (1e-300 Hz divided by zero in the verifier)
 MAX_BAND_DECADES = 8.0           # any band: high/low <= 1e8
 MAX_GRID_POINTS = 20_000
-MAX_BAND_POINTS = 5_000          # the exchange doubles a band up to this many points
 MAX_HARSHNESS_POINTS = 2_000
 MAX_STARTS = 10_000              # each of starts, unscreened, tunnelling
 MAX_SCREEN_FACTOR = 100

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..study import MAX_BAND_POINTS
 from .problem import NLP, Rows, Solve, WarmState
 from .verify import Verification, verify
 
@@ -43,7 +44,6 @@ SLOTS = 24
 #: refined band): a large band's NLP is then rarely built twice (modelA_road's
 #: 3841-point band: 4 s to build, 9 s to derive, docs/benchmarks.md)
 ROOM = 4
-MAX_BAND_POINTS = 5000
 
 
 @dataclass(kw_only=True)
