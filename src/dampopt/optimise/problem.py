@@ -47,6 +47,13 @@ ACTIVE_MULTIPLIER = 1e-6
 #: feasible design is found in < 60 or not at all (Model B relaxed without harshness:
 #: 3 of 64 starts at 60, 100 or 200 iterations)
 TUNNEL_ITERATIONS = 60
+#: successive restoration-phase iterations a tunnelling solve may take (IPOPT's
+#: ``max_resto_iter``): one that long is minimising its infeasibility, with no
+#: design below the level in reach. No shipped study's successful solve takes
+#: more than 10 (embodiment G's three, Model B relaxed without harshness: same
+#: iterations, same designs; 5 loses one of G's); Model A's tunnelling 0.96 →
+#: 0.51 s (docs/benchmarks.md)
+TUNNEL_RESTORATION_ITERATIONS = 10
 #: IPOPT's constr_viol_tol in the exchange's solves (default 1e-4)
 EXCHANGE_CONSTR_VIOL_TOL = 1e-9
 
@@ -593,6 +600,8 @@ class NLP:
             first, second = self.screen_split
             max_iter = {"screen": first, "resume": second, "full": 1000, "exchange": 1000, "tunnel": TUNNEL_ITERATIONS}
             options: dict[str, float | str] = {"ipopt.max_iter": max_iter[stage]}
+            if stage == "tunnel":
+                options["ipopt.max_resto_iter"] = TUNNEL_RESTORATION_ITERATIONS
             if stage == "exchange":  # rows of squared magnitudes: 1e-9 there is ~5e-10 on a magnitude
                 options["ipopt.constr_viol_tol"] = EXCHANGE_CONSTR_VIOL_TOL
             if not all(c.quantity.exact_hessian for c in self.fns.study.constraints):
