@@ -1,6 +1,8 @@
 import compileall
+import importlib.util
 import os
 import sys
+import sysconfig
 from pathlib import Path
 
 import pytest
@@ -34,10 +36,16 @@ def pytest_configure(config):
     PYTHONDONTWRITEBYTECODE set (as on this machine) and an editable install, which pip does not
     compile, every process the suite starts (the CLI's, spawned and Dask workers, the painters)
     would otherwise compile dampopt from source on import (0.15 s of its 0.6 s); the tests' own
-    modules too (each test process imports them, workers unpickling their functions)."""
+    modules too (each test process imports them, workers unpickling their functions). And the
+    installed packages, on every core, when they were installed uncompiled (the README's test
+    command: `pip install --no-compile`, as pip compiles on one core; docs/development.md)."""
     if not hasattr(config, "workerinput"):
         for folder in (ROOT / "src" / "dampopt", ROOT / "tests"):
             compileall.compile_dir(folder, quiet=1)
+        casadi = importlib.util.find_spec("casadi")
+        if casadi and casadi.origin and not os.path.exists(importlib.util.cache_from_source(casadi.origin)):
+            for folder in {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}:
+                compileall.compile_dir(folder, quiet=2, workers=0)
 
 
 def pytest_collection_modifyitems(items):
