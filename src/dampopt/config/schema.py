@@ -23,11 +23,11 @@ from pydantic_core import PydanticCustomError
 from ..constraints import harshness
 from ..constraints.event import NOT_CONSTRAINABLE
 from ..optimise.kkt import LINEAR_SOLVERS
-from ..study import MAX_BAND_POINTS
 from ..physics.events import DEFAULT_EVENTS, METRICS as EVENT_METRICS
 from ..physics.orifice import Orifice
 from ..physics.quarter_car import METRICS, VEHICLES
 from ..physics.road import CLASSES, Road
+from ..study import MAX_BAND_POINTS
 from .errors import KINDS, short, suggest
 
 # ----------------------------------------------------------------------------- caps

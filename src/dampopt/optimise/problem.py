@@ -49,10 +49,9 @@ ACTIVE_MULTIPLIER = 1e-6
 TUNNEL_ITERATIONS = 60
 #: successive restoration-phase iterations a tunnelling solve may take (IPOPT's
 #: ``max_resto_iter``): one that long is minimising its infeasibility, with no
-#: design below the level in reach. No shipped study's successful solve takes
-#: more than 10 (embodiment G's three, Model B relaxed without harshness: same
-#: iterations, same designs; 5 loses one of G's); Model A's tunnelling 0.96 →
-#: 0.51 s (docs/benchmarks.md)
+#: design below the level in reach. The successful solves of the shipped studies
+#: (embodiment G's, Model B relaxed without harshness's) end the same, in the same
+#: iterations; 5 loses one of G's (benchmarks/tunnelling.py, docs/benchmarks.md)
 TUNNEL_RESTORATION_ITERATIONS = 10
 #: IPOPT's constr_viol_tol in the exchange's solves (default 1e-4)
 EXCHANGE_CONSTR_VIOL_TOL = 1e-9
