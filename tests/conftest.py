@@ -22,13 +22,13 @@ os.environ["DAMPOPT_COMPILE"] = "off"
 #: first: pytest-xdist hands out whole files in collection order (pyproject: --no-loadscope-reorder),
 #: so these start first and the short ones fill in at the end, instead of a long file starting last
 #: while the other process idles (ordered by test count, as xdist would, the run ended 87 s apart)
-SLOWEST_FIRST = ("test_shipped.py", "test_sweep.py", "test_cli.py", "test_unaided.py", "test_executors.py",
-                 "test_dask_sweep.py", "test_event_constraint.py", "test_compiled.py", "test_sweep_warm.py",
-                 "test_embodiments.py", "test_studies.py", "test_bad_inputs.py", "test_events.py", "test_road.py",
-                 "test_damping_rule.py", "test_declared.py", "test_determinism.py", "test_fuzz.py", "test_types.py",
-                 "test_folders_fuzz.py", "test_front.py", "test_robust.py", "test_minmax_reference.py",
-                 "test_robust_mean.py", "test_api.py", "test_kkt.py", "test_api_arguments.py", "test_safety.py",
-                 "test_process_state.py", "test_verified.py")
+SLOWEST_FIRST = ("test_shipped.py", "test_sweep.py", "test_unaided.py", "test_executors.py", "test_dask_sweep.py",
+                 "test_event_constraint.py", "test_folders_fuzz.py", "test_cli.py", "test_compiled.py",
+                 "test_embodiments.py", "test_events.py", "test_sweep_warm.py", "test_determinism.py",
+                 "test_road.py", "test_bad_inputs.py", "test_types.py", "test_damping_rule.py", "test_declared.py",
+                 "test_fuzz.py", "test_studies.py", "test_front.py", "test_robust.py", "test_minmax_reference.py",
+                 "test_robust_mean.py", "test_api_arguments.py", "test_api.py", "test_safety.py",
+                 "test_process_state.py", "test_ride_handling.py", "test_sensitivity.py")
 
 
 def pytest_configure(config):
