@@ -1,6 +1,6 @@
 """What tunnelling costs and what it finds, with IPOPT's restoration limit and without.
 
-    python benchmarks/tunnelling.py [CONFIG ...] [--repeat 3] [--screen N]
+    python benchmarks/tunnelling.py [CONFIG ...] [--repeat 3] [--screen N] [--trajectories K]
 
 For each study (default: Model A, modelB_relaxed, modelB_relaxed_no_harshness
 and embodiment G, whose 1.36 % basin only tunnelling finds),
@@ -16,7 +16,10 @@ iterations and the same optimum; the limit only ends the solves that would fail.
 prints where the successful starts rank in their round by how far that short
 solve's design is from the level (normalised excess): the lever "screen the
 tunnelling points and finish the most promising" keeps a success only if it
-ranks near the top.
+ranks near the top. ``--trajectories K`` prints IPOPT's primal infeasibility
+every 5 iterations of each successful search and of the first K failed ones
+(a rule that stops a search whose infeasibility stalls must spare the
+successes).
 """
 
 from __future__ import annotations
@@ -39,8 +42,9 @@ DEFAULT = ["configs/modelA.yaml", "configs/modelB_relaxed.yaml", "configs/modelB
 UNLIMITED = 3_000_000  # IPOPT's default max_resto_iter
 SHIPPED = problem.TUNNEL_RESTORATION_ITERATIONS
 
-#: per tunnelling solve: (level, seconds, iterations, status, found a design below the level, short-solve excess)
-LOG: list[tuple[float, float, int, str, bool, float]] = []
+#: per tunnelling solve: (level, seconds, iterations, status, found a design below the level, short-solve excess,
+#: IPOPT's primal infeasibility at each iteration)
+LOG: list[tuple[float, float, int, str, bool, float, list[float]]] = []
 _solve = problem.NLP.solve
 
 
@@ -66,8 +70,9 @@ def _logged(screen: int):
         if stage == "tunnel":
             seconds = time.perf_counter() - t0
             ok = r.success and r.violation <= FEASIBLE_ATOL and r.warm.x[-1] <= t_max * (1 + FEASIBLE_ATOL)
+            inf_pr = list(self.solver("tunnel").stats().get("iterations", {}).get("inf_pr", []))
             excess = _short_excess(self, z0, t_max, screen) if screen else float("nan")
-            LOG.append((t_max, seconds, r.iterations, r.status, ok, excess))
+            LOG.append((t_max, seconds, r.iterations, r.status, ok, excess, inf_pr))
         return r
     return solve
 
@@ -84,7 +89,7 @@ def run(config: str, limit: int, screen: int = 0) -> dict:
     finally:
         problem.NLP.solve = _solve
         problem.TUNNEL_RESTORATION_ITERATIONS = SHIPPED
-    found = [(i, n) for i, (_, _, n, _, ok, _) in enumerate(LOG) if ok]
+    found = [(i, e[2]) for i, e in enumerate(LOG) if e[4]]
     ranks = []
     if screen:  # each success's rank in its round (same level) by its short solve's excess, 1 = closest
         for i, _ in found:
@@ -93,7 +98,8 @@ def run(config: str, limit: int, screen: int = 0) -> dict:
             order = sorted(peers, key=lambda j: LOG[j][5])
             ranks.append(f"{order.index(i) + 1} of {len(peers)}")
     return {"wall": wall, "tunnel": sum(e[1] for e in LOG), "solves": len(LOG), "objective": res.objective.value,
-            "statuses": collections.Counter(e[3] for e in LOG), "found": [n for _, n in found], "ranks": ranks}
+            "statuses": collections.Counter(e[3] for e in LOG), "found": [n for _, n in found], "ranks": ranks,
+            "inf_pr": [(e[4], e[6]) for e in LOG]}
 
 
 def main() -> None:
@@ -102,6 +108,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="runs of each variant, interleaved (median)")
     ap.add_argument("--screen", type=int, default=0, metavar="N",
                     help="rank the successful starts by a solve of N iterations (0: not)")
+    ap.add_argument("--trajectories", type=int, default=0, metavar="K",
+                    help="print the infeasibility of the successful searches and of K failed ones")
     args = ap.parse_args()
     print(f"tunnelling solves' restoration limit: {SHIPPED} successive iterations (shipped) against "
           f"unlimited; one core, median of {args.repeat}")
@@ -125,6 +133,11 @@ def main() -> None:
         if args.screen:
             s = run(config, UNLIMITED, args.screen)
             print(f"  screened for {args.screen} iterations, the successes rank {s['ranks'] or 'none'} in their rounds")
+        if args.trajectories:
+            print("  primal infeasibility every 5 iterations (shipped limit):")
+            failed = [inf for ok, inf in a["inf_pr"] if not ok][:args.trajectories]
+            for label, inf in [("found", inf) for ok, inf in a["inf_pr"] if ok] + [("failed", inf) for inf in failed]:
+                print(f"    {label:6s} {len(inf):2d} iterates: {' '.join(f'{v:.0e}' for v in inf[::5])}")
 
 
 if __name__ == "__main__":
