@@ -35,7 +35,7 @@ def pytest_configure(config):
     """The package compiled to bytecode once, in the controlling process, before any test: with
     PYTHONDONTWRITEBYTECODE set (as on this machine) and an editable install, which pip does not
     compile, every process the suite starts (the CLI's, spawned and Dask workers, the painters)
-    would otherwise compile dampopt from source on import (0.15 s of its 0.6 s); the tests' own
+    would otherwise compile dampopt from source on import (docs/benchmarks.md); the tests' own
     modules too (each test process imports them, workers unpickling their functions). And the
     installed packages, on every core, when they were installed uncompiled (the README's test
     command: `pip install --no-compile`, as pip compiles on one core; docs/development.md)."""

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _shipped(path: Path) -> bool:
     """A study this file optimises: not the relations, a robust study or one bounding an event (read as
-    YAML: every test process collects this module, and parsing each study cost 2 s there)."""
+    YAML: every test process collects this module, and parsing each study there was slow)."""
     raw = yaml.safe_load(path.read_text()) if path.name != "related.yaml" else None
     return isinstance(raw, dict) and "cases" not in raw and "event" not in (raw.get("constraints") or {})
 

@@ -74,8 +74,8 @@ def _model_class(ref: str | ModelFile, path: str | Path) -> type[Model]:
 def _builtin_model(name: str, variant: str | None) -> Model:
     """One instance of a built-in model and variant in a process: a model is
     immutable, so the expressions it derives on first use (its elimination
-    and the damping rule's form, 50 ms for Model A) are derived once, not for
-    every study parsed (a sweep parses each case)."""
+    and the damping rule's form) are derived once, not for every study parsed
+    (a sweep parses each case; docs/benchmarks.md)."""
     return MODELS[name](variant)
 
 

@@ -41,8 +41,8 @@ NEIGHBOUR = 2e-4
 #: parametric rows per grid in the exchange NLP at the start of a run
 SLOTS = 24
 #: a rebuilt slot NLP gets ROOM times the slots (at least ROOM × SLOTS on a
-#: refined band): a large band's NLP is then rarely built twice (modelA_road's
-#: 3841-point band: 4 s to build, 9 s to derive, docs/benchmarks.md)
+#: refined band): a large band's NLP, slow to build and derive, is then rarely
+#: built twice (modelA_road's refined band, docs/benchmarks.md)
 ROOM = 4
 
 

@@ -544,7 +544,7 @@ class NLP:
     # refines at least once by default): −9 % per iteration, +5 % iterations,
     # as many failed starts (Model B relaxed 3 against 1, external 1 and 1,
     # of 128 each). No multipliers of the parameters (``lam_p``, an extra
-    # derivative evaluation after each solve): nothing uses them (−1.7 % a cold start).
+    # derivative evaluation after each solve): nothing uses them (docs/benchmarks.md).
     _OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
                 "error_on_fail": False, "ipopt.min_refinement_steps": 0, "calc_lam_p": False}
 

@@ -150,7 +150,7 @@ class ResponseFunction:
         f = np.asarray(freqs_hz, dtype=float).ravel()
         n = len(f)
         # a grid longer than CHUNK in chunks of CHUNK: building a map costs
-        # O(its size) (35 ms for 20 000 points, more than evaluating it)
+        # O(its size), on a long grid more than evaluating it (docs/benchmarks.md)
         size = min(n, CHUNK)
         chunks = -(-n // size) if n else 0
         if size not in self._maps:  # peak refinement evaluates the same sizes many times

@@ -373,7 +373,7 @@ def _block(N: int, probes: int) -> ca.Function:
 @lru_cache(maxsize=None)
 def _run(N: int, probes: int, blocks: int) -> ca.Function:
     """``blocks`` of ``_block`` in sequence (a mapaccum), built once per size:
-    building it costs more than a numeric run (25 ms against 15 ms)."""
+    building it costs more than a numeric run (docs/benchmarks.md)."""
     return _block(N, probes).mapaccum("bdf2_run", blocks, 1, {"base": -1})
 
 
@@ -389,8 +389,8 @@ def quarter_car_response(model: Model, p: Any, segments: Sequence[tuple[float, n
     N = system.size
     n = N - 2
     # the rows returned (x1, x2, the probes): taken from each segment's whole
-    # history at once, as slicing and joining the whole of it cost 1.2 s of a
-    # free-vehicle result's 1.6 s of events
+    # history at once, as slicing and joining the whole of it was most of a
+    # free-vehicle result's event time (docs/benchmarks.md)
     keep = [n, n + 1, *range(2 * N, 2 * N + len(system.probe_names))]
     rows, state, h_prev, samples = [], ca.DM.zeros(4 * N), None, 0
     last: Any = None  # the last segment's whole history
