@@ -31,6 +31,11 @@ class Baseline(Model):
         responses depend on, so the key of what is computed once per vehicle."""
         return tuple(float(values[name]) for name in cls().symbols)
 
+    @classmethod
+    def vehicle_values(cls, vehicle: tuple[float, ...]) -> dict[str, float]:
+        """The values (SI) by symbol of a key made by ``vehicle``."""
+        return dict(zip(cls().symbols, vehicle))
+
 
 class BaselineWithSpring(Baseline):
     """The baseline with the coil spring counted in its ports, D(s) = k12 + b12·s:

@@ -38,7 +38,7 @@ class EventPair:
 @lru_cache(maxsize=4)  # ~5 MB of histories a vehicle; a study has one (its robust cases a few)
 def _baseline_runs(vehicle: tuple[float, ...]) -> dict[str, events.EventRun]:
     """Every default event at the baseline on ``vehicle`` (``Baseline.vehicle``), by event name."""
-    values = dict(zip(Baseline().symbols, vehicle))
+    values = Baseline.vehicle_values(vehicle)
     return {e.name: events.simulate(Baseline(), values, e) for e in events.DEFAULT_EVENTS}
 
 

@@ -32,7 +32,7 @@ def road_metrics(o: Outcome, values: dict[str, float]) -> dict:
 def _baseline_road(vehicle: tuple[float, ...], road: Road) -> dict[str, float]:
     """The baseline's road metrics on ``vehicle`` (``Baseline.vehicle``):
     the same for every design on it, so computed once per process (a sweep's cases, a front's points)."""
-    return frequency_rms(Baseline(), dict(zip(Baseline().symbols, vehicle)), road)
+    return frequency_rms(Baseline(), Baseline.vehicle_values(vehicle), road)
 
 
 def summarise(o: Outcome) -> Result:
