@@ -95,7 +95,7 @@ class Exchange:
         if key not in base.shared:  # built once per structure (``NLP.shared``), viewed for this study
             base.shared[key] = NLP(base.fns, band, base.grids, base.baseline_peak, base.screen_iterations,
                                     base.linear_solver, slots=slots, compile=base.compile_slots,
-                                    case_peaks=base.case_peaks)
+                                    case_peaks=base.case_peaks, chunked=len(band) > len(base.band_hz))
         return base.shared[key].for_study(base.fns)
 
     def _gaps(self, nlp: NLP, ver: Verification, t: list[float] | None, x: np.ndarray) -> tuple[float, dict[str, float]]:

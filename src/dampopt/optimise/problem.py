@@ -55,6 +55,9 @@ TUNNEL_ITERATIONS = 60
 TUNNEL_RESTORATION_ITERATIONS = 10
 #: IPOPT's constr_viol_tol in the exchange's solves (default 1e-4)
 EXCHANGE_CONSTR_VIOL_TOL = 1e-9
+#: a chunked quadrature NLP's (``NLP``, ``chunked``) points per chunk: the study bands' order
+#: (docs/benchmarks.md, "Chunked quadrature")
+QUADRATURE_CHUNK = 128
 
 
 def _view(obj):
@@ -302,15 +305,24 @@ class NLP:
     hundreds of starts (the study's and its ``coarse`` screening NLP), not the
     exchange's few solves, which would not repay a build unless many studies
     share it (``compile_slots``: a sweep's, ``runner.Structures``).
+
+    ``chunked``: a quadrature objective's band is evaluated by one Function
+    of ``QUADRATURE_CHUNK`` points mapped over it (MX) rather than inline
+    (SX), so that the graph and the derivatives IPOPT needs are built in a
+    time that does not grow with the band: for the bands an exchange refines
+    to thousands of points and solves a few times (inline the evaluation is
+    faster, for the study's band that hundreds of starts solve).
     """
 
     def __init__(self, fns: StudyFunctions, band_hz: np.ndarray, grids: dict[str, np.ndarray],
                  baseline_peak: float, screen_iterations: int = 20, linear_solver: str = "auto", slots: int = 0,
-                 compile: bool = False, compile_slots: bool = False, case_peaks: tuple[float, ...] | None = None):
+                 compile: bool = False, compile_slots: bool = False, case_peaks: tuple[float, ...] | None = None,
+                 chunked: bool = False):
         study = fns.study
         #: each vehicle case's normaliser of its band rows (the baseline's peak there); the objective
         #: (``baseline_peak`` times the epigraph's root) is then the worst case's ratio, or their weighted mean
         self.case_peaks = case_peaks or (baseline_peak,)
+        self.baseline_peak = baseline_peak
         #: the band rows' kind of each case (``Rows.BAND`` for the nominal)
         self.band_kinds = [cf.case.label(Rows.BAND) for cf in fns.cases]
         #: under ``cases.aggregate: mean`` each case's weight (normalised, summing to 1); None: the worst case counts
@@ -360,19 +372,21 @@ class NLP:
 
         #: what turns the NLP's merit back into the physical objective (``Objective.denormalise``)
         self.scale = 1.0
-        # every case's band rows, each normalised by its baseline's peak
-        bands = [cf.abs2_rows(x, obj.metric, 2 * np.pi * self.band_hz) / peak**2
-                 for cf, peak in zip(fns.cases, self.case_peaks)]
-        h2 = ca.vertcat(*bands)
+        #: the NLP minimises the epigraph t (a min–max) rather than a merit of its band rows
+        self.epigraph = obj.epigraph
+        #: a quadrature's band in mapped chunks (``_chunked_quadrature``), not inline
+        self.chunked = chunked and not self.epigraph
+        if not self.chunked:  # every case's band rows, each normalised by its baseline's peak
+            bands = [cf.abs2_rows(x, obj.metric, 2 * np.pi * self.band_hz) / peak**2
+                     for cf, peak in zip(fns.cases, self.case_peaks)]
+            h2 = ca.vertcat(*bands)
         band_slots = [cf.abs2_rows(x, obj.metric, 2 * np.pi * slot_symbols(kind, "band" + (str(i) if i else ""))) / peak**2
                       for i, (cf, peak, kind) in enumerate(zip(fns.cases, self.case_peaks, self.band_kinds))
                       ] if slots else []
-        #: the NLP minimises the epigraph t (a min–max) rather than a merit of its band rows
-        self.epigraph = obj.epigraph
         # each case's level of its band rows: the one t (the worst case's), or under a weighted mean
         # a t_c of its own, the mean's row bounding t by them
-        t_case = ca.SX.sym("t_case", len(bands)) if self.weights else None
-        levels = [t] * len(bands) if t_case is None else ca.vertsplit(t_case)
+        t_case = ca.SX.sym("t_case", len(self.band_kinds)) if self.weights else None
+        levels = [t] * len(self.band_kinds) if t_case is None else ca.vertsplit(t_case)
         if self.epigraph:
             for kind, rows, level in zip(self.band_kinds, bands, levels):
                 add(rows - level, -ca.inf, 0.0, kind, self.band_hz)
@@ -384,6 +398,9 @@ class NLP:
                 # the starts and ``denormalise`` are the worst case's
                 add(self._mean(levels) ** 2 - t, -ca.inf, 0.0, Rows.MEAN)
             f = t
+        elif self.chunked:
+            f = ca.SX(0)  # the merit is ``_quadrature``'s, joined to the rows in the oracle below
+            self._quadrature = self._chunked_quadrature(x, z, bounds)
         else:
             f, self.scale = self.quadrature.merit(h2, self.band_hz, fns.baseline_on(self.band_hz).magnitude(obj.metric),
                                                   baseline_peak)
@@ -429,10 +446,9 @@ class NLP:
         p_all = ca.vertcat(*params, case_p)
         #: the number of the NLP's parameters (the slot frequencies, then the case's numbers)
         self.n_params = p_all.numel()
-        self.baseline_peak = baseline_peak
         self.n = n
         #: the peak of the normalised |H|² over the band (the epigraph's t where it is tight), at (z, case)
-        self._peak2 = ca.Function("peak2", [z, case_p], [ca.mmax(h2)])
+        self._peak2 = None if self.chunked else ca.Function("peak2", [z, case_p], [ca.mmax(h2)])
         case_peak2 = [ca.mmax(b) for b in bands] if self.weights else []
         #: under a weighted mean, each case's peak of its normalised |H|² (its t_c where tight), at (z, case)
         self._case_peak2 = ca.Function("case_peak2", [z, case_p], [ca.vertcat(*case_peak2)]) if self.weights else None
@@ -456,9 +472,19 @@ class NLP:
         self._oracle = ca.Function("nlp", [variables, p_all], [f, g_all], ["x", "p"], ["f", "g"])
         self._solvers: dict[tuple[str, bool], ca.Function] = {}
         self.compile, self.compile_slots = compile, compile_slots
-        peak_or_mean = (ca.mmax(h2) if not self.weights else self._mean(case_peak2) ** 2) if self.epigraph else f
-        #: (objective normalised by the baseline, constraint excess) at (z, case) (grid rows only)
-        self._merit = ca.Function("merit", [z, case_p], [peak_or_mean, ca.mmax(ca.vertcat(*excess))])
+        excess_max = ca.mmax(ca.vertcat(*excess))
+        if not self.chunked:
+            peak_or_mean = (ca.mmax(h2) if not self.weights else self._mean(case_peak2) ** 2) if self.epigraph else f
+            #: (objective normalised by the baseline, constraint excess) at (z, case) (grid rows only)
+            self._merit = ca.Function("merit", [z, case_p], [peak_or_mean, excess_max])
+        else:  # the quadrature's merit (MX) beside the rows (SX), in the oracle and the merit alike
+            vm, pm = ca.MX.sym("x", variables.numel()), ca.MX.sym("p", p_all.numel())
+            g_mx: ca.MX = self._oracle(vm, pm)[1]
+            self._oracle = ca.Function("nlp", [vm, pm], [self._on_case(vm[:n], pm[self.n_slot_params:]), g_mx],
+                                       ["x", "p"], ["f", "g"])
+            zm, cm = ca.MX.sym("z", n), ca.MX.sym("case", case_p.numel())
+            excess_fn = ca.Function("excess", [z, case_p], [excess_max])
+            self._merit = ca.Function("merit", [zm, cm], [self._on_case(zm, cm), excess_fn(zm, cm)])
         self._case = ca.DM(self.case_values())
         #: what every study's view of this NLP (``for_study``) shares, made
         #: once per structure: the NLPs derived from it (``coarse``; the
@@ -475,6 +501,30 @@ class NLP:
         lo, span = self.fns.unit_bounds()
         levels = [c.quantity.level(c.limit) for c in self.fns.study.constraints if self.block(c.label)]
         return np.array([*lo, *span, *levels], dtype=float)
+
+    def _chunked_quadrature(self, x: ca.SX, z: ca.SX, bounds: tuple[ca.SX, ca.SX]) -> ca.Function:
+        """The quadrature objective's merit (``Quadrature.merit``) at unit-scaled z on tuned bounds
+        (lo, span), as an MX Function: the normalised |H|² at ``QUADRATURE_CHUNK`` frequencies, an SX
+        Function, mapped over the band's chunks (``Function.map``; the last padded with its end
+        point); sets ``scale``. The nominal case's band: a quadrature objective has one case (a
+        robust study's aggregate is the epigraph's)."""
+        obj, cf, peak = self.fns.study.objective, self.fns.cases[0], self.case_peaks[0]
+        k = QUADRATURE_CHUNK
+        w = ca.SX.sym("f_hz", k)
+        chunk = ca.Function("band_chunk", [z, *bounds, w], [ca.cse(cf.abs2_rows(x, obj.metric, 2 * np.pi * w) / peak**2)])
+        zm, lo, span = ca.MX.sym("z", z.numel()), ca.MX.sym("lo", z.numel()), ca.MX.sym("span", z.numel())
+        n = len(self.band_hz)
+        m = -(-n // k)
+        padded = np.append(self.band_hz, np.full(m * k - n, self.band_hz[-1]))
+        h2 = ca.vec(chunk.map(m)(zm, lo, span, ca.DM(padded.reshape(m, k).T)))[:n]
+        merit, self.scale = self.quadrature.merit(h2, self.band_hz, self.fns.baseline_on(self.band_hz).magnitude(obj.metric),
+                                                  self.baseline_peak)
+        return ca.Function("quadrature", [zm, lo, span], [merit])
+
+    def _on_case(self, z: ca.MX, case: ca.MX) -> ca.MX:
+        """``_quadrature`` at z on the tuned bounds at the head of the case parameters (``case_values``)."""
+        n = z.numel()
+        return self._quadrature(z, case[:n], case[n:2 * n])
 
     def _mean(self, levels):
         """Σ w_c·√t_c over the cases' levels t_c (symbols, or numbers): the weighted mean of the ratios."""
@@ -526,6 +576,8 @@ class NLP:
 
     def peak2(self, z: np.ndarray) -> float:
         """The peak of the normalised |H|² over the band at unit-scaled z."""
+        if self._peak2 is None:
+            raise ValueError("a chunked quadrature NLP has no band rows to take the peak of")
         return float(self._peak2(z, self._case))
 
     def merit(self, z: np.ndarray) -> tuple[float, float]:
