@@ -100,19 +100,41 @@ def test_the_cache_is_the_users_and_keyed_by_graph_casadi_and_compiler(monkeypat
     assert compiled.key(b) != before
 
 
-def test_an_nlp_too_large_to_repay_its_build_runs_in_the_virtual_machine_unless_forced(monkeypatch, tmp_path):
+def test_an_nlp_whose_hessian_is_too_large_runs_in_the_virtual_machine_judged_once_unless_forced(monkeypatch, tmp_path):
+    """Above MAX_HESSIAN_INSTRUCTIONS no build: the virtual machine, and a marker in the cache, so that
+    the next run neither builds nor derives the Hessian again; DAMPOPT_COMPILE=force builds it."""
     monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.delenv("DAMPOPT_COMPILE", raising=False)
     oracle = _tiny()
-    monkeypatch.setattr(compiled, "MAX_INSTRUCTIONS", oracle.n_instructions() - 1)
+    functions = compiled.ipopt_functions(oracle)
+    size = functions["nlp_hess_l"].n_instructions()
+    monkeypatch.setattr(compiled, "MAX_HESSIAN_INSTRUCTIONS", size - 1)
     monkeypatch.setattr(compiled, "_build", lambda *a: pytest.fail("built an NLP above the cap"))
-    with pytest.warns(Warning, match="not compiled .*DAMPOPT_COMPILE=force"):
-        assert compiled.libraries([oracle], "tiny's NLP") == [None]
+    assert compiled.libraries([oracle], "tiny's NLP") == [None]
+    marker = tmp_path / "cache" / f"nlp_{compiled.key(oracle)}.large"
+    assert marker.read_text() == f"{size}\n"
+    monkeypatch.setattr(compiled, "ipopt_functions", lambda o: pytest.fail("judged the same graph again"))
+    assert compiled.libraries([oracle], "tiny's NLP") == [None]
     built = []
-    monkeypatch.setattr(compiled, "_build", lambda oracles, *a: built.append(len(oracles)))
+    monkeypatch.setattr(compiled, "ipopt_functions", lambda o: functions)
+    monkeypatch.setattr(compiled, "_build", lambda nlps, *a: built.append(len(nlps)))
     monkeypatch.setenv("DAMPOPT_COMPILE", "force")
     compiled.libraries([oracle], "tiny's NLP")
     assert built == [1]
+
+
+def test_at_the_cap_it_is_compiled(monkeypatch, tmp_path):
+    """At MAX_HESSIAN_INSTRUCTIONS itself the NLP is built, from the functions it was judged by."""
+    monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("DAMPOPT_COMPILE", raising=False)
+    oracle = _tiny()
+    monkeypatch.setattr(compiled, "MAX_HESSIAN_INSTRUCTIONS",
+                        compiled.ipopt_functions(oracle)["nlp_hess_l"].n_instructions())
+    built = []
+    monkeypatch.setattr(compiled, "_build", lambda nlps, *a: built.extend(sorted(f for f in nlps[0][1])))
+    compiled.libraries([oracle], "tiny's NLP")
+    assert "nlp_hess_l" in built and "nlp_jac_g" in built
+    assert not list((tmp_path / "cache").glob("*.large"))
 
 
 @pytest.mark.slow

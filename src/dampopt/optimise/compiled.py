@@ -24,11 +24,15 @@ fails, dampopt uses the virtual machine, saying so once per process (a
 ``DampoptWarning``). The build's progress is logged (``logging``, logger
 ``dampopt``: the command line shows it on stderr).
 ``DAMPOPT_COMPILE=off`` chooses the virtual machine (the test suite does,
-where every study is a new graph). An NLP of more than ``MAX_INSTRUCTIONS``
-is not compiled unless ``DAMPOPT_COMPILE=force``: its build takes minutes
-(the 401 quadrature rows of a road RMS constraint: 42 359 instructions,
-197 s to build), which a run in the virtual machine (1.4–1.5× slower) does
-not make up; the run says so once.
+where every study is a new graph). An NLP whose Hessian of the Lagrangian
+has more than ``MAX_HESSIAN_INSTRUCTIONS`` is not compiled unless
+``DAMPOPT_COMPILE=force``: straight-line C that long (over ~10 MB of
+machine code) runs slower than the virtual machine's loop over the same
+instructions (1.8–5.3× slower from 271 k instructions, 1.5–1.9× faster up to
+166 k: ``benchmarks/compiled_by_size.py``), and takes minutes to build. The
+Hessian is derived once to judge it; a graph judged too large leaves a
+marker in the cache (``nlp_<key>.large``), so that later runs do not derive
+it again.
 """
 
 from __future__ import annotations
@@ -51,13 +55,14 @@ from ..errors import warn_once
 #: ``-O0``: nearly all of ``-O1``'s run time for a fraction of its build time
 #: (docs/benchmarks.md, "Compiled functions"); never ``-O3 -march=native``
 FLAGS = ("-O0", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
-#: bumped when the way a library is generated changes (a new key for every graph)
-FORMAT = 1
+#: bumped when the way a library is generated or judged changes (a new key for every graph; 2: judged by
+#: the size of its Hessian, ``MAX_HESSIAN_INSTRUCTIONS``, so that no graph keeps a library built before)
+FORMAT = 2
 #: the environment variable that switches compiling off (``off``, ``0``, ``no``), or on for every NLP (``force``)
 SWITCH = "DAMPOPT_COMPILE"
-#: NLPs larger than this (CasADi instructions of the oracle: f and g) run in the virtual machine unless forced;
-#: the largest shipped study compiled by default, a robust free-vehicle one, has 19 271
-MAX_INSTRUCTIONS = 30_000
+#: NLPs whose Hessian of the Lagrangian has more CasADi instructions than this run in the virtual machine
+#: unless forced: compiled, they run slower (module docstring)
+MAX_HESSIAN_INSTRUCTIONS = 200_000
 SUFFIX = ".dylib" if sys.platform == "darwin" else ".so"
 
 log = logging.getLogger(__name__)
@@ -114,49 +119,77 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
     their derivatives and the Hessian of the Lagrangian) of ``oracles``, those
     the cache lacks built now, side by side, with one progress line naming
     them as ``label``; None for each where compiling is off, no compiler is
-    found or the build failed (the virtual machine is used then)."""
+    found, its Hessian is too large (``MAX_HESSIAN_INSTRUCTIONS``) or the build
+    failed (the virtual machine is used then)."""
     if not enabled() or not oracles:
         return [None] * len(oracles)
-    if os.environ.get(SWITCH, "").strip().lower() != "force":
-        large = [o.n_instructions() for o in oracles if o.n_instructions() > MAX_INSTRUCTIONS]
-        if large:
-            warn_once(f"{label}: not compiled ({max(large)} instructions, more than {MAX_INSTRUCTIONS}: minutes to "
-                      f"build); CasADi's virtual machine runs them ({SWITCH}=force builds them)")
-            return [None] * len(oracles)
     cc = compiler()
     if cc is None:
         warn_once("no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)")
         return [None] * len(oracles)
+    force = os.environ.get(SWITCH, "").strip().lower() == "force"
     folder = cache_dir()
-    targets = [folder / f"nlp_{key(oracle)}{SUFFIX}" for oracle in oracles]
-    missing = [i for i, t in enumerate(targets) if not t.is_file()]
-    if missing:
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            _build([oracles[i] for i in missing], cc[0], folder, [targets[i] for i in missing], label)
-        except (OSError, subprocess.SubprocessError, RuntimeError) as err:
-            warn_once(f"compiling {label} failed ({str(err).strip().splitlines()[0][:200]}): "
-                      "their functions run in CasADi's virtual machine")
+    keys = [key(oracle) for oracle in oracles]
+    targets = [folder / f"nlp_{k}{SUFFIX}" for k in keys]
+    todo: list[tuple[int, dict[str, ca.Function]]] = []
+    try:
+        for i, (oracle, target) in enumerate(zip(oracles, targets)):
+            large = folder / f"nlp_{keys[i]}.large"
+            if target.is_file() or (large.is_file() and not force):
+                continue
+            functions = ipopt_functions(oracle)
+            size = functions["nlp_hess_l"].n_instructions()
+            if size > MAX_HESSIAN_INSTRUCTIONS and not force:
+                log.info("%s: the virtual machine runs NLP %d of %d (its Hessian has %d instructions, more than "
+                         "%d: compiled, it would run slower; %s=force compiles it)", label, i + 1, len(oracles),
+                         size, MAX_HESSIAN_INSTRUCTIONS, SWITCH)
+                _write(folder, large, f"{size}\n")
+                continue
+            todo.append((i, functions))
+        if todo:
+            _build([(oracles[i], functions) for i, functions in todo], cc[0], folder, [targets[i] for i, _ in todo],
+                   label)
+    except (OSError, subprocess.SubprocessError, RuntimeError) as err:
+        warn_once(f"compiling {label} failed ({str(err).strip().splitlines()[0][:200]}): "
+                  "their functions run in CasADi's virtual machine")
     return [str(t) if t.is_file() else None for t in targets]
 
 
-def _build(oracles: list[ca.Function], cc: str, folder: Path, targets: list[Path], label: str) -> None:
-    """Generate each library's C in a folder of this build's own, compile them
-    side by side (one compiler process each), rename each into place."""
+def ipopt_functions(oracle: ca.Function) -> dict[str, ca.Function]:
+    """The functions IPOPT's interface evaluates for the NLP ``oracle``
+    (``nlp_hess_l``, ``nlp_jac_g``, …), derived by an nlpsol of it."""
+    solver = ca.nlpsol("nlp", "ipopt", oracle)
+    return {name: solver.get_function(name) for name in solver.get_function()}
+
+
+def _write(folder: Path, path: Path, text: str) -> None:
+    """``text`` into ``path`` in one step (a reader sees the whole file or none)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".marker-", dir=folder)
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, folder: Path, targets: list[Path],
+           label: str) -> None:
+    """Generate each library's C (an oracle and its ``ipopt_functions``) in a
+    folder of this build's own, compile them side by side (one compiler
+    process each), rename each into place."""
     t0 = time.perf_counter()
     log.info("compiling %s to C, once (cached in %s) …", label, folder)
+    folder.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
     try:
         jobs = []
-        for i, oracle in enumerate(oracles):
+        for i, (oracle, functions) in enumerate(nlps):
             # what ``generate_dependencies`` writes (the oracle and the
             # functions IPOPT's interface evaluates), into this build's folder
             # rather than the working directory
             cg = ca.CodeGenerator(f"nlp{i}.c", {"with_header": False})
             cg.add(oracle)
-            solver = ca.nlpsol("nlp", "ipopt", oracle)
-            for name in solver.get_function():
-                cg.add(solver.get_function(name))
+            for f in functions.values():
+                cg.add(f)
             cg.generate(f"{work}{os.sep}")
             jobs.append(subprocess.Popen([cc, *FLAGS, f"nlp{i}.c", "-o", f"nlp{i}{SUFFIX}", "-lm"], cwd=work,
                                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
