@@ -33,12 +33,13 @@ def _byref(*values):
 
 
 def ma27_solve(A: np.ndarray, b: np.ndarray, duplicate: bool = False, pivtol: float = 1e-8,
-               pattern: np.ndarray | None = None) -> tuple[np.ndarray, int, int]:
+               pattern: np.ndarray | None = None, info_out: list | None = None) -> tuple[np.ndarray, int, int]:
     """x with A x = b, the number of negative eigenvalues and the MA27 flag,
     from the lower triangle of A as triplets (1-based, as IPOPT passes them;
     with ``duplicate`` every entry split in two, which MA27 sums), with
     IPOPT's default pivot tolerance. ``pattern``: the entries to pass (zeros
-    included, as IPOPT passes its structure), by default A's nonzeros."""
+    included, as IPOPT passes its structure), by default A's nonzeros.
+    ``info_out`` gets the factorization's INFO and the number of entries passed."""
     lib = ctypes.CDLL(kkt.library())
     n = A.shape[0]
     r, c = np.nonzero(np.tril(A if pattern is None else pattern))
@@ -67,6 +68,8 @@ def ma27_solve(A: np.ndarray, b: np.ndarray, duplicate: bool = False, pivtol: fl
         a = np.zeros(int(info[1]))
         a[:len(vals)] = vals
         LA = ctypes.c_int(len(a))
+    if info_out is not None:
+        info_out.extend([info.copy(), len(vals)])
     negative, flag = int(info[14]), int(info[0])
     x, w = b.astype(float).copy(), np.zeros(maxfrt.value)
     # the last argument: INFO in HSL, IPOPT's CNTL[5] before 3.14.14 (passed here), so never written
@@ -150,6 +153,29 @@ def test_component_pivot_delayed(eps, pivtol):
     A[0, 2:] = A[2:, 0] = 0.1
     A[0, 1] = A[1, 0] = 1.0
     _check(A, np.random.default_rng(0), pivtol=pivtol, pattern=(A != 0) | np.eye(33, dtype=bool))
+
+
+@pytest.mark.parametrize("pivtol", [1e-8, 1e-4])
+def test_strongly_active_rows_delay_only_their_multipliers(pivtol):
+    """Every row strongly active (slack term 1e10): no pair can be eliminated
+    whole (its multiplier's coupling would grow by 1e10), but its slack can
+    (pivot 1e10, growth 1e-10), so S holds the variables and one multiplier
+    a row, not both nodes of every row, as MA27 would do; the solve and the
+    inertia as before."""
+    rng = np.random.default_rng(7)
+    n_x, m = 8, 60
+    K, pattern = augmented_system(n_x, m, rng)
+    slacks = np.flatnonzero(np.sum(K != 0, axis=1) == 2)  # a slack's row: its diagonal and its multiplier
+    assert len(slacks) == m
+    multipliers = [int(np.flatnonzero(K[i])[np.flatnonzero(K[i]) != i][0]) for i in slacks]
+    K[slacks, slacks] = 1e10
+    K[multipliers, multipliers] = 0.0  # no δc: a pair's growth is then 1e10 |J|, not at most |J| / δc
+    info: list = []
+    _check(K, rng, pivtol=pivtol, pattern=pattern)
+    ma27_solve(K, np.ones(len(K)), pivtol=pivtol, pattern=pattern, info_out=info)
+    (inf, nz), k = info, 2
+    ns = int(round(np.sqrt(inf[8] - nz - m * (k * k + k * n_x) - 1)))
+    assert ns == n_x + m, (ns, n_x + m)
 
 
 @pytest.mark.parametrize("seed", range(20))

@@ -52,9 +52,12 @@
  * needs. A component whose block is singular, or whose elimination would
  * grow entries beyond 1/u (|F_c| > 1/CNTL(1), MA27's pivot threshold u), is
  * not eliminated first but delayed into S with its coupling to D, as a
- * sparse solver delays a pivot: an equality multiplier's zero diagonal, or a
- * strongly active row (slack term ~1e10), is then pivoted together with the
- * variables. Any structure works; one without small components ends up
+ * sparse solver delays a pivot: an equality multiplier's zero diagonal is
+ * then pivoted together with the variables. Where the component's nodes
+ * without coupling to D can be eliminated stably on their own, they are,
+ * and only the coupled rest is delayed (a strongly active row, slack term
+ * ~1e10: the slack is eliminated, its multiplier delayed), as MA27 would
+ * pivot them. Any structure works; one without small components ends up
  * dense (sized for a few hundred dense nodes, not thousands).
  *
  * State lives only in the caller's arrays, as with MA27: IKEEP (3N ints) holds
@@ -268,10 +271,16 @@ static int partition(int n, int nz, const int *irn, const int *icn, int *comp, i
 
 /* ---- factor layout ----
  * A (after the NZ values): a slot per component, k*k (A_cc's factor) then
- * k*nd (F_c), unused by a delayed component; then S (ns x ns, ns = nd + the
- * delayed components' nodes). IW: the header, component starts (nc + 1), the
- * node at each position (n: components in order, then D), a delayed flag per
- * component (nc), pivots (n for the components' positions, then ns for S). */
+ * k*nd (F_c); then S (ns x ns, ns = nd + the delayed nodes). A component
+ * delayed in part (PARTIAL) keeps in its k*k: the factor of A_II (its nodes
+ * without coupling to D, ki of them), A_IC (ki x kc, C: the coupled nodes)
+ * and A_CC - A_CI A_II^-1 A_IC (kc x kc, for S); in its k*nd, A_cD as given.
+ * IW: the header, component starts (nc + 1), the node at each position (n:
+ * components in order, then D), a delay state per component (nc: ELIMINATED,
+ * DELAYED or PARTIAL), a coupled-to-D flag per position (n), pivots (n for
+ * the components' positions, then ns for S). */
+
+enum { ELIMINATED = 0, DELAYED = 1, PARTIAL = 2 };
 
 static size_t component_doubles(const int *start, int nc, int nd)
 {
@@ -283,7 +292,7 @@ static size_t component_doubles(const int *start, int nc, int nd)
     return total;
 }
 
-static int iw_needed(int n, int nc) { return HEADER + (nc + 1) + n + nc + 2 * n + 1; }
+static int iw_needed(int n, int nc) { return HEADER + (nc + 1) + n + nc + n + 2 * n + 1; }
 
 /* start[c]: component c's first position (start[nc]: D's), from the partition
  * in IKEEP; returns the number of dense nodes. */
@@ -294,6 +303,93 @@ static int component_starts(int n, int nc, const int *comp, int *start)
     for (int i = 0; i < n; i++) { if (comp[i] >= 0) start[comp[i] + 1]++; else nd++; }
     for (int c = 0; c < nc; c++) start[c + 1] += start[c];
     return nd;
+}
+
+/* ---- a component delayed in part ----
+ * A component that cannot be eliminated whole (a strongly active row: slack
+ * term s ~ 1e10 beside a multiplier y coupled to the variables) still has
+ * nodes without coupling to D (the slack) whose own pivots are stable: MA27
+ * eliminates those and delays only the rest (the multiplier), and so does
+ * this solver. The delayed part is then A_CC - A_CI A_II^-1 A_IC with A_CD
+ * unchanged, which halves S's order for such rows (S costs ns^3/3). */
+
+/* Try to eliminate the uncoupled nodes I of the component whose block is
+ * Bsave (k x k) and coupling C (k x nd): coupled[r] gets whether row r has an
+ * entry in C; if I and C are both nonempty, A_II is nonsingular and
+ * |A_II^-1 A_IC| <= 1/u, write the slot's k*k in B (layout above), A_II's
+ * pivots in ipiv, add its negative eigenvalues to *neg and return kc = |C|;
+ * else return -1 (the component is delayed whole). */
+static int delay_partially(const double *Bsave, const double *C, double *B, int k, int nd, double u, int *coupled,
+                           int *ipiv, int *neg)
+{
+    int kc = 0;
+    for (int r = 0; r < k; r++) {
+        coupled[r] = 0;
+        for (int d = 0; d < nd; d++) if (C[r * nd + d] != 0.0) { coupled[r] = 1; break; }
+        kc += coupled[r];
+    }
+    int ki = k - kc;
+    if (ki == 0 || kc == 0) return -1;
+    int in[COMPONENT_MAX], out[COMPONENT_MAX];
+    for (int r = 0, a = 0, b = 0; r < k; r++) { if (coupled[r]) out[b++] = r; else in[a++] = r; }
+    double *L = B, *AIC = B + (size_t)ki * ki, *R = AIC + (size_t)ki * kc;
+    for (int i = 0; i < ki; i++)
+        for (int j = 0; j < ki; j++) L[i * ki + j] = Bsave[in[i] * k + in[j]];
+    int ineg = 0, izero = 0;
+    bk_factor(L, ki, ipiv, &ineg, &izero);
+    if (izero) return -1;
+    double col[COMPONENT_MAX], g[COMPONENT_MAX * COMPONENT_MAX];
+    for (int j = 0; j < kc; j++) { /* G = A_II^-1 A_IC, column by column */
+        for (int i = 0; i < ki; i++) AIC[i * kc + j] = col[i] = Bsave[in[i] * k + out[j]];
+        bk_solve(L, ki, ipiv, col);
+        for (int i = 0; i < ki; i++) {
+            if (u > 0.0 && fabs(col[i]) * u > 1.0) return -1;
+            g[i * kc + j] = col[i];
+        }
+    }
+    for (int a = 0; a < kc; a++) /* R = A_CC - A_IC^T G (lower triangle) */
+        for (int b = 0; b <= a; b++) {
+            double v = Bsave[out[a] * k + out[b]];
+            for (int i = 0; i < ki; i++) v -= AIC[i * kc + a] * g[i * kc + b];
+            R[a * kc + b] = v;
+        }
+    *neg += ineg;
+    return kc;
+}
+
+/* Forward through a PARTIAL component's eliminated part, in place in its
+ * right-hand side wc: w_I = A_II^-1 b_I, then b_C -= A_IC^T w_I. */
+static void partial_forward(const double *B, int k, const int *coupled, const int *ipiv, double *wc, double *t)
+{
+    int kc = 0;
+    for (int r = 0; r < k; r++) kc += coupled[r];
+    int ki = k - kc;
+    const double *AIC = B + (size_t)ki * ki;
+    for (int r = 0, i = 0; r < k; r++) if (!coupled[r]) t[i++] = wc[r];
+    bk_solve(B, ki, ipiv, t);
+    for (int r = 0, i = 0; r < k; r++) if (!coupled[r]) wc[r] = t[i++];
+    for (int r = 0, a = 0; r < k; r++) {
+        if (!coupled[r]) continue;
+        for (int i = 0; i < ki; i++) wc[r] -= AIC[i * kc + a] * t[i];
+        a++;
+    }
+}
+
+/* Backward, once S gave u_C (in wc's coupled rows): u_I = w_I - A_II^-1 A_IC u_C. */
+static void partial_backward(const double *B, int k, const int *coupled, const int *ipiv, double *wc, double *t)
+{
+    int kc = 0;
+    for (int r = 0; r < k; r++) kc += coupled[r];
+    int ki = k - kc;
+    const double *AIC = B + (size_t)ki * ki;
+    for (int i = 0; i < ki; i++) t[i] = 0.0;
+    for (int r = 0, a = 0; r < k; r++) {
+        if (!coupled[r]) continue;
+        for (int i = 0; i < ki; i++) t[i] += AIC[i * kc + a] * wc[r];
+        a++;
+    }
+    bk_solve(B, ki, ipiv, t);
+    for (int r = 0, i = 0; r < k; r++) if (!coupled[r]) wc[r] -= t[i++];
 }
 
 /* ---- the MA27 entry points ---- */
@@ -349,7 +445,8 @@ MA27_EXPORT void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double
         if (!isfinite(a[e])) { info[0] = -1; info[1] = e + 1; return; }
     int need_iw = iw_needed(n, nc);
     if (*liw < need_iw) { info[0] = -3; info[1] = need_iw; return; }
-    int *start = iw + HEADER, *order = start + nc + 1, *delayed = order + n, *ipiv = delayed + nc;
+    int *start = iw + HEADER, *order = start + nc + 1, *delayed = order + n, *coupled = delayed + nc;
+    int *ipiv = coupled + n;
     int nd = component_starts(n, nc, comp, start);
     for (int i = 0; i < n; i++) order[comp[i] >= 0 ? start[comp[i]] + local[i] : start[nc] + local[i]] = i;
     size_t slots = component_doubles(start, nc, nd);
@@ -402,11 +499,13 @@ MA27_EXPORT void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double
                 bk_solve(B, k, ipiv + start[c], col);
                 for (int r = 0; r < k; r++) { F[r * nd + d] = col[r]; fmaxabs = fmax(fmaxabs, fabs(col[r])); }
             }
-        delayed[c] = czero > 0 || (u > 0.0 && fmaxabs * u > 1.0);
-        if (delayed[c]) { /* keep A_cc and A_cD as given, for S */
-            memcpy(B, Bsave, (size_t)k * k * sizeof(double));
+        delayed[c] = czero > 0 || (u > 0.0 && fmaxabs * u > 1.0) ? DELAYED : ELIMINATED;
+        if (delayed[c]) { /* keep A_cD as given for S, and A_cc, or what is left of it after its stable part */
             memcpy(F, C, (size_t)k * nd * sizeof(double));
-            kdel += k;
+            int kc = delay_partially(Bsave, C, B, k, nd, u, coupled + start[c], ipiv + start[c], &neg);
+            if (kc < 0) memcpy(B, Bsave, (size_t)k * k * sizeof(double));
+            else delayed[c] = PARTIAL;
+            kdel += kc < 0 ? k : kc;
             continue;
         }
         neg += cneg;
@@ -428,15 +527,30 @@ MA27_EXPORT void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double
     memset(S, 0, (size_t)ns * ns * sizeof(double));
     for (int p = 0; p < nd; p++)
         for (int q = 0; q <= p; q++) S[(size_t)p * ns + q] = Sd[(size_t)p * nd + q];
-    for (int c = 0, p0 = nd; c < nc; c++) { /* the delayed components and their coupling to D */
+    for (int c = 0, p0 = nd; c < nc; c++) { /* the delayed nodes and their coupling to D */
         if (!delayed[c]) continue;
         int k = start[c + 1] - start[c];
         const double *B = f + off[c], *Cc = B + (size_t)k * k;
-        for (int r = 0; r < k; r++) {
-            for (int d = 0; d < nd; d++) S[(size_t)(p0 + r) * ns + d] = Cc[r * nd + d];
-            for (int q = 0; q <= r; q++) S[(size_t)(p0 + r) * ns + p0 + q] = B[r * k + q];
+        if (delayed[c] == DELAYED) {
+            for (int r = 0; r < k; r++) {
+                for (int d = 0; d < nd; d++) S[(size_t)(p0 + r) * ns + d] = Cc[r * nd + d];
+                for (int q = 0; q <= r; q++) S[(size_t)(p0 + r) * ns + p0 + q] = B[r * k + q];
+            }
+            p0 += k;
+            continue;
         }
-        p0 += k;
+        const int *cp = coupled + start[c];
+        int kc = 0;
+        for (int r = 0; r < k; r++) kc += cp[r];
+        int ki = k - kc;
+        const double *R = B + (size_t)ki * ki + (size_t)ki * kc; /* A_CC - A_CI A_II^-1 A_IC */
+        for (int r = 0, a = 0; r < k; r++) {
+            if (!cp[r]) continue;
+            for (int d = 0; d < nd; d++) S[(size_t)(p0 + a) * ns + d] = Cc[r * nd + d];
+            for (int q = 0; q <= a; q++) S[(size_t)(p0 + a) * ns + p0 + q] = R[a * kc + q];
+            a++;
+        }
+        p0 += kc;
     }
     if (ns) bk_factor(S, ns, ipiv + n, &neg, &zero);
     free(Sd); free(Bsave); free(C); free(col); free(off);
@@ -455,8 +569,10 @@ MA27_EXPORT void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *
     int n = iw[0];
     if (n <= 0) return;
     int nc = iw[1], nd = iw[2], ns = iw[4];
-    const int *start = iw + HEADER, *order = start + nc + 1, *delayed = order + n, *ipiv = delayed + nc;
+    const int *start = iw + HEADER, *order = start + nc + 1, *delayed = order + n, *coupled = delayed + nc;
+    const int *ipiv = coupled + n;
     const double *f = a + iw[3];
+    double t[COMPONENT_MAX]; /* a PARTIAL component's eliminated part */
     for (int q = 0; q < n; q++) w[q] = rhs[order[q]]; /* permuted copy: components, then D */
     double *wd = w + start[nc], *z = w + n;        /* z: S's unknowns, D then the delayed nodes */
     size_t at = 0;
@@ -465,6 +581,7 @@ MA27_EXPORT void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *
         double *wc = w + start[c];
         const double *B = f + at, *F = B + (size_t)k * k;
         at += (size_t)k * k + (size_t)k * nd;
+        if (delayed[c] == PARTIAL) partial_forward(B, k, coupled + start[c], ipiv + start[c], wc, t);
         if (delayed[c]) continue;
         for (int r = 0; r < k; r++)
             for (int d = 0; d < nd; d++) wd[d] -= F[r * nd + d] * wc[r];
@@ -474,8 +591,8 @@ MA27_EXPORT void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *
     for (int c = 0, p0 = nd; c < nc; c++)
         if (delayed[c]) {
             int k = start[c + 1] - start[c];
-            memcpy(z + p0, w + start[c], (size_t)k * sizeof(double));
-            p0 += k;
+            for (int r = 0; r < k; r++)
+                if (delayed[c] == DELAYED || coupled[start[c] + r]) z[p0++] = w[start[c] + r];
         }
     if (ns) bk_solve(f + at, ns, ipiv + n, z);
     memcpy(wd, z, (size_t)nd * sizeof(double));
@@ -483,11 +600,12 @@ MA27_EXPORT void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *
     for (int c = 0, p0 = nd; c < nc; c++) { /* u_c = w_c - F_c u_D */
         int k = start[c + 1] - start[c];
         double *wc = w + start[c];
-        const double *F = f + at + (size_t)k * k;
+        const double *B = f + at, *F = B + (size_t)k * k;
         at += (size_t)k * k + (size_t)k * nd;
         if (delayed[c]) {
-            memcpy(wc, z + p0, (size_t)k * sizeof(double));
-            p0 += k;
+            for (int r = 0; r < k; r++)
+                if (delayed[c] == DELAYED || coupled[start[c] + r]) wc[r] = z[p0++];
+            if (delayed[c] == PARTIAL) partial_backward(B, k, coupled + start[c], ipiv + start[c], wc, t);
             continue;
         }
         for (int r = 0; r < k; r++)
