@@ -12,9 +12,11 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 import pytest
 
 from dampopt import Study
@@ -28,7 +30,9 @@ pytestmark = pytest.mark.skipif(compiled.compiler() is None, reason="no C compil
 
 
 def _env(cache: Path, **extra: str) -> dict:
-    return {**os.environ, "DAMPOPT_COMPILE": "on", "DAMPOPT_CACHE_DIR": str(cache), **extra}
+    """Compiling at -O0 only: the background -O1 build (tested on its own below) would change the cache's
+    files while these tests count them."""
+    return {**os.environ, "DAMPOPT_COMPILE": "o0", "DAMPOPT_CACHE_DIR": str(cache), **extra}
 
 
 @pytest.mark.slow
@@ -83,6 +87,43 @@ def test_two_processes_building_one_key_at_once_each_get_a_whole_library(tmp_pat
     answers = {o.split()[0] for o, _ in outs}
     assert len(answers) == 1 and all(abs(float(o.split()[1]) - 2) < 1e-6 for o, _ in outs)
     assert sorted(p.name for p in cache.iterdir()) == [Path(answers.pop()).name]  # no build folder left
+
+
+def _wait_for(path: Path, seconds: float = 120.0) -> None:
+    t0 = time.monotonic()
+    while not path.is_file():
+        assert time.monotonic() - t0 < seconds, f"{path.name} not built in {seconds} s"
+        time.sleep(0.2)
+
+
+def test_a_first_run_leaves_an_o1_build_in_the_background_and_later_runs_load_it(monkeypatch, tmp_path):
+    """The default mode: the first call builds at -O0 and returns that library, keeps the C and starts
+    one detached -O1 build of it (however many calls come before it ends); once that library is there,
+    calls return it, the C is gone, and it computes what the -O0 library does, bit for bit. ``o0``
+    builds no -O1 library and keeps no C."""
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(cache))
+    monkeypatch.delenv("DAMPOPT_COMPILE", raising=False)
+    oracle = _tiny()
+    o0 = cache / f"nlp_{compiled.key(oracle)}{compiled.SUFFIX}"
+    o1 = cache / f"nlp_{compiled.key(oracle, compiled.UPGRADE_FLAGS)}{compiled.SUFFIX}"
+    assert compiled.libraries([oracle], "tiny") == [str(o0)]
+    compiled.libraries([oracle], "tiny")  # a second run before the first's background build ends
+    _wait_for(o1)
+    assert compiled.libraries([oracle], "tiny") == [str(o1)]
+    for _ in range(50):  # the other run's builder found the C taken and left
+        if sorted(p.name for p in cache.iterdir()) == sorted([o0.name, o1.name]):
+            break
+        time.sleep(0.1)
+    assert sorted(p.name for p in cache.iterdir()) == sorted([o0.name, o1.name])
+    args = [ca.DM([0.3, -1.7]), ca.DM(2.5), ca.DM(1.0), ca.DM(0.7)]
+    hessians = [np.array(ca.external("nlp_hess_l", str(lib))(*args)) for lib in (o0, o1)]
+    assert np.array_equal(*hessians) and np.any(hessians[0])
+    monkeypatch.setenv("DAMPOPT_COMPILE", "o0")
+    monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(tmp_path / "other"))
+    [path] = compiled.libraries([oracle], "tiny")
+    time.sleep(1.0)
+    assert sorted(p.name for p in (tmp_path / "other").iterdir()) == [Path(path).name]
 
 
 def test_the_cache_is_the_users_and_keyed_by_graph_casadi_and_compiler(monkeypatch, tmp_path):

@@ -23,16 +23,21 @@ once each write the same bytes. Without a C compiler, or where a build
 fails, dampopt uses the virtual machine, saying so once per process (a
 ``DampoptWarning``). The build's progress is logged (``logging``, logger
 ``dampopt``: the command line shows it on stderr).
-``DAMPOPT_COMPILE=off`` chooses the virtual machine (the test suite does,
-where every study is a new graph). An NLP whose Hessian of the Lagrangian
-has more than ``MAX_HESSIAN_INSTRUCTIONS`` is not compiled unless
-``DAMPOPT_COMPILE=force``: straight-line C that long (over ~10 MB of
-machine code) runs slower than the virtual machine's loop over the same
-instructions (1.8–5.3× slower from 271 k instructions, 1.5–1.9× faster up to
-166 k: ``benchmarks/compiled_by_size.py``), and takes minutes to build. The
-Hessian is derived once to judge it; a graph judged too large leaves a
-marker in the cache (``nlp_<key>.large``), so that later runs do not derive
-it again.
+Two levels. A first run builds at ``FLAGS`` (``-O0``: seconds) and keeps
+the generated C in the cache; a detached compiler process at the lowest
+priority then builds it again at ``UPGRADE_FLAGS`` (``-O1``: about twice as
+fast to evaluate, 6–8× as long to build), and later runs load that library
+once it is there. Both round alike (the flags above), so which one a run
+loads never changes a result. ``DAMPOPT_COMPILE`` (``Mode``): ``off`` chooses
+the virtual machine (the test suite does, where every study is a new graph);
+``o0`` builds at ``-O0`` only, with no background build; ``force`` also
+compiles an NLP whose Hessian of the Lagrangian has more than
+``MAX_HESSIAN_INSTRUCTIONS``, which otherwise runs in the virtual machine:
+straight-line C that long (tens of MB of machine code) runs slower than the
+virtual machine's loop over the same instructions and takes minutes to
+build (``benchmarks/compiled_by_size.py``). The Hessian is derived once to
+judge it; a graph judged too large leaves a marker in the cache
+(``nlp_<key>.large``), so that later runs do not derive it again.
 """
 
 from __future__ import annotations
@@ -45,6 +50,8 @@ import subprocess
 import sys
 import tempfile
 import time
+import uuid
+from enum import Enum
 from functools import cache
 from pathlib import Path
 
@@ -55,10 +62,12 @@ from ..errors import warn_once
 #: ``-O0``: nearly all of ``-O1``'s run time for a fraction of its build time
 #: (docs/benchmarks.md, "Compiled functions"); never ``-O3 -march=native``
 FLAGS = ("-O0", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
+#: the background build's flags: the same rounding, the functions about twice as fast (docs/benchmarks.md)
+UPGRADE_FLAGS = ("-O1", *FLAGS[1:])
 #: bumped when the way a library is generated or judged changes (a new key for every graph; 2: judged by
 #: the size of its Hessian, ``MAX_HESSIAN_INSTRUCTIONS``, so that no graph keeps a library built before)
 FORMAT = 2
-#: the environment variable that switches compiling off (``off``, ``0``, ``no``), or on for every NLP (``force``)
+#: the environment variable that chooses the ``Mode``
 SWITCH = "DAMPOPT_COMPILE"
 #: NLPs whose Hessian of the Lagrangian has more CasADi instructions than this run in the virtual machine
 #: unless forced: compiled, they run slower (module docstring)
@@ -68,9 +77,24 @@ SUFFIX = ".dylib" if sys.platform == "darwin" else ".so"
 log = logging.getLogger(__name__)
 
 
+class Mode(Enum):
+    """How dampopt compiles, from ``DAMPOPT_COMPILE``."""
+    OFF = "off"      # the virtual machine (also ``0``, ``no``, ``false``)
+    ON = "on"        # the default: ``FLAGS`` now, ``UPGRADE_FLAGS`` in the background for later runs
+    O0 = "o0"        # ``FLAGS`` only
+    FORCE = "force"  # as ON, and NLPs above ``MAX_HESSIAN_INSTRUCTIONS`` too
+
+
+def mode() -> Mode:
+    value = os.environ.get(SWITCH, "").strip().lower()
+    if value in ("off", "0", "no", "false"):
+        return Mode.OFF
+    return Mode(value) if value in ("o0", "force") else Mode.ON
+
+
 def enabled() -> bool:
-    """Whether dampopt compiles (``DAMPOPT_COMPILE`` is not ``off``/``0``/``no``/``false``)."""
-    return os.environ.get(SWITCH, "").strip().lower() not in ("off", "0", "no", "false")
+    """Whether dampopt compiles (``DAMPOPT_COMPILE`` is not ``off``)."""
+    return mode() is not Mode.OFF
 
 
 def cache_dir() -> Path:
@@ -103,12 +127,12 @@ def compiler() -> tuple[str, str] | None:
     return None
 
 
-def key(oracle: ca.Function) -> str:
+def key(oracle: ca.Function, flags: tuple[str, ...] = FLAGS) -> str:
     """The cache key of an NLP's library: sha256 of the graph, CasADi's
-    version, the compiler's identity, the flags and ``FORMAT``."""
+    version, the compiler's identity, the ``flags`` and ``FORMAT``."""
     cc = compiler()
     h = hashlib.sha256()
-    for part in (str(FORMAT), ca.__version__, cc[1] if cc else "", " ".join(FLAGS)):  # type: ignore[attr-defined]  # casadi's stubs omit __version__
+    for part in (str(FORMAT), ca.__version__, cc[1] if cc else "", " ".join(flags)):  # type: ignore[attr-defined]  # casadi's stubs omit __version__
         h.update(part.encode() + b"\0")
     h.update(oracle.serialize().encode())
     return h.hexdigest()[:32]
@@ -127,19 +151,22 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
     if cc is None:
         warn_once("no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)")
         return [None] * len(oracles)
-    force = os.environ.get(SWITCH, "").strip().lower() == "force"
+    how = mode()
     folder = cache_dir()
     keys = [key(oracle) for oracle in oracles]
     targets = [folder / f"nlp_{k}{SUFFIX}" for k in keys]
+    # the background build's library and, until it has taken it, the C it builds from
+    upgraded = [folder / f"nlp_{key(oracle, UPGRADE_FLAGS)}{SUFFIX}" for oracle in oracles]
+    sources = [u.with_suffix(".c") if how is not Mode.O0 else None for u in upgraded]
     todo: list[tuple[int, dict[str, ca.Function]]] = []
     try:
         for i, (oracle, target) in enumerate(zip(oracles, targets)):
             large = folder / f"nlp_{keys[i]}.large"
-            if target.is_file() or (large.is_file() and not force):
+            if upgraded[i].is_file() or target.is_file() or (large.is_file() and how is not Mode.FORCE):
                 continue
             functions = ipopt_functions(oracle)
             size = functions["nlp_hess_l"].n_instructions()
-            if size > MAX_HESSIAN_INSTRUCTIONS and not force:
+            if size > MAX_HESSIAN_INSTRUCTIONS and how is not Mode.FORCE:
                 log.info("%s: the virtual machine runs NLP %d of %d (its Hessian has %d instructions, more than "
                          "%d: compiled, it would run slower; %s=force compiles it)", label, i + 1, len(oracles),
                          size, MAX_HESSIAN_INSTRUCTIONS, SWITCH)
@@ -148,11 +175,14 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
             todo.append((i, functions))
         if todo:
             _build([(oracles[i], functions) for i, functions in todo], cc[0], folder, [targets[i] for i, _ in todo],
-                   label)
+                   [sources[i] for i, _ in todo], label)
+        for source, target in zip(sources, upgraded):
+            if source is not None and source.is_file():
+                _upgrade(cc[0], source, target)
     except (OSError, subprocess.SubprocessError, RuntimeError) as err:
         warn_once(f"compiling {label} failed ({str(err).strip().splitlines()[0][:200]}): "
                   "their functions run in CasADi's virtual machine")
-    return [str(t) if t.is_file() else None for t in targets]
+    return [str(u) if u.is_file() else str(t) if t.is_file() else None for u, t in zip(upgraded, targets)]
 
 
 def ipopt_functions(oracle: ca.Function) -> dict[str, ca.Function]:
@@ -172,10 +202,11 @@ def _write(folder: Path, path: Path, text: str) -> None:
 
 
 def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, folder: Path, targets: list[Path],
-           label: str) -> None:
+           sources: list[Path | None], label: str) -> None:
     """Generate each library's C (an oracle and its ``ipopt_functions``) in a
     folder of this build's own, compile them side by side (one compiler
-    process each), rename each into place."""
+    process each), rename each into place, and its C to ``sources`` (where
+    not None) for the background build."""
     t0 = time.perf_counter()
     log.info("compiling %s to C, once (cached in %s) …", label, folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -198,6 +229,33 @@ def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, fold
             if job.returncode != 0:
                 raise RuntimeError((out or f"{cc} exited {job.returncode}").strip())
             os.replace(work / f"nlp{i}{SUFFIX}", targets[i])
+            source = sources[i]
+            if source is not None:
+                os.replace(work / f"nlp{i}.c", source)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     log.info("compiled %s in %.0f s", label, time.perf_counter() - t0)
+
+
+#: the background build, in ``sh``: take the C by renaming it (one builder per source however many runs
+#: start one), compile, rename the library into place
+_UPGRADE = ('src=$1 claimed=$2 tmp=$3 target=$4; shift 4; '
+            '( mv -- "$src" "$claimed" 2>/dev/null || exit 0; "$@" && mv -f -- "$tmp" "$target"; '
+            'rm -f -- "$tmp" "$claimed" ) </dev/null >/dev/null 2>&1 &')
+
+
+def _upgrade(cc: str, source: Path, target: Path) -> None:
+    """Compile ``source`` at ``UPGRADE_FLAGS`` into ``target`` in a detached
+    process at the lowest priority (``nice``), which outlives this one; its
+    own session, so that an interrupt of this run does not stop it. Nothing
+    where there is no ``sh``."""
+    sh, nice = shutil.which("sh"), shutil.which("nice")
+    if sh is None:
+        return
+    tag = f"{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    claimed, tmp = source.with_name(f".{source.stem}.{tag}.c"), target.with_name(f".{target.name}.{tag}")
+    command = [*([nice, "-n", "19"] if nice else []), cc, *UPGRADE_FLAGS, str(claimed), "-o", str(tmp), "-lm"]
+    # the outer shell starts the build in the background and exits at once
+    subprocess.run([sh, "-c", _UPGRADE, "sh", str(source), str(claimed), str(tmp), str(target), *command],
+                   stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                   start_new_session=True, timeout=60, check=False)
