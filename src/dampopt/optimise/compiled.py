@@ -25,9 +25,9 @@ fails, dampopt uses the virtual machine, saying so once per process (a
 ``dampopt``: the command line shows it on stderr).
 Two levels. A first run builds at ``FLAGS`` (``-O0``: seconds) and keeps
 the generated C in the cache; a detached compiler process at the lowest
-priority then builds it again at ``UPGRADE_FLAGS`` (``-O1``: about twice as
-fast to evaluate, 6–8× as long to build), and later runs load that library
-once it is there. Both round alike (the flags above), so which one a run
+priority then builds it again at ``UPGRADE_FLAGS`` (``-O1``: faster to
+evaluate, several times as long to build: docs/benchmarks.md), and later
+runs load that library once it is there. Both round alike (the flags above), so which one a run
 loads never changes a result. ``DAMPOPT_COMPILE`` (``Mode``): ``off`` chooses
 the virtual machine (the test suite does, where every study is a new graph);
 ``o0`` builds at ``-O0`` only, with no background build; ``force`` also
@@ -59,10 +59,10 @@ import casadi as ca
 
 from ..errors import warn_once
 
-#: ``-O0``: nearly all of ``-O1``'s run time for a fraction of its build time
+#: the first build's flags: ``-O0`` builds in seconds, where the run waits for it
 #: (docs/benchmarks.md, "Compiled functions"); never ``-O3 -march=native``
 FLAGS = ("-O0", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared")
-#: the background build's flags: the same rounding, the functions about twice as fast (docs/benchmarks.md)
+#: the background build's flags: the same rounding, faster functions (docs/benchmarks.md)
 UPGRADE_FLAGS = ("-O1", *FLAGS[1:])
 #: bumped when the way a library is generated or judged changes (a new key for every graph; 2: judged by
 #: the size of its Hessian, ``MAX_HESSIAN_INSTRUCTIONS``, so that no graph keeps a library built before)
@@ -127,14 +127,15 @@ def compiler() -> tuple[str, str] | None:
     return None
 
 
-def key(oracle: ca.Function, flags: tuple[str, ...] = FLAGS) -> str:
-    """The cache key of an NLP's library: sha256 of the graph, CasADi's
-    version, the compiler's identity, the ``flags`` and ``FORMAT``."""
+def key(oracle: ca.Function | str, flags: tuple[str, ...] = FLAGS) -> str:
+    """The cache key of an NLP's library: sha256 of the graph (``oracle`` or
+    its serialisation), CasADi's version, the compiler's identity, the
+    ``flags`` and ``FORMAT``."""
     cc = compiler()
     h = hashlib.sha256()
     for part in (str(FORMAT), ca.__version__, cc[1] if cc else "", " ".join(flags)):  # type: ignore[attr-defined]  # casadi's stubs omit __version__
         h.update(part.encode() + b"\0")
-    h.update(oracle.serialize().encode())
+    h.update((oracle if isinstance(oracle, str) else oracle.serialize()).encode())
     return h.hexdigest()[:32]
 
 
@@ -153,10 +154,11 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
         return [None] * len(oracles)
     how = mode()
     folder = cache_dir()
-    keys = [key(oracle) for oracle in oracles]
+    graphs = [oracle.serialize() for oracle in oracles]
+    keys = [key(graph) for graph in graphs]
     targets = [folder / f"nlp_{k}{SUFFIX}" for k in keys]
     # the background build's library and, until it has taken it, the C it builds from
-    upgraded = [folder / f"nlp_{key(oracle, UPGRADE_FLAGS)}{SUFFIX}" for oracle in oracles]
+    upgraded = [folder / f"nlp_{key(graph, UPGRADE_FLAGS)}{SUFFIX}" for graph in graphs]
     sources = [u.with_suffix(".c") if how is not Mode.O0 else None for u in upgraded]
     todo: list[tuple[int, dict[str, ca.Function]]] = []
     try:
