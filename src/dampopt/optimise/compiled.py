@@ -27,8 +27,8 @@ Two levels. A first run builds at ``FLAGS`` (``-O0``: seconds) and keeps
 the generated C in the cache; a detached compiler process at the lowest
 priority then builds it again at ``UPGRADE_FLAGS`` (``-O1``: faster to
 evaluate, several times as long to build: docs/benchmarks.md), and later
-runs load that library once it is there. Both round alike (the flags above), so which one a run
-loads never changes a result. ``DAMPOPT_COMPILE`` (``Mode``): ``off`` chooses
+runs load that library once it is there. Both round alike (the flags
+above), so which one a run loads never changes a result. ``DAMPOPT_COMPILE`` (``Mode``): ``off`` chooses
 the virtual machine (the test suite does, where every study is a new graph);
 ``o0`` builds at ``-O0`` only, with no background build; ``force`` also
 compiles an NLP whose Hessian of the Lagrangian has more than
@@ -159,7 +159,8 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
     targets = [folder / f"nlp_{k}{SUFFIX}" for k in keys]
     # the background build's library and, until it has taken it, the C it builds from
     upgraded = [folder / f"nlp_{key(graph, UPGRADE_FLAGS)}{SUFFIX}" for graph in graphs]
-    sources = [u.with_suffix(".c") if how is not Mode.O0 else None for u in upgraded]
+    keep = how is not Mode.O0 and shutil.which("sh") is not None  # what ``_upgrade`` needs
+    sources = [u.with_suffix(".c") if keep else None for u in upgraded]
     todo: list[tuple[int, dict[str, ca.Function]]] = []
     try:
         for i, (oracle, target) in enumerate(zip(oracles, targets)):
@@ -249,11 +250,8 @@ _UPGRADE = ('src=$1 claimed=$2 tmp=$3 target=$4; shift 4; '
 def _upgrade(cc: str, source: Path, target: Path) -> None:
     """Compile ``source`` at ``UPGRADE_FLAGS`` into ``target`` in a detached
     process at the lowest priority (``nice``), which outlives this one; its
-    own session, so that an interrupt of this run does not stop it. Nothing
-    where there is no ``sh``."""
-    sh, nice = shutil.which("sh"), shutil.which("nice")
-    if sh is None:
-        return
+    own session, so that an interrupt of this run does not stop it."""
+    sh, nice = shutil.which("sh") or "sh", shutil.which("nice")
     tag = f"{os.getpid()}-{uuid.uuid4().hex[:8]}"
     claimed, tmp = source.with_name(f".{source.stem}.{tag}.c"), target.with_name(f".{target.name}.{tag}")
     command = [*([nice, "-n", "19"] if nice else []), cc, *UPGRADE_FLAGS, str(claimed), "-o", str(tmp), "-lm"]
