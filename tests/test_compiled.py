@@ -97,10 +97,11 @@ def _wait_for(path: Path, seconds: float = 120.0) -> None:
 
 
 def test_a_first_run_leaves_an_o1_build_in_the_background_and_later_runs_load_it(monkeypatch, tmp_path):
-    """The default mode: the first call builds at -O0 and returns that library, keeps the C and starts
-    one detached -O1 build of it (however many calls come before it ends); once that library is there,
-    calls return it, the C is gone, and it computes what the -O0 library does, bit for bit. ``o0``
-    builds no -O1 library and keeps no C."""
+    """The default mode: the first call builds at -O0 and returns that library, keeps the C, and at the
+    process's exit (``start_background_builds``, called here as atexit would) one detached -O1 build of
+    it starts, however many processes leave one; once that library is there, calls return it, the C is
+    gone, and it computes what the -O0 library does, bit for bit. ``o0`` builds no -O1 library and keeps
+    no C."""
     cache = tmp_path / "cache"
     monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(cache))
     monkeypatch.delenv("DAMPOPT_COMPILE", raising=False)
@@ -108,7 +109,10 @@ def test_a_first_run_leaves_an_o1_build_in_the_background_and_later_runs_load_it
     o0 = cache / f"nlp_{compiled.key(oracle)}{compiled.SUFFIX}"
     o1 = cache / f"nlp_{compiled.key(oracle, compiled.UPGRADE_FLAGS)}{compiled.SUFFIX}"
     assert compiled.libraries([oracle], "tiny") == [str(o0)]
-    compiled.libraries([oracle], "tiny")  # a second run before the first's background build ends
+    assert not o1.exists()  # nothing starts before the exit
+    compiled.start_background_builds()
+    compiled.libraries([oracle], "tiny")  # a second run, ending before the first's background build does
+    compiled.start_background_builds()
     _wait_for(o1)
     assert compiled.libraries([oracle], "tiny") == [str(o1)]
     for _ in range(50):  # the other run's builder found the C taken and left
@@ -122,6 +126,7 @@ def test_a_first_run_leaves_an_o1_build_in_the_background_and_later_runs_load_it
     monkeypatch.setenv("DAMPOPT_COMPILE", "o0")
     monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(tmp_path / "other"))
     [path] = compiled.libraries([oracle], "tiny")
+    compiled.start_background_builds()
     time.sleep(1.0)
     assert sorted(p.name for p in (tmp_path / "other").iterdir()) == [Path(path).name]
 

@@ -24,8 +24,8 @@ fails, dampopt uses the virtual machine, saying so once per process (a
 ``DampoptWarning``). The build's progress is logged (``logging``, logger
 ``dampopt``: the command line shows it on stderr).
 Two levels. A first run builds at ``FLAGS`` (``-O0``: seconds) and keeps
-the generated C in the cache; a detached compiler process at the lowest
-priority then builds it again at ``UPGRADE_FLAGS`` (``-O1``: faster to
+the generated C in the cache; when the process exits, a detached compiler
+process at the lowest priority builds it again at ``UPGRADE_FLAGS`` (``-O1``: faster to
 evaluate, several times as long to build: docs/benchmarks.md), and later
 runs load that library once it is there. Both round alike (the flags
 above), so which one a run loads never changes a result. ``DAMPOPT_COMPILE`` (``Mode``): ``off`` chooses
@@ -42,6 +42,7 @@ judge it; a graph judged too large leaves a marker in the cache
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import logging
 import os
@@ -159,7 +160,7 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
     targets = [folder / f"nlp_{k}{SUFFIX}" for k in keys]
     # the background build's library and, until it has taken it, the C it builds from
     upgraded = [folder / f"nlp_{key(graph, UPGRADE_FLAGS)}{SUFFIX}" for graph in graphs]
-    keep = how is not Mode.O0 and shutil.which("sh") is not None  # what ``_upgrade`` needs
+    keep = how is not Mode.O0 and shutil.which("sh") is not None  # what ``start_background_builds`` needs
     sources = [u.with_suffix(".c") if keep else None for u in upgraded]
     todo: list[tuple[int, dict[str, ca.Function]]] = []
     try:
@@ -181,7 +182,7 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
                    [sources[i] for i, _ in todo], label)
         for source, target in zip(sources, upgraded):
             if source is not None and source.is_file():
-                _upgrade(cc[0], source, target)
+                _pending[source] = (cc[0], target)
     except (OSError, subprocess.SubprocessError, RuntimeError) as err:
         warn_once(f"compiling {label} failed ({str(err).strip().splitlines()[0][:200]}): "
                   "their functions run in CasADi's virtual machine")
@@ -247,15 +248,28 @@ _UPGRADE = ('src=$1 claimed=$2 tmp=$3 target=$4; shift 4; '
             'rm -f -- "$tmp" "$claimed" ) </dev/null >/dev/null 2>&1 &')
 
 
-def _upgrade(cc: str, source: Path, target: Path) -> None:
-    """Compile ``source`` at ``UPGRADE_FLAGS`` into ``target`` in a detached
-    process at the lowest priority (``nice``), which outlives this one; its
-    own session, so that an interrupt of this run does not stop it."""
+#: the background builds this process leaves at its exit: C source -> (compiler, library)
+_pending: dict[Path, tuple[str, Path]] = {}
+
+
+@atexit.register
+def start_background_builds() -> None:
+    """Start the ``-O1`` build of each C source this process left, each in a
+    detached process at the lowest priority (``nice``) that outlives this one,
+    in its own session (an interrupt does not stop it). At exit, so that it
+    does not compete with the run that built the ``-O0`` library: started
+    during it, even at the lowest priority, they made a cold quick start
+    slower (docs/benchmarks.md)."""
     sh, nice = shutil.which("sh") or "sh", shutil.which("nice")
-    tag = f"{os.getpid()}-{uuid.uuid4().hex[:8]}"
-    claimed, tmp = source.with_name(f".{source.stem}.{tag}.c"), target.with_name(f".{target.name}.{tag}")
-    command = [*([nice, "-n", "19"] if nice else []), cc, *UPGRADE_FLAGS, str(claimed), "-o", str(tmp), "-lm"]
-    # the outer shell starts the build in the background and exits at once
-    subprocess.run([sh, "-c", _UPGRADE, "sh", str(source), str(claimed), str(tmp), str(target), *command],
-                   stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                   start_new_session=True, timeout=60, check=False)
+    while _pending:
+        source, (cc, target) = _pending.popitem()
+        tag = f"{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        claimed, tmp = source.with_name(f".{source.stem}.{tag}.c"), target.with_name(f".{target.name}.{tag}")
+        command = [*([nice, "-n", "19"] if nice else []), cc, *UPGRADE_FLAGS, str(claimed), "-o", str(tmp), "-lm"]
+        # the outer shell starts the build in the background and exits at once
+        try:
+            subprocess.run([sh, "-c", _UPGRADE, "sh", str(source), str(claimed), str(tmp), str(target), *command],
+                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           start_new_session=True, timeout=60, check=False)
+        except (OSError, subprocess.SubprocessError):  # the -O0 library stays in use
+            continue
