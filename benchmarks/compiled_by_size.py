@@ -1,13 +1,14 @@
 """Compiled C against CasADi's virtual machine, by the size of the Hessian of
 the Lagrangian: where compiling stops paying (``compiled.MAX_HESSIAN_INSTRUCTIONS``).
 
-    python benchmarks/compiled_by_size.py [CONFIG ...] [--calls 200] [--repeat 5]
+    python benchmarks/compiled_by_size.py [CONFIG ...] [--calls 200] [--repeat 5] [--upgrade]
 
 (the script pins BLAS to one thread itself; default: six shipped studies from
 the smallest Hessian to the largest.) One core. For each study's NLP and its
 coarse screening NLP: the instructions of the oracle (f and g) and of IPOPT's
 ``nlp_hess_l``; the library built as dampopt builds it (``compiled.FLAGS``,
-into a temporary folder, not the cache; its build time and size); then the
+or with ``--upgrade`` the background build's ``UPGRADE_FLAGS``, into a
+temporary folder, not the cache; its build time and size); then the
 Hessian evaluated CALLS times in the virtual machine and in the library,
 alternating, median of REPEAT, in µs a call, and the ratio VM ÷ compiled
 (above 1: compiled is faster). The two must agree to the bit. The largest
@@ -43,7 +44,7 @@ def per_call(f: ca.Function, args: list[ca.DM], calls: int) -> float:
     return (time.perf_counter() - t0) / calls * 1e6
 
 
-def measure(name: str, nlp: NLP, calls: int, repeat: int) -> None:
+def measure(name: str, nlp: NLP, calls: int, repeat: int, flags: tuple[str, ...]) -> None:
     oracle = nlp._oracle
     functions = compiled.ipopt_functions(oracle)
     vm = functions["nlp_hess_l"]
@@ -53,7 +54,7 @@ def measure(name: str, nlp: NLP, calls: int, repeat: int) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         target = Path(tmp) / f"nlp{compiled.SUFFIX}"
         t0 = time.perf_counter()
-        compiled._build([(oracle, functions)], compiled.compiler()[0], Path(tmp), [target], name)
+        compiled._build([(oracle, functions)], compiled.compiler()[0], Path(tmp), [target], [None], name, flags)
         build = time.perf_counter() - t0
         lib = ca.external("nlp_hess_l", str(target))
         size = target.stat().st_size / 1e6
@@ -72,18 +73,20 @@ def main() -> None:
     ap.add_argument("configs", nargs="*", default=DEFAULT)
     ap.add_argument("--calls", type=int, default=200)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--upgrade", action="store_true", help="build at UPGRADE_FLAGS (-O1), not FLAGS (-O0)")
     args = ap.parse_args()
+    flags = compiled.UPGRADE_FLAGS if args.upgrade else compiled.FLAGS
     specs = load_studies(args.configs, "compiled_by_size")
     if compiled.compiler() is None:
         raise SystemExit("compiled_by_size: no C compiler found")
-    print(f"one core; Hessian µs a call, median of {args.repeat} × {args.calls} calls; "
+    print(f"one core; {flags[0]}; Hessian µs a call, median of {args.repeat} × {args.calls} calls; "
           f"cap MAX_HESSIAN_INSTRUCTIONS = {compiled.MAX_HESSIAN_INSTRUCTIONS}")
     print(f"{'NLP':<34}{'oracle':>10}{'Hessian':>11}{'build s':>9}{'.so MB':>8}{'VM µs':>10}{'C µs':>10}"
           f"{'VM/C':>8}  bit-identical")
     for spec in specs:
         full = study_nlp(StudyFunctions(spec), Grids(spec))
         for label, nlp in ((spec.name, full), (f"{spec.name} (coarse)", full.coarse)):
-            measure(label, nlp, args.calls, args.repeat)
+            measure(label, nlp, args.calls, args.repeat, flags)
 
 
 if __name__ == "__main__":

@@ -131,6 +131,27 @@ def test_a_first_run_leaves_an_o1_build_in_the_background_and_later_runs_load_it
     assert sorted(p.name for p in (tmp_path / "other").iterdir()) == [Path(path).name]
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the address-space limit is Linux's")
+def test_a_background_build_beyond_its_limits_is_stopped_and_the_o0_library_stays(monkeypatch, tmp_path):
+    """A compiler that would need more than ``UPGRADE_MEMORY_MIB`` is stopped: no -O1 library, the C
+    gone (not tried again), the -O0 library returned as before."""
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(cache))
+    monkeypatch.delenv("DAMPOPT_COMPILE", raising=False)
+    monkeypatch.setattr(compiled, "UPGRADE_MEMORY_MIB", 8)  # below what the compiler needs to start
+    oracle = _tiny()
+    [o0] = compiled.libraries([oracle], "tiny")
+    source = cache / f"nlp_{compiled.key(oracle, compiled.UPGRADE_FLAGS)}.c"
+    assert source.is_file()
+    compiled.start_background_builds()
+    for _ in range(100):
+        if sorted(p.name for p in cache.iterdir()) == [Path(o0).name]:
+            break
+        time.sleep(0.1)
+    assert sorted(p.name for p in cache.iterdir()) == [Path(o0).name]
+    assert compiled.libraries([oracle], "tiny") == [o0]
+
+
 def test_the_cache_is_the_users_and_keyed_by_graph_casadi_and_compiler(monkeypatch, tmp_path):
     monkeypatch.delenv("DAMPOPT_CACHE_DIR", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))

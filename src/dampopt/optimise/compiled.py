@@ -206,11 +206,11 @@ def _write(folder: Path, path: Path, text: str) -> None:
 
 
 def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, folder: Path, targets: list[Path],
-           sources: list[Path | None], label: str) -> None:
+           sources: list[Path | None], label: str, flags: tuple[str, ...] = FLAGS) -> None:
     """Generate each library's C (an oracle and its ``ipopt_functions``) in a
-    folder of this build's own, compile them side by side (one compiler
-    process each), rename each into place, and its C to ``sources`` (where
-    not None) for the background build."""
+    folder of this build's own, compile them side by side at ``flags`` (one
+    compiler process each), rename each into place, and its C to ``sources``
+    (where not None) for the background build."""
     t0 = time.perf_counter()
     log.info("compiling %s to C, once (cached in %s) …", label, folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -226,7 +226,7 @@ def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, fold
             for f in functions.values():
                 cg.add(f)
             cg.generate(f"{work}{os.sep}")
-            jobs.append(subprocess.Popen([cc, *FLAGS, f"nlp{i}.c", "-o", f"nlp{i}{SUFFIX}", "-lm"], cwd=work,
+            jobs.append(subprocess.Popen([cc, *flags, f"nlp{i}.c", "-o", f"nlp{i}{SUFFIX}", "-lm"], cwd=work,
                                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
         for i, job in enumerate(jobs):
             out, _ = job.communicate(timeout=3600)
@@ -241,10 +241,18 @@ def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, fold
     log.info("compiled %s in %.0f s", label, time.perf_counter() - t0)
 
 
+#: a background build's compiler is stopped beyond this CPU time (s) or address space (MiB): at -O1 gcc's
+#: time and memory do not follow a graph's size (one shipped NLP took over 7 minutes and 6 GiB;
+#: docs/benchmarks.md); a stopped build leaves the -O0 library in use, and is not tried again
+UPGRADE_CPU_SECONDS = 300
+UPGRADE_MEMORY_MIB = 3072
+
 #: the background build, in ``sh``: take the C by renaming it (one builder per source however many runs
-#: start one), compile, rename the library into place
-_UPGRADE = ('src=$1 claimed=$2 tmp=$3 target=$4; shift 4; '
-            '( mv -- "$src" "$claimed" 2>/dev/null || exit 0; "$@" && mv -f -- "$tmp" "$target"; '
+#: start one), compile within the limits above (the address space where the shell can limit it), rename
+#: the library into place
+_UPGRADE = ('src=$1 claimed=$2 tmp=$3 target=$4 cpu=$5 kib=$6; shift 6; '
+            '( mv -- "$src" "$claimed" 2>/dev/null || exit 0; '
+            '( ulimit -t "$cpu" || exit 1; ulimit -v "$kib" 2>/dev/null; exec "$@" ) && mv -f -- "$tmp" "$target"; '
             'rm -f -- "$tmp" "$claimed" ) </dev/null >/dev/null 2>&1 &')
 
 
@@ -268,7 +276,8 @@ def start_background_builds() -> None:
         command = [*([nice, "-n", "19"] if nice else []), cc, *UPGRADE_FLAGS, str(claimed), "-o", str(tmp), "-lm"]
         # the outer shell starts the build in the background and exits at once
         try:
-            subprocess.run([sh, "-c", _UPGRADE, "sh", str(source), str(claimed), str(tmp), str(target), *command],
+            subprocess.run([sh, "-c", _UPGRADE, "sh", str(source), str(claimed), str(tmp), str(target),
+                            str(UPGRADE_CPU_SECONDS), str(UPGRADE_MEMORY_MIB * 1024), *command],
                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                            start_new_session=True, timeout=60, check=False)
         except (OSError, subprocess.SubprocessError):  # the -O0 library stays in use
