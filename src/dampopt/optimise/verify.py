@@ -121,7 +121,8 @@ def _passive(fns: StudyFunctions, x: np.ndarray) -> dict:
     fp = np.geomspace(*PASSIVITY_BAND_HZ, PASSIVITY_POINTS)
     Z = fns.evaluate(x, fp).Z
     _, rel = passivity(Z, fp)
-    worst = refine(lambda f: -passivity(fns.evaluate(x, f).Z, f)[1], fp, -rel)
+    # relative eigenvalues: a one-port's zero one is ±1e-16 everywhere, rounding of 1, not of itself
+    worst = refine(lambda f: -passivity(fns.evaluate(x, f).Z, f)[1], fp, -rel, scale=1.0)
     f_worst = worst.at_hz
     at_worst = np.array([f_worst])
     lam_worst = float(passivity(fns.evaluate(x, at_worst).Z, at_worst)[0][0])
