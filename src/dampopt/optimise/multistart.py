@@ -119,9 +119,11 @@ def _coarse(state: State) -> NLP:
     return coarse
 
 
-def build_solvers(state: State, screening: bool = False, cold: bool = True, tunnelling: bool = False) -> None:
+def build_solvers(state: State, screening: bool = False, cold: bool = True, tunnelling: bool = False,
+                  seeded: bool = False) -> None:
     """The IPOPT instances the jobs use (screening's with ``screening``, the
-    cold solve's with ``cold``, tunnelling's with ``tunnelling``), built now:
+    cold solve's with ``cold``, tunnelling's with ``tunnelling``, the given
+    points' with ``seeded``), built now:
     before a pool that forks starts its workers, so that each is built once
     and inherited (under spawn and forkserver each worker builds those it uses)."""
     nlp = state[0]
@@ -132,6 +134,8 @@ def build_solvers(state: State, screening: bool = False, cold: bool = True, tunn
         nlp.solver("full")
     if tunnelling:
         _coarse(state).solver("tunnel"), nlp.solver("full", warm=True)
+    if seeded:
+        nlp.solver("full", warm=True)
 
 
 def make_executor(state: State, workers: int = 1, start_method: str | None = None) -> Executor:
@@ -166,12 +170,22 @@ def _screen(state: State, job: tuple[int, list[int], np.ndarray, int]) -> tuple[
     return first, chosen, time.perf_counter() - t0
 
 
-def _solve(state: State, job: tuple[int, np.ndarray, WarmState | None]) -> tuple[int, Solve, float]:
-    """The solve to the end on the study's NLP, from z0 or warm from screening."""
-    k, z0, warm = job
+def _solve(state: State, job: tuple[int, np.ndarray, WarmState | None, Origin]) -> tuple[int, Solve, float]:
+    """The solve to the end on the study's NLP: cold from z0, warm from
+    screening (the coarse NLP's state), or for a given point (``INITIAL``:
+    an optimum of a neighbouring problem, a sweep's or a front's seed) warm
+    from z0 itself, so that it is polished where it is instead of being
+    pushed back to the centre by μ = 0.1 (``NLP.seeded``; cold if that fails)."""
+    k, z0, warm, origin = job
     nlp = state[0]
     t0 = time.perf_counter()
-    result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(_coarse(state), warm))
+    if origin is Origin.INITIAL:
+        result = nlp.solve(warm=nlp.seeded(z0))
+        if not result.success:
+            cold = nlp.solve(z0)
+            result = replace(cold, iterations=cold.iterations + result.iterations)
+    else:
+        result = nlp.solve(z0, warm=None if warm is None else nlp.warm_from(_coarse(state), warm))
     return k, replace(result, active=nlp.active_set(result.warm)), time.perf_counter() - t0
 
 
@@ -208,17 +222,18 @@ def default_workers() -> int:
 
 @contextmanager
 def executor_for(nlp: NLP, workers: int, start_method: str | None = None, factor: int = 1, cold: bool = True,
-                 tunnelling: bool = False) -> Iterator[Executor]:
+                 tunnelling: bool = False, seeded: bool = False) -> Iterator[Executor]:
     """The one way a multistart gets its executor: :func:`make_executor` of
     :func:`prepare`'s state for ``nlp`` and ``factor``, its IPOPT instances
-    (``cold`` finishes, ``tunnelling``) built here once when the workers share
-    this process's memory (in-process, fork), closed at the end."""
+    (``cold`` finishes, ``tunnelling``, ``seeded`` given points) built here
+    once when the workers share this process's memory (in-process, fork),
+    closed at the end."""
     state = prepare(nlp, factor, tunnelling)
     # the compiled libraries found (or built) here, once, before any worker starts
     load_libraries([each for each in state if each is not None])
     with make_executor(state, workers, start_method) as executor:
         if executor.shares_memory:
-            build_solvers(state, screening=factor > 1, cold=cold, tunnelling=tunnelling)
+            build_solvers(state, screening=factor > 1, cold=cold, tunnelling=tunnelling, seeded=seeded)
         yield executor
 
 
@@ -244,9 +259,9 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     ones first.
 
     Beside them, the first batch of the unscreened sample (``unscreened``
-    starts, :func:`unscreened_points` batch 0) and the ``initial`` points
-    (unit-scaled) are solved to the end cold; their records follow the
-    screened ones. Further batches: :func:`solve_unscreened`.
+    starts, :func:`unscreened_points` batch 0) are solved to the end cold and
+    the ``initial`` points (unit-scaled) warm from themselves (``_solve``);
+    their records follow the screened ones. Further batches: :func:`solve_unscreened`.
 
     The jobs run on ``executor`` (one of :func:`executor_for` this ``nlp``
     and ``factor``), or on one made here of ``workers`` processes and closed
@@ -258,7 +273,7 @@ def solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int = 1, workers: i
     cold = [(z, Origin.UNSCREENED) for z in unscreened_points(seed, 0, unscreened, nlp.n)]
     cold += [(np.asarray(z, dtype=float), Origin.INITIAL) for z in initial]
     if executor is None:
-        with executor_for(nlp, workers, factor=factor, cold=factor <= 1 or bool(cold)) as own:
+        with executor_for(nlp, workers, factor=factor, cold=factor <= 1 or bool(cold), seeded=bool(initial)) as own:
             return _solve_starts(nlp, n_starts, seed, factor, own, on_record, cold, n_starts)
     return _solve_starts(nlp, n_starts, seed, factor, executor, on_record, cold, n_starts)
 
@@ -295,8 +310,9 @@ def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Exe
         worse-ranked (longer) ones first."""
         for pos in reversed(range(len(chosen))):
             i, warm, iterations = chosen[pos]
-            plan[first + pos] = (cand[i], iterations, screen_cost, Origin.SCREENED if coarse else Origin.UNSCREENED)
-            submit(_solve, (first + pos, cand[i], warm))
+            origin = Origin.SCREENED if coarse else Origin.UNSCREENED
+            plan[first + pos] = (cand[i], iterations, screen_cost, origin)
+            submit(_solve, (first + pos, cand[i], warm, origin))
 
     # start → (unit-scaled start point, screening iterations, cost, origin)
     plan: dict[int, tuple[np.ndarray, int, float, Origin]] = {}
@@ -307,7 +323,7 @@ def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Exe
         finals(0, [(i, None, 0) for i in range(n_starts)], 0.0)
     for k, (z, origin) in enumerate(cold, start=first_cold):
         plan[k] = (z, 0, 0.0, origin)
-        submit(_solve, (k, z, None))
+        submit(_solve, (k, z, None, origin))
     pending = (n_groups if coarse else n_starts) + len(cold)
     while pending:
         fn, job, fut = done.get()

@@ -563,6 +563,17 @@ class NLP:
         levels = self.peak_levels(z)
         return np.array(levels if self.weights is None else [*levels, self._mean(levels) ** 2])
 
+    def seeded(self, z0: np.ndarray) -> WarmState:
+        """A start at unit-scaled z0, a point given as near an optimum, for the
+        warm solver: the variables of a cold start there (the epigraph tight),
+        the multipliers zero. From the optimum of a neighbouring sweep case
+        it ends in 10-40 iterations where a cold start takes 25-190, and in
+        the seed's basin where a cold one left it for another in a quarter
+        of the seeds (docs/benchmarks.md, "Seeds solved warm")."""
+        z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
+        x = np.append(z0, self.tight(z0)) if self.epigraph else z0
+        return WarmState(x, np.zeros(len(x)), np.zeros(len(self.lbg)))
+
     def for_study(self, fns: StudyFunctions) -> "NLP":
         """This NLP for the functions of a study of the same structure
         (``StudyFunctions.for_study``: other tuned bounds and limits): the

@@ -156,7 +156,7 @@ def optimise(study: StudySpec, workers: int | None = None,
     tunnels = bool(nlp.epigraph and ms.tunnelling)
     # one executor for the starts and every tunnelling round: a pool starts once
     with executor_for(nlp, workers, start_method, ms.screen_factor, tunnelling=tunnels,
-                      cold=ms.screen_factor <= 1 or bool(ms.unscreened or initial)) as executor:
+                      cold=ms.screen_factor <= 1 or bool(ms.unscreened or initial), seeded=bool(initial)) as executor:
         budget, size = ms.unscreened, ms.batch
         records, candidates = solve_starts(nlp, starts or ms.starts, ms.seed, ms.screen_factor,
                                            workers, on_record, min(size, budget), initial, executor)
