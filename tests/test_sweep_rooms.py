@@ -20,7 +20,7 @@ from dampopt.errors import StoreError
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _nearest_by_sorting(labels, wave, n):
+def _nearest_by_sorting(labels, first, wave, n):
     """The seeds as the sweep planned them before issue 20: every earlier case sorted by the distance."""
     keys = list(labels[0])
     numbers = {k: [lab[k] for lab in labels if isinstance(lab[k], (int, float))] for k in keys}
@@ -30,7 +30,10 @@ def _nearest_by_sorting(labels, wave, n):
         return sum(((a[k] - b[k]) / spans[k]) ** 2 if k in spans and all(isinstance(x[k], (int, float))
                    for x in (a, b)) else float(a[k] != b[k]) for k in keys)
 
-    return [tuple(sorted(range(i // wave * wave), key=lambda j: (distance(lab, labels[j]), j))[:n])
+    def earlier(i):
+        return 0 if i < first else first + (i - first) // wave * wave
+
+    return [tuple(sorted(range(earlier(i)), key=lambda j: (distance(lab, labels[j]), j))[:n])
             for i, lab in enumerate(labels)]
 
 
@@ -46,8 +49,8 @@ def test_warm_start_seeds_are_the_nearest_earlier_cases(kind):
         labels = [dict(lab, model=m) for lab in labels for m in ("modelA", "modelB", [1, 2])]
     if kind == "mixed":
         labels = [dict(lab, band=[10, 20] if i % 3 else 15.0) for i, lab in enumerate(labels)]
-    for wave, n in ((4, 2), (3, 5), (10, 1)):
-        assert sweep_cases._nearest_earlier(labels, wave, n) == _nearest_by_sorting(labels, wave, n)
+    for first, wave, n in ((4, 4, 2), (2, 4, 2), (3, 3, 5), (1, 10, 1)):
+        assert sweep_cases._nearest_earlier(labels, first, wave, n) == _nearest_by_sorting(labels, first, wave, n)
 
 
 def test_store_rows_are_found_through_the_key_index(tmp_path):

@@ -74,6 +74,11 @@ def test_the_schedule_follows_from_the_file(tmp_path):
     assert [c.seeds for c in cases] == [(), (), (0,), (1,)]
     assert [c.config["multistart"]["starts"] for c in cases] == [4, 4, 2, 2]
     assert [c.config["multistart"]["screen_factor"] for c in cases] == [1] * 4
+    # one full search first, then waves of two: cases 1 and 2 are seeded from case 0 alone, 3 from 1 and 2
+    f.write_text(WARM.format(base=ROOT / "configs/modelA.yaml").replace("warm: {wave: 2, seeds: 1", "warm: {first: 1, wave: 2, seeds: 2"))
+    cases = sweep_cases.load_sweep(f).cases
+    assert [c.wave for c in cases] == [0, 1, 1, 2]
+    assert [c.seeds for c in cases] == [(), (0,), (0,), (1, 2)]
     f.write_text(WARM.format(base=ROOT / "configs/modelA.yaml").replace("warm: {", "warm: off\n#"))
     assert [(c.wave, c.seeds) for c in sweep_cases.load_sweep(f).cases] == [(0, ())] * 4
 

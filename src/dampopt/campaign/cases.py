@@ -71,7 +71,7 @@ class Case:
     config: dict[str, Any]
     #: evaluate mode: the tuned values verified (SI); optimise mode: None
     params: dict[str, float] | None
-    #: its warm-start wave (``warm.wave`` cases by case order; 0 without warm starts)
+    #: its warm-start wave (``wave_of``: by case order; 0 without warm starts)
     wave: int = 0
     #: the ids of the earlier cases whose optima it also starts from
     seeds: tuple[int, ...] = ()
@@ -206,7 +206,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
 
 def _plan_waves(cases: list[Case], warm: WarmStarts, base: dict, base_path: Path, path: Path) -> list[Case]:
     """The cases with their warm-start schedule (``warm`` of the sweep file):
-    each case's wave (``warm.wave`` cases by case order) and seeds (the ids
+    each case's wave (``wave_of``) and seeds (the ids
     of its ``warm.seeds`` nearest cases of earlier waves); a case of a later
     wave searches with ``warm.multistart``, which is part of its config (and
     key). The schedule follows from the file alone, never from timing, so a
@@ -219,10 +219,10 @@ def _plan_waves(cases: list[Case], warm: WarmStarts, base: dict, base_path: Path
     except ConfigError as err:
         raise ConfigError(path, "warm.multistart", _reason(err)) from None
     overrides = {k: seeded[k] for k in warm.multistart}
-    seeds = _nearest_earlier([c.label for c in cases], warm.wave, warm.seeds)
+    seeds = _nearest_earlier([c.label for c in cases], warm.first, warm.wave, warm.seeds)
     planned = []
     for c in cases:
-        wave = c.id // warm.wave
+        wave = wave_of(c.id, warm.first, warm.wave)
         if wave:
             config = dict(c.config, multistart={**c.config["multistart"], **overrides})
             c = dataclasses.replace(c, config=config, key=case_key(config, "optimise", c.params), wave=wave,
@@ -231,9 +231,14 @@ def _plan_waves(cases: list[Case], warm: WarmStarts, base: dict, base_path: Path
     return planned
 
 
-def _nearest_earlier(labels: list[dict[str, Any]], wave: int, n: int) -> list[tuple[int, ...]]:
+def wave_of(i: int, first: int, wave: int) -> int:
+    """The wave of case ``i`` (case order): 0 for the ``first`` cases, then waves of ``wave``."""
+    return 0 if i < first else 1 + (i - first) // wave
+
+
+def _nearest_earlier(labels: list[dict[str, Any]], first: int, wave: int, n: int) -> list[tuple[int, ...]]:
     """For each case (by id), the ids of its ``n`` nearest cases of earlier
-    waves of ``wave`` cases, nearest first (ties by id): the distance sums
+    waves (``wave_of``), nearest first (ties by id): the distance sums
     each numeric axis's difference scaled by the axis's range, squared, and
     1 for each other axis that differs. A NumPy pass over every earlier case
     keeps the few within a hair of the n-th nearest, which the distance then
@@ -261,7 +266,7 @@ def _nearest_earlier(labels: list[dict[str, Any]], wave: int, n: int) -> list[tu
     by_columns = len(columns) == len(keys)
     out: list[tuple[int, ...]] = []
     for i, lab in enumerate(labels):
-        earlier = i // wave * wave
+        earlier = 0 if i < first else first + (i - first) // wave * wave  # the cases of the waves before i's
         candidates: list[int] = list(range(earlier))
         if by_columns and earlier > n:
             approx = np.zeros(earlier)

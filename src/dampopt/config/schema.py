@@ -601,18 +601,21 @@ class Axis(Section):
 
 
 class WarmStarts(Section):
-    """Warm starts across a sweep's cases (optimise mode): the cases in waves
-    of ``wave`` by case order; a case of a later wave starts from the optima
-    of its ``seeds`` nearest cases of earlier waves (by axis values, each axis
-    scaled to its range) with the search ``multistart`` gives (overrides of
-    its study's ``multistart``); the first wave searches as its study says."""
+    """Warm starts across a sweep's cases (optimise mode): the first
+    ``first`` cases by case order search as their study says (the first
+    wave), the rest follow in waves of ``wave``; a case of a later wave starts
+    from the optima of its ``seeds`` nearest cases of earlier waves (by axis
+    values, each axis scaled to its range) with the search ``multistart``
+    gives (overrides of its study's ``multistart``)."""
 
+    first: Annotated[Integer, Field(ge=1, le=MAX_CASES)] = Field(
+        2, description="cases of the first wave, each a full search (at least the workers, or some wait)")
     wave: Annotated[Integer, Field(ge=1, le=MAX_CASES)] = Field(
-        4, description="cases per wave (raise it to at least the workers of a cluster)")
+        4, description="cases per later wave (raise it to at least the workers of a cluster)")
     seeds: Annotated[Integer, Field(ge=1, le=MAX_INITIAL_POINTS)] = Field(
         2, description="optima of earlier cases a case starts from")
     multistart: Annotated[dict[Name, Any], Field(min_length=1)] = Field(
-        default_factory=lambda: {"starts": 8, "screen_factor": 1, "unscreened": 0, "tunnelling": 0},
+        default_factory=lambda: {"starts": 4, "screen_factor": 1, "unscreened": 0, "tunnelling": 0},
         description="the search of a seeded case (overrides of its study's multistart)")
 
 

@@ -14,6 +14,7 @@ k2r·|X2/Xr − 1| (N), suspension travel |X2/Xr − X1/Xr| (m).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -69,8 +70,17 @@ def frequency_rms(model, values, road: Road, points: int = 20_000) -> dict[str, 
     """RMS metrics from the frequency responses (``response``) of the free
     quarter car, on ``points`` frequencies over the road band."""
     f = np.linspace(*road.band_hz, points)
-    r = ResponseFunction(model, values, "free")([], f)
+    names = tuple(sorted(values))
+    r = _free_response(model, names)([values[n] for n in names], f)
     return rms_metrics(f, r.X1, r.X2, road, values["k2r"])
+
+
+@lru_cache(maxsize=8)
+def _free_response(model, names: tuple[str, ...]) -> ResponseFunction:
+    """The free quarter car's responses of ``model`` as a function of every
+    parameter (``names``): built once per model, not per design (a sweep's
+    cases, a front's points; the graph was half of this metric's time)."""
+    return ResponseFunction(model, {}, "free", tuned=names)
 
 
 def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s: float = 10.0,
