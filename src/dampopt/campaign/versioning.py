@@ -14,4 +14,4 @@ while this version does not. After bumping, re-record with
 ``PYTHONPATH=src python3 tests/test_results_version.py --record``.
 """
 
-RESULTS_VERSION = "2026.12.4"
+RESULTS_VERSION = "2026.12.5"
