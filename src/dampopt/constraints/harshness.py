@@ -83,7 +83,9 @@ class Harshness(Quantity):
 
         def ratio(q: np.ndarray) -> np.ndarray:
             return np.abs(fns.evaluate(x, q).stiffness) / magnitude(fns.baseline([], q).stiffness)
-        p = refine(ratio, fh, ratio(fh), limit)
+        # the samples' baseline once per grid (``baseline_on``): the same at every design
+        sampled = np.abs(fns.evaluate(x, fh).stiffness) / magnitude(fns.baseline_on(fh).stiffness)
+        p = refine(ratio, fh, sampled, limit)
         return Measurement(p.max, p.at_hz, p)
 
     def entries(self, m, limit):

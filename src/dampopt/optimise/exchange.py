@@ -195,7 +195,7 @@ class Exchange:
             ver = verify(fns, x, self.optimiser_points, physics=False)
             gap, excess = self._gaps(nlp, ver, t, x)
         converged = self._converged(gap, ver)
-        ver = verify(fns, x, self.optimiser_points)
+        ver = verify(fns, x, self.optimiser_points, partial=ver)  # ver is of this x: completed, not redone
         sizes = {k: len(nlp.band_hz if k in nlp.band_kinds else nlp.required_block(k).grid) + len(added.get(k, []))
                  for k in nlp.slot_params}
         return Exchanged(x=np.asarray(x), z=np.asarray(z), verification=ver, converged=converged, iterations=iterations, objective_gap=gap, constraint_excess=excess,

@@ -134,17 +134,23 @@ def _passive(fns: StudyFunctions, x: np.ndarray) -> dict:
             "min_grounded_damping_Ns_per_m": float(damping[k]), "min_grounded_damping_at_hz": float(fp[k])}
 
 
-def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: bool = True) -> Verification:
+def verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: bool = True,
+           partial: Verification | None = None) -> Verification:
     """Every reported number of a design x (tuned values), with each band
     maximum refined on the continuous frequency (``peaks``). ``physics=False``
     skips what the exchange does not need: passivity and the peaks of the
-    metrics other than the objective's. A study of several vehicle cases is
-    verified in each (``cases``) and reported by its worst case, its objective the
-    worst ratio or (``cases.aggregate: mean``) the ratios' weighted mean."""
+    metrics other than the objective's. ``partial``: such a verification of
+    this x, whose responses, objective peaks and measured constraints are
+    taken as they are (the exchange's last round, then verified in full). A
+    study of several vehicle cases is verified in each (``cases``) and
+    reported by its worst case, its objective the worst ratio or
+    (``cases.aggregate: mean``) the ratios' weighted mean."""
     if len(fns.cases) == 1:
-        return _verify(fns, x, optimiser_points, physics)
+        return _verify(fns, x, optimiser_points, physics, partial=partial)
     # passivity is the absorber's alone: checked once, on the nominal vehicle
-    per = {cf.case.name: _verify(cf, x, optimiser_points, physics, passivity=physics and cf is fns) for cf in fns.cases}
+    per = {cf.case.name: _verify(cf, x, optimiser_points, physics, passivity=physics and cf is fns,
+                                 partial=None if partial is None else partial.cases[cf.case.name])
+           for cf in fns.cases}
     ratios = _ratios(per)
     worst = max(ratios, key=lambda name: ratios[name])
     mean = math.fsum(w * ratios[cf.case.name] for w, cf in zip(fns.study.case_weights, fns.cases))
@@ -180,12 +186,15 @@ def baseline_peak(fns: StudyFunctions, f: np.ndarray, metric: str) -> float:
 
 
 def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: bool,
-            passivity: bool | None = None) -> Verification:
+            passivity: bool | None = None, partial: Verification | None = None) -> Verification:
     """``verify`` on one vehicle (``passivity``: check it too; default with ``physics``)."""
     study = fns.study
-    f = dense_grid(fns, optimiser_points)
-    mod, bas = fns.evaluate(x, f), fns.baseline_on(f)
-    _finite(fns, x, mod.nonfinite())
+    f = dense_grid(fns, optimiser_points) if partial is None else partial.freqs_hz
+    if partial is None:
+        mod, bas = fns.evaluate(x, f), fns.baseline_on(f)
+        _finite(fns, x, mod.nonfinite())
+    else:
+        mod, bas = partial.modified, partial.baseline
     lo, hi = study.objective.band_hz
     band = (f >= lo) & (f <= hi)
     fb = f[band]
@@ -194,7 +203,8 @@ def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: 
         return lambda q: fns.evaluate(x, q).magnitude(metric)
 
     metrics = fns.metrics if physics else (study.objective.metric,)
-    peaks = {m: refine(modified(m), fb, mod.magnitude(m)[band]) for m in metrics}
+    done = {} if partial is None else {study.objective.metric: partial.peaks[Rows.BAND]}
+    peaks = {m: done[m] if m in done else refine(modified(m), fb, mod.magnitude(m)[band]) for m in metrics}
     base_peaks = {m: baseline_peak(fns, f, m) for m in metrics}
     improvement = {m: 100.0 * (1.0 - peaks[m].max / base_peaks[m]) for m in metrics}
     obj = study.objective
@@ -206,7 +216,8 @@ def _verify(fns: StudyFunctions, x: np.ndarray, optimiser_points: int, physics: 
     out_peaks: dict[str, Peaks] = {Rows.BAND: peaks[obj.metric]}
 
     violations: list[Violation] = []
-    measured = {q.key: q.measure(fns, x, f, mod, study.limit(q)) for q in study.quantities}
+    measured = partial.measured if partial is not None else {
+        q.key: q.measure(fns, x, f, mod, study.limit(q)) for q in study.quantities}
     for c in study.constraints:
         m = measured[c.quantity.key]
         if c.quantity.gridded and m.peaks is not None:
