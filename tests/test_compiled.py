@@ -134,7 +134,7 @@ def test_a_first_run_leaves_an_o1_build_in_the_background_and_later_runs_load_it
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the address-space limit is Linux's")
 def test_a_background_build_beyond_its_limits_is_stopped_and_the_o0_library_stays(monkeypatch, tmp_path):
     """A compiler that would need more than ``UPGRADE_MEMORY_MIB`` is stopped: no -O1 library, the C
-    gone (not tried again), the -O0 library returned as before."""
+    gone and a marker left (not tried again, the C not written again), the -O0 library returned as before."""
     cache = tmp_path / "cache"
     monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(cache))
     monkeypatch.delenv("DAMPOPT_COMPILE", raising=False)
@@ -144,12 +144,32 @@ def test_a_background_build_beyond_its_limits_is_stopped_and_the_o0_library_stay
     source = cache / f"nlp_{compiled.key(oracle, compiled.UPGRADE_FLAGS)}.c"
     assert source.is_file()
     compiled.start_background_builds()
+    left = sorted([Path(o0).name, source.with_suffix(".stopped").name])
     for _ in range(100):
-        if sorted(p.name for p in cache.iterdir()) == [Path(o0).name]:
+        if sorted(p.name for p in cache.iterdir()) == left:
             break
         time.sleep(0.1)
-    assert sorted(p.name for p in cache.iterdir()) == [Path(o0).name]
+    assert sorted(p.name for p in cache.iterdir()) == left
     assert compiled.libraries([oracle], "tiny") == [o0]
+    assert sorted(p.name for p in cache.iterdir()) == left
+
+
+def test_an_o0_library_without_its_o1_build_gets_one_from_the_next_default_run(monkeypatch, tmp_path):
+    """A cache filled under ``o0`` (or by a version before background builds) holds -O0 libraries and no
+    C: the next run in the default mode writes the C again and leaves the -O1 build at its exit."""
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(cache))
+    monkeypatch.setenv("DAMPOPT_COMPILE", "o0")
+    oracle = _tiny()
+    [o0] = compiled.libraries([oracle], "tiny")
+    assert sorted(p.name for p in cache.iterdir()) == [Path(o0).name]
+    monkeypatch.delenv("DAMPOPT_COMPILE")
+    assert compiled.libraries([oracle], "tiny") == [o0]
+    o1 = cache / f"nlp_{compiled.key(oracle, compiled.UPGRADE_FLAGS)}{compiled.SUFFIX}"
+    assert o1.with_suffix(".c").is_file()
+    compiled.start_background_builds()
+    _wait_for(o1)
+    assert compiled.libraries([oracle], "tiny") == [str(o1)]
 
 
 def test_the_cache_is_the_users_and_keyed_by_graph_casadi_and_compiler(monkeypatch, tmp_path):

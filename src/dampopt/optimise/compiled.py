@@ -166,7 +166,14 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
     try:
         for i, (oracle, target) in enumerate(zip(oracles, targets)):
             large = folder / f"nlp_{keys[i]}.large"
-            if upgraded[i].is_file() or target.is_file() or (large.is_file() and how is not Mode.FORCE):
+            if upgraded[i].is_file() or (large.is_file() and how is not Mode.FORCE):
+                continue
+            source = sources[i]
+            if target.is_file():
+                # an -O0 library whose -O1 build never started (it was built under o0, or by a
+                # version before background builds): its C again, for one; once, if that build stops
+                if source is not None and not source.is_file() and not upgraded[i].with_suffix(".stopped").is_file():
+                    _generate_source(oracle, ipopt_functions(oracle), folder, source)
                 continue
             functions = ipopt_functions(oracle)
             size = functions["nlp_hess_l"].n_instructions()
@@ -218,14 +225,7 @@ def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, fold
     try:
         jobs = []
         for i, (oracle, functions) in enumerate(nlps):
-            # what ``generate_dependencies`` writes (the oracle and the
-            # functions IPOPT's interface evaluates), into this build's folder
-            # rather than the working directory
-            cg = ca.CodeGenerator(f"nlp{i}.c", {"with_header": False})
-            cg.add(oracle)
-            for f in functions.values():
-                cg.add(f)
-            cg.generate(f"{work}{os.sep}")
+            _generate(oracle, functions, work, f"nlp{i}.c")
             jobs.append(subprocess.Popen([cc, *flags, f"nlp{i}.c", "-o", f"nlp{i}{SUFFIX}", "-lm"], cwd=work,
                                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
         for i, job in enumerate(jobs):
@@ -241,19 +241,40 @@ def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, fold
     log.info("compiled %s in %.0f s", label, time.perf_counter() - t0)
 
 
+def _generate(oracle: ca.Function, functions: dict[str, ca.Function], folder: Path, name: str) -> None:
+    """The C of an NLP's library into ``folder``/``name``: what ``generate_dependencies``
+    writes (the oracle and the functions IPOPT's interface evaluates), not into the working directory."""
+    cg = ca.CodeGenerator(name, {"with_header": False})
+    cg.add(oracle)
+    for f in functions.values():
+        cg.add(f)
+    cg.generate(f"{folder}{os.sep}")
+
+
+def _generate_source(oracle: ca.Function, functions: dict[str, ca.Function], folder: Path, source: Path) -> None:
+    """The C of an NLP's library as ``source`` (renamed into place whole), for a background build."""
+    work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
+    try:
+        _generate(oracle, functions, work, "nlp.c")
+        os.replace(work / "nlp.c", source)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 #: a background build's compiler is stopped beyond this CPU time (s) or address space (MiB): at -O1 gcc's
 #: time and memory do not follow a graph's size (one shipped NLP took over 7 minutes and 6 GiB;
-#: docs/benchmarks.md); a stopped build leaves the -O0 library in use, and is not tried again
+#: docs/benchmarks.md); a stopped (or failed) build leaves the -O0 library in use and a marker
+#: ``nlp_<key>.stopped``, so that it is not tried again
 UPGRADE_CPU_SECONDS = 300
 UPGRADE_MEMORY_MIB = 3072
 
 #: the background build, in ``sh``: take the C by renaming it (one builder per source however many runs
 #: start one), compile within the limits above (the address space where the shell can limit it), rename
 #: the library into place
-_UPGRADE = ('src=$1 claimed=$2 tmp=$3 target=$4 cpu=$5 kib=$6; shift 6; '
+_UPGRADE = ('src=$1 claimed=$2 tmp=$3 target=$4 cpu=$5 kib=$6 stopped=$7; shift 7; '
             '( mv -- "$src" "$claimed" 2>/dev/null || exit 0; '
-            '( ulimit -t "$cpu" || exit 1; ulimit -v "$kib" 2>/dev/null; exec "$@" ) && mv -f -- "$tmp" "$target"; '
-            'rm -f -- "$tmp" "$claimed" ) </dev/null >/dev/null 2>&1 &')
+            '( ulimit -t "$cpu" || exit 1; ulimit -v "$kib" 2>/dev/null; exec "$@" ) && mv -f -- "$tmp" "$target" '
+            '|| : > "$stopped"; rm -f -- "$tmp" "$claimed" ) </dev/null >/dev/null 2>&1 &')
 
 
 #: the background builds this process leaves at its exit: C source -> (compiler, library)
@@ -277,7 +298,8 @@ def start_background_builds() -> None:
         # the outer shell starts the build in the background and exits at once
         try:
             subprocess.run([sh, "-c", _UPGRADE, "sh", str(source), str(claimed), str(tmp), str(target),
-                            str(UPGRADE_CPU_SECONDS), str(UPGRADE_MEMORY_MIB * 1024), *command],
+                            str(UPGRADE_CPU_SECONDS), str(UPGRADE_MEMORY_MIB * 1024), str(target.with_suffix(".stopped")),
+                            *command],
                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                            start_new_session=True, timeout=60, check=False)
         except (OSError, subprocess.SubprocessError):  # the -O0 library stays in use
