@@ -120,7 +120,7 @@ class StudySpec:
     #: the static wheel rate stays k12) or "free" (the absorber's static
     #: stiffness adds to k12, as the thesis' tables assume)
     static_stiffness: str
-    #: extra starting points (tuned name → value, files read, clipped into the bounds), solved to the end unscreened
+    #: extra starting points (tuned name → value, files read, clipped into the bounds), each solved warm from itself
     initial_points: tuple[dict[str, float], ...]
     #: IPOPT's KKT solver as asked for (``kkt.LINEAR_SOLVERS``: auto, arrow, mumps); ``kkt.resolve`` says which runs
     linear_solver: str
