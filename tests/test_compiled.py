@@ -247,3 +247,30 @@ def test_without_a_working_compiler_one_notice_and_the_virtual_machine(tmp_path,
     assert ("no C compiler" if cc == "missing" else "failed (nope)") in notices[0]
     assert len(set(out.stdout.split())) == 1, out.stdout
     assert not (tmp_path / "cache").exists() or not any((tmp_path / "cache").iterdir())
+
+
+def test_responses_on_long_grids_are_compiled_and_equal_the_virtual_machines_bit_for_bit(monkeypatch, tmp_path):
+    """A study's responses over a dense grid and over the harshness band (maps of at least
+    ``COMPILED_POINTS`` frequencies) come from a library built once into the cache; every value is the
+    virtual machine's; with compiling off the map is CasADi's own."""
+    from dampopt.optimise.problem import StudyFunctions
+    from dampopt.physics import response
+
+    study = Study.from_yaml(ROOT / "configs/modelA.yaml").spec
+    x = np.array([0.5 * (t.lower + t.upper) for t in study.tuned])
+    f = np.geomspace(1.0, 30.0, 5000)
+    monkeypatch.setenv("DAMPOPT_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("DAMPOPT_COMPILE", "off")
+    vm = StudyFunctions(study)
+    a = vm.evaluate(x, f)  # the maps are made at the first evaluation
+    monkeypatch.delenv("DAMPOPT_COMPILE")
+    fast = StudyFunctions(study)
+    b = fast.evaluate(x, f)
+    assert np.array_equal(a.Z, b.Z) and np.array_equal(a.travel, b.travel)
+    assert all(np.array_equal(a.metrics[m], b.metrics[m]) for m in a.metrics)
+    built = sorted(p.name for p in (tmp_path / "cache").iterdir())
+    assert len(built) == 1 and built[0].startswith("fn_")  # one map, CHUNK points, for every chunk
+    assert fast.response._maps[response.CHUNK][0].class_name() == "External"
+    assert vm.response._maps[response.CHUNK][0].class_name() != "External"
+    few = fast.evaluate(x, f[:3])  # a refinement's few points: the virtual machine
+    assert np.array_equal(few.Z, a.Z[..., :3]) and fast.response._maps[3][0].class_name() != "External"

@@ -13,7 +13,8 @@ SRC = Path(dampopt.__file__).parent
 #: lowest first; a module may import its own layer and those below
 LAYERS = [
     ("errors, arguments and reading files", ["errors", "config.errors", "arguments", "config.yamlfile"]),
-    ("where jobs run (executors)", ["executors"]),
+    # the compiled-functions cache needs only errors: the responses (physics) use it as the NLPs do
+    ("where jobs and functions run (executors, compiled functions)", ["executors", "optimise.compiled"]),
     ("models and their arithmetic", ["models", "models.*"]),
     ("physics", ["physics", "physics.quarter_car", "physics.road", "physics.orifice", "physics.timedomain",
                  "physics.sizing", "physics.response", "physics.modelcheck",

@@ -38,6 +38,10 @@ virtual machine's loop over the same instructions and takes minutes to
 build (``benchmarks/compiled_by_size.py``). The Hessian is derived once to
 judge it; a graph judged too large leaves a marker in the cache
 (``nlp_<key>.large``), so that later runs do not derive it again.
+
+``function`` compiles one Function the same way (the responses mapped over
+a long frequency grid, which verification evaluates: ``fn_<key>``): a few
+hundred instructions, built at ``-O1`` at once in a tenth of a second.
 """
 
 from __future__ import annotations
@@ -191,9 +195,63 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
             if source is not None and source.is_file():
                 _pending[source] = (cc[0], target)
     except (OSError, subprocess.SubprocessError, RuntimeError) as err:
-        warn_once(f"compiling {label} failed ({str(err).strip().splitlines()[0][:200]}): "
-                  "their functions run in CasADi's virtual machine")
+        _failed(cc[0], f"compiling {label} failed ({str(err).strip().splitlines()[0][:200]}): "
+                "their functions run in CasADi's virtual machine")
     return [str(u) if u.is_file() else str(t) if t.is_file() else None for u, t in zip(upgraded, targets)]
+
+
+#: the compilers a build failed with in this process: one notice for them, and ``function`` no longer tries
+_broken: set[str] = set()
+
+
+def _failed(cc: str, notice: str) -> None:
+    """A build with ``cc`` failed: ``notice`` if it is the first of this process's with that compiler."""
+    if cc not in _broken:
+        _broken.add(cc)
+        warn_once(notice)
+
+
+#: a Function with more instructions than this is not compiled by ``function`` (it runs in the virtual machine)
+MAX_FUNCTION_INSTRUCTIONS = 50_000
+
+
+def function(f: ca.Function) -> ca.Function:
+    """``f`` compiled, for a Function evaluated on long grids (a response
+    mapped over 2048 frequencies): the library from the cache, or built now
+    at ``UPGRADE_FLAGS`` (``FLAGS`` under ``o0``), which for a response of a
+    few hundred instructions takes a tenth of a second (no background
+    build). ``f`` itself where compiling is off, no compiler is found, it
+    has more than ``MAX_FUNCTION_INSTRUCTIONS`` or the build failed. Loaded
+    as ``ca.external``: the same inputs, outputs and rounding."""
+    if not enabled() or f.n_instructions() > MAX_FUNCTION_INSTRUCTIONS:
+        return f
+    cc = compiler()
+    if cc is None:
+        warn_once("no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)")
+        return f
+    if cc[0] in _broken:
+        return f
+    flags = FLAGS if mode() is Mode.O0 else UPGRADE_FLAGS
+    folder = cache_dir()
+    target = folder / f"fn_{key(f.serialize(), flags)}{SUFFIX}"
+    try:
+        if not target.is_file():
+            folder.mkdir(parents=True, exist_ok=True)
+            work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
+            try:
+                cg = ca.CodeGenerator("fn.c", {"with_header": False})
+                cg.add(f)
+                cg.generate(f"{work}{os.sep}")
+                subprocess.run([cc[0], *flags, "fn.c", "-o", f"fn{SUFFIX}", "-lm"], cwd=work, check=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=600)
+                os.replace(work / f"fn{SUFFIX}", target)
+            finally:
+                shutil.rmtree(work, ignore_errors=True)
+        return ca.external(f.name(), str(target))
+    except (OSError, subprocess.SubprocessError, RuntimeError) as err:
+        _failed(cc[0], f"compiling {f.name()} failed ({str(err).strip().splitlines()[0][:200]}): "
+                "it runs in CasADi's virtual machine")
+        return f
 
 
 def ipopt_functions(oracle: ca.Function) -> dict[str, ca.Function]:

@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from ..models import Baseline, BaselineWithSpring, Model, Ports
+from ..optimise import compiled  # the cache of compiled functions (its layer is below physics: tests/test_layers.py)
 from ..models.cplx import C, jw
 from .quarter_car import VEHICLES, VehicleResponse, metrics_available, responses
 
@@ -84,6 +85,9 @@ class Response:
 
 #: the most frequencies one map evaluates (``ResponseFunction.__call__``)
 CHUNK = 2048
+#: maps over at least this many frequencies (the dense grids, the harshness and passivity bands) are
+#: compiled (``optimise.compiled.function``); the few-point ones of peak refinement stay in the virtual machine
+COMPILED_POINTS = 512
 
 
 class ResponseFunction:
@@ -155,6 +159,8 @@ class ResponseFunction:
         chunks = -(-n // size) if n else 0
         if size not in self._maps:  # peak refinement evaluates the same sizes many times
             mapped = self.function.map("response_map", "serial", size, [0], [])  # x shared by every ω
+            if size >= COMPILED_POINTS:  # long grids compiled: 7x as fast (docs/benchmarks.md), the same rounding
+                mapped = compiled.function(mapped)
             self._maps[size] = (mapped, *mapped.buffer())
         _, buffer, run = self._maps[size]
         # evaluated into NumPy memory (CasADi's FunctionBuffer): converting a
