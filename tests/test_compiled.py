@@ -166,7 +166,13 @@ def test_an_o0_library_without_its_o1_build_gets_one_from_the_next_default_run(m
     monkeypatch.delenv("DAMPOPT_COMPILE")
     assert compiled.libraries([oracle], "tiny") == [o0]
     o1 = cache / f"nlp_{compiled.key(oracle, compiled.UPGRADE_FLAGS)}{compiled.SUFFIX}"
-    assert o1.with_suffix(".c").is_file()
+    source = o1.with_suffix(".c")
+    assert source.is_file()
+    # a builder has taken the C (renamed it, as the background build does): a run meanwhile writes none
+    claimed = source.with_name(f".{source.stem}.test.c")
+    source.rename(claimed)
+    assert compiled.libraries([oracle], "tiny") == [o0] and not source.exists()
+    claimed.rename(source)
     compiled.start_background_builds()
     _wait_for(o1)
     assert compiled.libraries([oracle], "tiny") == [str(o1)]

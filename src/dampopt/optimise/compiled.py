@@ -176,7 +176,7 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
             if target.is_file():
                 # an -O0 library whose -O1 build never started (it was built under o0, or by a
                 # version before background builds): its C again, for one; once, if that build stops
-                if source is not None and not source.is_file() and not upgraded[i].with_suffix(".stopped").is_file():
+                if source is not None and not _upgrade_known(source, upgraded[i]):
                     _generate_source(oracle, ipopt_functions(oracle), folder, source)
                 continue
             functions = ipopt_functions(oracle)
@@ -299,6 +299,13 @@ def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, fold
     log.info("compiled %s in %.0f s", label, time.perf_counter() - t0)
 
 
+def _upgrade_known(source: Path, upgraded: Path) -> bool:
+    """The -O1 build of ``upgraded`` is waiting (its C ``source``), under way (the C taken by a
+    builder, renamed ``.<stem>.<tag>.c``) or was stopped (its marker): nothing to start again."""
+    return (source.is_file() or upgraded.with_suffix(".stopped").is_file()
+            or any(source.parent.glob(f".{source.stem}.*.c")))
+
+
 def _generate(oracle: ca.Function, functions: dict[str, ca.Function], folder: Path, name: str) -> None:
     """The C of an NLP's library into ``folder``/``name``: what ``generate_dependencies``
     writes (the oracle and the functions IPOPT's interface evaluates), not into the working directory."""
@@ -330,6 +337,9 @@ UPGRADE_MEMORY_MIB = 3072
 #: start one), compile within the limits above (the address space where the shell can limit it), rename
 #: the library into place
 _UPGRADE = ('src=$1 claimed=$2 tmp=$3 target=$4 cpu=$5 kib=$6 stopped=$7; shift 7; '
+            # its own session is its own scheduling group where Linux groups by session (autogroup):
+            # nice 19 for the group too, or it takes half the machine from the user's runs
+            'echo 19 > /proc/self/autogroup 2>/dev/null; '
             '( mv -- "$src" "$claimed" 2>/dev/null || exit 0; '
             '( ulimit -t "$cpu" || exit 1; ulimit -v "$kib" 2>/dev/null; exec "$@" ) && mv -f -- "$tmp" "$target" '
             '|| : > "$stopped"; rm -f -- "$tmp" "$claimed" ) </dev/null >/dev/null 2>&1 &')
@@ -342,8 +352,10 @@ _pending: dict[Path, tuple[str, Path]] = {}
 @atexit.register
 def start_background_builds() -> None:
     """Start the ``-O1`` build of each C source this process left, each in a
-    detached process at the lowest priority (``nice``) that outlives this one,
-    in its own session (an interrupt does not stop it). At exit, so that it
+    detached process at the lowest priority (``nice``, and its session's
+    scheduling group's where Linux groups by session: without it a build takes
+    half the machine from the runs that follow, docs/benchmarks.md) that
+    outlives this one, in its own session (an interrupt does not stop it). At exit, so that it
     does not compete with the run that built the ``-O0`` library: started
     during it, even at the lowest priority, they made a cold quick start
     slower (docs/benchmarks.md)."""
