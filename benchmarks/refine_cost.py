@@ -38,12 +38,7 @@ def golden(fun: Callable[[np.ndarray], np.ndarray], f: np.ndarray, y: np.ndarray
            level: float | None = None, scale: float | None = None) -> peaks.Peaks:
     """The refinement before Brent's: golden section, 40 iterations (``scale`` unused)."""
     f, y = np.asarray(f, dtype=float), np.asarray(y, dtype=float)
-    idx = peaks.local_maxima(y)
-    floor = y.max() * (1 - peaks.NEAR) if y.max() > 0 else y.max() * (1 + peaks.NEAR)
-    if level is not None:
-        floor = min(floor, level * (1 - peaks.NEAR))
-    idx = idx[y[idx] >= floor]
-    idx = idx[np.argsort(-y[idx], kind="stable")[:peaks.MOST]]
+    idx = peaks.to_refine(y, level)  # the same peaks as Brent's
     if not len(idx):
         return peaks.Peaks(np.array([np.nan]), np.array([np.nan]))
     a, b = f[np.maximum(idx - 1, 0)], f[np.minimum(idx + 1, len(f) - 1)]

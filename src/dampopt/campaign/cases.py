@@ -236,6 +236,11 @@ def wave_of(i: int, first: int, wave: int) -> int:
     return 0 if i < first else 1 + (i - first) // wave
 
 
+def wave_start(w: int, first: int, wave: int) -> int:
+    """The first case of wave ``w`` (``wave_of``): as many cases as the waves before it hold."""
+    return 0 if w == 0 else first + (w - 1) * wave
+
+
 def _nearest_earlier(labels: list[dict[str, Any]], first: int, wave: int, n: int) -> list[tuple[int, ...]]:
     """For each case (by id), the ids of its ``n`` nearest cases of earlier
     waves (``wave_of``), nearest first (ties by id): the distance sums
@@ -266,7 +271,7 @@ def _nearest_earlier(labels: list[dict[str, Any]], first: int, wave: int, n: int
     by_columns = len(columns) == len(keys)
     out: list[tuple[int, ...]] = []
     for i, lab in enumerate(labels):
-        earlier = 0 if i < first else first + (i - first) // wave * wave  # the cases of the waves before i's
+        earlier = wave_start(wave_of(i, first, wave), first, wave)  # the cases of the waves before i's
         candidates: list[int] = list(range(earlier))
         if by_columns and earlier > n:
             approx = np.zeros(earlier)

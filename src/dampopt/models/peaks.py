@@ -65,6 +65,17 @@ def local_maxima(y: np.ndarray) -> np.ndarray:
     return np.flatnonzero(left & right)
 
 
+def to_refine(y: np.ndarray, level: float | None = None) -> np.ndarray:
+    """The samples ``refine`` refines: the local maxima within ``NEAR`` of the
+    largest (and of ``level``), at most ``MOST`` of them, largest first."""
+    idx = local_maxima(y)
+    floor = y.max() * (1 - NEAR) if y.max() > 0 else y.max() * (1 + NEAR)
+    if level is not None:
+        floor = min(floor, level * (1 - NEAR))
+    idx = idx[y[idx] >= floor]
+    return idx[np.argsort(-y[idx], kind="stable")[:MOST]]
+
+
 def refine(fun: Callable[[np.ndarray], np.ndarray], f: np.ndarray, y: np.ndarray,
            level: float | None = None, scale: float | None = None) -> Peaks:
     """The local maxima of ``fun`` near its samples ``y`` at ``f``, refined on
@@ -74,12 +85,7 @@ def refine(fun: Callable[[np.ndarray], np.ndarray], f: np.ndarray, y: np.ndarray
     values' rounding is relative to (default the largest |sample|; a ratio
     to a larger quantity, such as a relative eigenvalue, gives 1)."""
     f, y = np.asarray(f, dtype=float), np.asarray(y, dtype=float)
-    idx = local_maxima(y)
-    floor = y.max() * (1 - NEAR) if y.max() > 0 else y.max() * (1 + NEAR)
-    if level is not None:
-        floor = min(floor, level * (1 - NEAR))
-    idx = idx[y[idx] >= floor]
-    idx = idx[np.argsort(-y[idx], kind="stable")[:MOST]]
+    idx = to_refine(y, level)
     if not len(idx):  # no finite sample: nothing to refine (verification reports it)
         return Peaks(np.array([np.nan]), np.array([np.nan]))
     lo, hi = f[np.maximum(idx - 1, 0)], f[np.minimum(idx + 1, len(f) - 1)]

@@ -56,9 +56,11 @@ import sys
 import tempfile
 import time
 import uuid
+from contextlib import contextmanager
 from enum import Enum
 from functools import cache
 from pathlib import Path
+from typing import Iterator
 
 import casadi as ca
 
@@ -236,17 +238,11 @@ def function(f: ca.Function) -> ca.Function:
     target = folder / f"fn_{key(f.serialize(), flags)}{SUFFIX}"
     try:
         if not target.is_file():
-            folder.mkdir(parents=True, exist_ok=True)
-            work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
-            try:
-                cg = ca.CodeGenerator("fn.c", {"with_header": False})
-                cg.add(f)
-                cg.generate(f"{work}{os.sep}")
+            with _work(folder) as work:
+                _generate(f, {}, work, "fn.c")
                 subprocess.run([cc[0], *flags, "fn.c", "-o", f"fn{SUFFIX}", "-lm"], cwd=work, check=True,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=600)
                 os.replace(work / f"fn{SUFFIX}", target)
-            finally:
-                shutil.rmtree(work, ignore_errors=True)
         return ca.external(f.name(), str(target))
     except (OSError, subprocess.SubprocessError, RuntimeError) as err:
         _failed(cc[0], f"compiling {f.name()} failed ({str(err).strip().splitlines()[0][:200]}): "
@@ -278,9 +274,7 @@ def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, fold
     (where not None) for the background build."""
     t0 = time.perf_counter()
     log.info("compiling %s to C, once (cached in %s) …", label, folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
-    try:
+    with _work(folder) as work:
         jobs = []
         for i, (oracle, functions) in enumerate(nlps):
             _generate(oracle, functions, work, f"nlp{i}.c")
@@ -294,9 +288,19 @@ def _build(nlps: list[tuple[ca.Function, dict[str, ca.Function]]], cc: str, fold
             source = sources[i]
             if source is not None:
                 os.replace(work / f"nlp{i}.c", source)
+    log.info("compiled %s in %.0f s", label, time.perf_counter() - t0)
+
+
+@contextmanager
+def _work(folder: Path) -> Iterator[Path]:
+    """A build's own folder inside the cache ``folder`` (made if missing), removed after it: what is
+    renamed out of it into the cache appears whole (concurrent writers never share one)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
+    try:
+        yield work
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    log.info("compiled %s in %.0f s", label, time.perf_counter() - t0)
 
 
 def _upgrade_known(source: Path, upgraded: Path) -> bool:
@@ -307,7 +311,7 @@ def _upgrade_known(source: Path, upgraded: Path) -> bool:
 
 
 def _generate(oracle: ca.Function, functions: dict[str, ca.Function], folder: Path, name: str) -> None:
-    """The C of an NLP's library into ``folder``/``name``: what ``generate_dependencies``
+    """The C of a library into ``folder``/``name``: for an NLP what ``generate_dependencies``
     writes (the oracle and the functions IPOPT's interface evaluates), not into the working directory."""
     cg = ca.CodeGenerator(name, {"with_header": False})
     cg.add(oracle)
@@ -318,12 +322,9 @@ def _generate(oracle: ca.Function, functions: dict[str, ca.Function], folder: Pa
 
 def _generate_source(oracle: ca.Function, functions: dict[str, ca.Function], folder: Path, source: Path) -> None:
     """The C of an NLP's library as ``source`` (renamed into place whole), for a background build."""
-    work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
-    try:
+    with _work(folder) as work:
         _generate(oracle, functions, work, "nlp.c")
         os.replace(work / "nlp.c", source)
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
 
 
 #: a background build's compiler is stopped beyond this CPU time (s) or address space (MiB): at -O1 gcc's

@@ -291,7 +291,8 @@ def _solve_starts(nlp: NLP, n_starts: int, seed: int, factor: int, executor: Exe
                   on_record: Callable[[StartRecord], None] | None, cold: list[tuple[np.ndarray, Origin]],
                   first_cold: int) -> tuple[list[StartRecord], int]:
     """``n_starts`` screened (or, for ``factor`` 1, plain) starts numbered from
-    0 and the ``cold`` points (unscreened cold, initial ones warm from themselves: ``_solve``), numbered from ``first_cold``."""
+    0 and the ``cold`` points (unscreened ones cold, initial ones warm from
+    themselves: ``_solve``), numbered from ``first_cold``."""
     coarse = factor > 1
     cand = latin_hypercube(n_starts * max(factor, 1), nlp.n, seed)
     n_groups = max(1, n_starts // GROUP_STARTS) if coarse else 0

@@ -566,10 +566,9 @@ class NLP:
     def seeded(self, z0: np.ndarray) -> WarmState:
         """A start at unit-scaled z0, a point given as near an optimum, for the
         warm solver: the variables of a cold start there (the epigraph tight),
-        the multipliers zero. From the optimum of a neighbouring sweep case
-        it ends in 10-40 iterations where a cold start takes 25-190, and in
-        the seed's basin where a cold one left it for another in a quarter
-        of the seeds (docs/benchmarks.md, "Seeds solved warm")."""
+        the multipliers zero. From a neighbouring sweep case's optimum it ends
+        sooner than a cold start, and in the seed's basin, which a cold start
+        often leaves (``benchmarks/warm_seeds.py``, docs/benchmarks.md)."""
         z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
         x = np.append(z0, self.tight(z0)) if self.epigraph else z0
         return WarmState(x, np.zeros(len(x)), np.zeros(len(self.lbg)))

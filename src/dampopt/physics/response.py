@@ -159,7 +159,7 @@ class ResponseFunction:
         chunks = -(-n // size) if n else 0
         if size not in self._maps:  # peak refinement evaluates the same sizes many times
             mapped = self.function.map("response_map", "serial", size, [0], [])  # x shared by every ω
-            if size >= COMPILED_POINTS:  # long grids compiled: 7x as fast (docs/benchmarks.md), the same rounding
+            if size >= COMPILED_POINTS:  # long grids compiled, the same rounding (docs/benchmarks.md)
                 mapped = compiled.function(mapped)
             self._maps[size] = (mapped, *mapped.buffer())
         _, buffer, run = self._maps[size]
