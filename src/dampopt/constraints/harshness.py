@@ -81,11 +81,11 @@ class Harshness(Quantity):
     def measure(self, fns, x, freqs_hz, modified, limit):
         fh = np.geomspace(*self.band_hz, HARSHNESS_POINTS)
 
-        def ratio(q: np.ndarray) -> np.ndarray:
-            return np.abs(fns.evaluate(x, q).stiffness) / magnitude(fns.baseline([], q).stiffness)
+        def ratio(q: np.ndarray, baseline=None) -> np.ndarray:
+            base = fns.baseline([], q) if baseline is None else baseline
+            return np.abs(fns.evaluate(x, q).stiffness) / magnitude(base.stiffness)
         # the samples' baseline once per grid (``baseline_on``): the same at every design
-        sampled = np.abs(fns.evaluate(x, fh).stiffness) / magnitude(fns.baseline_on(fh).stiffness)
-        p = refine(ratio, fh, sampled, limit)
+        p = refine(ratio, fh, ratio(fh, fns.baseline_on(fh)), limit)
         return Measurement(p.max, p.at_hz, p)
 
     def entries(self, m, limit):

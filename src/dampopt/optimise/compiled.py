@@ -157,7 +157,7 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
         return [None] * len(oracles)
     cc = compiler()
     if cc is None:
-        warn_once("no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)")
+        warn_once(NO_COMPILER)
         return [None] * len(oracles)
     how = mode()
     folder = cache_dir()
@@ -213,6 +213,9 @@ def _failed(cc: str, notice: str) -> None:
         warn_once(notice)
 
 
+#: the notice, once a process, that there is no compiler (``libraries``, ``function``)
+NO_COMPILER = "no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)"
+
 #: a Function with more instructions than this is not compiled by ``function`` (it runs in the virtual machine)
 MAX_FUNCTION_INSTRUCTIONS = 50_000
 
@@ -229,7 +232,7 @@ def function(f: ca.Function) -> ca.Function:
         return f
     cc = compiler()
     if cc is None:
-        warn_once("no C compiler found: the NLP's functions run in CasADi's virtual machine (slower)")
+        warn_once(NO_COMPILER)
         return f
     if cc[0] in _broken:
         return f

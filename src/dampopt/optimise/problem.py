@@ -569,9 +569,13 @@ class NLP:
         the multipliers zero. From a neighbouring sweep case's optimum it ends
         sooner than a cold start, and in the seed's basin, which a cold start
         often leaves (``benchmarks/warm_seeds.py``, docs/benchmarks.md)."""
-        z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
-        x = np.append(z0, self.tight(z0)) if self.epigraph else z0
+        x = self.start(z0)
         return WarmState(x, np.zeros(len(x)), np.zeros(len(self.lbg)))
+
+    def start(self, z0: np.ndarray) -> np.ndarray:
+        """The NLP's variables at unit-scaled z0 (clipped into the box), the epigraph's tight there."""
+        z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
+        return np.append(z0, self.tight(z0)) if self.epigraph else z0
 
     def for_study(self, fns: StudyFunctions) -> "NLP":
         """This NLP for the functions of a study of the same structure
@@ -776,13 +780,12 @@ class NLP:
             solver = self.solver(stage, warm=True)
             sol = solver(x0=warm.x, lam_x0=warm.lam_x, lam_g0=warm.lam_g, **inputs)
         else:
+            if z0 is None:
+                raise ValueError("NLP.solve: no start z0, and no finite warm state to start from")
             solver = self.solver(stage)
-            z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
-            x0 = z0
-            if self.epigraph:  # tight at z0, t at most t_max
-                tail = self.tight(z0)
-                tail[-1] = min(tail[-1], t_max or np.inf)
-                x0 = np.append(z0, tail)
+            x0 = self.start(z0)
+            if self.epigraph:  # t at most t_max
+                x0[-1] = min(x0[-1], t_max or np.inf)
             sol = solver(x0=x0, **inputs)
         stats = solver.stats()
         state = WarmState(*(np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")))
