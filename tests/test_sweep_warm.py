@@ -1,5 +1,5 @@
 """Issue 19, item 3: a sweep builds once per structure and warm-starts its
-cases in waves.
+cases in waves, each seeded case once its seeds are settled.
 
 Studies that differ only in the numbers the NLP takes as parameters (tuned
 bounds, limits) share one NLP (``runner.Structures``) and give what a fresh
@@ -96,15 +96,20 @@ def test_a_bad_seeded_search_is_refused_naming_its_key(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_the_table_is_the_same_on_one_or_two_workers_and_after_a_kill(tmp_path):
-    """Seeded cases start from their seeds' optima as stored, and a wave
-    waits for the one before it: one worker, two workers, and a sweep killed
-    once a case is done then resumed, give one table."""
+    """Seeded cases start from their seeds' optima as stored, each claimed
+    only once its seed cases are settled: one worker, two workers, and a
+    sweep killed once a case is done then resumed, give one table."""
     f = tmp_path / "warm.yaml"
     f.write_text(WARM.format(base=ROOT / "configs/modelA.yaml"))
     for name, workers in (("one", 1), ("two", 2)):
         p = dampopt("sweep", f, "--out", tmp_path / name, "--workers", workers, "--quiet", cwd=tmp_path)
         assert p.wait(timeout=300) == 0, p.stderr.read()
     assert table(tmp_path / "one") == table(tmp_path / "two") and len(table(tmp_path / "one")) == 4
+    planned, stored = sweep_cases.load_sweep(f).cases, rows(tmp_path / "two")
+    key_of = {c.id: c.key for c in planned}
+    for c in planned:  # on two workers too, no case was claimed before the cases it starts from were done
+        assert all(stored[c.key]["claimed_at"] >= stored[key_of[i]]["finished_at"] for i in c.seeds), c.id
+    assert sum(1 for c in planned if c.seeds) == 2
     p = dampopt("sweep", f, "--out", tmp_path / "k", "--workers", "1", "--quiet", cwd=tmp_path)
     deadline = time.time() + 120
     while time.time() < deadline and not ((tmp_path / "k" / "sweep.db").exists() and

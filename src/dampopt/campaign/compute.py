@@ -7,15 +7,14 @@ ones are retried unless ``retry=False`` (``--no-retry``). Each case is
 claimed in the store with a lease its :class:`~.store.Renewer` renews while
 the executor works on it; a process whose remaining cases are all claimed
 by live others waits for them, so every run ends with the whole sweep
-settled. In optimise mode the cases run in the waves their
-:class:`~.cases.Case` objects plan: a wave is claimed only once every case
-of the waves before it is settled, so timing never enters a result.
+settled. In optimise mode a case seeded from others (its
+:class:`~.cases.Case`'s ``seeds``, of earlier waves) is claimed only once
+each of them is settled, so timing never enters a result.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import sqlite3
 import time
 from pathlib import Path
@@ -107,7 +106,8 @@ class Summary:
 
 def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1,
               progress: Callable[[SweepProgress], None] | None = None, command: str | None = None,
-              executor: Any = "local", retry: bool = True, start_method: str | None = None) -> Summary:
+              executor: Any = "local", retry: bool = True, start_method: str | None = None,
+              meanwhile: Callable[[], None] | None = None) -> Summary:
     """Compute the cases of ``sweep`` not yet ``done`` in out/sweep.db (and
     the failed ones, when ``retry``) on ``executor`` as ``executors.choose``
     takes it: ``"local"``, a pool of ``workers`` processes (started by
@@ -115,7 +115,11 @@ def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1,
     address (connected here before anything is written, closed at the end)
     or a ``distributed.Client`` (left open); sharing the store with any
     other process working on the same folder. ``progress`` is told the
-    state as cases settle; a new folder's manifest records ``command``."""
+    state as cases settle; a new folder's manifest records ``command``.
+    ``meanwhile`` is called once, here, as soon as the first cases of an
+    optimise-mode sweep are sent (the caller's own preparation, such as
+    importing what its report draws with, overlapping the cases instead of
+    following them)."""
     # no pool of fewer than one process: it would wait for ever for room to run a case
     workers = arguments.integer("run_sweep", "workers", workers, 1, MAX_CASES)
     out = Path(out)
@@ -130,15 +134,15 @@ def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1,
         except (OSError, sqlite3.Error) as err:
             raise write_failure(out, err) from None
         if structures is not None:
-            return _compute(sweep, out, progress, executor, retry, structures)
+            return _compute(sweep, out, progress, executor, retry, structures, meanwhile)
         with dask_logs_off():
-            return _compute(sweep, out, progress, executor, retry, None)
+            return _compute(sweep, out, progress, executor, retry, None, meanwhile)
     finally:
         executor.close()  # a pool's workers ended; a scheduler connected here closed quietly
 
 
 def _compute(sweep: SweepSpec, out: Path, report: Callable[[SweepProgress], None] | None, executor: Executor,
-             retry: bool, structures: Structures | None) -> Summary:
+             retry: bool, structures: Structures | None, meanwhile: Callable[[], None] | None) -> Summary:
     """The loop of :func:`run_sweep` on a made executor: claim what is ready,
     submit it, record what finished. ``structures``: the local pool's (its
     first case's structure is built here before the pool starts), None on a
@@ -158,17 +162,25 @@ def _compute(sweep: SweepSpec, out: Path, report: Callable[[SweepProgress], None
     state = {k: at_start[k] for k in keys if at_start.get(k) == "done"
              or (at_start.get(k) == "failed" and not retry)}  # settled: key -> done | failed
     pending = [k for k in keys if k not in state]
-    wave = {k: cases[k].wave for k in keys}  # non-decreasing along keys (case order)
     key_of = {c.id: c.key for c in sweep.cases}
-    first_open = [0]  # keys[:first_open] are settled
+    # a case is ready once every case it is seeded from is settled (its seeds
+    # are of earlier waves, ``_plan_waves``): what it starts from follows from
+    # the file, never from timing, and no wave waits for the slowest of the last
+    needs = {k: {key_of[i] for i in cases[k].seeds} - {k} for k in pending}
+    unmet = {k: len(needs[k] - state.keys()) for k in pending}
+    needed_by: dict[str, list[str]] = {}
+    for k in pending:
+        for n in needs[k] - state.keys():
+            needed_by.setdefault(n, []).append(k)
+
+    def settle(key: str, status: str) -> None:
+        state[key] = status
+        for k in needed_by.pop(key, ()):
+            unmet[k] -= 1
 
     def ready() -> list[str]:
-        """The pending cases of the earliest wave not settled: a wave starts
-        once every case of the waves before it is (``_plan_waves``)."""
-        while first_open[0] < total and keys[first_open[0]] in state:
-            first_open[0] += 1
-        current = wave[keys[first_open[0]]] if first_open[0] < total else 0
-        return list(itertools.takewhile(lambda k: wave[k] <= current, pending))
+        """The pending cases whose seed cases are all settled, in case order."""
+        return [k for k in pending if not unmet[k]]
 
     def seeds(key: str) -> tuple[dict[str, float], ...]:
         """The optima of the case's seed cases that are done, in seed order."""
@@ -200,10 +212,11 @@ def _compute(sweep: SweepSpec, out: Path, report: Callable[[SweepProgress], None
             now_ready = ready()
             if room > 0 and now_ready:
                 picked, settled = store.claim(now_ready, room, since, retry, cases)
-                state.update(settled)
+                for key, status in settled.items():
+                    settle(key, status)
                 taken = settled.keys() | set(picked)
                 pending = [k for k in pending if k not in taken]
-                # the rest of this wave: claimed by live others
+                # the rest of the ready cases: claimed by live others
                 others[0] = len([k for k in now_ready if k not in taken]) if len(picked) < room else 0
                 for key in picked:
                     c = cases[key]
@@ -213,6 +226,10 @@ def _compute(sweep: SweepSpec, out: Path, report: Callable[[SweepProgress], None
                 if picked and renewer is None:  # after the pool forked its workers
                     renewer = Renewer(out / "sweep.db")
                     renewer.start()
+                    # in this thread (a fork never meets another thread's import), where the first
+                    # cases are full searches of seconds (evaluate mode's would finish unreported)
+                    if meanwhile is not None and sweep.mode == "optimise":
+                        meanwhile()
             if not in_flight:
                 if not pending:
                     break
@@ -224,7 +241,7 @@ def _compute(sweep: SweepSpec, out: Path, report: Callable[[SweepProgress], None
                 # a case whose worker died is timed here, from when it was sent: its row is complete
                 _, result, error, seconds = outcome if outcome else (key, None, died, time.perf_counter() - sent)
                 store.finish(key, result, error, seconds)
-                state[key] = "failed" if error is not None else "done"
+                settle(key, "failed" if error is not None else "done")
                 computed += 1
             progress()
     except BaseException as err:
