@@ -45,6 +45,7 @@ from .results.analyses import SENSITIVITY_POINTS, Characterisation, SensitivityR
 from .progress import SweepProgress, start_printer, stage_printer, sweep_printer
 from .results.jobs import run_to_folder
 from .results.output import RUNS, api_call
+from .results.plots import preload
 from .results.postprocess import summarise
 from .results.result import Result
 from .study import StudySpec
@@ -449,7 +450,8 @@ class Sweep:
         try:  # compute.run_sweep makes the executor (executors.choose): a scheduler is connected there, first
             summary = compute.run_sweep(self.spec, out, workers or default_workers(),
                                         sweep_printer() if progress is True else progress or None, command,
-                                        executor, retry=retry, start_method=start_method)
+                                        executor, retry=retry, start_method=start_method,
+                                        meanwhile=preload)  # the report's matplotlib, while the first cases run
         except ConfigError as err:
             if err.path not in ("--scheduler", "--executor"):
                 raise
