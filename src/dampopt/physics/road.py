@@ -90,14 +90,20 @@ def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s:
     over the band, amplitudes √(2·G(f)·Δf), simulated from rest for
     settle_s + record_s seconds (BDF2, fs_hz samples a second); statistics over
     the last record_s."""
-    df = 1.0 / record_s
-    f = np.arange(np.ceil(road.band_hz[0] / df), np.floor(road.band_hz[1] / df) + 1) * df
-    A = np.sqrt(2 * road.psd(f) * df)
-    phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, len(f))
+    period = record_s * fs_hz  # samples: the multisine repeats after record_s
+    if abs(period - round(period)) > 1e-9 * period or 2 * road.band_hz[1] * record_s >= period:
+        raise ValueError(f"record_s × fs_hz must be a whole number of samples above twice the band's top "
+                         f"(got {record_s:g} s × {fs_hz:g} Hz)")
+    df, period = 1.0 / record_s, round(period)
+    m = np.arange(np.ceil(road.band_hz[0] / df), np.floor(road.band_hz[1] / df) + 1).astype(int)
+    A = np.sqrt(2 * road.psd(m * df) * df)
+    phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, len(m))
     t = np.arange(int((settle_s + record_s) * fs_hz)) / fs_hz
-    xr = np.zeros_like(t)
-    for k in range(0, len(f), 200):  # in chunks: len(t) × 200 at a time
-        xr += (A[k:k + 200, None] * np.sin(2 * np.pi * f[k:k + 200, None] * t[None] + phase[k:k + 200, None])).sum(0)
+    # Σ A·sin(2π m n/period + φ) over one period, summed by an inverse FFT (a
+    # direct sum of every component at every sample was 1 s a call), repeated
+    spectrum = np.zeros(period, dtype=complex)
+    spectrum[m] = A * np.exp(1j * phase)
+    xr = np.resize(period * np.fft.ifft(spectrum).imag, len(t))
     response = quarter_car_response(model, parameter_vector(model, values), [(1.0 / fs_hz, xr)])
     keep = t >= settle_s
     x1, x2, a1 = (np.array(response[k]).ravel()[keep] for k in ("x1", "x2", "a1"))
