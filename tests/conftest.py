@@ -1,8 +1,5 @@
-import compileall
-import importlib.util
 import os
 import sys
-import sysconfig
 from pathlib import Path
 
 import pytest
@@ -17,6 +14,14 @@ os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"),
 # every test study is a graph of its own: compiling each (optimise.compiled)
 # would cost more than it saves; tests/test_compiled.py switches it on
 os.environ["DAMPOPT_COMPILE"] = "off"
+# bytecode written by whichever process of the suite first imports a module (the tests', the CLI's,
+# spawned and Dask workers, the painters; before they start: this runs as the suite starts). Where
+# PYTHONDONTWRITEBYTECODE is set (as on this machine), with an editable install and the test command's
+# `pip install --no-compile`, every process would otherwise compile from source all it imports; and
+# compiling the whole environment up front (5056 files, 11 s on two cores) compiled mostly what no test
+# imports (docs/development.md)
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+sys.dont_write_bytecode = False
 
 #: the test files that take longest under `-n 2` (one full run's --durations, summed per file), slowest
 #: first: pytest-xdist hands out whole files in collection order (pyproject: --no-loadscope-reorder),
@@ -29,23 +34,6 @@ SLOWEST_FIRST = ("test_shipped.py", "test_sweep.py", "test_unaided.py", "test_ex
                  "test_fuzz.py", "test_studies.py", "test_front.py", "test_robust.py", "test_minmax_reference.py",
                  "test_robust_mean.py", "test_api_arguments.py", "test_api.py", "test_safety.py",
                  "test_process_state.py", "test_ride_handling.py", "test_sensitivity.py")
-
-
-def pytest_configure(config):
-    """The package compiled to bytecode once, in the controlling process, before any test: with
-    PYTHONDONTWRITEBYTECODE set (as on this machine) and an editable install, which pip does not
-    compile, every process the suite starts (the CLI's, spawned and Dask workers, the painters)
-    would otherwise compile dampopt from source on import (docs/benchmarks.md); the tests' own
-    modules too (each test process imports them, workers unpickling their functions). And the
-    installed packages, on every core, when they were installed uncompiled (the README's test
-    command: `pip install --no-compile`, as pip compiles on one core; docs/development.md)."""
-    if not hasattr(config, "workerinput"):
-        for folder in (ROOT / "src" / "dampopt", ROOT / "tests"):
-            compileall.compile_dir(folder, quiet=1)
-        casadi = importlib.util.find_spec("casadi")
-        if casadi and casadi.origin and not os.path.exists(importlib.util.cache_from_source(casadi.origin)):
-            for folder in {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}:
-                compileall.compile_dir(folder, quiet=2, workers=0)
 
 
 def pytest_collection_modifyitems(items):
