@@ -81,13 +81,19 @@ def optimise_related(studies: Mapping[str, S], relations: list[Relation],
     """Optimise every study, each seeded with the optima its related studies
     have reached so far in this run (``seeds``), pass after pass until no
     optimum improves (at most ``MAX_PASSES``). ``run`` optimises one study and
-    returns (objective, tuned values, anything else); returns those by name."""
+    returns (objective, tuned values, anything else); returns those by name.
+    A study whose seeds are those of its last run is not run again: a run
+    gives the same optimum from the same study and seeds."""
     results: dict[str, tuple[float, dict[str, float], Any]] = {}
+    given: dict[str, list[Mapping[str, float]]] = {}  # the seeds of each study's last run
     for n_pass in range(1, MAX_PASSES + 1):
         improved = []
         optima = {name: r[1] for name, r in results.items()}
         for name, study in studies.items():
-            out = run(study.seeded(seeds(name, relations, optima)))
+            if name in given and given[name] == seeds(name, relations, optima):
+                continue
+            given[name] = seeds(name, relations, optima)
+            out = run(study.seeded(given[name]))
             if name not in results or out[0] < results[name][0] * (1 - 1e-9):
                 improved.append(name)
             results[name] = out
