@@ -3,7 +3,7 @@ Model A sweep of ``sweep_throughput`` run as ``dampopt sweep --workers 2``
 (whole processes, warm cache), optionally interleaved with another
 checkout's code.
 
-    python benchmarks/sweep_timeline.py [--runs 3] [--against OTHER_CHECKOUT]
+    python benchmarks/sweep_timeline.py [--runs 3] [--against OTHER_CHECKOUT] [--grid 25 40] [--no-warm-up]
 
 For each run: the wall time; from the process start to the first claim
 (import, the sweep read, the first structure built); the case span (first
@@ -13,13 +13,17 @@ end (the report, its plots, the exit). ``--against`` runs the same sweep
 with ``PYTHONPATH=OTHER_CHECKOUT/src`` before each run of this one (build
 its arrow library first: ``python setup.py build_ext --inplace`` there), so
 that the machine's drift falls on both alike; the medians and each pair's
-difference are printed.
+difference are printed, and whether the two give the same table (every
+case's objective and parameters, bit for bit). ``--grid`` sets the mL and
+travel limits' counts (25 40: the 1000-case sweep); ``--no-warm-up`` skips
+each code's first, uncounted run (the compiled cache already warm).
 """
 
 from __future__ import annotations
 
 import _pinned  # noqa: F401 — first: BLAS pinned to one thread before NumPy is imported
 import argparse  # noqa: E402
+import json  # noqa: E402
 import os  # noqa: E402
 import sqlite3  # noqa: E402
 import subprocess  # noqa: E402
@@ -62,14 +66,16 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--against", type=Path, help="another checkout, run interleaved with this one")
+    ap.add_argument("--grid", type=int, nargs=2, default=(10, 10), metavar=("ML", "TRAVEL"))
+    ap.add_argument("--no-warm-up", action="store_true")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="dampopt-timeline-"))
-    side = 10
-    mL = [round(float(x), 4) for x in np.linspace(0.1, 1.0, side)]
-    travel = [round(float(x), 4) for x in np.linspace(1.0, 3.0, side)]
+    mL = [round(float(x), 4) for x in np.linspace(0.1, 1.0, args.grid[0])]
+    travel = [round(float(x), 4) for x in np.linspace(1.0, 3.0, args.grid[1])]
     sweep = sweep_file(tmp, "big", mL, travel, None)
+    print(f"{len(mL) * len(travel)} cases, {WORKERS} workers", flush=True)
     codes = [("this", ROOT / "src")] + ([("other", args.against.resolve() / "src")] if args.against else [])
-    for label, src in codes:  # a first run of each, not counted: the compiled cache filled
+    for label, src in codes if not args.no_warm_up else ():  # a first run of each, not counted: the cache filled
         one_run(sweep, tmp / f"warm_{label}", src)
     runs: dict[str, list[dict[str, float]]] = {label: [] for label, _ in codes}
     for i in range(args.runs):
@@ -83,6 +89,15 @@ def main() -> None:
     if args.against:
         diffs = [a["wall"] - b["wall"] for a, b in zip(runs["this"], runs["other"])]
         print(f"this − other, pair by pair: {', '.join(f'{d:+.2f}' for d in diffs)} s")
+        same = all(table(tmp / f"this{i}") == table(tmp / f"other{i}") for i in range(args.runs))
+        print(f"the same table from both, every case's objective and parameters bit for bit: {same}")
+
+
+def table(out: Path) -> dict[str, tuple[float, dict]]:
+    """Each done case's objective and parameters, by key."""
+    with sqlite3.connect(out / "sweep.db") as db:
+        return {k: (json.loads(r)["objective"]["value"], json.loads(r)["parameters"])
+                for k, r in db.execute("SELECT key, result FROM cases WHERE status = 'done'")}
 
 
 if __name__ == "__main__":
