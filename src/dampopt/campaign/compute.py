@@ -166,12 +166,12 @@ def _compute(sweep: SweepSpec, out: Path, report: Callable[[SweepProgress], None
     # a case is ready once every case it is seeded from is settled (its seeds
     # are of earlier waves, ``_plan_waves``): what it starts from follows from
     # the file, never from timing, and no wave waits for the slowest of the last
-    needs = {k: {key_of[i] for i in cases[k].seeds} - {k} for k in pending}
-    unmet = {k: len(needs[k] - state.keys()) for k in pending}
+    unmet = dict.fromkeys(pending, 0)  # a pending case's seed cases not yet settled
     needed_by: dict[str, list[str]] = {}
     for k in pending:
-        for n in needs[k] - state.keys():
+        for n in {key_of[i] for i in cases[k].seeds} - {k} - state.keys():
             needed_by.setdefault(n, []).append(k)
+            unmet[k] += 1
 
     def settle(key: str, status: str) -> None:
         state[key] = status

@@ -90,10 +90,11 @@ def optimise_related(studies: Mapping[str, S], relations: list[Relation],
         improved = []
         optima = {name: r[1] for name, r in results.items()}
         for name, study in studies.items():
-            if name in given and given[name] == seeds(name, relations, optima):
+            now = seeds(name, relations, optima)
+            if given.get(name) == now:
                 continue
-            given[name] = seeds(name, relations, optima)
-            out = run(study.seeded(given[name]))
+            given[name] = now
+            out = run(study.seeded(now))
             if name not in results or out[0] < results[name][0] * (1 - 1e-9):
                 improved.append(name)
             results[name] = out
