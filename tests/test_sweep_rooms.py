@@ -91,6 +91,16 @@ def test_pareto_front_is_the_cases_no_other_dominates():
         assert sweep_report.pareto_front(cost, gain) == pairwise
 
 
+def test_the_surface_names_at_most_twelve_values_an_axis_and_labels_cells_only_where_they_fit():
+    """A 25 × 40 sweep's surface named every value (40 overlapping tick labels) and wrote 1000 overlapping
+    cell values; an axis now names at most ``TICKS`` of its values, evenly spaced from the first."""
+    for n in (1, 10, 12, 13, 25, 40, 101):
+        values = [round(0.1 * i, 4) for i in range(n)]
+        at, names = sweep_report._ticks(values)
+        assert len(at) <= sweep_report.TICKS and at[0] == 0 and names == [f"{values[i]:g}" for i in at]
+        assert len(at) == n if n <= sweep_report.TICKS else len(set(np.diff(list(at)))) == 1
+
+
 def test_the_report_of_a_sweep_without_mL_comes_from_its_results(tmp_path):
     """A sweep over the RL bound and the vehicle mass: the table's verdicts are
     each Result's own, the harshness axis names the band the results record,

@@ -106,6 +106,18 @@ def _swept_tuned(axes: list[str], done: list[tuple[dict, Result]]) -> list[str]:
     return [n for n in names if all(n in res.tuned for _, res in done)]
 
 
+#: the surface's most columns and rows whose cells are labelled with their value (more overlap at 8 pt,
+#: and drawing them was most of a 1000-case report's time), and the most values an axis names
+LABELLED = (12, 16)
+TICKS = 12
+
+
+def _ticks(values: list) -> tuple[range, list[str]]:
+    """Positions and labels of at most ``TICKS`` of an axis's sorted values, evenly spaced, the first included."""
+    at = range(0, len(values), -(-len(values) // TICKS))
+    return at, [f"{values[i]:g}" for i in at]
+
+
 def _surface(into: Path, name: str, done: list[tuple[dict, Result]], a: str, b: str, metric: str) -> tuple[str, str]:
     """The improvement over the axes ``a`` (x) and ``b`` (y): surface.png."""
     xs, ys = sorted({label[a] for label, _ in done}), sorted({label[b] for label, _ in done})
@@ -116,13 +128,14 @@ def _surface(into: Path, name: str, done: list[tuple[dict, Result]], a: str, b: 
     ax = new_axes((6.4, 4.4))
     fig = ax.figure
     im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis")
-    ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
-    ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+    ax.set_xticks(*_ticks(xs))
+    ax.set_yticks(*_ticks(ys))
     ax.set_xlabel(a)
     ax.set_ylabel(b)
-    for (i, j), z in np.ndenumerate(Z):
-        if np.isfinite(z):
-            ax.text(j, i, f"{z:.1f}", ha="center", va="center", color="w", fontsize=8)
+    if len(xs) <= LABELLED[0] and len(ys) <= LABELLED[1]:
+        for (i, j), z in np.ndenumerate(Z):
+            if np.isfinite(z):
+                ax.text(j, i, f"{z:.1f}", ha="center", va="center", color="w", fontsize=8)
     fig.colorbar(im, label=f"{metric.replace('_', ' ')} improvement (%)")
     ax.set_title(f"{name}: improvement surface", fontsize=10)
     fig.tight_layout()
