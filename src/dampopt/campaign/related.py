@@ -87,19 +87,20 @@ def optimise_related(studies: Mapping[str, S], relations: list[Relation],
     results: dict[str, tuple[float, dict[str, float], Any]] = {}
     given: dict[str, list[Mapping[str, float]]] = {}  # the seeds of each study's last run
     for n_pass in range(1, MAX_PASSES + 1):
-        improved = []
+        improved, ran = [], 0
         optima = {name: r[1] for name, r in results.items()}
         for name, study in studies.items():
             now = seeds(name, relations, optima)
             if given.get(name) == now:
                 continue
-            given[name] = now
+            given[name], ran = now, ran + 1
             out = run(study.seeded(now))
             if name not in results or out[0] < results[name][0] * (1 - 1e-9):
                 improved.append(name)
             results[name] = out
             optima[name] = out[1]
-        log(f"pass {n_pass}: {len(improved)} optima improved ({', '.join(improved)})")
+        log(f"pass {n_pass}: {ran} of {len(studies)} studies run (the others' seeds unchanged), "
+            f"{len(improved)} optima improved ({', '.join(improved)})")
         if n_pass > 1 and not improved:
             break
     return results

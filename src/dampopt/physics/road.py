@@ -83,13 +83,12 @@ def _free_response(model, names: tuple[str, ...]) -> ResponseFunction:
     return ResponseFunction(model, {}, "free", tuned=names)
 
 
-def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s: float = 10.0,
-                    fs_hz: float = 1200.0, seed: int = 0) -> dict[str, float]:
-    """The same RMS metrics from a time-domain simulation on a generated road of
-    the class: a random-phase multisine with components every 1/record_s Hz
-    over the band, amplitudes √(2·G(f)·Δf), simulated from rest for
-    settle_s + record_s seconds (BDF2, fs_hz samples a second); statistics over
-    the last record_s."""
+def multisine(road: Road, record_s: float, settle_s: float, fs_hz: float,
+              seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A generated road of the class: sample times t (s) over settle_s +
+    record_s at fs_hz, and xr(t) (m), a random-phase multisine with a
+    component every 1/record_s Hz over the band of amplitude √(2·G(f)·Δf);
+    with its components' frequencies (Hz), amplitudes (m) and phases (rad)."""
     period = record_s * fs_hz  # samples: the multisine repeats after record_s
     if abs(period - round(period)) > 1e-9 * period or 2 * road.band_hz[1] * record_s >= period:
         raise ValueError(f"record_s × fs_hz must be a whole number of samples above twice the band's top "
@@ -99,11 +98,19 @@ def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s:
     A = np.sqrt(2 * road.psd(m * df) * df)
     phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, len(m))
     t = np.arange(int((settle_s + record_s) * fs_hz)) / fs_hz
-    # Σ A·sin(2π m n/period + φ) over one period, summed by an inverse FFT (a
-    # direct sum of every component at every sample was 1 s a call), repeated
+    # Σ A·sin(2π m n/period + φ) over one period, summed by an inverse FFT, then
+    # repeated: summing every component at every sample cost seconds (benchmarks/multisine.py)
     spectrum = np.zeros(period, dtype=complex)
     spectrum[m] = A * np.exp(1j * phase)
-    xr = np.resize(period * np.fft.ifft(spectrum).imag, len(t))
+    return t, np.resize(period * np.fft.ifft(spectrum).imag, len(t)), m * df, A, phase
+
+
+def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s: float = 10.0,
+                    fs_hz: float = 1200.0, seed: int = 0) -> dict[str, float]:
+    """The same RMS metrics from a time-domain simulation on a generated road of
+    the class (``multisine``), simulated from rest for settle_s + record_s
+    seconds (BDF2, fs_hz samples a second); statistics over the last record_s."""
+    t, xr = multisine(road, record_s, settle_s, fs_hz, seed)[:2]
     response = quarter_car_response(model, parameter_vector(model, values), [(1.0 / fs_hz, xr)])
     keep = t >= settle_s
     x1, x2, a1 = (np.array(response[k]).ravel()[keep] for k in ("x1", "x2", "a1"))
