@@ -39,15 +39,16 @@ def main() -> None:
     fft_s, sum_s = [], []
     for _ in range(args.repeat):
         t0 = time.perf_counter()
-        t, xr, f, A, phase = multisine(road, RECORD_S, SETTLE_S, FS_HZ, SEED)
+        sine = multisine(road, RECORD_S, SETTLE_S, FS_HZ, SEED)
         fft_s.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        ref = direct(t, f, A, phase)
+        ref = direct(sine.t, sine.f_hz, sine.amplitude_m, sine.phase_rad)
         sum_s.append(time.perf_counter() - t0)
-    print(f"{len(f)} components, {len(t)} samples")
+    print(f"{len(sine.f_hz)} components, {len(sine.t)} samples")
     print(f"inverse FFT (road.multisine) {1e3 * np.median(fft_s):8.1f} ms")
     print(f"direct sum                   {1e3 * np.median(sum_s):8.1f} ms")
-    print(f"largest difference {np.abs(xr - ref).max():.1e} m, {np.abs(xr - ref).max() / np.abs(ref).max():.1e} "
+    gap = np.abs(sine.xr - ref).max()
+    print(f"largest difference {gap:.1e} m, {gap / np.abs(ref).max():.1e} "
           f"of the peak")
 
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import _pinned  # noqa: F401 — first: BLAS pinned to one thread before NumPy is imported
 import argparse  # noqa: E402
-import json  # noqa: E402
 import os  # noqa: E402
 import sqlite3  # noqa: E402
 import subprocess  # noqa: E402
@@ -35,7 +34,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
-from sweep_throughput import sweep_file  # noqa: E402
+from sweep_throughput import sweep_file, table  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 WORKERS = 2
@@ -89,15 +88,9 @@ def main() -> None:
     if args.against:
         diffs = [a["wall"] - b["wall"] for a, b in zip(runs["this"], runs["other"])]
         print(f"this − other, pair by pair: {', '.join(f'{d:+.2f}' for d in diffs)} s")
-        same = all(table(tmp / f"this{i}") == table(tmp / f"other{i}") for i in range(args.runs))
+        same = all(table(tmp / f"this{i}" / "sweep.db") == table(tmp / f"other{i}" / "sweep.db")
+                   for i in range(args.runs))
         print(f"the same table from both, every case's objective and parameters bit for bit: {same}")
-
-
-def table(out: Path) -> dict[str, tuple[float, dict]]:
-    """Each done case's objective and parameters, by key."""
-    with sqlite3.connect(out / "sweep.db") as db:
-        return {k: (json.loads(r)["objective"]["value"], json.loads(r)["parameters"])
-                for k, r in db.execute("SELECT key, result FROM cases WHERE status = 'done'")}
 
 
 if __name__ == "__main__":

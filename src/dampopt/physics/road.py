@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -83,12 +84,21 @@ def _free_response(model, names: tuple[str, ...]) -> ResponseFunction:
     return ResponseFunction(model, {}, "free", tuned=names)
 
 
-def multisine(road: Road, record_s: float, settle_s: float, fs_hz: float,
-              seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A generated road of the class: sample times t (s) over settle_s +
-    record_s at fs_hz, and xr(t) (m), a random-phase multisine with a
-    component every 1/record_s Hz over the band of amplitude √(2·G(f)·Δf);
-    with its components' frequencies (Hz), amplitudes (m) and phases (rad)."""
+class Multisine(NamedTuple):
+    """A generated road (``multisine``): sample times (s), the road xr (m) at
+    them, and its components' frequencies (Hz), amplitudes (m) and phases (rad)."""
+
+    t: np.ndarray
+    xr: np.ndarray
+    f_hz: np.ndarray
+    amplitude_m: np.ndarray
+    phase_rad: np.ndarray
+
+
+def multisine(road: Road, record_s: float, settle_s: float, fs_hz: float, seed: int) -> Multisine:
+    """A generated road of the class over settle_s + record_s at fs_hz: a
+    random-phase multisine with a component every 1/record_s Hz over the
+    band, of amplitude √(2·G(f)·Δf)."""
     period = record_s * fs_hz  # samples: the multisine repeats after record_s
     if abs(period - round(period)) > 1e-9 * period or 2 * road.band_hz[1] * record_s >= period:
         raise ValueError(f"record_s × fs_hz must be a whole number of samples above twice the band's top "
@@ -102,7 +112,7 @@ def multisine(road: Road, record_s: float, settle_s: float, fs_hz: float,
     # repeated: summing every component at every sample cost seconds (benchmarks/multisine.py)
     spectrum = np.zeros(period, dtype=complex)
     spectrum[m] = A * np.exp(1j * phase)
-    return t, np.resize(period * np.fft.ifft(spectrum).imag, len(t)), m * df, A, phase
+    return Multisine(t, np.resize(period * np.fft.ifft(spectrum).imag, len(t)), m * df, A, phase)
 
 
 def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s: float = 10.0,
@@ -110,7 +120,8 @@ def time_domain_rms(model, values, road: Road, record_s: float = 40.0, settle_s:
     """The same RMS metrics from a time-domain simulation on a generated road of
     the class (``multisine``), simulated from rest for settle_s + record_s
     seconds (BDF2, fs_hz samples a second); statistics over the last record_s."""
-    t, xr = multisine(road, record_s, settle_s, fs_hz, seed)[:2]
+    sine = multisine(road, record_s, settle_s, fs_hz, seed)
+    t, xr = sine.t, sine.xr
     response = quarter_car_response(model, parameter_vector(model, values), [(1.0 / fs_hz, xr)])
     keep = t >= settle_s
     x1, x2, a1 = (np.array(response[k]).ravel()[keep] for k in ("x1", "x2", "a1"))
