@@ -75,6 +75,16 @@
 #define MA27_EXPORT
 #endif
 
+/* bk_solve inlined at each call, so that a one-column solve's loops over
+ * the columns (m = 1, ld = 1) compile away */
+#if defined(__GNUC__) || defined(__clang__)
+#define INLINE inline __attribute__((always_inline))
+#elif defined(_MSC_VER)
+#define INLINE __forceinline
+#else
+#define INLINE inline
+#endif
+
 #define COMPONENT_MAX 32 /* a larger component moves its highest-degree nodes to D */
 #define DENSE_MAX 400    /* beyond this many dense nodes, factorize all of A densely */
 #define HEADER 5         /* IW: n, components, dense nodes, first factor entry in A, order of S */
@@ -156,55 +166,81 @@ static void bk_factor(double *a, int k, int *ipiv, int *neg, int *zero)
 #undef A
 }
 
-/* Solve (P L D L^T P^T) x = b in place for one right-hand side with stride 1. */
-static void bk_solve(const double *a, int k, const int *ipiv, double *b)
+/* Solve (P L D L^T P^T) X = B in place for the m columns of B, row r of
+ * which starts at b + r * ld (one right-hand side: m = 1, ld = 1). Each
+ * column meets the same operations in the same order whatever m is, so a
+ * column solved among others is bit for bit the column solved alone; the
+ * loops over the columns are innermost, so that a component's coupling to
+ * the nd dense nodes (F_c = A_cc^-1 A_cD) is one call, not nd. */
+static INLINE void bk_solve(const double *a, int k, const int *ipiv, double *b, int m, int ld)
 {
 #define A(i, j) a[(size_t)(i) * k + (j)]
+#define X(i, c) b[(size_t)(i) * ld + (c)]
     /* forward: apply the interchanges and L, in factorization order */
     for (int j = 0; j < k;) {
         if (ipiv[j] >= 0) {
             int p = ipiv[j];
-            if (p != j) { double t = b[j]; b[j] = b[p]; b[p] = t; }
-            for (int r = j + 1; r < k; r++) b[r] -= A(r, j) * b[j];
+            if (p != j)
+                for (int c = 0; c < m; c++) { double t = X(j, c); X(j, c) = X(p, c); X(p, c) = t; }
+            for (int r = j + 1; r < k; r++) {
+                double l = A(r, j);
+                for (int c = 0; c < m; c++) X(r, c) -= l * X(j, c);
+            }
             j++;
         } else {
             int p = -ipiv[j] - 1;
-            if (p != j + 1) { double t = b[j + 1]; b[j + 1] = b[p]; b[p] = t; }
-            for (int r = j + 2; r < k; r++) b[r] -= A(r, j) * b[j] + A(r, j + 1) * b[j + 1];
+            if (p != j + 1)
+                for (int c = 0; c < m; c++) { double t = X(j + 1, c); X(j + 1, c) = X(p, c); X(p, c) = t; }
+            for (int r = j + 2; r < k; r++) {
+                double l1 = A(r, j), l2 = A(r, j + 1);
+                for (int c = 0; c < m; c++) X(r, c) -= l1 * X(j, c) + l2 * X(j + 1, c);
+            }
             j += 2;
         }
     }
     /* D */
     for (int j = 0; j < k;) {
         if (ipiv[j] >= 0) {
-            b[j] = A(j, j) != 0.0 ? b[j] / A(j, j) : 0.0;
+            double d = A(j, j);
+            for (int c = 0; c < m; c++) X(j, c) = d != 0.0 ? X(j, c) / d : 0.0;
             j++;
         } else {
             double d11 = A(j, j), d21 = A(j + 1, j), d22 = A(j + 1, j + 1), det = d11 * d22 - d21 * d21;
-            double x1 = b[j], x2 = b[j + 1];
-            b[j] = (d22 * x1 - d21 * x2) / det;
-            b[j + 1] = (d11 * x2 - d21 * x1) / det;
+            for (int c = 0; c < m; c++) {
+                double x1 = X(j, c), x2 = X(j + 1, c);
+                X(j, c) = (d22 * x1 - d21 * x2) / det;
+                X(j + 1, c) = (d11 * x2 - d21 * x1) / det;
+            }
             j += 2;
         }
     }
     /* backward: L^T and the interchanges in reverse order */
     for (int j = k - 1; j >= 0;) {
         if (ipiv[j] >= 0) {
-            for (int r = j + 1; r < k; r++) b[j] -= A(r, j) * b[r];
+            for (int r = j + 1; r < k; r++) {
+                double l = A(r, j);
+                for (int c = 0; c < m; c++) X(j, c) -= l * X(r, c);
+            }
             int p = ipiv[j];
-            if (p != j) { double t = b[j]; b[j] = b[p]; b[p] = t; }
+            if (p != j)
+                for (int c = 0; c < m; c++) { double t = X(j, c); X(j, c) = X(p, c); X(p, c) = t; }
             j--;
         } else { /* rows j-1, j form the block */
             int j0 = j - 1;
             for (int r = j + 1; r < k; r++) {
-                b[j0] -= A(r, j0) * b[r];
-                b[j] -= A(r, j) * b[r];
+                double l0 = A(r, j0), l1 = A(r, j);
+                for (int c = 0; c < m; c++) {
+                    X(j0, c) -= l0 * X(r, c);
+                    X(j, c) -= l1 * X(r, c);
+                }
             }
             int p = -ipiv[j] - 1;
-            if (p != j) { double t = b[j]; b[j] = b[p]; b[p] = t; }
+            if (p != j)
+                for (int c = 0; c < m; c++) { double t = X(j, c); X(j, c) = X(p, c); X(p, c) = t; }
             j -= 2;
         }
     }
+#undef X
 #undef A
 }
 
@@ -341,7 +377,7 @@ static int delay_partially(const double *Bsave, const double *C, double *B, int 
     double col[COMPONENT_MAX], g[COMPONENT_MAX * COMPONENT_MAX];
     for (int j = 0; j < kc; j++) { /* G = A_II^-1 A_IC, column by column */
         for (int i = 0; i < ki; i++) AIC[i * kc + j] = col[i] = Bsave[in[i] * k + out[j]];
-        bk_solve(L, ki, ipiv, col);
+        bk_solve(L, ki, ipiv, col, 1, 1);
         for (int i = 0; i < ki; i++) {
             if (u > 0.0 && fabs(col[i]) * u > 1.0) return -1;
             g[i * kc + j] = col[i];
@@ -366,7 +402,7 @@ static void partial_forward(const double *B, int k, const int *coupled, const in
     int ki = k - kc;
     const double *AIC = B + (size_t)ki * ki;
     for (int r = 0, i = 0; r < k; r++) if (!coupled[r]) t[i++] = wc[r];
-    bk_solve(B, ki, ipiv, t);
+    bk_solve(B, ki, ipiv, t, 1, 1);
     for (int r = 0, i = 0; r < k; r++) if (!coupled[r]) wc[r] = t[i++];
     for (int r = 0, a = 0; r < k; r++) {
         if (!coupled[r]) continue;
@@ -388,7 +424,7 @@ static void partial_backward(const double *B, int k, const int *coupled, const i
         for (int i = 0; i < ki; i++) t[i] += AIC[i * kc + a] * wc[r];
         a++;
     }
-    bk_solve(B, ki, ipiv, t);
+    bk_solve(B, ki, ipiv, t, 1, 1);
     for (int r = 0, i = 0; r < k; r++) if (!coupled[r]) wc[r] -= t[i++];
 }
 
@@ -486,19 +522,17 @@ MA27_EXPORT void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double
     int neg = 0, zero = 0, kdel = 0;
     double *Bsave = malloc((size_t)COMPONENT_MAX * COMPONENT_MAX * sizeof(double));
     double *C = malloc(((size_t)COMPONENT_MAX * (nd > 0 ? nd : 1)) * sizeof(double));
-    double *col = malloc(((size_t)COMPONENT_MAX + 1) * sizeof(double));
     for (int c = 0; c < nc; c++) {
         int k = start[c + 1] - start[c], cneg = 0, czero = 0;
         double *B = f + off[c], *F = B + (size_t)k * k, fmaxabs = 0.0;
         memcpy(Bsave, B, (size_t)k * k * sizeof(double));
         memcpy(C, F, (size_t)k * nd * sizeof(double));
         bk_factor(B, k, ipiv + start[c], &cneg, &czero);
-        if (!czero)
-            for (int d = 0; d < nd; d++) { /* F = A_cc^-1 C, column by column */
-                for (int r = 0; r < k; r++) col[r] = C[r * nd + d];
-                bk_solve(B, k, ipiv + start[c], col);
-                for (int r = 0; r < k; r++) { F[r * nd + d] = col[r]; fmaxabs = fmax(fmaxabs, fabs(col[r])); }
-            }
+        if (!czero) { /* F = A_cc^-1 C in place (F holds C) */
+            bk_solve(B, k, ipiv + start[c], F, nd, nd);
+            for (size_t e = 0; e < (size_t)k * nd; e++) /* fmax's: a NaN is passed over */
+                if (fabs(F[e]) > fmaxabs) fmaxabs = fabs(F[e]);
+        }
         delayed[c] = czero > 0 || (u > 0.0 && fmaxabs * u > 1.0) ? DELAYED : ELIMINATED;
         if (delayed[c]) { /* keep A_cD as given for S, and A_cc, or what is left of it after its stable part */
             memcpy(F, C, (size_t)k * nd * sizeof(double));
@@ -520,7 +554,7 @@ MA27_EXPORT void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double
     size_t need_a = (size_t)nz + slots + (size_t)ns * ns + 1;
     if ((size_t)*la < need_a) { /* IPOPT enlarges A, refills it and calls again */
         info[0] = -4; info[1] = need_a > 2147483647u ? 2147483647 : (int)need_a;
-        free(Sd); free(Bsave); free(C); free(col); free(off);
+        free(Sd); free(Bsave); free(C); free(off);
         return;
     }
     double *S = f + off[nc];
@@ -553,7 +587,7 @@ MA27_EXPORT void ma27bd_(int *N, int *NZ, const int *irn, const int *icn, double
         p0 += kc;
     }
     if (ns) bk_factor(S, ns, ipiv + n, &neg, &zero);
-    free(Sd); free(Bsave); free(C); free(col); free(off);
+    free(Sd); free(Bsave); free(C); free(off);
     iw[0] = n; iw[1] = nc; iw[2] = nd; iw[3] = nz; iw[4] = ns;
     info[14] = neg;
     if (zero) { info[0] = 3; info[1] = n - zero; }
@@ -585,7 +619,7 @@ MA27_EXPORT void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *
         if (delayed[c]) continue;
         for (int r = 0; r < k; r++)
             for (int d = 0; d < nd; d++) wd[d] -= F[r * nd + d] * wc[r];
-        bk_solve(B, k, ipiv + start[c], wc);
+        bk_solve(B, k, ipiv + start[c], wc, 1, 1);
     }
     memcpy(z, wd, (size_t)nd * sizeof(double));
     for (int c = 0, p0 = nd; c < nc; c++)
@@ -594,7 +628,7 @@ MA27_EXPORT void ma27cd_(int *N, double *a, int *la, int *iw, int *liw, double *
             for (int r = 0; r < k; r++)
                 if (delayed[c] == DELAYED || coupled[start[c] + r]) z[p0++] = w[start[c] + r];
         }
-    if (ns) bk_solve(f + at, ns, ipiv + n, z);
+    if (ns) bk_solve(f + at, ns, ipiv + n, z, 1, 1);
     memcpy(wd, z, (size_t)nd * sizeof(double));
     at = 0;
     for (int c = 0, p0 = nd; c < nc; c++) { /* u_c = w_c - F_c u_D */
