@@ -60,7 +60,7 @@ from contextlib import contextmanager
 from enum import Enum
 from functools import cache
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, NamedTuple
 
 import casadi as ca
 
@@ -146,13 +146,29 @@ def key(oracle: ca.Function | str, flags: tuple[str, ...] = FLAGS) -> str:
     return h.hexdigest()[:32]
 
 
-def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
+class Keys(NamedTuple):
+    """The cache keys of an NLP's library (``key``): built at ``FLAGS``, and
+    upgraded in the background at ``UPGRADE_FLAGS``."""
+
+    first: str
+    upgraded: str
+
+
+def graph_keys(oracle: ca.Function) -> Keys:
+    """``oracle``'s cache keys; its graph serialised once for both."""
+    graph = oracle.serialize()
+    return Keys(key(graph), key(graph, UPGRADE_FLAGS))
+
+
+def libraries(oracles: list[ca.Function], label: str, keys: list[Keys] | None = None) -> list[str | None]:
     """The paths of the compiled libraries (IPOPT's functions of an NLP: f, g,
     their derivatives and the Hessian of the Lagrangian) of ``oracles``, those
     the cache lacks built now, side by side, with one progress line naming
     them as ``label``; None for each where compiling is off, no compiler is
     found, its Hessian is too large (``MAX_HESSIAN_INSTRUCTIONS``) or the build
-    failed (the virtual machine is used then)."""
+    failed (the virtual machine is used then). ``keys``: the oracles'
+    ``graph_keys``, where the caller kept them (a sweep's cases share a graph:
+    serialising and hashing it again cost each case 2 ms)."""
     if not enabled() or not oracles:
         return [None] * len(oracles)
     cc = compiler()
@@ -161,17 +177,16 @@ def libraries(oracles: list[ca.Function], label: str) -> list[str | None]:
         return [None] * len(oracles)
     how = mode()
     folder = cache_dir()
-    graphs = [oracle.serialize() for oracle in oracles]
-    keys = [key(graph) for graph in graphs]
-    targets = [folder / f"nlp_{k}{SUFFIX}" for k in keys]
+    keys = keys or [graph_keys(oracle) for oracle in oracles]
+    targets = [folder / f"nlp_{k.first}{SUFFIX}" for k in keys]
     # the background build's library and, until it has taken it, the C it builds from
-    upgraded = [folder / f"nlp_{key(graph, UPGRADE_FLAGS)}{SUFFIX}" for graph in graphs]
+    upgraded = [folder / f"nlp_{k.upgraded}{SUFFIX}" for k in keys]
     keep = how is not Mode.O0 and shutil.which("sh") is not None  # what ``start_background_builds`` needs
     sources = [u.with_suffix(".c") if keep else None for u in upgraded]
     todo: list[tuple[int, dict[str, ca.Function]]] = []
     try:
         for i, (oracle, target) in enumerate(zip(oracles, targets)):
-            large = folder / f"nlp_{keys[i]}.large"
+            large = folder / f"nlp_{keys[i].first}.large"
             if upgraded[i].is_file() or (large.is_file() and how is not Mode.FORCE):
                 continue
             source = sources[i]

@@ -839,7 +839,10 @@ def load_libraries(nlps: list[NLP]) -> None:
     if not todo:
         return
     rows = " and ".join(str(len(n.lbg)) for n in todo)
+    # an NLP's keys are those of its structure's graph (``shared``), kept for the next view of it
+    keys = [n.shared["keys"] if "keys" in n.shared else n.shared.setdefault("keys", compiled.graph_keys(n._oracle))
+            for n in todo]
     paths = compiled.libraries([n._oracle for n in todo],
-                               f"{todo[0].fns.study.name}'s NLP{'s' * (len(todo) > 1)} ({rows} rows)")
+                               f"{todo[0].fns.study.name}'s NLP{'s' * (len(todo) > 1)} ({rows} rows)", keys)
     for n, path in zip(todo, paths):
         n.shared["library"] = path or ""

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import platform
 import sys
+from functools import cache
 from importlib import metadata
 
 import casadi
@@ -27,15 +28,19 @@ def versions(linear_solver: str = "auto") -> dict[str, str]:
     """Versions of what ran, and ``ipopt_linear_solver``: the KKT solver IPOPT
     factorizes with for the choice ``linear_solver`` (a study's, after
     ``--linear-solver``): ``arrow`` or ``mumps``."""
-    def ver(pkg: str) -> str:
-        try:
-            return metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            return "not installed"
-    return {"dampopt": ver("dampopt"), "casadi": casadi.__version__,  # type: ignore[attr-defined]  # (casadi's stubs omit it)
-            "numpy": np.__version__,
-            "python": sys.version.split()[0], "platform": platform.platform(),
-            "ipopt_linear_solver": kkt.resolve(linear_solver)}
+    return {**_installed(), "ipopt_linear_solver": kkt.resolve(linear_solver)}
+
+
+@cache
+def _installed() -> dict[str, str]:
+    """The versions that do not change while a process runs, read once (a
+    sweep's every case records them: reading the package metadata cost 1.4 ms)."""
+    try:
+        dampopt = metadata.version("dampopt")
+    except metadata.PackageNotFoundError:
+        dampopt = "not installed"
+    return {"dampopt": dampopt, "casadi": casadi.__version__,  # type: ignore[attr-defined]  # (casadi's stubs omit it)
+            "numpy": np.__version__, "python": sys.version.split()[0], "platform": platform.platform()}
 
 
 def design_values(o: Outcome) -> tuple[dict[str, float], dict[str, str]]:
