@@ -1,4 +1,3 @@
-from .cli import main
-import sys
+from .cli import console
 
-sys.exit(main())
+console()

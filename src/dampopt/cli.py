@@ -12,6 +12,7 @@ write, or changed since, is refused before any work.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import logging
 import math
@@ -276,6 +277,19 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         log.removeHandler(shown)
         log.setLevel(level)
+
+
+def console() -> None:
+    """The ``dampopt`` command (and ``python -m dampopt``): ``main``, then
+    this process's exit. The objects the run left are frozen out of the
+    garbage collector first (``gc.freeze``), so that the interpreter's exit
+    does not collect them one by one (0.2 s of every command: the collections
+    at exit and the destructors of CasADi's Functions and IPOPT instances,
+    which the end of the process reclaims anyway); files, the store and the
+    pools are closed by then, and exit handlers still run."""
+    code = main()
+    gc.freeze()
+    sys.exit(code)
 
 
 _python_showwarning = warnings.showwarning
