@@ -29,19 +29,30 @@ import sys as _sys
 if _os.name != "posix":  # a sweep folder's fcntl lock, os.kill(pid, 0) liveness probes (docs/development.md)
     raise ImportError(f"dampopt runs on POSIX systems only (Linux, macOS), not on {_sys.platform} ({_os.name})")
 
+import gc as _gc  # noqa: E402
 import logging as _logging  # noqa: E402
 
 _logging.getLogger("dampopt").addHandler(_logging.NullHandler())
 
-from .api import Study, Sweep, SweepResults  # noqa: E402 (after the platform check)
-from .config.errors import ConfigError
-from .errors import (ClusterLost, DampoptError, DampoptWarning, InputError, InputTypeError, NoFeasibleStart, OutputFolderError,
-                     SolverUnavailable, StoreError, WorkerLost, NonFiniteDesign)
-from .config.reader import load_study
-from .models import MODELS, Model, Ports
-from .optimise.runner import Outcome
-from .results.postprocess import summarise
-from .results.result import Result
+# imported with the garbage collector paused: the classes, schemas and
+# CasADi bindings the import makes are no garbage, yet Python 3.11 collects
+# through them many times on the way (60 of the import's 350 ms); it is
+# enabled again at once unless it was off
+_collecting = _gc.isenabled()
+_gc.disable()
+try:
+    from .api import Study, Sweep, SweepResults  # noqa: E402 (after the platform check)
+    from .config.errors import ConfigError
+    from .errors import (ClusterLost, DampoptError, DampoptWarning, InputError, InputTypeError, NoFeasibleStart,
+                         OutputFolderError, SolverUnavailable, StoreError, WorkerLost, NonFiniteDesign)
+    from .config.reader import load_study
+    from .models import MODELS, Model, Ports
+    from .optimise.runner import Outcome
+    from .results.postprocess import summarise
+    from .results.result import Result
+finally:
+    if _collecting:
+        _gc.enable()
 
 __all__ = ["Study", "Sweep", "SweepResults", "Result", "ConfigError", "MODELS", "Model", "Ports", "load_study",
            "summarise", "Outcome", "DampoptError", "InputError", "InputTypeError", "OutputFolderError", "StoreError",
