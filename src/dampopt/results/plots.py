@@ -36,10 +36,20 @@ def new_axes(figsize: tuple[float, float] = (6.4, 4.0)):
 
 
 def preload(_: object = None) -> None:
-    """Import matplotlib's Figure and its Agg canvas: what a painter process
-    (``results.jobs.run_to_folder``) does while the search runs."""
-    from matplotlib.backends import backend_agg  # noqa: F401
-    from matplotlib.figure import Figure  # noqa: F401
+    """Import matplotlib's Figure and its Agg canvas and draw a small figure
+    in memory, as the plots do (log axis, labels, legend, span, layout): what
+    a painter process (``results.jobs.run_to_folder``) does while the search
+    runs, so that its first plot does not also load the fonts, the text
+    layout and the renderer (60 ms of 200; the plots are the same bytes)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    ax = new_axes((2.0, 1.5))
+    ax.semilogy([1.0, 2.0], [1.0, 10.0], label="a")
+    ax.axvspan(1.0, 1.5, alpha=0.1)
+    _style(ax, "|X| (Hz)", "|X|")
+    ax.legend(fontsize=8)
+    ax.figure.tight_layout()
+    FigureCanvasAgg(ax.figure).draw()
 
 
 def _new():
