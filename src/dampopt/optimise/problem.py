@@ -839,10 +839,16 @@ def load_libraries(nlps: list[NLP]) -> None:
     if not todo:
         return
     rows = " and ".join(str(len(n.lbg)) for n in todo)
-    # an NLP's keys are those of its structure's graph (``shared``), kept for the next view of it
-    keys = [n.shared["keys"] if "keys" in n.shared else n.shared.setdefault("keys", compiled.graph_keys(n._oracle))
-            for n in todo]
     paths = compiled.libraries([n._oracle for n in todo],
-                               f"{todo[0].fns.study.name}'s NLP{'s' * (len(todo) > 1)} ({rows} rows)", keys)
+                               f"{todo[0].fns.study.name}'s NLP{'s' * (len(todo) > 1)} ({rows} rows)",
+                               [_graph_keys(n) for n in todo] if compiled.enabled() else None)
     for n, path in zip(todo, paths):
         n.shared["library"] = path or ""
+
+
+def _graph_keys(nlp: NLP) -> compiled.Keys:
+    """The cache keys of ``nlp``'s compiled library, found once per structure
+    (its graph's, kept in ``shared``) for every later view of it."""
+    if "keys" not in nlp.shared:
+        nlp.shared["keys"] = compiled.graph_keys(nlp._oracle)
+    return nlp.shared["keys"]
