@@ -280,3 +280,34 @@ def test_responses_on_long_grids_are_compiled_and_equal_the_virtual_machines_bit
     assert vm.response._maps[response.CHUNK][0].class_name() != "External"
     few = fast.evaluate(x, f[:3])  # a refinement's few points: the virtual machine
     assert np.array_equal(few.Z, a.Z[..., :3]) and fast.response._maps[3][0].class_name() != "External"
+
+
+def test_a_structures_views_find_their_library_by_the_keys_kept_at_the_first(monkeypatch):
+    """A sweep's cases are views of one structure's NLP: its graph is
+    serialised and hashed for the cache's keys once, and every later view
+    (another case's numbers) hands compiled.libraries the same kept keys."""
+    from dampopt.config.reader import load_study
+    from dampopt.optimise.problem import load_libraries
+    from dampopt.optimise.runner import Structures
+
+    monkeypatch.setenv("DAMPOPT_COMPILE", "o0")
+    hashed, handed = [], []
+    real_keys = compiled.graph_keys
+    monkeypatch.setattr(compiled, "graph_keys", lambda oracle: hashed.append(oracle) or real_keys(oracle))
+    monkeypatch.setattr(compiled, "libraries",
+                        lambda oracles, label, keys=None: handed.append(keys) or [None] * len(oracles))
+    study = load_study(ROOT / "configs/modelA.yaml")
+    structures = Structures()
+    for limit in (0.3, 0.5, 0.8):  # three cases: the decoupler mass bound moved
+        view = structures.nlp(_with_mL_upper(study, limit), "modelA")
+        load_libraries([view, view.coarse])
+    assert len(hashed) == 2  # the study's NLP and its coarse one, each once
+    assert handed[0] == handed[1] == handed[2] == [real_keys(o) for o in hashed]
+
+
+def _with_mL_upper(study, upper: float):
+    """``study`` with the decoupler mass's upper bound at ``upper`` (kg): another case of its structure."""
+    import dataclasses
+
+    return dataclasses.replace(study, tuned=tuple(dataclasses.replace(t, upper=upper) if t.name == "mL" else t
+                                                  for t in study.tuned))
