@@ -2,6 +2,7 @@
 side in one process.
 
     python benchmarks/kkt_library.py --against OTHER_CHECKOUT [CONFIG ...] [--starts 24] [--repeat 5]
+    python benchmarks/kkt_library.py --held [CONFIG ...] [--starts 96] [--repeat 12]
 
 (``OTHER_CHECKOUT``: a checkout, such as ``git worktree add /tmp/wt REV``,
 whose ``src/dampopt/optimise/libdampopt_arrow.so`` is built: ``python
@@ -18,12 +19,20 @@ Prints the median time of each, the ratio this/other, and whether every
 start ended at the same point in the same number of iterations and the
 searches at the same optimum (a library that factorizes differently would
 move them).
+
+``--held``: this checkout's library alone, with the process holding it open
+(``kkt._held``, as dampopt does) and without (IPOPT then maps it at every
+solve and unmaps it after), alternating: ``--starts`` screening solves (the
+shortest a run makes, ``NLP.solve(stage="screen")`` on the coarse NLP) each
+time; the median time a solve of each and their difference.
 """
 
 from __future__ import annotations
 
 import _pinned  # noqa: F401 — first: BLAS pinned to one thread before NumPy is imported
+import _ctypes  # noqa: E402
 import argparse  # noqa: E402
+import ctypes  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -43,10 +52,16 @@ DEFAULT_CONFIGS = ("configs/modelA.yaml", "configs/modelB_relaxed.yaml")
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("configs", nargs="*", default=list(DEFAULT_CONFIGS))
-    ap.add_argument("--against", required=True, help="another checkout (its built library) or a library file")
-    ap.add_argument("--starts", type=int, default=24)
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--against", help="another checkout (its built library) or a library file")
+    ap.add_argument("--held", action="store_true", help="the library held open by the process against not")
+    ap.add_argument("--starts", type=int)
+    ap.add_argument("--repeat", type=int)
     args = ap.parse_args()
+    if args.held:
+        return held(args.configs, args.starts or 96, args.repeat or 12)
+    if not args.against:
+        raise SystemExit("kkt_library: --against OTHER_CHECKOUT, or --held")
+    args.starts, args.repeat = args.starts or 24, args.repeat or 5
     other = Path(args.against)
     if other.is_dir():
         other = other / "src/dampopt/optimise" / kkt.LIBRARY
@@ -64,6 +79,36 @@ def main() -> None:
             print(f"{path:<30} {label:<15} this {1e3 * np.median(t['this']):8.1f} ms  other "
                   f"{1e3 * np.median(t['other']):8.1f} ms  this/other {np.median(t['this']) / np.median(t['other']):.3f}"
                   f"  the same {'points and iterations' if label == 'cold start' else 'optimum'}: {same}")
+
+
+def held(configs: list[str], n_starts: int, repeat: int) -> None:
+    path = kkt.library()
+    if path is None:
+        raise SystemExit("kkt_library: this checkout's library is not built (python setup.py build_ext --inplace)")
+    print(f"{path}\n{n_starts} screening solves, {repeat} alternating runs (not held, held), one core; medians")
+    for config, study in zip(configs, load_studies(configs, "kkt_library")):
+        nlp = study_nlp(StudyFunctions(study), Grids(study))
+        load_libraries([nlp, nlp.coarse])
+        coarse = nlp.coarse
+        points = latin_hypercube(n_starts, nlp.n, study.multistart.seed)
+        coarse.solve(points[0], stage="screen")
+        ours = kkt._held(path)  # held since the solver's options were made
+        if ours is not None:
+            _ctypes.dlclose(ours._handle)  # type: ignore[attr-defined]  # let go: IPOPT's opening is the only one
+        times: dict[bool, list[float]] = {False: [], True: []}
+        for rep in range(repeat):
+            hold = ctypes.CDLL(path) if rep % 2 else None
+            t0 = time.perf_counter()
+            for z in points:
+                coarse.solve(z, stage="screen")
+            times[hold is not None].append((time.perf_counter() - t0) / n_starts)
+            if hold is not None:
+                _ctypes.dlclose(hold._handle)  # type: ignore[attr-defined]
+        if ours is not None:
+            ctypes.CDLL(path)  # held again, as it was
+        plain, kept = np.median(times[False]), np.median(times[True])
+        print(f"{config:<30} not held {1e3 * plain:.3f} ms, held {1e3 * kept:.3f} ms a screening solve: "
+              f"{1e3 * (plain - kept):+.3f} ms")
 
 
 def use(library: str) -> None:

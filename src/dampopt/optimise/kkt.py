@@ -117,5 +117,21 @@ def ipopt_options(linear_solver: str = "auto") -> dict:
     solver pivots symmetrically (Bunch–Kaufman) and needs no scaling; IPOPT's
     MC19 scaling, its default with MA27, is an HSL routine it does not have."""
     if resolve(linear_solver) == "arrow":
-        return {"ipopt.linear_solver": "ma27", "ipopt.hsllib": library(), "ipopt.linear_system_scaling": "none"}
+        path = library()
+        _held(path)
+        return {"ipopt.linear_solver": "ma27", "ipopt.hsllib": path, "ipopt.linear_system_scaling": "none"}
     return {"ipopt.linear_solver": "mumps", "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
+
+
+@cache
+def _held(path: str | None) -> ctypes.CDLL | None:
+    """The arrowhead library opened once for the process and left open.
+    IPOPT opens ``hsllib`` for a solve and closes it when the solve's
+    application goes: unheld, the library was unmapped and mapped again 49
+    times in a default Model A run, 0.3–0.5 ms each (docs/benchmarks.md);
+    held, that is a reference count. None where it cannot be opened (IPOPT
+    then says why)."""
+    try:
+        return ctypes.CDLL(path) if path else None
+    except OSError:
+        return None
