@@ -36,8 +36,8 @@ _logging.getLogger("dampopt").addHandler(_logging.NullHandler())
 
 # imported with the garbage collector paused: the classes, schemas and
 # CasADi bindings the import makes are no garbage, yet Python 3.11 collects
-# through them many times on the way (60 of the import's 350 ms); it is
-# enabled again at once unless it was off
+# through them many times on the way (docs/benchmarks.md, "Exit and
+# import"); it is enabled again at once unless it was off
 _collecting = _gc.isenabled()
 _gc.disable()
 try:

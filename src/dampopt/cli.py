@@ -283,10 +283,11 @@ def console() -> None:
     """The ``dampopt`` command (and ``python -m dampopt``): ``main``, then
     this process's exit. The objects the run left are frozen out of the
     garbage collector first (``gc.freeze``), so that the interpreter's exit
-    does not collect them one by one (0.2 s of every command: the collections
-    at exit and the destructors of CasADi's Functions and IPOPT instances,
-    which the end of the process reclaims anyway); files, the store and the
-    pools are closed by then, and exit handlers still run."""
+    does not collect them one by one (0.15–0.19 s of every command, the
+    collections at exit and the destructors of CasADi's Functions and IPOPT
+    instances, which the end of the process reclaims anyway:
+    docs/benchmarks.md); files, the store and the pools are closed by then,
+    and exit handlers still run."""
     code = main()
     gc.freeze()
     sys.exit(code)

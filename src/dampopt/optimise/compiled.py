@@ -168,7 +168,8 @@ def libraries(oracles: list[ca.Function], label: str, keys: list[Keys] | None = 
     found, its Hessian is too large (``MAX_HESSIAN_INSTRUCTIONS``) or the build
     failed (the virtual machine is used then). ``keys``: the oracles'
     ``graph_keys``, where the caller kept them (a sweep's cases share a graph:
-    serialising and hashing it again cost each case 2 ms)."""
+    serialising and hashing it again cost each case 1.7 ms,
+    ``benchmarks/sweep_case_profile.py``)."""
     if not enabled() or not oracles:
         return [None] * len(oracles)
     cc = compiler()

@@ -40,7 +40,7 @@ def preload(_: object = None) -> None:
     in memory, as the plots do (log axis, labels, legend, span, layout): what
     a painter process (``results.jobs.run_to_folder``) does while the search
     runs, so that its first plot does not also load the fonts, the text
-    layout and the renderer (60 ms of 200; the plots are the same bytes)."""
+    layout and the renderer (the plots are the same bytes)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     ax = new_axes((2.0, 1.5))

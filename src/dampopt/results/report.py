@@ -34,7 +34,7 @@ def versions(linear_solver: str = "auto") -> dict[str, str]:
 @cache
 def _installed() -> dict[str, str]:
     """The versions that do not change while a process runs, read once (a
-    sweep's every case records them: reading the package metadata cost 1.4 ms)."""
+    sweep records them for every case; the package metadata is read from disk)."""
     try:
         dampopt = metadata.version("dampopt")
     except metadata.PackageNotFoundError:
