@@ -236,14 +236,18 @@ NO_COMPILER = "no C compiler found: the NLP's functions run in CasADi's virtual 
 MAX_FUNCTION_INSTRUCTIONS = 50_000
 
 
-def function(f: ca.Function) -> ca.Function:
+def function(f: ca.Function, graph: str | None = None) -> ca.Function:
     """``f`` compiled, for a Function evaluated on long grids (a response
     mapped over 2048 frequencies): the library from the cache, or built now
     at ``UPGRADE_FLAGS`` (``FLAGS`` under ``o0``), which for a response of a
     few hundred instructions takes a tenth of a second (no background
     build). ``f`` itself where compiling is off, no compiler is found, it
     has more than ``MAX_FUNCTION_INSTRUCTIONS`` or the build failed. Loaded
-    as ``ca.external``: the same inputs, outputs and rounding."""
+    as ``ca.external``: the same inputs, outputs and rounding. ``graph``:
+    what determines ``f`` wholly, for its cache key, where that is cheaper
+    than ``f``'s serialisation (a map: the mapped Function's and the map's
+    parameters; a 2048-point map serialises to 1.4 MB in 16 ms, its
+    Function to 20 kB in 0.3 ms)."""
     if not enabled() or f.n_instructions() > MAX_FUNCTION_INSTRUCTIONS:
         return f
     cc = compiler()
@@ -254,7 +258,7 @@ def function(f: ca.Function) -> ca.Function:
         return f
     flags = FLAGS if mode() is Mode.O0 else UPGRADE_FLAGS
     folder = cache_dir()
-    target = folder / f"fn_{key(f.serialize(), flags)}{SUFFIX}"
+    target = folder / f"fn_{key(graph if graph is not None else f.serialize(), flags)}{SUFFIX}"
     try:
         if not target.is_file():
             with _work(folder) as work:

@@ -158,9 +158,13 @@ class ResponseFunction:
         size = min(n, CHUNK)
         chunks = -(-n // size) if n else 0
         if size not in self._maps:  # peak refinement evaluates the same sizes many times
-            mapped = self.function.map("response_map", "serial", size, [0], [])  # x shared by every ω
+            # the map's name, kind, size, and inputs shared by every ω (x)
+            spec: tuple[str, str, int, list[int], list[int]] = ("response_map", "serial", size, [0], [])
+            mapped = self.function.map(*spec)
             if size >= COMPILED_POINTS:  # long grids compiled, the same rounding (docs/benchmarks.md)
-                mapped = compiled.function(mapped)
+                # keyed by what makes the map, the Function and the map's parameters, not by the
+                # map's own serialisation (1.4 MB at 2048 points)
+                mapped = compiled.function(mapped, f"{self.function.serialize()}\0map {spec}")
             self._maps[size] = (mapped, *mapped.buffer())
         _, buffer, run = self._maps[size]
         # evaluated into NumPy memory (CasADi's FunctionBuffer): converting a
