@@ -40,16 +40,6 @@ class Road:
         """Temporal displacement PSD G(f), m²/Hz (one-sided)."""
         return self.Gd_n0 * N0**2 * self.speed_m_s / np.asarray(f_hz, dtype=float) ** 2
 
-    def profile(self, duration_s: float, fs_hz: float, seed: int, components: int = 4000):
-        """A road of this class as a random-phase multisine over the band:
-        components at uniform frequencies, amplitudes √(2·G(f)·Δf); returns
-        (frequencies, amplitudes, phases) so that x_r(t) = Σ A sin(2πft + φ)."""
-        rng = np.random.default_rng(seed)
-        f = np.linspace(*self.band_hz, components)
-        df = f[1] - f[0]
-        A = np.sqrt(2 * self.psd(f) * df)
-        return f, A, rng.uniform(0, 2 * np.pi, components)
-
 
 def rms_metrics(freqs_hz: np.ndarray, X1: np.ndarray, X2: np.ndarray, road: Road, k2r: float) -> dict[str, float]:
     """RMS responses from complex transfers X1/Xr, X2/Xr on a frequency grid
