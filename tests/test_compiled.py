@@ -286,7 +286,6 @@ def test_a_structures_views_find_their_library_by_the_keys_kept_at_the_first(mon
     """A sweep's cases are views of one structure's NLP: its graph is
     serialised and hashed for the cache's keys once, and every later view
     (another case's numbers) hands compiled.libraries the same kept keys."""
-    from dampopt.config.reader import load_study
     from dampopt.optimise.problem import load_libraries
     from dampopt.optimise.runner import Structures
 
@@ -296,18 +295,10 @@ def test_a_structures_views_find_their_library_by_the_keys_kept_at_the_first(mon
     monkeypatch.setattr(compiled, "graph_keys", lambda oracle: hashed.append(oracle) or real_keys(oracle))
     monkeypatch.setattr(compiled, "libraries",
                         lambda oracles, label, keys=None: handed.append(keys) or [None] * len(oracles))
-    study = load_study(ROOT / "configs/modelA.yaml")
+    study = Study.from_yaml(ROOT / "configs/modelA.yaml")
     structures = Structures()
     for limit in (0.3, 0.5, 0.8):  # three cases: the decoupler mass bound moved
-        view = structures.nlp(_with_mL_upper(study, limit), "modelA")
+        view = structures.nlp(study.with_overrides({"tuned.mL.upper": limit}).spec, "modelA")
         load_libraries([view, view.coarse])
     assert len(hashed) == 2  # the study's NLP and its coarse one, each once
     assert handed[0] == handed[1] == handed[2] == [real_keys(o) for o in hashed]
-
-
-def _with_mL_upper(study, upper: float):
-    """``study`` with the decoupler mass's upper bound at ``upper`` (kg): another case of its structure."""
-    import dataclasses
-
-    return dataclasses.replace(study, tuned=tuple(dataclasses.replace(t, upper=upper) if t.name == "mL" else t
-                                                  for t in study.tuned))
