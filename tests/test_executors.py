@@ -125,6 +125,30 @@ def test_choose_is_the_one_place_an_executor_is_made():
     assert executors.DEFAULT_START_METHOD in executors.available_start_methods()
 
 
+def _in_worker_only(parent: int) -> str:
+    """A job whose worker dies (as a killed painter's would); run in ``parent`` itself, it returns."""
+    import os
+
+    if os.getpid() != parent:
+        os._exit(1)
+    return "here"
+
+
+def test_a_pool_asked_to_be_nice_runs_at_a_lower_priority_and_run_all_survives_its_death():
+    """Painters (``results.jobs.painters``) take only what the search leaves
+    of the cores: their pool's workers run ``nice`` steps lower. And the
+    jobs of a pool whose worker died are run here (``executors.run_all``)."""
+    import os
+
+    with executors.choose("local", 1, nice=7) as ex:
+        assert ex.submit(os.nice, 0).result(timeout=60) == min(os.nice(0) + 7, 19)
+    with executors.choose("local", 1) as ex:
+        assert ex.submit(os.nice, 0).result(timeout=60) == os.nice(0)
+        assert executors.run_all([(_twice, 3), (_twice, 4)], ex)() == [6, 8]
+        assert executors.run_all([(_in_worker_only, os.getpid())] * 2, ex)() == ["here", "here"]
+    assert executors.run_all([(_twice, 5)], None)() == [10]
+
+
 def test_the_start_method_is_an_argument_checked_by_name(tmp_path):
     from dampopt.errors import InputError
 

@@ -153,9 +153,12 @@ class InProcess(Executor):
         return [(f, f.result(), None) for f in pending if f.done()]
 
 
-def _start_worker(stateful: bool, state: Any, pickled: bool) -> None:
-    """A pool worker's initialiser: its state (unpickled when it was sent as
-    bytes), and a watch that ends the worker when its parent is gone."""
+def _start_worker(stateful: bool, state: Any, pickled: bool, nice: int) -> None:
+    """A pool worker's initialiser: its priority lowered by ``nice``, its state
+    (unpickled when it was sent as bytes), and a watch that ends the worker
+    when its parent is gone."""
+    if nice:
+        os.nice(nice)
     if stateful:
         _WORKER["state"] = pickle.loads(state) if pickled else state
     parent = os.getppid()  # this process's starter (under forkserver, the server, which ends with it)
@@ -176,10 +179,13 @@ def _with_state(fn: Callable, job: Any) -> Any:
 class LocalPool(Executor):
     """A process pool of ``workers`` processes on this machine, started (by
     ``start_method``) at the first submission; with ``stateful``, its jobs
-    are called as fn(state, job) with the state its initialiser gave the worker."""
+    are called as fn(state, job) with the state its initialiser gave the worker;
+    ``nice``: added to the workers' niceness (a lower priority, for work that
+    should take only what the rest leaves of the cores)."""
 
-    def __init__(self, workers: int, state: Any = NO_STATE, stateful: bool = False, method: str | None = None):
-        self.workers, self.state, self.stateful = workers, state, stateful
+    def __init__(self, workers: int, state: Any = NO_STATE, stateful: bool = False, method: str | None = None,
+                 nice: int = 0):
+        self.workers, self.state, self.stateful, self.nice = workers, state, stateful, nice
         self.method = start_method(method)
         self.shares_memory = self.method == "fork"
         self.pool: cf.ProcessPoolExecutor | None = None
@@ -197,7 +203,8 @@ class LocalPool(Executor):
             pickled = self.stateful and not self.shares_memory
             state = pickle.dumps(self.state, protocol=pickle.HIGHEST_PROTOCOL) if pickled else self.state
             self.pool = cf.ProcessPoolExecutor(self.workers, mp_context=mp.get_context(self.method),
-                                               initializer=_start_worker, initargs=(self.stateful, state, pickled))
+                                               initializer=_start_worker,
+                                               initargs=(self.stateful, state, pickled, self.nice))
         try:
             return self.pool.submit(_with_state, fn, job) if self.stateful else self.pool.submit(fn, job)
         except cf.process.BrokenProcessPool:
@@ -221,6 +228,28 @@ class LocalPool(Executor):
             # wake-up pipe ("Exception ignored … Bad file descriptor", a traceback after the one line)
             self.pool.shutdown(wait=True, cancel_futures=True)
             self.pool = None
+
+
+def run_all(jobs: list[tuple[Callable, Any]], executor: Executor | None) -> Callable[[], list]:
+    """Each (fn, job) sent to ``executor`` now; the function returned gives
+    their results in order, waiting for them. Without an executor, or where
+    one of its workers died, the jobs are run here instead, in order, when
+    that function is called (a painter process killed costs its plots' time,
+    not the run)."""
+    try:
+        sent = [executor.submit(fn, job) for fn, job in jobs] if executor is not None else None
+    except WorkerLost:
+        sent = None
+
+    def results() -> list:
+        if sent is not None:
+            try:
+                return [result(fut) for fut in sent]
+            except WorkerLost:
+                pass
+        return [fn(job) for fn, job in jobs]
+
+    return results
 
 
 #: what a call into a Dask client raises when its scheduler is gone (asyncio's
@@ -299,7 +328,8 @@ def check(executor: Any) -> Any:
 
 
 def choose(executor: Any = "local", workers: int = 1, *, state: Any = NO_STATE, stateful: bool = False,
-           method: str | None = None, in_process: bool = False, kept: str = "rerun to resume") -> Executor:
+           method: str | None = None, in_process: bool = False, kept: str = "rerun to resume",
+           nice: int = 0) -> Executor:
     """The executor of ``executor``: ``"local"`` is ``workers`` processes
     started by ``method`` (:data:`DEFAULT_START_METHOD`), or this process when
     ``in_process`` and one worker is asked for (the multistart; a sweep's
@@ -307,12 +337,13 @@ def choose(executor: Any = "local", workers: int = 1, *, state: Any = NO_STATE, 
     process is a failed case); a text with ``://`` a Dask scheduler's
     address (connected now: :func:`connect_scheduler`'s ConfigError if it
     cannot be reached); anything else a ``distributed.Client``. ``stateful``
-    jobs are called as fn(state, job), on the local executors only."""
+    jobs are called as fn(state, job), on the local executors only; ``nice``
+    lowers a local pool's priority (:class:`LocalPool`)."""
     check(executor)
     if isinstance(executor, str) and executor == "local":
         if in_process and workers == 1:
             return InProcess(state, stateful)
-        return LocalPool(workers, state, stateful, method)
+        return LocalPool(workers, state, stateful, method, nice)
     if stateful:
         raise ValueError("a Dask cluster runs jobs without state")
     if isinstance(executor, str):

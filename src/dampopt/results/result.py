@@ -25,7 +25,7 @@ from ..config.reader import parse_study
 from .. import arguments, executors
 from ..config.errors import ConfigError, translate
 from ..config.yamlfile import read_json_file
-from ..errors import WorkerLost, argument_error
+from ..errors import argument_error
 from ..executors import Executor
 from .output import CsvAppender, api_call, save_folder, write_json
 from .events import event_runs
@@ -701,18 +701,12 @@ def write_folder(result: Result, folder: Path, document: bool = True, painter: E
     o = result._computed("writing a results folder")
     jobs: list[tuple[Any, Any]] = [(write_plot, job) for job in plot_jobs(folder, o.verification, o.study)]
     jobs += [(write_event_plot, (folder, o.study.name, pair)) for pair in (result._events or {}).values()]
-    try:
-        drawn = [painter.submit(write, job) for write, job in jobs] if painter else []
-    except WorkerLost:  # a painter process died: drawn here instead
-        drawn = []
+    drawn = executors.run_all(jobs, painter)
     if o.records:
         csv = CsvAppender(folder / "starts.csv", report.starts_header(result.tuned))
         for r in o.records:
             csv.append(report.starts_row(r))
         csv.close()
-    try:
-        result.plots = [executors.result(d) for d in drawn] if drawn else [write(job) for write, job in jobs]
-    except WorkerLost:  # a painter process died: drawn here instead
-        result.plots = [write(job) for write, job in jobs]
+    result.plots = drawn()
     if document:
         write_json(folder / "result.json", result.to_dict())
