@@ -134,16 +134,12 @@ def _in_worker_only(parent: int) -> str:
     return "here"
 
 
-def test_a_pool_asked_to_be_nice_runs_at_a_lower_priority_and_run_all_survives_its_death():
-    """Painters (``results.jobs.painters``) take only what the search leaves
-    of the cores: their pool's workers run ``nice`` steps lower. And the
-    jobs of a pool whose worker died are run here (``executors.run_all``)."""
+def test_run_all_gives_the_results_in_order_and_runs_here_what_a_dead_worker_left():
+    """``executors.run_all``, the one submit-or-draw-here path of a run's
+    plots: results in job order; a pool whose worker died, or none, runs the jobs here."""
     import os
 
-    with executors.choose("local", 1, nice=7) as ex:
-        assert ex.submit(os.nice, 0).result(timeout=60) == min(os.nice(0) + 7, 19)
     with executors.choose("local", 1) as ex:
-        assert ex.submit(os.nice, 0).result(timeout=60) == os.nice(0)
         assert executors.run_all([(_twice, 3), (_twice, 4)], ex)() == [6, 8]
         assert executors.run_all([(_in_worker_only, os.getpid())] * 2, ex)() == ["here", "here"]
     assert executors.run_all([(_twice, 5)], None)() == [10]

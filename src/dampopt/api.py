@@ -43,8 +43,9 @@ from .optimise.multistart import StartRecord, default_workers
 from .physics.dynamometer import AMPLITUDES_M, FREQ_RANGE_HZ, NONLINEAR_POINTS, POINTS
 from .results.analyses import SENSITIVITY_POINTS, Characterisation, SensitivityResult, characterise, sensitivity
 from .progress import SweepProgress, start_printer, stage_printer, sweep_printer
-from .results.jobs import painters, run_to_folder
+from .results.jobs import run_to_folder
 from .results.output import RUNS, api_call
+from .results.plots import preload
 from .results.postprocess import summarise
 from .results.result import Result
 from .study import StudySpec
@@ -446,18 +447,18 @@ class Sweep:
         command = command or api_call(call, out, workers=workers, executor=None if local else executor
                                       if isinstance(executor, str) else "a distributed.Client",
                                       retry=None if retry else False, start_method=start_method)
-        with painters() as painter:  # the report's, importing matplotlib while the cases run
-            try:  # compute.run_sweep makes the executor (executors.choose): a scheduler is connected there, first
-                summary = compute.run_sweep(self.spec, out, workers or default_workers(),
-                                            sweep_printer() if progress is True else progress or None, command,
-                                            executor, retry=retry, start_method=start_method)
-            except ConfigError as err:
-                if err.path not in ("--scheduler", "--executor"):
-                    raise
-                # its message is the command line's ("--scheduler: …"): name the argument (the CLI
-                # reads the original back from __context__)
-                raise argument_error(call, "executor", str(err).split(": ", 1)[-1]) from None
-            write_report(out, if_changed=True, painter=painter)
+        try:  # compute.run_sweep makes the executor (executors.choose): a scheduler is connected there, first
+            summary = compute.run_sweep(self.spec, out, workers or default_workers(),
+                                        sweep_printer() if progress is True else progress or None, command,
+                                        executor, retry=retry, start_method=start_method,
+                                        meanwhile=preload)  # the report's matplotlib, while the first cases run
+        except ConfigError as err:
+            if err.path not in ("--scheduler", "--executor"):
+                raise
+            # its message is the command line's ("--scheduler: …"): name the argument (the CLI
+            # reads the original back from __context__)
+            raise argument_error(call, "executor", str(err).split(": ", 1)[-1]) from None
+        write_report(out, if_changed=True)
         results = SweepResults.load(out)
         results.summary = summary
         return results

@@ -153,12 +153,9 @@ class InProcess(Executor):
         return [(f, f.result(), None) for f in pending if f.done()]
 
 
-def _start_worker(stateful: bool, state: Any, pickled: bool, nice: int) -> None:
-    """A pool worker's initialiser: its priority lowered by ``nice``, its state
-    (unpickled when it was sent as bytes), and a watch that ends the worker
-    when its parent is gone."""
-    if nice:
-        os.nice(nice)
+def _start_worker(stateful: bool, state: Any, pickled: bool) -> None:
+    """A pool worker's initialiser: its state (unpickled when it was sent as
+    bytes), and a watch that ends the worker when its parent is gone."""
     if stateful:
         _WORKER["state"] = pickle.loads(state) if pickled else state
     parent = os.getppid()  # this process's starter (under forkserver, the server, which ends with it)
@@ -179,13 +176,10 @@ def _with_state(fn: Callable, job: Any) -> Any:
 class LocalPool(Executor):
     """A process pool of ``workers`` processes on this machine, started (by
     ``start_method``) at the first submission; with ``stateful``, its jobs
-    are called as fn(state, job) with the state its initialiser gave the worker;
-    ``nice``: added to the workers' niceness (a lower priority, for work that
-    should take only what the rest leaves of the cores)."""
+    are called as fn(state, job) with the state its initialiser gave the worker."""
 
-    def __init__(self, workers: int, state: Any = NO_STATE, stateful: bool = False, method: str | None = None,
-                 nice: int = 0):
-        self.workers, self.state, self.stateful, self.nice = workers, state, stateful, nice
+    def __init__(self, workers: int, state: Any = NO_STATE, stateful: bool = False, method: str | None = None):
+        self.workers, self.state, self.stateful = workers, state, stateful
         self.method = start_method(method)
         self.shares_memory = self.method == "fork"
         self.pool: cf.ProcessPoolExecutor | None = None
@@ -203,8 +197,7 @@ class LocalPool(Executor):
             pickled = self.stateful and not self.shares_memory
             state = pickle.dumps(self.state, protocol=pickle.HIGHEST_PROTOCOL) if pickled else self.state
             self.pool = cf.ProcessPoolExecutor(self.workers, mp_context=mp.get_context(self.method),
-                                               initializer=_start_worker,
-                                               initargs=(self.stateful, state, pickled, self.nice))
+                                               initializer=_start_worker, initargs=(self.stateful, state, pickled))
         try:
             return self.pool.submit(_with_state, fn, job) if self.stateful else self.pool.submit(fn, job)
         except cf.process.BrokenProcessPool:
@@ -328,8 +321,7 @@ def check(executor: Any) -> Any:
 
 
 def choose(executor: Any = "local", workers: int = 1, *, state: Any = NO_STATE, stateful: bool = False,
-           method: str | None = None, in_process: bool = False, kept: str = "rerun to resume",
-           nice: int = 0) -> Executor:
+           method: str | None = None, in_process: bool = False, kept: str = "rerun to resume") -> Executor:
     """The executor of ``executor``: ``"local"`` is ``workers`` processes
     started by ``method`` (:data:`DEFAULT_START_METHOD`), or this process when
     ``in_process`` and one worker is asked for (the multistart; a sweep's
@@ -337,13 +329,12 @@ def choose(executor: Any = "local", workers: int = 1, *, state: Any = NO_STATE, 
     process is a failed case); a text with ``://`` a Dask scheduler's
     address (connected now: :func:`connect_scheduler`'s ConfigError if it
     cannot be reached); anything else a ``distributed.Client``. ``stateful``
-    jobs are called as fn(state, job), on the local executors only; ``nice``
-    lowers a local pool's priority (:class:`LocalPool`)."""
+    jobs are called as fn(state, job), on the local executors only."""
     check(executor)
     if isinstance(executor, str) and executor == "local":
         if in_process and workers == 1:
             return InProcess(state, stateful)
-        return LocalPool(workers, state, stateful, method, nice)
+        return LocalPool(workers, state, stateful, method)
     if stateful:
         raise ValueError("a Dask cluster runs jobs without state")
     if isinstance(executor, str):

@@ -106,7 +106,8 @@ class Summary:
 
 def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1,
               progress: Callable[[SweepProgress], None] | None = None, command: str | None = None,
-              executor: Any = "local", retry: bool = True, start_method: str | None = None) -> Summary:
+              executor: Any = "local", retry: bool = True, start_method: str | None = None,
+              meanwhile: Callable[[], None] | None = None) -> Summary:
     """Compute the cases of ``sweep`` not yet ``done`` in out/sweep.db (and
     the failed ones, when ``retry``) on ``executor`` as ``executors.choose``
     takes it: ``"local"``, a pool of ``workers`` processes (started by
@@ -114,7 +115,11 @@ def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1,
     address (connected here before anything is written, closed at the end)
     or a ``distributed.Client`` (left open); sharing the store with any
     other process working on the same folder. ``progress`` is told the
-    state as cases settle; a new folder's manifest records ``command``."""
+    state as cases settle; a new folder's manifest records ``command``.
+    ``meanwhile`` is called once, here, as soon as the first cases of an
+    optimise-mode sweep are sent (the caller's own preparation, such as
+    importing what its report draws with, overlapping the cases instead of
+    following them)."""
     # no pool of fewer than one process: it would wait for ever for room to run a case
     workers = arguments.integer("run_sweep", "workers", workers, 1, MAX_CASES)
     out = Path(out)
@@ -129,15 +134,15 @@ def run_sweep(sweep: SweepSpec, out: Path, workers: int = 1,
         except (OSError, sqlite3.Error) as err:
             raise write_failure(out, err) from None
         if structures is not None:
-            return _compute(sweep, out, progress, executor, retry, structures)
+            return _compute(sweep, out, progress, executor, retry, structures, meanwhile)
         with dask_logs_off():
-            return _compute(sweep, out, progress, executor, retry, None)
+            return _compute(sweep, out, progress, executor, retry, None, meanwhile)
     finally:
         executor.close()  # a pool's workers ended; a scheduler connected here closed quietly
 
 
 def _compute(sweep: SweepSpec, out: Path, report: Callable[[SweepProgress], None] | None, executor: Executor,
-             retry: bool, structures: Structures | None) -> Summary:
+             retry: bool, structures: Structures | None, meanwhile: Callable[[], None] | None) -> Summary:
     """The loop of :func:`run_sweep` on a made executor: claim what is ready,
     submit it, record what finished. ``structures``: the local pool's (its
     first case's structure is built here before the pool starts), None on a
@@ -221,6 +226,10 @@ def _compute(sweep: SweepSpec, out: Path, report: Callable[[SweepProgress], None
                 if picked and renewer is None:  # after the pool forked its workers
                     renewer = Renewer(out / "sweep.db")
                     renewer.start()
+                    # in this thread (a fork never meets another thread's import), where the first
+                    # cases are full searches of seconds (evaluate mode's would finish unreported)
+                    if meanwhile is not None and sweep.mode == "optimise":
+                        meanwhile()
             if not in_flight:
                 if not pending:
                     break

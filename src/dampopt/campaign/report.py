@@ -11,11 +11,9 @@ import dataclasses
 import hashlib
 import json
 from pathlib import Path
-from typing import Any, Callable
 
 import numpy as np
 
-from ..executors import Executor, run_all
 from ..results.output import replace_files
 from ..results.plots import new_axes
 from ..results.result import Result
@@ -23,11 +21,10 @@ from .results import SweepResults
 from .store import check_report_folder, folder_lock
 
 
-def write_report(folder: Path, if_changed: bool = False, painter: Executor | None = None) -> Path:
+def write_report(folder: Path, if_changed: bool = False) -> Path:
     """report.md with the case table of the CURRENT sweep (the cases sweep.json
     lists, looked up by key), an improvement surface (two axes) and Pareto
-    fronts, drawn by ``painter``'s processes (``results.jobs.painters``) or
-    here. Stored cases no longer in the sweep are counted, not shown. With
+    fronts. Stored cases no longer in the sweep are counted, not shown. With
     ``if_changed``, a report.md already rendered from the same listing and
     rows is left as it is (a rerun that computed nothing changes no file).
     StoreError on a broken folder, before anything is written."""
@@ -45,12 +42,12 @@ def write_report(folder: Path, if_changed: bool = False, painter: Executor | Non
         if if_changed and report.is_file() and stamp in report.read_text(errors="replace"):
             return report
         # the report is report.md and its PNGs: one an earlier report drew and this one does not is stale
-        replace_files(folder, lambda into: _render(folder, into, sweep, stamp, painter),
+        replace_files(folder, lambda into: _render(folder, into, sweep, stamp),
                       owns=lambda name: name == "report.md" or name.endswith(".png"))
         return report
 
 
-def _render(folder: Path, into: Path, sweep: SweepResults, stamp: str, painter: Executor | None) -> None:
+def _render(folder: Path, into: Path, sweep: SweepResults, stamp: str) -> None:
     """Write the report of ``folder`` into ``into`` (``replace_files`` moves it in)."""
     listing, axes = sweep.listing, sweep.axes
     done = [(c.listed.label, c.result) for c in sweep.cases if c.result is not None]
@@ -80,12 +77,10 @@ def _render(folder: Path, into: Path, sweep: SweepResults, stamp: str, painter: 
         else:
             cells += ["being computed" if c.status == "claimed" else "not computed yet", "", "", "", "", "", ""]
         lines.append("| " + " | ".join(cells) + " |")
-    figures: list[tuple[str, str]] = []  # a figure's title and file
-    jobs: list[tuple[Callable, Any]] = []  # (its function, its plain data), for the painters
+    figures = []
     numeric = [a for a in axes if all(isinstance(label[a], (int, float)) for label, _ in done)]
     if len(numeric) >= 2 and done:
-        jobs.append((_surface, _surface_data(into, listing.name, done, numeric[0], numeric[1], metric)))
-        figures.append(("Improvement surface", "surface.png"))
+        figures.append(_surface(into, listing.name, done, numeric[0], numeric[1], metric))
     if done:
         imp = np.array([res.improvement_pct[metric] for _, res in done])
         lo, hi = done[0][1].harshness.band_hz
@@ -96,10 +91,9 @@ def _render(folder: Path, into: Path, sweep: SweepResults, stamp: str, painter: 
                    for name in _swept_tuned(axes, done)]
         ylabel = f"{metric.replace('_', ' ')} improvement (%)"
         for stem, what, xlabel, cost in fronts:
-            jobs.append((_pareto_plot, (into / f"pareto_{stem}.png", cost, imp, xlabel, ylabel,
-                                        f"{listing.name}: improvement against {what}")))
+            _pareto_plot(into / f"pareto_{stem}.png", cost, imp, xlabel, ylabel,
+                         f"{listing.name}: improvement against {what}")
             figures.append((f"Pareto front: improvement against {what}", f"pareto_{stem}.png"))
-    run_all(jobs, painter)()
     lines += [""] + [f"## {title}\n\n![{title}]({png})\n" for title, png in figures] + [stamp]
     (into / "report.md").write_text("\n".join(lines) + "\n")
 
@@ -124,20 +118,13 @@ def _ticks(values: list) -> tuple[range, list[str]]:
     return at, [f"{values[i]:g}" for i in at]
 
 
-def _surface_data(into: Path, name: str, done: list[tuple[dict, Result]], a: str, b: str,
-                  metric: str) -> tuple[Path, str, list, list, np.ndarray, str, str, str]:
-    """What ``_surface`` draws: the improvement over the axes ``a`` (x) and ``b`` (y), their values."""
+def _surface(into: Path, name: str, done: list[tuple[dict, Result]], a: str, b: str, metric: str) -> tuple[str, str]:
+    """The improvement over the axes ``a`` (x) and ``b`` (y): surface.png."""
     xs, ys = sorted({label[a] for label, _ in done}), sorted({label[b] for label, _ in done})
     at_x, at_y = {x: i for i, x in enumerate(xs)}, {y: i for i, y in enumerate(ys)}
     Z = np.full((len(ys), len(xs)), np.nan)
     for label, res in done:
         Z[at_y[label[b]], at_x[label[a]]] = res.improvement_pct[metric]
-    return into, name, xs, ys, Z, a, b, metric
-
-
-def _surface(data: tuple[Path, str, list, list, np.ndarray, str, str, str]) -> None:
-    """The improvement surface (``_surface_data``): surface.png."""
-    into, name, xs, ys, Z, a, b, metric = data
     ax = new_axes((6.4, 4.4))
     fig = ax.figure
     im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis")
@@ -153,11 +140,11 @@ def _surface(data: tuple[Path, str, list, list, np.ndarray, str, str, str]) -> N
     ax.set_title(f"{name}: improvement surface", fontsize=10)
     fig.tight_layout()
     fig.savefig(into / "surface.png")
+    return "Improvement surface", "surface.png"
 
 
-def _pareto_plot(data: tuple[Path, np.ndarray, np.ndarray, str, str, str]) -> None:
+def _pareto_plot(path: Path, cost: np.ndarray, gain: np.ndarray, xlabel: str, ylabel: str, title: str) -> None:
     """Cases and their Pareto front: least cost, most gain (a PNG at ``path``)."""
-    path, cost, gain, xlabel, ylabel, title = data
     front = pareto_front(cost, gain)
     ax = new_axes()
     fig = ax.figure

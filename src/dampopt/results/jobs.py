@@ -17,19 +17,8 @@ from .postprocess import summarise
 from .result import Result, write_folder
 
 
-#: processes that draw a run's plots, and how much lower their priority is: they import matplotlib
-#: while the search runs on what the search leaves of the cores, then draw side by side
+#: processes that draw a run's plots
 PAINTERS = 2
-PAINTER_NICE = 19
-
-
-def painters() -> executors.Executor:
-    """The ``PAINTERS`` painter processes of a run or a sweep's report, each
-    told to import matplotlib now (``plots.preload``)."""
-    pool = executors.choose("local", PAINTERS, nice=PAINTER_NICE)
-    for _ in range(PAINTERS):
-        pool.submit(plots.preload, None)
-    return pool
 
 
 def run_to_folder(study: StudySpec, out: Path, params: dict[str, float] | None = None,
@@ -42,8 +31,11 @@ def run_to_folder(study: StudySpec, out: Path, params: dict[str, float] | None =
     start order) and the plots, its manifest recording ``command``;
     ``on_record`` is told each finished start (progress);
     refused (``TargetError``) if ``out`` holds anything dampopt did not write.
-    The plots are drawn by the painter processes started now (``painters``)."""
-    with staged_folder(out, command) as stage, painters() as painter:
+    The plots are drawn by ``PAINTERS`` painter processes started now, which
+    import matplotlib while the search runs, then draw the plots side by side."""
+    with staged_folder(out, command) as stage, executors.choose("local", PAINTERS) as painter:
+        for _ in range(PAINTERS):
+            painter.submit(plots.preload, None)
         if params is None:
             csv = CsvAppender(stage / "starts.csv", report.starts_header([t.name for t in study.tuned]))
 
