@@ -59,6 +59,11 @@ IPOPT_VARIANTS = {
     "bound_push 1e-4": {"ipopt.bound_push": 1e-4, "ipopt.bound_frac": 1e-4},
     "watchdog 3": {"ipopt.watchdog_shortened_iter_trigger": 3},
     "adaptive mu": {"ipopt.mu_strategy": "adaptive", "ipopt.mu_oracle": "probing"},
+    "adaptive mu, quality function": {"ipopt.mu_strategy": "adaptive", "ipopt.mu_oracle": "quality-function"},
+    "mu_init 1": {"ipopt.mu_init": 1.0},
+    "mu decrease power 1.2": {"ipopt.mu_superlinear_decrease_power": 1.2},
+    "mu decrease factor 0.5": {"ipopt.mu_linear_decrease_factor": 0.5},
+    "barrier_tol_factor 100": {"ipopt.barrier_tol_factor": 100},
 }
 _QUIET = {"print_header": False, "print_iteration": False, "print_status": False, "print_time": False,
           "error_on_fail": False, "max_iter": 200}
