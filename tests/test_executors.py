@@ -145,6 +145,38 @@ def test_run_all_gives_the_results_in_order_and_runs_here_what_a_dead_worker_lef
     assert executors.run_all([(_twice, 5)], None)() == [10]
 
 
+def _pid(job) -> int:
+    import os
+    import time
+
+    time.sleep(0.05)  # long enough for both drawers to take a job
+    return os.getpid()
+
+
+def _painter_draws(n: int) -> tuple[int, list[int]]:
+    """In a pool worker (a painter): its pid and the pids ``plots.write_all`` drew n jobs in."""
+    import os
+
+    from dampopt.results import plots
+
+    return os.getpid(), plots.write_all([(_pid, None)] * n)
+
+
+@pytest.mark.skipif(executors.DEFAULT_START_METHOD != "fork", reason="drawers are forked where fork is the default")
+def test_a_painter_forks_its_drawers_and_a_callers_process_is_never_forked():
+    """A run's painter imports matplotlib once, then forks ``plots.PAINTERS``
+    processes that draw side by side; ``write_all`` in any other process
+    (``Result.save`` in a user's session) draws there, forking nothing."""
+    import os
+
+    from dampopt.results import plots
+
+    with executors.choose("local", 1) as painter:
+        pid, drawn = painter.submit(_painter_draws, 6).result(timeout=120)
+    assert pid not in drawn and len(set(drawn)) == plots.PAINTERS == 2
+    assert plots.write_all([(_pid, None)] * 3) == [os.getpid()] * 3
+
+
 def test_the_start_method_is_an_argument_checked_by_name(tmp_path):
     from dampopt.errors import InputError
 
@@ -213,10 +245,10 @@ def test_a_killed_multistart_worker_is_one_line_and_nothing_is_written(tmp_path)
                              "--out", str(tmp_path / "out"), "--start-method", "fork"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     deadline = time.monotonic() + 60
-    # the run's two painter processes start first, then the multistart's two workers
-    while len(workers := _children(proc.pid)) < 4 and proc.poll() is None and time.monotonic() < deadline:
+    # the run's painter process starts first, then the multistart's two workers
+    while len(workers := _children(proc.pid)) < 3 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert len(workers) == 4, "the run started no pool"
+    assert len(workers) == 3, "the run started no pool"
     os.kill(max(workers), signal.SIGKILL)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 3, err
@@ -227,7 +259,7 @@ def test_a_killed_multistart_worker_is_one_line_and_nothing_is_written(tmp_path)
 
 @pytest.mark.slow
 def test_a_killed_painter_costs_nothing_but_its_plots_drawn_here(tmp_path):
-    """SIGKILL of a painter process (``results.jobs.PAINTERS``) while the
+    """SIGKILL of a painter process (``results.jobs.run_to_folder``) while the
     search runs: the run completes and writes every plot itself."""
     import os
     import signal

@@ -156,6 +156,7 @@ class InProcess(Executor):
 def _start_worker(stateful: bool, state: Any, pickled: bool) -> None:
     """A pool worker's initialiser: its state (unpickled when it was sent as
     bytes), and a watch that ends the worker when its parent is gone."""
+    _WORKER["pool"] = True
     if stateful:
         _WORKER["state"] = pickle.loads(state) if pickled else state
     parent = os.getppid()  # this process's starter (under forkserver, the server, which ends with it)
@@ -166,6 +167,12 @@ def _start_worker(stateful: bool, state: Any, pickled: bool) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, daemon=True, name="dampopt-parent-watch").start()
+
+
+def in_worker() -> bool:
+    """Whether this process is a worker of a :class:`LocalPool` (its
+    initialiser ran here): a process dampopt started, which may fork."""
+    return _WORKER.get("pool", False)
 
 
 def _with_state(fn: Callable, job: Any) -> Any:

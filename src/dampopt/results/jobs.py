@@ -17,10 +17,6 @@ from .postprocess import summarise
 from .result import Result, write_folder
 
 
-#: processes that draw a run's plots
-PAINTERS = 2
-
-
 def run_to_folder(study: StudySpec, out: Path, params: dict[str, float] | None = None,
                   workers: int | None = None, starts: int | None = None,
                   on_record: Callable[[StartRecord], None] | None = None,
@@ -31,11 +27,11 @@ def run_to_folder(study: StudySpec, out: Path, params: dict[str, float] | None =
     start order) and the plots, its manifest recording ``command``;
     ``on_record`` is told each finished start (progress);
     refused (``TargetError``) if ``out`` holds anything dampopt did not write.
-    The plots are drawn by ``PAINTERS`` painter processes started now, which
-    import matplotlib while the search runs, then draw the plots side by side."""
-    with staged_folder(out, command) as stage, executors.choose("local", PAINTERS) as painter:
-        for _ in range(PAINTERS):
-            painter.submit(plots.preload, None)
+    The plots are drawn by a painter process started now, which imports
+    matplotlib while the search runs, then forks ``plots.PAINTERS`` processes
+    that draw them side by side (``plots.write_all``)."""
+    with staged_folder(out, command) as stage, executors.choose("local", 1) as painter:
+        painter.submit(plots.preload, None)
         if params is None:
             csv = CsvAppender(stage / "starts.csv", report.starts_header([t.name for t in study.tuned]))
 

@@ -5,10 +5,11 @@ decoupler travel, against its limit: ``Quantity.plot``)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
+from .. import executors
 from ..constraints import Plot
 from ..optimise.verify import Verification
 from ..study import StudySpec
@@ -23,6 +24,11 @@ FIGURES = {
     "dynamic_stiffness": ("|D| = |F/δ| (N/m)", "Fig. 4-7"),
     "dynamic_damping": ("|D/s| = |F/(sδ)| (N·s/m)", "Fig. 4-8"),
 }
+
+
+#: processes that draw a run's plots side by side: forked by its painter, which imported
+#: matplotlib while the search ran (``write_all``)
+PAINTERS = 2
 
 
 def new_axes(figsize: tuple[float, float] = (6.4, 4.0)):
@@ -50,6 +56,20 @@ def preload(_: object = None) -> None:
     ax.legend(fontsize=8)
     ax.figure.tight_layout()
     FigureCanvasAgg(ax.figure).draw()
+
+
+def write_all(jobs: list[tuple[Callable, Any]]) -> list:
+    """Each (write, plot job)'s result. In a painter, a pool worker that
+    imported matplotlib while the search ran (``preload``,
+    ``results.jobs.run_to_folder``), drawn side by side by ``PAINTERS``
+    processes forked from it, which start with matplotlib imported (one
+    import during the search instead of one a process); here, in order,
+    elsewhere (a caller's own process is never forked) or where the
+    platform does not fork by default."""
+    if executors.in_worker() and executors.DEFAULT_START_METHOD == "fork" and len(jobs) > 1:
+        with executors.choose("local", min(PAINTERS, len(jobs)), method="fork") as drawers:
+            return executors.run_all(jobs, drawers)()
+    return [write(job) for write, job in jobs]
 
 
 def _new():

@@ -29,7 +29,7 @@ from ..errors import argument_error
 from ..executors import Executor
 from .output import CsvAppender, api_call, save_folder, write_json
 from .events import event_runs
-from .plots import draw, draw_event, event_kind, kinds, new_axes, plot_jobs, write_event_plot, write_plot
+from .plots import draw, draw_event, event_kind, kinds, new_axes, plot_jobs, write_all, write_event_plot, write_plot
 
 Number = float | None
 
@@ -695,18 +695,18 @@ def write_folder(result: Result, folder: Path, document: bool = True, painter: E
     (no safety check of its own: :meth:`Result.save` and the runs that stage
     a folder call it), starts.csv in start order; ``document=False`` leaves
     result.json to a caller that extends it. The plots are drawn by ``painter``
-    (an executor whose processes imported matplotlib while the search ran,
-    ``results.jobs.run_to_folder``), one job each, while the rest is written,
-    or here."""
+    (an executor whose process imported matplotlib while the search ran,
+    ``results.jobs.run_to_folder``; ``plots.write_all``) while the rest is
+    written, or here."""
     o = result._computed("writing a results folder")
     jobs: list[tuple[Any, Any]] = [(write_plot, job) for job in plot_jobs(folder, o.verification, o.study)]
     jobs += [(write_event_plot, (folder, o.study.name, pair)) for pair in (result._events or {}).values()]
-    drawn = executors.run_all(jobs, painter)
+    drawn = executors.run_all([(write_all, jobs)], painter)
     if o.records:
         csv = CsvAppender(folder / "starts.csv", report.starts_header(result.tuned))
         for r in o.records:
             csv.append(report.starts_row(r))
         csv.close()
-    result.plots = drawn()
+    result.plots = drawn()[0]
     if document:
         write_json(folder / "result.json", result.to_dict())
