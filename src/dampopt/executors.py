@@ -154,8 +154,9 @@ class InProcess(Executor):
 
 
 def _start_worker(stateful: bool, state: Any, pickled: bool) -> None:
-    """A pool worker's initialiser: its state (unpickled when it was sent as
-    bytes), and a watch that ends the worker when its parent is gone."""
+    """A pool worker's initialiser: the mark of a pool worker (``in_worker``),
+    its state (unpickled when it was sent as bytes), and a watch that ends
+    the worker when its parent is gone."""
     _WORKER["pool"] = True
     if stateful:
         _WORKER["state"] = pickle.loads(state) if pickled else state
