@@ -134,6 +134,11 @@ def _in_worker_only(parent: int) -> str:
     return "here"
 
 
+def _stateful_in_worker_only(parent: int, job: str) -> str:
+    """``_in_worker_only`` for a stateful pool, whose state is the parent's pid."""
+    return f"{job} {_in_worker_only(parent)}"
+
+
 def test_run_all_gives_the_results_in_order_and_runs_here_what_a_dead_worker_left():
     """``executors.run_all``, the one submit-or-draw-here path of a run's
     plots: results in job order; a pool whose worker died, or none, runs the jobs here."""
@@ -142,6 +147,8 @@ def test_run_all_gives_the_results_in_order_and_runs_here_what_a_dead_worker_lef
     with executors.choose("local", 1) as ex:
         assert executors.run_all([(_twice, 3), (_twice, 4)], ex)() == [6, 8]
         assert executors.run_all([(_in_worker_only, os.getpid())] * 2, ex)() == ["here", "here"]
+    with executors.choose("local", 1, state=os.getpid(), stateful=True) as ex:  # run here with the pool's state
+        assert executors.run_all([(_stateful_in_worker_only, "x")] * 2, ex)() == ["x here", "x here"]
     assert executors.run_all([(_twice, 5)], None)() == [10]
 
 

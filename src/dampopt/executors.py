@@ -107,6 +107,9 @@ class Executor:
 
     #: whether a worker sees this process's objects as they are (fork, or this process)
     shares_memory = False
+    #: whether jobs are called as fn(state, job), and that state (the local executors)
+    stateful = False
+    state: Any = NO_STATE
 
     def capacity(self) -> int:
         raise NotImplementedError
@@ -236,7 +239,7 @@ def run_all(jobs: list[tuple[Callable, Any]], executor: Executor | None) -> Call
     their results in order, waiting for them. Without an executor, or where
     one of its workers died, the jobs are run here instead, in order, when
     that function is called (a painter process killed costs its plots' time,
-    not the run)."""
+    not the run), a stateful executor's as fn(its state, job)."""
     try:
         sent = [executor.submit(fn, job) for fn, job in jobs] if executor is not None else None
     except WorkerLost:
@@ -248,6 +251,8 @@ def run_all(jobs: list[tuple[Callable, Any]], executor: Executor | None) -> Call
                 return [result(fut) for fut in sent]
             except WorkerLost:
                 pass
+        if executor is not None and executor.stateful:
+            return [fn(executor.state, job) for fn, job in jobs]
         return [fn(job) for fn, job in jobs]
 
     return results

@@ -67,9 +67,17 @@ def write_all(jobs: list[tuple[Callable, Any]]) -> list:
     elsewhere (a caller's own process is never forked) or where the
     platform does not fork by default."""
     if executors.in_worker() and executors.DEFAULT_START_METHOD == "fork" and len(jobs) > 1:
-        with executors.choose("local", min(PAINTERS, len(jobs)), method="fork") as drawers:
-            return executors.run_all(jobs, drawers)()
+        # the jobs are the drawers' state: inherited by the fork, not pickled to them again
+        with executors.choose("local", min(PAINTERS, len(jobs)), state=jobs, stateful=True,
+                              method="fork") as drawers:
+            return executors.run_all([(_write_one, i) for i in range(len(jobs))], drawers)()
     return [write(job) for write, job in jobs]
+
+
+def _write_one(jobs: list[tuple[Callable, Any]], i: int) -> Any:
+    """In a drawer: job i of the painter's (``write_all``)."""
+    write, job = jobs[i]
+    return write(job)
 
 
 def _new():
